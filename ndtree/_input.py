@@ -1,0 +1,79 @@
+"""Input checking at the boundary: every public entry point calls :func:`as_points`.
+
+Errors are ``ValueError`` naming the problem and the offending rows; the caller's
+array is never modified (we always work on a copy).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["as_points", "check_option", "format_rows"]
+
+
+def format_rows(rows, limit=5) -> str:
+    rows = [int(r) for r in np.asarray(rows).ravel()[:limit + 1]]
+    text = ", ".join(str(r) for r in rows[:limit])
+    return text + (", ..." if len(rows) > limit else "")
+
+
+def check_option(name, value, allowed):
+    if value not in allowed:
+        raise ValueError(f"unknown {name}={value!r}; expected one of {sorted(allowed)!r}")
+    return value
+
+
+def as_points(points, *, min_points: int = 2, name: str = "points",
+              allow_duplicates: bool = False, dim: int | None = None) -> np.ndarray:
+    """Validate ``points`` and return a C-contiguous float64 copy of shape ``(n, d)``.
+
+    Raises ``ValueError`` for a wrong shape or dtype, non-finite values, fewer
+    than ``min_points`` rows, duplicate rows (naming the first duplicated pair),
+    or a wrong dimension when ``dim`` is given.
+    """
+    if hasattr(points, "vertices") and not isinstance(points, np.ndarray):
+        points = points.vertices  # trimesh objects and similar carry their points here
+    try:
+        arr = np.asarray(points)
+    except Exception as exc:  # ragged lists and the like
+        raise ValueError(f"{name} must be an (n, d) array of numbers: {exc}") from None
+    if arr.dtype == object or arr.dtype.kind not in "biuf":
+        raise ValueError(f"{name} must be an (n, d) array of real numbers, got dtype {arr.dtype}")
+    if arr.ndim != 2:
+        raise ValueError(f"{name} must have shape (n, d), got shape {arr.shape}")
+    n, d = arr.shape
+    if d < 1:
+        raise ValueError(f"{name} must have at least one coordinate column, got shape {arr.shape}")
+    if dim is not None and d != dim:
+        raise ValueError(f"{name} must be {dim}-dimensional, got shape {arr.shape}")
+    if n < min_points:
+        raise ValueError(f"{name} needs at least {min_points} points, got {n}")
+    arr = np.array(arr, dtype=np.float64, order="C", copy=True)
+    bad = ~np.isfinite(arr).all(axis=1)
+    if bad.any():
+        raise ValueError(f"{name} has non-finite values (nan or inf) in rows {format_rows(np.flatnonzero(bad))}")
+    if not allow_duplicates:
+        dup = first_duplicate_pair(arr)
+        if dup is not None:
+            i, j = dup
+            raise ValueError(f"{name} has duplicate points: rows {i} and {j} are both {arr[i].tolist()}")
+    return arr
+
+
+def first_duplicate_pair(arr: np.ndarray):
+    """The duplicated pair ``(i, j)``, ``i < j``, with smallest ``j``; None if all rows differ."""
+    if len(arr) < 2:
+        return None
+    clean = arr + 0.0  # -0.0 == 0.0 as points; make them compare equal bitwise too
+    order = np.lexsort(clean.T[::-1])
+    s = clean[order]
+    same = np.all(s[1:] == s[:-1], axis=1)
+    if not same.any():
+        return None
+    # within runs of equal rows the smallest index is the first occurrence
+    run_start = np.flatnonzero(np.concatenate([[True], ~same]))
+    run_id = np.cumsum(np.concatenate([[True], ~same])) - 1
+    first = np.minimum.reduceat(order, run_start)[run_id]
+    cand = order != first
+    j = order[cand].min()
+    i = first[cand][order[cand] == j][0]
+    return int(i), int(j)

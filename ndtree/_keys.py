@@ -1,0 +1,94 @@
+"""Exact integer keys for rows of small integers (cell anchors, grid vertices).
+
+Rows are packed into one int64 by bit shifts when they fit (the common case);
+otherwise rows are ranked axis by axis, which is exact for any width.
+Packing and ranking both preserve lexicographic order of rows.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+_BITS = 62  # usable bits of a non-negative int64 key
+
+
+def pack_rows(rows: np.ndarray, bits: int):
+    """Return int64 keys for non-negative ``rows (k, d)`` whose entries are < 2**bits,
+    or None when ``d * bits`` exceeds 62."""
+    k, d = rows.shape
+    if d * bits > _BITS:
+        return None
+    key = np.zeros(k, dtype=np.int64)
+    for i in range(d):
+        key <<= bits
+        key |= rows[:, i]
+    return key
+
+
+def row_ids(*blocks: np.ndarray, bits: int):
+    """Dense exact ids for the rows of several ``(k_i, d)`` blocks, equal rows getting
+    equal ids across blocks. Returns one id array per block (int64), increasing with
+    the lexicographic order of the rows."""
+    rows = np.concatenate(blocks) if len(blocks) > 1 else blocks[0]
+    key = pack_rows(rows, bits)
+    if key is None:
+        key = np.zeros(len(rows), dtype=np.int64)
+        for i in range(rows.shape[1]):
+            # combine the previous rank with the next column and re-rank: exact, any width
+            col_rank = np.unique(rows[:, i], return_inverse=True)[1].reshape(-1)
+            m = int(col_rank.max()) + 1 if len(col_rank) else 1
+            key = np.unique(key * m + col_rank, return_inverse=True)[1].reshape(-1).astype(np.int64)
+    out, start = [], 0
+    for b in blocks:
+        out.append(key[start:start + len(b)])
+        start += len(b)
+    return out
+
+
+def rows_in(query: np.ndarray, table: np.ndarray, bits: int) -> np.ndarray:
+    """Boolean mask: which rows of ``query`` occur in ``table`` (exact)."""
+    if len(query) == 0 or len(table) == 0:
+        return np.zeros(len(query), dtype=bool)
+    q, t = row_ids(query, table, bits=bits)
+    t = np.unique(t)
+    pos = np.searchsorted(t, q)
+    pos[pos == len(t)] = 0
+    return t[pos] == q
+
+
+def unique_rows(rows: np.ndarray, bits: int) -> np.ndarray:
+    """Unique rows, sorted lexicographically."""
+    if len(rows) == 0:
+        return rows
+    (ids,) = row_ids(rows, bits=bits)
+    _, first = np.unique(ids, return_index=True)
+    return rows[first]
+
+
+class CellSet:
+    """A set of cells at one level, as sorted int64 keys, with fast membership."""
+
+    def __init__(self, anchors: np.ndarray, level: int):
+        self.level = level
+        self.bits = max(level, 1)
+        self.anchors = unique_rows(np.asarray(anchors, dtype=np.int64).reshape(-1, anchors.shape[-1]), self.bits)
+        self.keys = pack_rows(self.anchors, self.bits)
+
+    def __len__(self):
+        return len(self.anchors)
+
+    def contains(self, query: np.ndarray) -> np.ndarray:
+        """Mask of ``query (k, d)`` anchors in the set; anchors outside [0, 2**level) are absent."""
+        query = np.asarray(query, dtype=np.int64)
+        inside = np.all((query >= 0) & (query < (1 << self.level)), axis=1)
+        out = np.zeros(len(query), dtype=bool)
+        if not len(self.anchors) or not inside.any():
+            return out
+        q = query[inside]
+        if self.keys is not None:
+            qk = pack_rows(q, self.bits)
+            pos = np.searchsorted(self.keys, qk)
+            pos[pos == len(self.keys)] = 0
+            out[inside] = self.keys[pos] == qk
+        else:
+            out[inside] = rows_in(q, self.anchors, self.bits)
+        return out

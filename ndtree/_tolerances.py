@@ -1,0 +1,30 @@
+"""Every numerical tolerance of the package, each with the reason for its value.
+
+Topology is never decided by a tolerance: tree positions are integers, input
+points are classified against grid coordinates by exact float comparisons, and
+orientation tests use a floating-point filter with an exact rational fallback
+(:mod:`ndtree.predicates`). The values below only guard resolution and filter
+errors.
+"""
+import numpy as np
+
+#: A tree level is usable only while its cell side spans at least this many
+#: units in the last place of the largest root coordinate.  Below that, the
+#: float grid ``root_lo + root_size * a / 2**level`` stops being strictly
+#: increasing and leaf corners would merge; 16 ulps leaves room for the centres
+#: of sub-faces a few levels below the leaves (the template resolution).
+RESOLUTION_ULPS = 16.0
+
+#: Relative error bound factor of the floating-point orientation filter: a
+#: determinant whose magnitude is below ``FILTER_FACTOR * d * eps * prod(row
+#: norms)`` is recomputed exactly with rationals.  The rounding error of
+#: Gaussian elimination with partial pivoting on d <= 8 rows stays well below
+#: this (Higham, Accuracy and Stability, Sec. 9), so the filter never lets a
+#: wrong sign through; a larger factor only costs more exact evaluations.
+FILTER_FACTOR = 64.0
+
+#: Largest integer grid level (bits per coordinate) used for vertex identity;
+#: grid positions must convert to float64 exactly, hence at most 53 bits.
+MAX_GRID_BITS = 53
+
+EPS = np.finfo(np.float64).eps

@@ -1,0 +1,308 @@
+"""Triangulations of one leaf box per configuration, as tables (like marching cubes).
+
+A leaf is the box ``[0, 2**R]^d`` in local integer units (R = the template
+resolution).  A *face* is ``(lo, depth, free)``: its lowest corner (local
+units), its subdivision depth ``j`` (side ``2**(R - j)``) and the tuple of
+axes along which it extends.  The conformity rule (DESIGN.md), applied to
+every face of every dimension, depends only on the face and the tree, so two
+leaves sharing a face triangulate it alike:
+
+* a face is **split** when its centre is a corner of some leaf; a split face is
+  the union of its ``2**k`` dyadic children, each treated by the same rule;
+* an unsplit face holding an input point in its relative interior is **coned
+  from the point** (the lowest-numbered one, when several);
+* an unsplit face whose lowest corner lies on no split or point-holding face is
+  **pulled** from that corner: coned over its facets not containing the corner;
+* otherwise it is **coned from its centre**, a Steiner point.
+
+If a face is split, so are all its faces (the split neighbour cell has
+corners at all their centres), so the rule never meets a split face with an
+unsplit facet.
+"""
+from __future__ import annotations
+
+import itertools
+from functools import lru_cache
+
+import numpy as np
+
+__all__ = ["Face", "cube_faces", "subdivision_faces", "build_template", "TemplateBuilder", "face_code", "face_contains"]
+
+Face = tuple  # (lo: tuple[int, ...], depth: int, free: tuple[int, ...])
+
+
+def face_dim(face: Face) -> int:
+    return len(face[2])
+
+
+def face_side(face: Face, R: int) -> int:
+    return 1 << (R - face[1])
+
+
+@lru_cache(maxsize=None)
+def cube_faces(d: int, R: int):
+    """All faces of the leaf box of dimension 1 .. d-1 at depth 0, in a fixed order."""
+    out = []
+    side = 1 << R
+    for pattern in itertools.product((0, 1, 2), repeat=d):
+        free = tuple(i for i in range(d) if pattern[i] == 2)
+        if 0 < len(free) < d:
+            lo = tuple(0 if p != 1 else side for p in pattern)
+            out.append((lo, 0, free))
+    return tuple(out)
+
+
+@lru_cache(maxsize=None)
+def sub_faces(face: Face, R: int):
+    """All faces of ``face`` (dimension >= 1, excluding itself) at its own depth."""
+    lo, j, free = face
+    side = face_side(face, R)
+    out = []
+    for pattern in itertools.product((0, 1, 2), repeat=len(free)):
+        sub_free = tuple(ax for ax, p in zip(free, pattern) if p == 2)
+        if 0 < len(sub_free) < len(free):
+            sub_lo = list(lo)
+            for ax, p in zip(free, pattern):
+                if p == 1:
+                    sub_lo[ax] += side
+            out.append((tuple(sub_lo), j, sub_free))
+    return tuple(out)
+
+
+@lru_cache(maxsize=None)
+def facets(face: Face, R: int):
+    lo, j, free = face
+    side = face_side(face, R)
+    out = []
+    for ax in free:
+        rest = tuple(a for a in free if a != ax)
+        for up in (0, 1):
+            sub_lo = list(lo)
+            sub_lo[ax] += up * side
+            out.append((tuple(sub_lo), j, rest))
+    return tuple(out)
+
+
+@lru_cache(maxsize=None)
+def children(face: Face, R: int):
+    """The 2^k dyadic children of a face (same dimension, depth + 1)."""
+    lo, j, free = face
+    half = face_side(face, R) // 2
+    out = []
+    for bits in itertools.product((0, 1), repeat=len(free)):
+        c = list(lo)
+        for ax, b in zip(free, bits):
+            c[ax] += b * half
+        out.append((tuple(c), j + 1, free))
+    return tuple(out)
+
+
+def subdivision_faces(face: Face, R: int):
+    """Every face of dimension >= 1 of the depth+1 subdivision of ``face`` (incl. the children)."""
+    out = set()
+    for ch in children(face, R):
+        out.add(ch)
+        out.update(sub_faces(ch, R))
+    return sorted(out)
+
+
+@lru_cache(maxsize=None)
+def corners(face: Face, R: int):
+    lo, j, free = face
+    side = face_side(face, R)
+    out = []
+    for bits in itertools.product((0, 1), repeat=len(free)):
+        c = list(lo)
+        for ax, b in zip(free, bits):
+            c[ax] += b * side
+        out.append(tuple(c))
+    return tuple(out)
+
+
+@lru_cache(maxsize=None)
+def faces_at_lowest_corner(face: Face, R: int):
+    """Faces of ``face`` (dimension >= 1, not itself) that contain its lowest corner."""
+    return tuple(g for g in sub_faces(face, R) if g[0] == face[0])
+
+
+@lru_cache(maxsize=None)
+def facets_off_lowest_corner(face: Face, R: int):
+    return tuple(f for f in facets(face, R) if face[0] not in corners(f, R))
+
+
+@lru_cache(maxsize=None)
+def centre2(face: Face, R: int):
+    """Twice the centre (integer), used for orientation of point and centre apexes."""
+    lo, j, free = face
+    side = face_side(face, R)
+    c = [2 * x for x in lo]
+    for ax in free:
+        c[ax] += side
+    return tuple(c)
+
+
+def face_code(lo, depth, free_mask, d: int, R: int):
+    """Integer code of faces, vectorised: ``lo (k, d)``, ``depth (k,)``, ``free_mask (k, d) bool``."""
+    base = (1 << R) + 1
+    lo = np.asarray(lo, dtype=np.int64)
+    code = np.zeros(lo.shape[0], dtype=np.int64)
+    for i in range(d - 1, -1, -1):
+        code = code * base + lo[:, i]
+    mask = np.zeros(lo.shape[0], dtype=np.int64)
+    for i in range(d):
+        mask = mask * 2 + np.asarray(free_mask)[:, i]
+    return (np.asarray(depth, dtype=np.int64) * (1 << d) + mask) * (base ** d) + code
+
+
+def face_code_of(face: Face, d: int, R: int) -> int:
+    lo, j, free = face
+    mask = np.zeros((1, d), dtype=bool)
+    mask[0, list(free)] = True
+    return int(face_code(np.array([lo]), np.array([j]), mask, d, R)[0])
+
+
+class TemplateBuilder:
+    """Builds leaf templates for one (d, R), memoising face triangulations across templates.
+
+    The triangulation of a leaf face depends only on the split / point status of
+    the faces in its closure; :func:`ndtree.conforming` numbers those
+    restricted statuses (``face_sig``), and a face's triangulation is reused by
+    every template that shares ``(face, face_sig)``.
+    """
+
+    def __init__(self, d: int, R: int):
+        self.d, self.R = d, R
+        self.labels = {}          # label -> id
+        self.label_list = []
+        self.memo = {}
+
+    def _label(self, lab):
+        i = self.labels.get(lab)
+        if i is None:
+            i = self.labels[lab] = len(self.label_list)
+            self.label_list.append(lab)
+        return i
+
+    def build(self, split: frozenset, pointed: frozenset, face_sig: dict):
+        """Triangulate the leaf box for one configuration.
+
+        Parameters
+        ----------
+        split : faces that are split.
+        pointed : faces holding an input point in their relative interior (the
+            leaf itself, ``((0,)*d, 0, tuple(range(d)))``, when the point is inside).
+        face_sig : ``{depth-0 face: hashable}`` identifying the configuration of
+            each depth-0 face's closure (used as memo key).
+
+        Returns
+        -------
+        labels : list of vertex labels: ``("g", coords)`` a grid vertex in local
+            units, or ``("p", face)`` the (first) input point of that face.
+        simplices : (s, d+1) int array into ``labels``, positively oriented.
+        """
+        d, R = self.d, self.R
+        local = {}
+
+        def tri(face, root):
+            key = (face, root, face_sig.get(root)) if root is not None else None
+            memo = self.memo if key is not None else local
+            if key is None:
+                key = face
+            got = memo.get(key)
+            if got is not None:
+                return got
+            k = face_dim(face)
+            if k == 0:
+                res = np.array([[self._label(("g", face[0]))]], dtype=np.int64)
+            elif face in split:
+                res = np.concatenate([tri(ch, root) for ch in children(face, R)])
+            else:
+                def sub_root(f):
+                    return f if face[1] == 0 else root
+                if face in pointed:
+                    apex = self._label(("p", face))
+                    base = [tri(f, sub_root(f)) for f in facets(face, R)]
+                else:
+                    v = face[0]
+                    blocked = any((g in split or g in pointed) for g in faces_at_lowest_corner(face, R))
+                    if not blocked:
+                        apex = self._label(("g", v))
+                        base = [tri(f, sub_root(f)) for f in facets_off_lowest_corner(face, R)]
+                    else:
+                        apex = self._label(("g", tuple(x // 2 for x in centre2(face, R))))
+                        base = [tri(f, sub_root(f)) for f in facets(face, R)]
+                base = np.concatenate(base)
+                res = np.concatenate([np.full((len(base), 1), apex, dtype=np.int64), base], axis=1)
+            memo[key] = res
+            return res
+
+        cell = ((0,) * d, 0, tuple(range(d)))
+        simp = tri(cell, None) if d > 0 else np.zeros((0, 1), dtype=np.int64)
+        used, arr = np.unique(simp, return_inverse=True)
+        arr = arr.reshape(simp.shape).astype(np.int64)
+        labels = [self.label_list[i] for i in used]
+        # orientation in doubled local coordinates; a point apex is placed at its face's
+        # centre, which keeps every sign (each apex stays inside the relative interior of
+        # the face it cones, on the same side of every facet hyperplane it is coned over)
+        pos = np.array([centre2(v[1], R) if v[0] == "p" else tuple(2 * x for x in v[1])
+                        for v in labels], dtype=np.float64).reshape(len(labels), d)
+        det = _orient(pos[arr])
+        if np.any(det == 0):  # pragma: no cover - the rule never produces flat simplices
+            raise RuntimeError("internal error: degenerate simplex in a leaf template")
+        neg = det < 0
+        if neg.any():
+            arr[neg, 0], arr[neg, 1] = arr[neg, 1].copy(), arr[neg, 0].copy()
+        return labels, arr
+
+
+def build_template(d: int, R: int, split: frozenset, pointed: frozenset):
+    """One template without cross-template memo (see :class:`TemplateBuilder`)."""
+    return TemplateBuilder(d, R).build(split, pointed, {})
+
+
+def face_contains(outer: Face, inner: Face, R: int) -> bool:
+    """Whether ``inner`` lies in the closed face ``outer``."""
+    (olo, _, ofree), (ilo, _, ifree) = outer, inner
+    oside, iside = face_side(outer, R), face_side(inner, R)
+    for ax in range(len(olo)):
+        if ax in ofree:
+            hi = ilo[ax] + (iside if ax in ifree else 0)
+            if ilo[ax] < olo[ax] or hi > olo[ax] + oside:
+                return False
+        elif ax in ifree or ilo[ax] != olo[ax]:
+            return False
+    return True
+
+
+def _orient(p):
+    """Signs of det(p1-p0, ..., pd-p0) for integer-valued float coordinates (exact sign)."""
+    m = p[:, 1:, :] - p[:, :1, :]
+    det = np.linalg.det(m) if m.shape[1] > 0 else np.ones(len(p))
+    sign = np.sign(np.round(det, 6))
+    # integer matrices: |det| >= 1 unless zero; recheck the doubtful ones exactly
+    doubt = np.abs(det) < 4
+    for i in np.flatnonzero(doubt):
+        sign[i] = _exact_det_sign(m[i].astype(np.int64).tolist())
+    return sign
+
+
+def _exact_det_sign(rows):
+    """Sign of an integer determinant by fraction-free Gaussian elimination (Bareiss)."""
+    a = [list(map(int, r)) for r in rows]
+    n = len(a)
+    sign, prev = 1, 1
+    for k in range(n - 1):
+        if a[k][k] == 0:
+            for r in range(k + 1, n):
+                if a[r][k] != 0:
+                    a[k], a[r] = a[r], a[k]
+                    sign = -sign
+                    break
+            else:
+                return 0
+        for i in range(k + 1, n):
+            for j in range(k + 1, n):
+                a[i][j] = (a[i][j] * a[k][k] - a[i][k] * a[k][j]) // prev
+        prev = a[k][k]
+    det = a[n - 1][n - 1] if n else 1
+    return sign * (det > 0) - sign * (det < 0)

@@ -1,0 +1,378 @@
+"""Building the balanced linear 2^d-tree (Sections 2.1, 2.2, 3.1 and 3.2).
+
+The tree is computed level by level with numpy, never node by node:
+
+1. *Split phase* (Section 2.1): a cell is split when its closed box holds two
+   or more input points.  A point on a cell boundary belongs to every closed
+   box around it; we track it as one *copy* per such box.  With
+   ``truncate=True`` (Section 3.1) cells at the floor level
+   ``ceil(log2 n)`` (side <= root_size / n) are never split.
+2. *Balance phase*: the split sets are closed under the balance rule from the
+   deepest level up (the "ripple" of Sundar, Sampath and Biros): whenever a cell
+   at level l is split, every neighbour at level l must exist, so the parent of
+   each neighbour is split.  ``balance="face"`` uses neighbours across
+   (d-1)-faces (the paper's orthogonal condition); ``balance="full"`` uses
+   neighbours touching in any face dimension (Section 3.2, strengthened
+   balance).  One sweep from the bottom reaches the fixpoint, because a split
+   at level l only forces splits at level l-1.
+3. Leaves are the children of split cells that are not split themselves.
+
+Points are classified exactly: at each level the coordinate ``x`` is compared
+with the float grid value ``root_lo + root_size * a / 2**level`` (the very
+numbers that become the leaf corners), so a point lies on a cell boundary
+exactly when it equals that value.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ._input import as_points, check_option
+from ._keys import CellSet, pack_rows, row_ids, unique_rows
+from ._tolerances import MAX_GRID_BITS, RESOLUTION_ULPS
+from .triangulation import Tree
+
+__all__ = ["build", "root_box", "floor_level", "template_resolution", "BALANCE_MODES"]
+
+BALANCE_MODES = ("face", "full")
+
+
+def root_box(points: np.ndarray):
+    """The root cube: lowest corner ``points.min(0)``, side the largest coordinate extent.
+
+    The side is rounded up by whole ulps where needed so that the float upper
+    faces ``root_lo + root_size`` lie on or beyond every point; the points
+    attaining the minimum lie on the lower faces, and along an axis of largest
+    extent the maximum lies on the upper face (Theorem 10: a single root box).
+    """
+    lo = points.min(axis=0)
+    hi = points.max(axis=0)
+    with np.errstate(over="ignore", invalid="ignore"):
+        extent = hi - lo
+    if not np.all(np.isfinite(extent)):
+        raise ValueError("the coordinate extent of the points overflows float64; rescale the input")
+    size = float(extent.max())
+    if size <= 0:
+        raise ValueError("all points coincide; the root box would be empty")
+    with np.errstate(over="ignore"):
+        for _ in range(64):
+            if np.all(lo + size >= hi):
+                break
+            size = float(np.nextafter(size, np.inf))
+    if not np.isfinite(size) or not np.all(np.isfinite(lo + size)):
+        raise ValueError("the root box overflows float64; rescale the input")
+    return lo, size
+
+
+def floor_level(n: int) -> int:
+    """Level whose cells have side <= root_size / n: ``ceil(log2 n)`` (Section 3.1)."""
+    return int(max(0, (int(n) - 1).bit_length()))
+
+
+def template_resolution(dim: int, balance: str) -> int:
+    """Grid levels below a leaf needed to name every vertex of its triangulation.
+
+    With full balance only the leaf's own faces can be split, so vertices sit at
+    centres of depth-1 sub-faces (2 levels).  With face balance a leaf touching
+    another only along a k-face may be up to d - k levels larger (the face
+    balance chain around that face), so edges split up to d - 2 times and
+    vertices need d levels.
+    """
+    if balance == "full" or dim <= 2:
+        return 2
+    return dim
+
+
+def max_resolvable_level(lo, size) -> int:
+    """Deepest level whose cells still span RESOLUTION_ULPS ulps of the root coordinates."""
+    scale = float(np.max(np.abs(np.concatenate([lo, lo + size]))))
+    ulp = float(np.spacing(scale)) if scale > 0 else float(np.finfo(float).tiny)
+    level = int(np.floor(np.log2(size / (RESOLUTION_ULPS * ulp)))) if size > RESOLUTION_ULPS * ulp else 0
+    return max(0, min(level, MAX_GRID_BITS))
+
+
+def _grid(lo, size, a, level):
+    """Float grid coordinate of integer position ``a`` at ``level`` (same formula as Tree.grid_to_float)."""
+    return lo + size * np.ldexp(a.astype(np.float64), -level)
+
+
+class _Copies:
+    """Copies of points, one per closed cell that holds them (see module docstring)."""
+
+    def __init__(self, pts, lo, size):
+        n, d = pts.shape
+        self.pts, self.lo, self.size = pts, lo, size
+        self.pid = np.arange(n)
+        self.a = np.zeros((n, d), dtype=np.int64)        # the point's own half-open cell index
+        self.ex = pts == lo                               # exactly on the lower face of that cell
+        self.sig = np.zeros((n, d), dtype=bool)           # copy sits in the cell below on that axis
+        self.level = 0
+        self._spawn(self.ex)
+
+    def cells(self):
+        return self.a - self.sig
+
+    def keep(self, mask):
+        self.pid, self.a, self.ex, self.sig = self.pid[mask], self.a[mask], self.ex[mask], self.sig[mask]
+
+    def _spawn(self, new_exact):
+        """Duplicate copies on axes where the point just landed on a cell's lower face."""
+        for i in range(self.pid.size and new_exact.shape[1]):
+            rows = np.flatnonzero(new_exact[:, i] & (self.a[:, i] > 0))
+            if rows.size == 0:
+                continue
+            sig = self.sig[rows].copy()
+            sig[:, i] = True
+            self.pid = np.concatenate([self.pid, self.pid[rows]])
+            self.a = np.concatenate([self.a, self.a[rows]])
+            self.ex = np.concatenate([self.ex, self.ex[rows]])
+            self.sig = np.concatenate([self.sig, sig])
+            new_exact = np.concatenate([new_exact, new_exact[rows]])
+        # a copy below the root's lower face does not exist
+        ok = np.all(self.a - self.sig >= 0, axis=1)
+        if not ok.all():
+            self.keep(ok)
+
+    def bisect(self, spawn=True):
+        """Move every copy one level down, classifying coordinates exactly."""
+        x = self.pts[self.pid]
+        level = self.level + 1
+        mid = _grid(self.lo, self.size, 2 * self.a + 1, level)
+        bit = x >= mid
+        ex = np.where(bit, x == mid, self.ex)
+        new = ex & ~self.ex
+        self.a = 2 * self.a + bit
+        self.ex = ex
+        self.level = level
+        if spawn and new.any():
+            self._spawn(new)
+
+
+def _ids_at_level(cells, level):
+    keys = pack_rows(cells, max(level, 1))
+    if keys is None:
+        (keys,) = row_ids(cells, bits=max(level, 1))
+    return keys
+
+
+def _split_phase(pts, lo, size, floor, max_level):
+    """Split sets per level (unbalanced): cells whose closed box holds >= 2 points."""
+    cp = _Copies(pts, lo, size)
+    split = []
+    while cp.pid.size:
+        level = cp.level
+        cells = cp.cells()
+        keys = _ids_at_level(cells, level)
+        uniq, inv, cnt = np.unique(keys, return_inverse=True, return_counts=True)
+        inv = inv.reshape(-1)
+        if floor is not None and level >= floor:
+            break
+        is_split = cnt[inv] >= 2
+        if not is_split.any():
+            break
+        cp.keep(is_split)
+        split.append(unique_rows(cp.cells(), max(level, 1)))
+        if level + 1 > max_level:
+            # two points still share a cell at the deepest level float64 resolves
+            keys = keys[is_split]
+            first = np.argmin(keys)
+            same = np.flatnonzero(keys == keys[first])
+            pair = sorted({int(p) for p in cp.pid[same]})[:2]
+            raise ValueError(
+                f"points {pair[0]} and {pair[1]} are too close to separate: the tree would need more "
+                f"than {max_level} levels, beyond what float64 resolves at these coordinates; "
+                "use truncate=True (Section 3.1)")
+        cp.bisect()
+    return split
+
+
+def _balance(split, d, mode):
+    """Close the split sets under the balance rule, from the deepest level up."""
+    split = [np.asarray(s, dtype=np.int64) for s in split]
+    if mode == "face":
+        patterns = [np.eye(d, dtype=bool)[i] for i in range(d)]
+    else:
+        patterns = [np.array([(m >> i) & 1 for i in range(d)], dtype=bool) for m in range(1, 1 << d)]
+    for level in range(len(split) - 1, 0, -1):
+        a = split[level]
+        if not len(a):
+            continue
+        parent = a >> 1
+        step = np.where(a & 1, 1, -1)          # towards the neighbouring parent on each axis
+        cand = [parent]
+        for pat in patterns:
+            cand.append(parent + step * pat)
+        cand = np.concatenate(cand)
+        inside = np.all((cand >= 0) & (cand < (1 << (level - 1))), axis=1)
+        split[level - 1] = unique_rows(np.concatenate([split[level - 1], cand[inside]]), max(level - 1, 1))
+    return split
+
+
+def _leaves(split, d):
+    """Leaves: children of split cells that are not split themselves."""
+    offsets = np.array([[(m >> (d - 1 - i)) & 1 for i in range(d)] for m in range(1 << d)], dtype=np.int64)
+    anchors, levels = [], []
+    for level, a in enumerate(split):
+        if not len(a):
+            continue
+        child = ((a << 1)[:, None, :] + offsets[None]).reshape(-1, d)
+        if level + 1 < len(split) and len(split[level + 1]):
+            child = child[~CellSet(split[level + 1], level + 1).contains(child)]
+        anchors.append(child)
+        levels.append(np.full(len(child), level + 1, dtype=np.int64))
+    return np.concatenate(anchors), np.concatenate(levels)
+
+
+def morton_order(anchors: np.ndarray, levels: np.ndarray, depth: int) -> np.ndarray:
+    """Permutation sorting cells by the Morton (Z) order of their lowest corners
+    (ties, which only a cell and its descendants can have, by level)."""
+    m, d = anchors.shape
+    fine = anchors << (depth - levels)[:, None]
+    per_word = max(1, 62 // d)
+    words = []
+    for top in range(depth, 0, -per_word):
+        w = np.zeros(m, dtype=np.int64)
+        for b in range(top - 1, max(top - per_word, 0) - 1, -1):
+            for i in range(d):
+                w = (w << 1) | ((fine[:, i] >> b) & 1)
+        words.append(w)
+    keys = [levels] + words[::-1]        # np.lexsort: last key is primary
+    return np.lexsort(keys)
+
+
+class LeafIndex:
+    """Map (level, anchor) of a leaf to its position in the tree's leaf arrays."""
+
+    def __init__(self, anchors, levels):
+        self.sets = {}
+        for level in np.unique(levels):
+            idx = np.flatnonzero(levels == level)
+            keys = _ids_at_level(anchors[idx], int(level))
+            order = np.argsort(keys)
+            self.sets[int(level)] = (idx[order], anchors[idx[order]])
+
+    def lookup(self, anchors, level):
+        """Leaf indices of cells ``anchors`` at ``level``; -1 where no leaf."""
+        out = np.full(len(anchors), -1, dtype=np.intp)
+        if level not in self.sets or not len(anchors):
+            return out
+        idx, table = self.sets[level]
+        q, t = row_ids(anchors, table, bits=max(level, 1))
+        pos = np.searchsorted(t, q)
+        pos[pos == len(t)] = 0
+        hit = t[pos] == q
+        out[hit] = idx[pos[hit]]
+        return out
+
+
+def locate(pts, tree: Tree, split_sets, resolution: int):
+    """Every (point, leaf) incidence of closed leaf boxes, with local positions.
+
+    Returns ``pid (k,)``, ``leaf (k,)``, ``upper (k, d) bool`` (the point lies on
+    the leaf's upper face on that axis) and ``code (k, d) int64``: the point's
+    coordinate inside the leaf at ``resolution`` levels below it, as ``2 t``
+    when exactly on grid line ``t`` of that sub-grid and ``2 t + 1`` when
+    strictly between lines ``t`` and ``t + 1`` (upper faces: ``2 * 2**resolution``).
+    """
+    lo, size = tree.root_lo, tree.root_size
+    index = LeafIndex(tree.leaf_anchor, tree.leaf_level)
+    cp = _Copies(pts, lo, size)
+    found = []          # (pid, leaf, sig, a, ex, level) of copies that reached their leaf
+    while cp.pid.size:
+        level = cp.level
+        cells = cp.cells()
+        if level < len(split_sets) and len(split_sets[level]):
+            inside = split_sets[level].contains(cells)
+        else:
+            inside = np.zeros(len(cells), dtype=bool)
+        done = ~inside
+        if done.any():
+            leaf = index.lookup(cells[done], level)
+            if np.any(leaf < 0):  # pragma: no cover - would mean an inconsistent tree
+                raise RuntimeError("internal error: a point copy fell outside every leaf")
+            found.append([cp.pid[done], leaf, cp.sig[done], cp.a[done], cp.ex[done],
+                          np.full(done.sum(), level)])
+        cp.keep(inside)
+        cp.bisect()
+    pid, leaf, sig, a, ex, lev = (np.concatenate(c) for c in zip(*found))
+    # refine each copy `resolution` levels inside its leaf (no new copies: the closed box is fixed)
+    sub = _Copies.__new__(_Copies)
+    sub.pts, sub.lo, sub.size = pts, lo, size
+    codes = np.empty_like(a)
+    for level in np.unique(lev):
+        rows = np.flatnonzero(lev == level)
+        sub.pid, sub.a, sub.ex, sub.sig = pid[rows], a[rows].copy(), ex[rows].copy(), sig[rows]
+        sub.level = int(level)
+        for _ in range(resolution):
+            sub.bisect(spawn=False)
+        t = sub.a - (tree.leaf_anchor[leaf[rows]] << resolution)
+        c = 2 * t + ~sub.ex
+        # only the root's upper faces can equal the upper line of a point's own cell
+        top = pts[sub.pid] == _grid(lo, size, sub.a + 1, sub.level)
+        codes[rows] = np.where(sig[rows] | top, 2 << resolution, c)
+    return pid, leaf, sig, codes
+
+
+def build(points, *, truncate: bool = False, balance: str = "face") -> Tree:
+    """Build the balanced 2^d-tree of ``points`` (Section 2.1; Section 3.1 when truncated).
+
+    Parameters
+    ----------
+    points : (n, d) array_like
+        Distinct finite points, n >= 2, any d >= 1.
+    truncate : bool
+        Never split a box of side <= root_size / n (Theorem 3 / Theorem 10's truncated tree).
+    balance : {"face", "full"}
+        Leaves sharing a (d-1)-face differ by at most one level ("face", the
+        paper's balance condition), or leaves touching at all do ("full",
+        Section 3.2's strengthened condition).
+
+    Returns
+    -------
+    Tree
+
+    Examples
+    --------
+    >>> import numpy as np, ndtree
+    >>> t = ndtree.build(np.array([[0.0, 0.0], [1.0, 1.0], [0.3, 0.6]]))
+    >>> t.dim, t.n_leaves, t.depth
+    (2, 16, 2)
+    """
+    pts = as_points(points)
+    check_option("balance", balance, BALANCE_MODES)
+    if not isinstance(truncate, (bool, np.bool_)):
+        raise ValueError(f"truncate must be True or False, got {truncate!r}")
+    return _build(pts, bool(truncate), balance)
+
+
+def _build(pts, truncate, balance, resolution=None):
+    n, d = pts.shape
+    lo, size = root_box(pts)
+    floor = floor_level(n) if truncate else None
+    if resolution is None:
+        resolution = template_resolution(d, balance)
+    max_level = max_resolvable_level(lo, size) - resolution
+    if max_level < 1:
+        raise ValueError("the points' extent is too small relative to their coordinates for float64 "
+                         "to resolve even one split; translate the points towards the origin")
+    if floor is not None and floor > max_level:
+        raise ValueError(
+            f"float64 cannot resolve the truncation floor (level {floor} = ceil(log2 n)) at these "
+            f"coordinates (at most level {max_level}); translate the points towards the origin")
+    split = _split_phase(pts, lo, size, floor, max_level)
+    split = _balance(split, d, balance)
+    anchors, levels = _leaves(split, d)
+    depth = int(levels.max())
+    order = morton_order(anchors, levels, depth)
+    anchors, levels = anchors[order], levels[order]
+    split_sets = [CellSet(s, level) for level, s in enumerate(split)]
+    tree = Tree(root_lo=lo, root_size=size, leaf_anchor=anchors, leaf_level=levels,
+                point_leaf=np.zeros(n, dtype=np.intp), balance=balance, truncate=truncate,
+                floor_level=floor, n_input=n, split_levels=split_sets)
+    pid, leaf, sig, codes = locate(pts, tree, split_sets, resolution)
+    own = ~sig.any(axis=1)
+    point_leaf = np.empty(n, dtype=np.intp)
+    point_leaf[pid[own]] = leaf[own]
+    tree.point_leaf = point_leaf
+    tree.point_leaf.setflags(write=False)
+    tree._incidence = (pid, leaf, sig, codes, resolution)
+    return tree

@@ -1,0 +1,178 @@
+"""The result types: :class:`Tree` (a linear 2^d-tree) and :class:`Triangulation`.
+
+Both are plain containers of read-only numpy arrays; derived arrays (edges,
+edge lengths) are computed lazily by the module functions below and cached.
+"""
+from __future__ import annotations
+
+from functools import cached_property
+
+import numpy as np
+
+__all__ = ["Tree", "Triangulation", "unique_edges", "edge_lengths"]
+
+
+def _frozen(a, dtype=None):
+    a = np.array(a, dtype=dtype, copy=True)
+    a.setflags(write=False)
+    return a
+
+
+class Tree:
+    """A balanced linear 2^d-tree over a point set (Section 2.1, Section 3.1).
+
+    Leaves are stored as integer anchors plus levels: leaf ``i`` is the closed box
+    ``root_lo + root_size * [leaf_anchor[i], leaf_anchor[i] + 1] / 2**leaf_level[i]``.
+    Leaves are sorted in Morton (Z) order of their lowest corner.
+
+    Attributes
+    ----------
+    dim : int
+    root_lo : (d,) float64
+        Lowest corner of the root cube.
+    root_size : float
+        Side of the root cube.
+    depth : int
+        Largest leaf level.
+    leaf_anchor : (m, d) int64
+    leaf_level : (m,) int64
+    leaf_lo : (m, d) float64
+    leaf_size : (m,) float64
+    point_leaf : (n,) intp
+        For each input point, the leaf whose half-open box ``[lo, lo + size)``
+        holds it (closed at the root's upper faces).
+    balance : {"face", "full"}
+    truncate : bool
+    floor_level : int or None
+        With ``truncate=True``: boxes at this level (side <= root_size / n) are
+        never split and may hold several input points.
+    """
+
+    def __init__(self, *, root_lo, root_size, leaf_anchor, leaf_level, point_leaf,
+                 balance, truncate, floor_level, n_input, split_levels=None):
+        self.root_lo = _frozen(root_lo, np.float64)
+        self.root_size = float(root_size)
+        self.leaf_anchor = _frozen(leaf_anchor, np.int64)
+        self.leaf_level = _frozen(leaf_level, np.int64)
+        self.point_leaf = _frozen(point_leaf, np.intp)
+        self.balance = balance
+        self.truncate = bool(truncate)
+        self.floor_level = floor_level
+        self.n_input = int(n_input)
+        # split_levels[l]: (k, d) int64 anchors of the internal (split) cells at level l.
+        self._split_levels = split_levels
+
+    @property
+    def dim(self) -> int:
+        return self.leaf_anchor.shape[1]
+
+    @property
+    def n_leaves(self) -> int:
+        return self.leaf_anchor.shape[0]
+
+    @property
+    def depth(self) -> int:
+        return int(self.leaf_level.max()) if self.n_leaves else 0
+
+    @cached_property
+    def leaf_size(self) -> np.ndarray:
+        return _frozen(self.root_size * np.ldexp(1.0, -self.leaf_level))
+
+    @cached_property
+    def leaf_lo(self) -> np.ndarray:
+        return _frozen(self.grid_to_float(self.leaf_anchor, self.leaf_level))
+
+    def grid_to_float(self, anchor, level):
+        """Coordinates of integer grid positions ``anchor / 2**level`` (broadcasting).
+
+        This is the one place where tree positions become floats; every vertex
+        of the triangulation at a grid position is computed by it, and input
+        points are classified against exactly these values.
+        """
+        anchor = np.asarray(anchor, dtype=np.float64)
+        level = np.asarray(level)
+        frac = np.ldexp(anchor, -level[..., None] if level.ndim else -int(level))
+        return self.root_lo + self.root_size * frac
+
+    def __repr__(self):
+        return (f"Tree(dim={self.dim}, leaves={self.n_leaves}, depth={self.depth}, "
+                f"balance={self.balance!r}, truncate={self.truncate})")
+
+
+def unique_edges(simplices: np.ndarray) -> np.ndarray:
+    """Unique edges ``(E, 2)`` with ``i < j``, sorted, of a simplicial complex."""
+    simplices = np.asarray(simplices)
+    k = simplices.shape[1]
+    if simplices.shape[0] == 0 or k < 2:
+        return np.empty((0, 2), dtype=np.intp)
+    ia, ib = np.triu_indices(k, 1)
+    a = simplices[:, ia].ravel()
+    b = simplices[:, ib].ravel()
+    lo = np.minimum(a, b).astype(np.int64)
+    hi = np.maximum(a, b).astype(np.int64)
+    n = int(hi.max()) + 1
+    key = np.unique(lo * n + hi)
+    return np.stack([key // n, key % n], axis=1).astype(np.intp)
+
+
+def edge_lengths(points: np.ndarray, edges: np.ndarray, scale: float | None = None) -> np.ndarray:
+    """Euclidean lengths of ``edges``; computed in units of ``scale`` so that
+    coordinates near 1e-200 or 1e200 neither underflow nor overflow."""
+    points = np.asarray(points, dtype=np.float64)
+    if scale is None:
+        span = np.ptp(points, axis=0).max() if len(points) else 1.0
+        scale = span if np.isfinite(span) and span > 0 else 1.0
+    diff = (points[edges[:, 1]] - points[edges[:, 0]]) / scale
+    return np.sqrt(np.einsum("ij,ij->i", diff, diff)) * scale
+
+
+class Triangulation:
+    """A simplicial complex, as in :class:`scipy.spatial.Delaunay`.
+
+    Attributes
+    ----------
+    points : (N, d) float64
+        ``points[:n_input]`` are the input points, bitwise unchanged; Steiner
+        points follow.
+    simplices : (M, d+1) intp
+        Positively oriented simplices (``det(p1 - p0, ..., pd - p0) > 0``).
+    n_input : int
+    tree : Tree or None
+        The tree the triangulation was built from.
+    edges : (E, 2) intp, lazy
+    edge_lengths : (E,) float64, lazy
+    total_edge_length : float, lazy
+    """
+
+    def __init__(self, points, simplices, n_input, tree=None, *, variant="ndtree", stats=None):
+        self.points = _frozen(points, np.float64)
+        self.simplices = _frozen(simplices, np.intp)
+        self.n_input = int(n_input)
+        self.tree = tree
+        self.variant = variant
+        self.stats = dict(stats or {})
+
+    @property
+    def dim(self) -> int:
+        return self.points.shape[1]
+
+    @property
+    def n_steiner(self) -> int:
+        return self.points.shape[0] - self.n_input
+
+    @cached_property
+    def edges(self) -> np.ndarray:
+        return _frozen(unique_edges(self.simplices))
+
+    @cached_property
+    def edge_lengths(self) -> np.ndarray:
+        scale = self.tree.root_size if self.tree is not None else None
+        return _frozen(edge_lengths(self.points, self.edges, scale))
+
+    @cached_property
+    def total_edge_length(self) -> float:
+        return float(self.edge_lengths.sum())
+
+    def __repr__(self):
+        return (f"Triangulation(dim={self.dim}, n_input={self.n_input}, "
+                f"steiner={self.n_steiner}, simplices={len(self.simplices)})")
