@@ -23,6 +23,7 @@ from ._input import as_points, check_option
 from ._keys import pack_rows, row_ids
 from ._tolerances import MAX_GRID_BITS
 from .templates import TemplateBuilder, cube_faces, face_code, face_code_of, subdivision_faces
+from .stellar import insert_points
 from .tree import BALANCE_MODES, _build
 from .triangulation import Triangulation
 
@@ -318,18 +319,22 @@ def triangulate_tree(tree, pts) -> Triangulation:
     steiner_xyz = tree.grid_to_float(steiner_fine, G)
     points_out = np.concatenate([pts, steiner_xyz.reshape(-1, d)])
 
-    simplices, start = [], 0
+    simplices, simplex_leaf, start = [], [], 0
     for rows, simp, vid, fine, is_pt in simplex_blocks:
         cnt = len(rows) * int((~is_pt).sum())
         vid[:, ~is_pt] = vert_of_grid[inv[start:start + cnt]].reshape(len(rows), -1)
         start += cnt
         simplices.append(vid[:, simp].reshape(-1, d + 1))
+        simplex_leaf.append(np.repeat(rows, len(simp)))
     simplices = np.concatenate(simplices)
-    tri = Triangulation(points_out, simplices, n, tree=tree, variant="ndtree")
+    simplex_leaf = np.concatenate(simplex_leaf)
     if len(extra_rows):
-        from .stellar import insert_points
-        tri = insert_points(tri, pts, pid[extra_rows], leaf[extra_rows], fdim[extra_rows],
-                            tree, simplex_leaf=None)
+        simplices, simplex_leaf = insert_points(points_out, simplices, simplex_leaf, tree,
+                                                pid[extra_rows], leaf[extra_rows], fdim[extra_rows])
+    order = np.argsort(simplex_leaf, kind="stable")      # simplices grouped by leaf, Morton order
+    tri = Triangulation(points_out, simplices[order], n, tree=tree, variant="ndtree")
+    tri.simplex_leaf = simplex_leaf[order]
+    tri.simplex_leaf.setflags(write=False)
     return tri
 
 

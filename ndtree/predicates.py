@@ -1,0 +1,103 @@
+"""Robust orientation signs: a floating-point filter with an exact rational fallback.
+
+Callers pass coordinates already normalised to the unit box of the cell they
+work in (entries in [0, 1] up to rounding) together with the original float
+coordinates for the exact path; see :func:`orientation_signs`.
+"""
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+
+from ._tolerances import EPS, FILTER_FACTOR
+
+__all__ = ["orientation_signs", "simplex_orientation", "exact_det_sign"]
+
+
+def filter_bound(d: int) -> float:
+    """Absolute error bound of det(p1-p0, ..., pd-p0) for unit-box coordinates.
+
+    Each normalised coordinate carries at most ~2 eps of error, a row of
+    differences ~8 eps; by multilinearity and Hadamard's inequality (rows of norm
+    <= sqrt(d)) the determinant moves by at most ~d^((d+2)/2) * 8 eps, and its
+    evaluation by LU adds a term of the same order.  FILTER_FACTOR covers both.
+    """
+    return FILTER_FACTOR * float(d) ** ((d + 2) / 2) * EPS
+
+
+def exact_det_sign(rows) -> int:
+    """Exact sign of a determinant of float (or Fraction) entries."""
+    fr = [[Fraction(x) for x in r] for r in rows]
+    n = len(fr)
+    if n == 0:
+        return 1
+    den = 1
+    for r in fr:
+        for x in r:
+            den = den * x.denominator // _gcd(den, x.denominator)
+    a = [[int(x * den) for x in r] for r in fr]
+    sign, prev = 1, 1
+    for k in range(n - 1):
+        if a[k][k] == 0:
+            for r in range(k + 1, n):
+                if a[r][k] != 0:
+                    a[k], a[r] = a[r], a[k]
+                    sign = -sign
+                    break
+            else:
+                return 0
+        for i in range(k + 1, n):
+            for j in range(k + 1, n):
+                a[i][j] = (a[i][j] * a[k][k] - a[i][k] * a[k][j]) // prev
+        prev = a[k][k]
+    det = a[n - 1][n - 1]
+    return sign if det > 0 else (-sign if det < 0 else 0)
+
+
+def _gcd(a, b):
+    while b:
+        a, b = b, a % b
+    return a
+
+
+def orientation_signs(unit: np.ndarray, original: np.ndarray) -> np.ndarray:
+    """Signs of det(p1-p0, ..., pd-p0) for simplices ``(s, d+1, d)``.
+
+    ``unit`` are the vertices normalised to the unit box of their cell;
+    ``original`` the same vertices in the input's float coordinates, used
+    exactly (as rationals) where the filter cannot decide.
+    """
+    s, k, d = unit.shape
+    if s == 0:
+        return np.zeros(0, dtype=np.int64)
+    m = unit[:, 1:, :] - unit[:, :1, :]
+    det = np.linalg.det(m) if d > 1 else m[:, 0, 0]
+    sign = np.sign(det).astype(np.int64)
+    doubt = np.flatnonzero(np.abs(det) <= filter_bound(d))
+    for i in doubt:
+        o = original[i]
+        rows = [[Fraction(float(o[j, c])) - Fraction(float(o[0, c])) for c in range(d)]
+                for j in range(1, k)]
+        sign[i] = exact_det_sign(rows)
+    return sign
+
+
+def simplex_orientation(coords: np.ndarray) -> np.ndarray:
+    """Exact signs of det(p1-p0, ..., pd-p0) for ``coords (s, d+1, d)`` in input units.
+
+    Each simplex is translated to its first vertex and scaled by a power of two
+    (exact) so that its edge vectors have norm <= 1; the filter of
+    :func:`orientation_signs` then applies, and doubtful cases are decided
+    exactly.  Works for coordinates near 1e200 or 1e-200.
+    """
+    coords = np.asarray(coords, dtype=np.float64)
+    s, k, d = coords.shape
+    if s == 0:
+        return np.zeros(0, dtype=np.int64)
+    diff = coords - coords[:, :1, :]
+    big = np.abs(diff).max(axis=(1, 2))
+    big[big == 0] = 1.0
+    _, e = np.frexp(big * np.sqrt(d))
+    unit = np.ldexp(diff, -e[:, None, None])
+    return orientation_signs(unit, coords)

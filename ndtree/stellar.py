@@ -1,0 +1,82 @@
+"""Inserting the extra points of truncated floor boxes by stellar subdivision (Section 3.1).
+
+A box at the truncation floor may hold several input points.  The leaf
+templates already cone each face (and the box) from its lowest-numbered
+point; every other point ``q`` is inserted afterwards: the simplices whose
+closed set contains ``q`` (exactly those containing the minimal face through
+``q``) are each replaced by the simplices obtained by substituting ``q`` for
+one of their vertices with a positive barycentric coordinate.
+
+Why neighbours still agree: inserting ``q`` restricts, on every face through
+``q``, to the stellar subdivision of that face's triangulation, and does not
+touch faces avoiding ``q``.  All leaves insert their points in one global order
+(carrier-face dimension, then point number), so every shared face receives the
+same insertions in the same order from each side.  Lemma 4 bounds the extra
+length: O(k s) for k points in a box of side s.
+
+The work is vectorised over boxes: round r inserts the r-th extra point of
+every box at once.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .predicates import simplex_orientation
+
+__all__ = ["insert_points"]
+
+
+def insert_points(points, simplices, simplex_leaf, tree, extra_pid, extra_leaf, extra_dim):
+    """Return ``(simplices, simplex_leaf)`` after inserting the extra points.
+
+    Parameters
+    ----------
+    points : (N, d) float64 vertex coordinates (input points first).
+    simplices : (M, d+1) int, simplex_leaf : (M,) int
+    extra_pid, extra_leaf, extra_dim : (k,) the incidences to insert and the
+        dimension of the face that carries each.
+    """
+    d = points.shape[1]
+    order = np.lexsort((extra_pid, extra_dim))          # the global insertion order
+    extra_pid, extra_leaf = extra_pid[order], extra_leaf[order]
+    # round number of each incidence within its leaf (stable in the global order)
+    by_leaf = np.argsort(extra_leaf, kind="stable")
+    lf = extra_leaf[by_leaf]
+    start = np.concatenate([[0], np.flatnonzero(lf[1:] != lf[:-1]) + 1])
+    rank = np.arange(len(lf)) - np.repeat(start, np.diff(np.concatenate([start, [len(lf)]])))
+    rounds = np.empty(len(lf), dtype=np.int64)
+    rounds[by_leaf] = rank
+
+    touched = np.zeros(tree.n_leaves, dtype=bool)
+    touched[extra_leaf] = True
+    work = touched[simplex_leaf]
+    keep_s, keep_l = simplices[~work], simplex_leaf[~work]
+    ws, wl = simplices[work], simplex_leaf[work]
+    point_of_leaf = np.full(tree.n_leaves, -1, dtype=np.int64)
+    for r in range(int(rounds.max()) + 1 if len(rounds) else 0):
+        sel = rounds == r
+        point_of_leaf[:] = -1
+        point_of_leaf[extra_leaf[sel]] = extra_pid[sel]
+        q = point_of_leaf[wl]
+        cand = np.flatnonzero(q >= 0)
+        cs, cl, cq = ws[cand], wl[cand], q[cand]
+        verts = points[cs]                                  # (c, d+1, d)
+        qv = points[cq]                                     # (c, d)
+        signs = np.empty((len(cand), d + 1), dtype=np.int64)
+        for i in range(d + 1):
+            orig = verts.copy()
+            orig[:, i, :] = qv
+            signs[:, i] = simplex_orientation(orig)
+        inside = np.all(signs >= 0, axis=1)
+        hit_leaves = np.unique(cl[inside])
+        if len(hit_leaves) != int(sel.sum()):  # pragma: no cover - points lie in their boxes
+            raise RuntimeError("internal error: a truncated box's point lies in none of its simplices")
+        rows, cols = np.nonzero(signs[inside] > 0)
+        src = cand[inside][rows]
+        new = ws[src].copy()
+        new[np.arange(len(src)), cols] = q[src]
+        dead = np.zeros(len(ws), dtype=bool)
+        dead[cand[inside]] = True
+        ws = np.concatenate([ws[~dead], new])
+        wl = np.concatenate([wl[~dead], wl[src]])
+    return np.concatenate([keep_s, ws]), np.concatenate([keep_l, wl])
