@@ -28,21 +28,18 @@ import math
 
 import numpy as np
 
+from .predicates import simplex_orientation
+
 __all__ = [
     "check", "check_tree", "assert_valid", "assert_valid_tree", "defect_codes",
-    "Domain", "Box", "DEFECT_CODES", "DEGENERACY_RTOL", "MEASURE_RTOL", "MAX_REPORTED",
+    "Domain", "Box", "DEFECT_CODES", "MEASURE_RTOL", "MAX_REPORTED",
 ]
 
-#: A simplex is degenerate when ``|det(p1 - p0, ..., pd - p0)| <= DEGENERACY_RTOL * h**d``
-#: with ``h`` its longest edge, i.e. when the determinant of the simplex scaled to unit
-#: longest edge is below this.  The threshold must be relative to the simplex's own size:
-#: leaves (and their simplices) can be 2**-50 of the root, where an absolute threshold
-#: would call every simplex degenerate.  The scaled determinant of a well-shaped simplex
-#: is O(d**(-d/2)) (the Kuhn simplex of a cube: d**(-d/2) >= 1/216 for d <= 6), while the
-#: rounding noise of a truly flat one is O(d * 1e-16) in normalised coordinates, so 1e-12
-#: separates the two with a wide margin on both sides.
-DEGENERACY_RTOL = 1e-12
-
+#: Orientation is decided exactly (:func:`ndtree.predicates.simplex_orientation`: a
+#: floating-point filter with a rational fallback): a simplex is degenerate only when its
+#: vertices are exactly affinely dependent.  A relative threshold would reject valid
+#: slivers -- an input point 1e-15 of a leaf's side away from the leaf's face is a genuine
+#: vertex of a thin but proper simplex -- and would accept nothing the exact test rejects.
 #: Relative tolerance of the covered volume and of the boundary (d-1)-measure against
 #: the domain's.  Each simplex volume is exact to a few ulps; summing millions of them
 #: pairwise loses at most ~1e-14, so 1e-9 leaves room while still catching one
@@ -307,7 +304,7 @@ def check(tri, points=None, *, domain=None) -> list[str]:
         (or, without a tree, the bounding box of ``tri.points``).
 
     Checked: array shapes and dtypes, index range, repeated vertices in a simplex;
-    positive orientation (relative degeneracy threshold :data:`DEGENERACY_RTOL`);
+    positive orientation (decided exactly);
     duplicate and unused Steiner vertices; missing or moved input points; facets in
     more than two simplices, duplicate simplices, interior facets whose opposite
     vertices are not strictly on opposite sides; vertices outside the domain, boundary
@@ -418,21 +415,12 @@ def check(tri, points=None, *, domain=None) -> list[str]:
 
     # ---- 2. orientation, in normalised coordinates, relative to each simplex's size
     X = (P - domain.origin) / domain.scale
-    V = X[S]                                       # (M, d+1, d)
-    E = V[:, 1:, :] - V[:, :1, :]                  # (M, d, d): rows p_j - p_0
-    h2 = np.zeros(M)
-    for i, j in itertools.combinations(range(d + 1), 2):
-        e = V[:, j] - V[:, i]
-        h2 = np.maximum(h2, np.einsum("ij,ij->i", e, e))
-    h = np.sqrt(h2)
-    hs = np.where(h > 0, h, 1.0)
-    det_rel = np.linalg.det(E / hs[:, None, None]) if M else np.zeros(0)
-    det_rel = np.where(h > 0, det_rel, 0.0)
-    degenerate = ~(np.abs(det_rel) > DEGENERACY_RTOL)
-    inverted = ~degenerate & (det_rel < 0)
+    orient = simplex_orientation(P[S]) if M else np.zeros(0, dtype=np.int64)
+    degenerate = orient == 0
+    inverted = orient < 0
     if degenerate.any():
         _defect(out, "degenerate",
-                f"|det| <= {DEGENERACY_RTOL:g} * (longest edge)^d", np.flatnonzero(degenerate), "simplices", M)
+                "det(p1 - p0, ..., pd - p0) == 0 (exact)", np.flatnonzero(degenerate), "simplices", M)
     if inverted.any():
         _defect(out, "inverted", "negative orientation det(p1 - p0, ..., pd - p0) < 0",
                 np.flatnonzero(inverted), "simplices", M)
@@ -461,14 +449,9 @@ def check(tri, points=None, *, domain=None) -> list[str]:
     if pair.any():
         f1 = order[starts[pair]]
         f2 = order[starts[pair] + 1]
-        base = X[F[f1, 0]]                                            # (G, d)
-        span = X[F[f1, 1:]] - base[:, None, :]                        # (G, d-1, d)
-        o = []
-        for a in (apex[f1], apex[f2]):
-            mats = np.concatenate([span, (X[a] - base)[:, None, :]], axis=1)
-            det, _ = _scaled_det(mats)
-            o.append(det)
-        bad = ~((o[0] * o[1] < 0) & (np.abs(o[0]) > DEGENERACY_RTOL) & (np.abs(o[1]) > DEGENERACY_RTOL))
+        o = [simplex_orientation(np.concatenate([P[F[f1]], P[a][:, None, :]], axis=1))
+             for a in (apex[f1], apex[f2])]
+        bad = ~(o[0] * o[1] < 0)
         if bad.any():
             idx = np.unique(np.stack([owner[f1[bad]], owner[f2[bad]]], axis=1))
             _defect(out, "facet-same-side",
@@ -489,7 +472,8 @@ def check(tri, points=None, *, domain=None) -> list[str]:
         _defect(out, "boundary-inward", f"{int(inward.sum())} boundary facets facing into the domain",
                 np.unique(owner[fb[inward]]), "simplices", M)
 
-    volume = float(np.sum(det_rel * hs ** d)) / math.factorial(d)
+    vol_det, vol_s = _scaled_det(X[S[:, 1:]] - X[S[:, :1]]) if M else (np.zeros(0), np.zeros(0))
+    volume = float(np.sum(vol_det * vol_s ** d)) / math.factorial(d)
     if not abs(volume - domain.volume) <= MEASURE_RTOL * domain.volume:
         _defect(out, "volume", f"covered volume {volume!r} != domain volume {domain.volume!r} "
                                f"(units of scale^d, scale = {domain.scale!r})")

@@ -1,0 +1,603 @@
+"""Tests of the oracle ``ndtree.check``: valid hand-made / scipy triangulations pass,
+and each single corruption is reported with its specific defect code."""
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from scipy.spatial import Delaunay
+
+from ndtree.check import (
+    DEFECT_CODES, MAX_REPORTED, Box, _balance_violations, assert_valid,
+    assert_valid_tree, check, check_tree, defect_codes,
+)
+from ndtree.triangulation import Tree, Triangulation
+
+
+# ----------------------------------------------------------------------------- builders
+
+def make_tree(d, anchors, levels, *, root_lo=None, root_size=1.0, balance="face"):
+    anchors = np.asarray(anchors, dtype=np.int64).reshape(-1, d)
+    return Tree(root_lo=np.zeros(d) if root_lo is None else root_lo, root_size=root_size,
+                leaf_anchor=anchors, leaf_level=np.asarray(levels, dtype=np.int64),
+                point_leaf=np.zeros(0, np.intp), balance=balance, truncate=False,
+                floor_level=None, n_input=0, split_levels=None)
+
+
+def uniform_tree(d, k, **kw):
+    anchors = np.array(list(itertools.product(range(2 ** k), repeat=d)), dtype=np.int64).reshape(-1, d)
+    return make_tree(d, anchors, np.full(len(anchors), k), **kw)
+
+
+def orient(points, simplices):
+    """Make every simplex positively oriented (swap its first two vertices if needed)."""
+    simplices = np.array(simplices, dtype=np.intp)
+    p = np.asarray(points)[simplices]
+    det = np.linalg.det(p[:, 1:] - p[:, :1]) if simplices.shape[1] > 1 else np.ones(len(simplices))
+    neg = det < 0
+    simplices[neg, 0], simplices[neg, 1] = simplices[neg, 1], simplices[neg, 0].copy()
+    return simplices
+
+
+def kuhn(d, k, *, root_lo=None, root_size=1.0, n_input=None, seed=0):
+    """Kuhn (Freudenthal) triangulation of the level-k grid of the root cube, on a
+    uniform level-k tree; a random subset of the grid vertices are the input points."""
+    tree = uniform_tree(d, k, root_lo=root_lo, root_size=root_size)
+    n = 2 ** k + 1
+    grid = np.array(list(itertools.product(range(n), repeat=d)), dtype=np.int64).reshape(-1, d)
+    gid = {tuple(g): i for i, g in enumerate(grid)}
+    simplices = []
+    for c in itertools.product(range(2 ** k), repeat=d):
+        for perm in itertools.permutations(range(d)):
+            v = np.array(c)
+            s = [gid[tuple(v)]]
+            for axis in perm:
+                v = v.copy()
+                v[axis] += 1
+                s.append(gid[tuple(v)])
+            simplices.append(s)
+    points = tree.grid_to_float(grid, k)
+    simplices = orient((grid / 2 ** k), simplices)
+    rng = np.random.default_rng(seed)
+    perm = rng.permutation(len(points))          # inputs first, then Steiner points
+    inv = np.empty_like(perm)
+    inv[perm] = np.arange(len(perm))
+    points = points[perm]
+    simplices = inv[simplices]
+    n_input = len(points) // 2 if n_input is None else n_input
+    return Triangulation(points, simplices, n_input, tree=tree)
+
+
+def delaunay(d, n_interior=12, seed=1):
+    """scipy Delaunay of the unit cube's corners plus random interior points."""
+    rng = np.random.default_rng(seed)
+    corners = np.array(list(itertools.product((0.0, 1.0), repeat=d)))
+    inner = rng.uniform(0.1, 0.9, size=(n_interior, d))
+    points = np.concatenate([inner, corners])
+    simplices = orient(points, Delaunay(points).simplices)
+    return Triangulation(points, simplices, n_interior, tree=uniform_tree(d, 0))
+
+
+def multiscale(K=50, root_lo=(0.0, 0.0), root_size=1.0):
+    """A conforming 2D triangulation of the unit square graded towards the origin:
+    the smallest triangles have side 2**-K of the root."""
+    pts, index, tris = [], {}, []
+
+    def v(x, y):  # x, y exact dyadic fractions of the root
+        key = (x, y)
+        if key not in index:
+            index[key] = len(pts)
+            pts.append(key)
+        return index[key]
+
+    for k in range(K):
+        s = 2.0 ** -k
+        h = s / 2
+        q = h / 2
+        # [h, s] x [0, h]: pentagon with the hanging midpoint (h, q) of its left edge
+        tris += [(v(h, 0), v(s, 0), v(h, q)), (v(s, 0), v(s, h), v(h, q)), (v(s, h), v(h, h), v(h, q))]
+        # [h, s] x [h, s]
+        tris += [(v(h, h), v(s, h), v(s, s)), (v(h, h), v(s, s), v(h, s))]
+        # [0, h] x [h, s]: pentagon with the midpoint (q, h) of its bottom edge
+        tris += [(v(0, h), v(q, h), v(0, s)), (v(q, h), v(h, h), v(h, s)), (v(q, h), v(h, s), v(0, s))]
+    h = 2.0 ** -K
+    q = h / 2  # the innermost square, fanned from the origin through the ring's midpoints
+    tris += [(v(0, 0), v(h, 0), v(h, q)), (v(0, 0), v(h, q), v(h, h)),
+             (v(0, 0), v(h, h), v(q, h)), (v(0, 0), v(q, h), v(0, h))]
+    frac = np.array(pts)
+    tree = make_tree(2, [[0, 0]], [0], root_lo=np.asarray(root_lo, float), root_size=root_size)
+    points = tree.root_lo + tree.root_size * frac
+    simplices = orient(frac, tris)
+    return Triangulation(points, simplices, 3, tree=tree)
+
+
+def replace(tri, points=None, simplices=None, n_input=None, tree="same"):
+    return Triangulation(tri.points if points is None else points,
+                         tri.simplices if simplices is None else simplices,
+                         tri.n_input if n_input is None else n_input,
+                         tree=tri.tree if tree == "same" else tree)
+
+
+def listed(msg):
+    """The indices listed at the end of a defect message ``"...: i, j, ...)"``."""
+    return [int(t) for t in msg.rstrip(")").rsplit(": ", 1)[-1].split(", ") if t != "..."]
+
+
+def codes(tri, **kw):
+    return defect_codes(check(tri, **kw))
+
+
+def split_one_side(tri):
+    """Add the midpoint of an edge lying in an interior facet, splitting only one of
+    the two simplices sharing that facet: a hanging vertex (d >= 2)."""
+    S = tri.simplices
+    d = tri.dim
+    facets = {}
+    for s, row in enumerate(S):
+        for k in range(d + 1):
+            facets.setdefault(tuple(sorted(np.delete(row, k))), []).append(s)
+    facet, (s1, s2) = next((f, o) for f, o in facets.items() if len(o) == 2)
+    u, w = facet[0], facet[1]
+    mid = (tri.points[u] + tri.points[w]) / 2
+    m = len(tri.points)
+    row = S[s1]
+    a = np.where(row == u, m, row)
+    b = np.where(row == w, m, row)
+    simplices = np.concatenate([np.delete(S, s1, axis=0), [a, b]])
+    return replace(tri, points=np.concatenate([tri.points, [mid]]), simplices=simplices)
+
+
+# ----------------------------------------------------------------------------- valid inputs
+
+@pytest.mark.parametrize("d,k", [(1, 0), (1, 3), (2, 0), (2, 2), (3, 1), (3, 2), (4, 1)])
+def test_kuhn_is_valid(d, k):
+    tri = kuhn(d, k)
+    assert check(tri) == []
+    assert check(tri, tri.points[:tri.n_input].copy()) == []
+    assert_valid(tri)
+
+
+@pytest.mark.parametrize("d", [2, 3, 4])
+def test_delaunay_is_valid(d):
+    tri = delaunay(d)
+    assert check(tri) == []
+
+
+@pytest.mark.parametrize("root_lo,root_size", [((0.0, 0.0), 1.0), ((1e-200, -3e-200), 1e-200),
+                                              ((-2e200, 1e200), 1e200)])
+def test_multiscale_is_valid(root_lo, root_size):
+    """Triangles 2**-50 of the root are not degenerate (the threshold is relative)."""
+    tri = multiscale(50, root_lo, root_size)
+    assert tri.edge_lengths.min() <= 2.0 ** -50 * root_size
+    assert check(tri) == []
+
+
+@pytest.mark.parametrize("d", [2, 3])
+@pytest.mark.parametrize("root_lo,root_size", [(1e-200, 1e-200), (-3e200, 1e200), (5e-310, 1e-300)])
+def test_extreme_coordinates_are_valid(d, root_lo, root_size):
+    tri = kuhn(d, 2, root_lo=np.full(d, root_lo), root_size=root_size)
+    assert check(tri, tri.points[:tri.n_input]) == []
+
+
+def test_without_tree_uses_bounding_box():
+    tri = replace(kuhn(2, 1), tree=None)
+    assert check(tri) == []
+    shifted = replace(tri, points=tri.points * 3 + 7)
+    assert check(shifted) == []
+
+
+# ----------------------------------------------------------------------------- corruptions
+
+@pytest.mark.parametrize("d", [1, 2, 3, 4])
+def test_flipped_simplex_is_inverted(d):
+    tri = kuhn(d, 3 if d == 1 else 1)
+    S = tri.simplices.copy()
+    S[3, [0, 1]] = S[3, [1, 0]]
+    defects = check(replace(tri, simplices=S))
+    assert "inverted" in defect_codes(defects)
+    assert "degenerate" not in defect_codes(defects)
+    msg = next(m for m in defects if m.startswith("inverted"))
+    assert "(1 of" in msg and listed(msg) == [3]
+
+
+@pytest.mark.parametrize("d", [1, 2, 3, 4])
+def test_dropped_simplex(d):
+    tri = kuhn(d, 1)
+    c = codes(replace(tri, simplices=tri.simplices[1:]))
+    assert {"boundary-off-domain", "volume"} <= c
+    # in 1D the boundary "measure" counts points: dropping an end segment keeps two
+    assert ("boundary-measure" in c) == (d > 1)
+    assert "inverted" not in c and "facet-multiplicity" not in c
+    # in 1D, dropping a middle segment leaves four boundary points
+    tri = kuhn(d, 2)
+    mid = np.flatnonzero(np.all((tri.points[tri.simplices] > 0) & (tri.points[tri.simplices] < 1), axis=(1, 2)))
+    if d == 1:
+        assert "boundary-measure" in codes(replace(tri, simplices=np.delete(tri.simplices, mid[0], axis=0)))
+
+
+@pytest.mark.parametrize("d", [1, 2, 3])
+def test_duplicated_simplex(d):
+    tri = kuhn(d, 3 if d == 1 else 2)
+    S = np.concatenate([tri.simplices, tri.simplices[5:6]])
+    c = codes(replace(tri, simplices=S))
+    assert {"duplicate-simplex", "volume"} <= c
+    assert c & {"facet-multiplicity", "facet-same-side"}
+
+
+@pytest.mark.parametrize("d", [2, 3, 4])
+def test_hanging_vertex(d):
+    tri = split_one_side(kuhn(d, 1))
+    c = codes(tri)
+    assert {"boundary-off-domain", "boundary-measure"} <= c
+    assert not c & {"volume", "inverted", "degenerate"}   # the split preserved volume
+
+
+def test_degenerate_simplex():
+    tri = kuhn(2, 2)
+    S = tri.simplices
+    P = tri.points.copy()
+    s = 7
+    i = S[s, 2]
+    P[i] = (P[S[s, 0]] + P[S[s, 1]]) / 2           # apex onto the opposite edge
+    defects = check(replace(tri, points=P))
+    assert "degenerate" in defect_codes(defects)
+    assert s in listed(next(m for m in defects if m.startswith("degenerate")))
+
+
+@pytest.mark.parametrize("rel", [1e-300, 1e-15, 1e-3])
+@pytest.mark.parametrize("scale", [1.0, 2.0 ** -50])
+def test_thin_slivers_are_valid(rel, scale):
+    """A sliver of height rel * base is a proper simplex, however thin or small:
+    orientation is decided exactly, not against a threshold."""
+    pts = np.array([[0.0, 0.0], [scale, 0.0], [scale / 2, rel * scale]])
+    tri = Triangulation(pts, [[0, 1, 2]], 3, tree=uniform_tree(2, 0))
+    assert "degenerate" not in codes(tri)
+    assert "inverted" not in codes(tri)
+    flipped = Triangulation(pts, [[1, 0, 2]], 3, tree=uniform_tree(2, 0))
+    assert "inverted" in codes(flipped)
+
+
+def test_exactly_flat_simplex_is_degenerate_where_floats_round():
+    """Three exactly collinear points whose float determinant rounds to nonzero."""
+    a = np.array([0.1, 0.7])
+    b = np.array([0.30000000000000004, 2.1])     # b = 3a in exact binary arithmetic? not quite:
+    c = a * 3.0                                   # c is exactly 3 * a (a power-of-two-free multiple)
+    pts = np.array([[0.0, 0.0], a, c])
+    tri = Triangulation(pts, [[0, 1, 2]], 3, tree=uniform_tree(2, 0))
+    from fractions import Fraction
+    exact = Fraction(a[0]) * Fraction(c[1]) - Fraction(a[1]) * Fraction(c[0])
+    assert ("degenerate" in codes(tri)) == (exact == 0)
+    assert ("inverted" in codes(tri)) == (exact < 0)
+    del b
+
+
+def test_moved_input_point():
+    tri = kuhn(3, 1)
+    pts = tri.points[:tri.n_input].copy()
+    assert check(tri, pts) == []
+    moved = pts.copy()
+    moved[2, 1] = np.nextafter(moved[2, 1], 2.0)
+    defects = check(tri, moved)
+    assert defect_codes(defects) == {"moved-input"}
+    assert ": 2)" in defects[0]
+    assert "moved-input" in codes(tri, points=pts[:-1])           # wrong count
+    assert "moved-input" in codes(tri, points=pts[:, :2])         # wrong shape
+
+
+def test_moved_input_is_bitwise():
+    tri = kuhn(2, 1)
+    pts = tri.points[:tri.n_input].copy()
+    zero = np.flatnonzero(pts[:, 0] == 0.0)[0]
+    pts[zero, 0] = -0.0
+    assert "moved-input" in codes(tri, points=pts)
+
+
+def test_moved_point_in_triangulation():
+    tri = kuhn(2, 2)
+    orig = tri.points[:tri.n_input].copy()
+    P = tri.points.copy()
+    P[0] += 1e-3
+    assert "moved-input" in codes(replace(tri, points=P), points=orig)
+
+
+def test_missing_input_point():
+    tri = kuhn(2, 1)
+    P = np.concatenate([[[0.3, 0.7]], tri.points])
+    defects = check(replace(tri, points=P, simplices=tri.simplices + 1, n_input=tri.n_input + 1))
+    assert defect_codes(defects) == {"missing-input"}
+    assert "(1 of" in defects[0] and ": 0)" in defects[0]
+
+
+def test_unused_steiner_point():
+    tri = kuhn(2, 1)
+    P = np.concatenate([tri.points, [[0.3, 0.7]]])
+    defects = check(replace(tri, points=P))
+    assert defect_codes(defects) == {"unused-steiner"}
+    assert f": {len(P) - 1})" in defects[0]
+
+
+def test_duplicate_vertex():
+    tri = kuhn(2, 1)
+    P = np.concatenate([tri.points, tri.points[4:5]])
+    c = codes(replace(tri, points=P))
+    assert c == {"duplicate-vertex", "unused-steiner"}
+    # -0.0 and 0.0 are the same point
+    Q = np.concatenate([tri.points, [[0.0, 0.0]]])
+    Q[-1] *= -1.0
+    assert "duplicate-vertex" in codes(replace(tri, points=Q))
+
+
+def test_shape_and_index_defects():
+    tri = kuhn(2, 1)
+    S = tri.simplices.copy()
+    S[2, 1] = len(tri.points)
+    assert codes(replace(tri, simplices=S)) == {"index-range"}
+    S = tri.simplices.copy()
+    S[2, 1] = -1
+    assert codes(replace(tri, simplices=S)) == {"index-range"}
+    S = tri.simplices.copy()
+    S[2, 1] = S[2, 0]
+    assert "repeated-vertex" in codes(replace(tri, simplices=S))
+    assert codes(replace(tri, simplices=tri.simplices[:, :2])) == {"shape"}
+    assert codes(replace(tri, n_input=len(tri.points) + 1)) == {"shape"}
+    P = tri.points.copy()
+    P[1, 0] = np.nan
+    assert codes(replace(tri, points=P)) == {"non-finite"}
+
+    class Raw:  # duck-typed, with wrong dtypes
+        points = tri.points.astype(np.float32)
+        simplices = tri.simplices
+        n_input = tri.n_input
+        tree = None
+    assert codes(Raw()) == {"shape"}
+    Raw.points = tri.points
+    Raw.simplices = tri.simplices.astype(np.int32)
+    assert codes(Raw()) == {"shape"}
+
+
+def test_facet_same_side():
+    # unit square, two triangles; the second one folded over the diagonal
+    P = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.8, 0.3]])
+    good = Triangulation(P[:4], [[0, 1, 2], [0, 2, 3]], 4, tree=uniform_tree(2, 0))
+    assert check(good) == []
+    folded = Triangulation(P, orient(P, [[0, 1, 2], [0, 2, 3], [0, 2, 4]]), 5, tree=uniform_tree(2, 0))
+    c = codes(folded)
+    assert "facet-multiplicity" in c
+    folded = Triangulation(P, orient(P, [[0, 1, 2], [0, 2, 4]]), 5, tree=uniform_tree(2, 0))
+    assert "facet-same-side" in codes(folded)
+    # 1D: segments [0, 1] and [0.5, 1] share the vertex 1 from the same side
+    P1 = np.array([[0.0], [1.0], [0.5]])
+    assert "facet-same-side" in codes(Triangulation(P1, [[0, 1], [2, 1]], 3, tree=uniform_tree(1, 0)))
+
+
+def test_boundary_inward():
+    P = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [1.0, -1.0]])
+    tri = Triangulation(P, orient(P, [[0, 4, 1], [0, 2, 3]]), 5, tree=uniform_tree(2, 0))
+    c = codes(tri)
+    assert {"boundary-inward", "vertex-outside", "boundary-off-domain"} <= c
+    # the domain test in isolation: a facet on y = 0 with the apex below / above
+    box = Box.cube([0.0, 0.0], 1.0)
+    facets = np.array([[[0.0, 0.0], [1.0, 0.0]]] * 2 + [[[0.0, 0.5], [1.0, 0.5]]])
+    on, out = box.classify_boundary_facets(facets, np.array([[0.5, -1.0], [0.5, 0.5], [0.5, 0.7]]))
+    assert on.tolist() == [True, True, False]
+    assert out[:2].tolist() == [False, True]
+
+
+def test_boundary_compared_exactly():
+    tri = kuhn(2, 1)
+    for axis, value, inward in [(1, 1.0, 0.0), (0, 0.0, 1.0)]:
+        P = tri.points.copy()
+        i = np.flatnonzero((P[:, axis] == value) & (P[:, 1 - axis] == 0.5))[0]
+        P[i, axis] = np.nextafter(value, inward)    # one ulp inside the square
+        c = codes(replace(tri, points=P), points=P[:tri.n_input])
+        assert "boundary-off-domain" in c
+
+
+def test_explicit_domain():
+    tri = kuhn(2, 1)
+    assert check(tri, domain=Box.cube([0.0, 0.0], 1.0)) == []
+    assert check(tri, domain=Box([0.0, 0.0], [1.0, 1.0])) == []
+    c = codes(tri, domain=Box([0.0, 0.0], [2.0, 1.0]))
+    assert {"boundary-off-domain", "volume", "boundary-measure"} <= c
+    with pytest.raises(TypeError):
+        check(tri, domain="cube")
+
+
+def test_message_lists_at_most_max_reported():
+    tri = kuhn(2, 2)
+    S = tri.simplices[:, [1, 0, 2]]              # every simplex inverted
+    msg = next(m for m in check(replace(tri, simplices=S)) if m.startswith("inverted"))
+    listed = msg.split(": ", 2)[-1].rstrip(")").split(", ")
+    assert listed[-1] == "..." and len(listed) == MAX_REPORTED + 1
+    assert f"{len(S)} of {len(S)}" in msg
+
+
+def test_assert_valid_raises():
+    tri = kuhn(2, 1)
+    with pytest.raises(AssertionError, match="volume"):
+        assert_valid(replace(tri, simplices=tri.simplices[1:]))
+
+
+def test_codes_are_declared():
+    tri = kuhn(2, 1)
+    S = np.concatenate([tri.simplices[1:], tri.simplices[2:3, [1, 0, 2]]])
+    for m in check(replace(tri, simplices=S)):
+        assert m.split(":")[0] in DEFECT_CODES
+
+
+def test_tree_dimension_mismatch():
+    tri = kuhn(2, 1)
+    assert "tree-shape" in codes(replace(tri, tree=uniform_tree(3, 1)))
+
+
+# ----------------------------------------------------------------------------- trees
+
+def children(d, anchor, level):
+    offs = np.array(list(itertools.product((0, 1), repeat=d)), dtype=np.int64)
+    return [(2 * np.asarray(anchor) + o, level + 1) for o in offs]
+
+
+def refine(d, leaves, split):
+    """Split the leaves whose (level, anchor) is in ``split`` (a list of (anchor, level))."""
+    out = []
+    for a, lv in leaves:
+        if any(lv == l2 and np.array_equal(a, a2) for a2, l2 in split):
+            out += children(d, a, lv)
+        else:
+            out.append((np.asarray(a), lv))
+    return out
+
+
+def tree_from(d, leaves, balance):
+    return make_tree(d, [a for a, _ in leaves], [lv for _, lv in leaves], balance=balance)
+
+
+def corner_tree(balance):
+    """2D: leaf [.5, 1]^2 at level 1 touches leaf [.375, .5]^2 at level 3 at a corner only."""
+    leaves = children(2, (0, 0), 0)
+    leaves = refine(2, leaves, [((0, 0), 1), ((1, 0), 1), ((0, 1), 1)])
+    leaves = refine(2, leaves, [((1, 1), 2)])
+    return tree_from(2, leaves, balance)
+
+
+def face_tree(balance):
+    """2D: level-3 leaves share the face x = 0.5 with the level-1 leaf [.5, 1] x [0, .5]."""
+    leaves = refine(2, children(2, (0, 0), 0), [((0, 0), 1)])
+    leaves = refine(2, leaves, [((1, 1), 2)])
+    return tree_from(2, leaves, balance)
+
+
+@pytest.mark.parametrize("d,k", [(1, 0), (1, 4), (2, 3), (3, 2), (4, 1), (6, 1)])
+@pytest.mark.parametrize("balance", ["face", "full"])
+def test_uniform_tree_is_valid(d, k, balance):
+    assert check_tree(uniform_tree(d, k, balance=balance)) == []
+
+
+def test_corner_imbalance_only_full():
+    assert check_tree(corner_tree("face")) == []
+    defects = check_tree(corner_tree("full"))
+    assert defect_codes(defects) == {"balance"}
+    assert "(level 3) next to leaf" in defects[0] and "(level 1)" in defects[0]
+    assert "[1, 1]" in defects[0]
+
+
+@pytest.mark.parametrize("balance", ["face", "full"])
+def test_face_imbalance(balance):
+    tree = face_tree(balance)
+    defects = check_tree(tree)
+    assert defect_codes(defects) == {"balance"}
+    small, _ = _balance_violations(tree)
+    assert set(tree.leaf_level[small].tolist()) == {3}
+    assert len(small) == 3  # (2, 3), (3, 2), (3, 3) touch the level-1 leaves (0, 1), (1, 0)
+
+
+def test_unbalanced_tree_in_triangulation():
+    tri = kuhn(2, 1)
+    assert "balance" in codes(replace(tri, tree=face_tree("face")))
+
+
+def brute_force_violations(tree, balance):
+    a = tree.leaf_anchor
+    lv = tree.leaf_level
+    d = tree.dim
+    L = int(lv.max())
+    lo = a << (L - lv)[:, None]
+    hi = (a + 1) << (L - lv)[:, None]
+    bad = set()
+    for i, j in itertools.combinations(range(len(a)), 2):
+        ov = np.minimum(hi[i], hi[j]) - np.maximum(lo[i], lo[j])
+        if np.any(ov < 0):
+            continue
+        dim = int(np.sum(ov > 0))
+        assert dim < d, "overlapping leaves"
+        if (balance == "face" and dim == d - 1) or balance == "full":
+            if abs(int(lv[i]) - int(lv[j])) >= 2:
+                bad.add(i if lv[i] > lv[j] else j)
+    return bad
+
+
+@pytest.mark.parametrize("d,max_level,splits", [(1, 7, 12), (2, 5, 25), (3, 4, 12), (4, 3, 6)])
+@pytest.mark.parametrize("balance", ["face", "full"])
+def test_balance_matches_brute_force(d, max_level, splits, balance):
+    rng = np.random.default_rng(d * 100 + max_level)
+    n_unbalanced = 0
+    for trial in range(6):
+        leaves = [(np.zeros(d, np.int64), 0)]
+        for _ in range(splits):
+            cand = [i for i, (_, lv) in enumerate(leaves) if lv < max_level]
+            # favour deep leaves so that imbalance is common
+            w = np.array([4.0 ** leaves[i][1] for i in cand])
+            i = cand[rng.choice(len(cand), p=w / w.sum())]
+            a, lv = leaves.pop(i)
+            leaves += children(d, a, lv)
+        perm = rng.permutation(len(leaves))
+        tree = tree_from(d, [leaves[i] for i in perm], balance)
+        expected = brute_force_violations(tree, balance)
+        small, direction = _balance_violations(tree)
+        assert set(small.tolist()) == expected
+        assert ("balance" in defect_codes(check_tree(tree))) == bool(expected)
+        n_unbalanced += bool(expected)
+        # the reported direction points at a neighbour >= 2 levels larger
+        L = int(tree.leaf_level.max())
+        lo = tree.leaf_anchor << (L - tree.leaf_level)[:, None]
+        hi = (tree.leaf_anchor + 1) << (L - tree.leaf_level)[:, None]
+        for b, dl in zip(small, direction):
+            k = int(tree.leaf_level[b])
+            assert np.any(dl != 0) and (balance == "full" or np.abs(dl).sum() == 1)
+            cell = (tree.leaf_anchor[b] + dl) << (L - k)           # lowest corner of N
+            owner = np.flatnonzero(np.all((lo <= cell) & (cell < hi), axis=1))
+            assert len(owner) == 1 and tree.leaf_level[owner[0]] <= k - 2
+    assert n_unbalanced >= 1  # the generator does produce unbalanced trees
+
+
+def test_tree_tiling_defects():
+    tree = uniform_tree(2, 2)
+    a, lv = tree.leaf_anchor, tree.leaf_level
+    assert check_tree(tree) == []
+    c = defect_codes(check_tree(make_tree(2, a[1:], lv[1:])))
+    assert c == {"tree-cover"}
+    c = defect_codes(check_tree(make_tree(2, np.concatenate([a, a[3:4]]), np.append(lv, 2))))
+    assert "tree-duplicate-leaf" in c and "tree-cover" in c
+    # add the parent of leaf 0 as a leaf: it contains leaf 0 and three others
+    parent = a[0] >> 1
+    defects = check_tree(make_tree(2, np.concatenate([a, [parent]]), np.append(lv, 1)))
+    assert {"tree-overlap", "tree-cover"} <= defect_codes(defects)
+    assert f": {len(a)})" in next(m for m in defects if m.startswith("tree-overlap"))
+    bad = a.copy()
+    bad[5, 0] = 4
+    assert defect_codes(check_tree(make_tree(2, bad, lv))) == {"tree-range"}
+    assert defect_codes(check_tree(make_tree(2, a, lv, balance="corner"))) == {"tree-shape"}
+    assert defect_codes(check_tree(make_tree(2, a, np.full(len(a), -1)))) == {"tree-range"}
+
+
+def test_exact_cover_at_depth_60():
+    """Exact integer volumes: one leaf at level 60 missing is noticed."""
+    d = 2
+    leaves = [(np.zeros(d, np.int64), 0)]
+    for lv in range(60):  # refine towards the origin
+        a, l0 = leaves.pop(0)
+        leaves = children(d, a, l0) + leaves
+    tree = tree_from(d, leaves, "face")
+    assert check_tree(tree) == []
+    assert tree.leaf_level.max() == 60
+    assert defect_codes(check_tree(tree_from(d, leaves[1:], "face"))) == {"tree-cover"}
+
+
+def test_assert_valid_tree():
+    assert_valid_tree(uniform_tree(2, 1))
+    with pytest.raises(AssertionError, match="balance"):
+        assert_valid_tree(face_tree("face"))
+
+
+def test_big_trees_are_fast():
+    assert check_tree(uniform_tree(3, 5)) == []                     # 32768 leaves
+    assert check_tree(uniform_tree(6, 2, balance="full")) == []     # 4096 leaves, 728 directions
+    # deep d=6 tree: anchors need > 64 bits in total
+    d = 6
+    leaves = [(np.zeros(d, np.int64), 0)]
+    for _ in range(12):
+        a, l0 = leaves.pop(0)
+        leaves = children(d, a, l0) + leaves
+    tree = tree_from(d, leaves, "full")
+    assert check_tree(tree) == []
