@@ -65,13 +65,30 @@ def unique_rows(rows: np.ndarray, bits: int) -> np.ndarray:
 
 
 class CellSet:
-    """A set of cells at one level, as sorted int64 keys, with fast membership."""
+    """A set of cells at one level with fast exact membership.
+
+    Anchors are packed into int64 keys when ``d * level <= 62``; otherwise
+    relative to the set's bounding box when that fits (deep levels hold small
+    clusters); otherwise the rows go into a Python set (rare: several tiny
+    clusters far apart, deep in the tree).
+    """
 
     def __init__(self, anchors: np.ndarray, level: int):
         self.level = level
+        anchors = np.asarray(anchors, dtype=np.int64).reshape(-1, anchors.shape[-1])
+        d = anchors.shape[1]
         self.bits = max(level, 1)
-        self.anchors = unique_rows(np.asarray(anchors, dtype=np.int64).reshape(-1, anchors.shape[-1]), self.bits)
+        self.anchors = unique_rows(anchors, self.bits)
+        self.origin = np.zeros(d, dtype=np.int64)
         self.keys = pack_rows(self.anchors, self.bits)
+        self._set = None
+        if self.keys is None and len(self.anchors):
+            self.origin = self.anchors.min(axis=0)
+            span = int((self.anchors - self.origin).max()) + 1
+            self.bits = max(1, span.bit_length())
+            self.keys = pack_rows(self.anchors - self.origin, self.bits)
+            if self.keys is None:
+                self._set = {r.tobytes() for r in self.anchors}
 
     def __len__(self):
         return len(self.anchors)
@@ -79,16 +96,18 @@ class CellSet:
     def contains(self, query: np.ndarray) -> np.ndarray:
         """Mask of ``query (k, d)`` anchors in the set; anchors outside [0, 2**level) are absent."""
         query = np.asarray(query, dtype=np.int64)
-        inside = np.all((query >= 0) & (query < (1 << self.level)), axis=1)
         out = np.zeros(len(query), dtype=bool)
-        if not len(self.anchors) or not inside.any():
+        if not len(self.anchors) or not len(query):
             return out
-        q = query[inside]
-        if self.keys is not None:
-            qk = pack_rows(q, self.bits)
-            pos = np.searchsorted(self.keys, qk)
-            pos[pos == len(self.keys)] = 0
-            out[inside] = self.keys[pos] == qk
-        else:
-            out[inside] = rows_in(q, self.anchors, self.bits)
+        if self._set is not None:
+            q = np.ascontiguousarray(query)
+            return np.fromiter((r.tobytes() in self._set for r in q), dtype=bool, count=len(q))
+        rel = query - self.origin
+        inside = np.all((rel >= 0) & (rel < (1 << self.bits)), axis=1)
+        if not inside.any():
+            return out
+        qk = pack_rows(rel[inside], self.bits)
+        pos = np.searchsorted(self.keys, qk)
+        pos[pos == len(self.keys)] = 0
+        out[inside] = self.keys[pos] == qk
         return out

@@ -102,7 +102,7 @@ def _depth0_split_bits(tree, faces, R):
             continue
         rows = np.flatnonzero(L == level)
         cs = sets[level]
-        if cs.keys is not None:
+        if cs.keys is not None and cs.bits == level and not cs.origin.any():
             bits = cs.bits
             key = pack_rows(A[rows], bits)
             order = np.argsort(key)
@@ -122,58 +122,139 @@ def _depth0_split_bits(tree, faces, R):
     return (nb.astype(np.uint8) @ inc.astype(np.uint8)) > 0
 
 
-def _face_split_bits(tree, face, R, rows):
-    """Split bits of sub-face ``face`` (depth >= 1) for leaves ``rows``."""
+def _face_split_queries(tree, face, R, rows):
+    """Cells whose split status decides sub-face ``face`` (depth >= 1) of leaves ``rows``:
+    the level-(l+j) cells containing it.  Returns (row, level, cell anchors)."""
     lo, j, free = face
     d = tree.dim
     A, L = tree.leaf_anchor[rows], tree.leaf_level[rows]
-    unit = 1 << (R - j)
-    glo = (A << j) + np.array(lo, dtype=np.int64) // unit
+    glo = (A << j) + np.array(lo, dtype=np.int64) // (1 << (R - j))
     fixed = [ax for ax in range(d) if ax not in free]
-    out = np.zeros(len(rows), dtype=bool)
+    out_rows, out_cells = [], []
+    for shift in itertools.product((-1, 0), repeat=len(fixed)):
+        cell = glo.copy()
+        for ax, s in zip(fixed, shift):
+            cell[:, ax] += s
+        out_rows.append(rows)
+        out_cells.append(cell)
+    rows = np.concatenate(out_rows)
+    return rows, tree.leaf_level[rows] + j, np.concatenate(out_cells)
+
+
+def _may_split(face, d, R, balance):
+    """Whether a sub-face at depth >= 1 can be split at all (which prunes the queries).
+
+    A point in the relative interior of a k-face of leaf A lies in leaves of 2^(d-k)
+    orthants around that face; leaves in orthants one step apart share a (d-1)-face
+    piece near the point, so with face balance their levels differ by at most one and
+    every leaf there is at most d - k levels below A.  Splitting a sub-face at depth j
+    needs a leaf j + 1 levels below A at its centre: possible only when
+    j <= d - k - 1, with k the dimension of the smallest face of A containing it.
+    With full balance touching leaves differ by one level, so no sub-face splits.
+    """
+    if balance == "full":
+        return False
+    lo, j, free = face
+    side = 1 << R
+    on_boundary = sum(1 for ax in range(d) if ax not in free and lo[ax] in (0, side))
+    return j <= on_boundary - 1
+
+
+def _split_lookup(tree, levels, cells):
+    """Membership of cells (at various levels) in the tree's split sets."""
+    out = np.zeros(len(cells), dtype=bool)
     sets = tree._split_levels
-    for lv in np.unique(L + j):
+    for lv in np.unique(levels):
         lv = int(lv)
-        if lv >= len(sets) or not len(sets[lv]):
-            continue
-        sel = np.flatnonzero(L + j == lv)
-        for shift in itertools.product((-1, 0), repeat=len(fixed)):
-            cell = glo[sel].copy()
-            for ax, s in zip(fixed, shift):
-                cell[:, ax] += s
-            out[sel] |= sets[lv].contains(cell)
+        if lv < len(sets) and len(sets[lv]):
+            sel = np.flatnonzero(levels == lv)
+            out[sel] = sets[lv].contains(cells[sel])
     return out
 
 
+class SparseBits:
+    """True entries ``(row, col)`` of a sparse boolean matrix, with exact vectorised lookup."""
+
+    def __init__(self, rows, cols, n_cols):
+        self.n_cols = max(int(n_cols), 1)
+        key = np.unique(np.asarray(rows, dtype=np.int64) * self.n_cols + np.asarray(cols, dtype=np.int64))
+        self.key = key
+        self.rows, self.cols = key // self.n_cols, key % self.n_cols
+
+    def get(self, rows, cols):
+        q = np.asarray(rows, dtype=np.int64) * self.n_cols + np.asarray(cols, dtype=np.int64)
+        if not len(self.key):
+            return np.zeros(q.shape, dtype=bool)
+        pos = np.searchsorted(self.key, q)
+        pos[pos == len(self.key)] = 0
+        return self.key[pos] == q
+
+    def cols_of(self, row):
+        lo, hi = np.searchsorted(self.key, [row * self.n_cols, (row + 1) * self.n_cols])
+        return self.cols[lo:hi]
+
+
 def _split_configuration(tree, R):
-    """Registry of queried faces and the (m, C) split-bit matrix (the BFS of split faces)."""
+    """Registry of queried faces and the split bits as :class:`SparseBits` (the BFS of
+    split faces: children of split faces are queried only for the leaves where the
+    parent is split)."""
     d, m = tree.dim, tree.n_leaves
     faces = list(cube_faces(d, R))
-    bits = [col for col in _depth0_split_bits(tree, faces, R).T] if faces else []
     index = {f: i for i, f in enumerate(faces)}
-    frontier = list(range(len(faces)))
-    while frontier:
-        # children of split faces, needed exactly for the leaves where a parent is split
+    rows, cols = (np.nonzero(_depth0_split_bits(tree, faces, R)) if faces else
+                  (np.zeros(0, np.int64), np.zeros(0, np.int64)))
+    all_rows, all_cols = [rows], [cols]
+    while len(rows):
+        # subdivision faces of the split faces found in the last round
+        order = np.argsort(cols, kind="stable")
+        rows, cols = rows[order], cols[order]
+        bounds = np.flatnonzero(np.diff(cols)) + 1
         need = {}
-        for ci in frontier:
-            if not bits[ci].any():
-                continue
-            for g in subdivision_faces(faces[ci], R):
-                need[g] = need.get(g, np.zeros(m, dtype=bool)) | bits[ci]
-        frontier = []
-        for g, mask in sorted(need.items()):
-            rows = np.flatnonzero(mask)
-            col = np.zeros(m, dtype=bool)
-            col[rows] = _face_split_bits(tree, g, R, rows)
-            if g in index:                      # reached from several parents
-                bits[index[g]] |= col
-                continue
-            index[g] = len(faces)
-            faces.append(g)
-            bits.append(col)
-            frontier.append(index[g])
-    matrix = np.stack(bits, axis=1) if bits else np.zeros((m, 0), dtype=bool)
-    return faces, index, matrix
+        for r, c_ in zip(np.split(rows, bounds), np.split(cols, bounds)):
+            for g in subdivision_faces(faces[int(c_[0])], R):
+                if _may_split(g, d, R, tree.balance):
+                    need.setdefault(g, []).append(r)
+        items = sorted(need)
+        if not items:
+            break
+        q_col, q_rows, q_lev, q_cells = [], [], [], []
+        for gi, g in enumerate(items):
+            r, lv, cells = _face_split_queries(tree, g, R, np.unique(np.concatenate(need[g])))
+            q_col.append(np.full(len(r), gi))
+            q_rows.append(r)
+            q_lev.append(lv)
+            q_cells.append(cells)
+        q_col, q_rows = np.concatenate(q_col), np.concatenate(q_rows)
+        hit = _split_lookup(tree, np.concatenate(q_lev), np.concatenate(q_cells))
+        new_col = np.empty(len(items), dtype=np.int64)
+        for gi, g in enumerate(items):
+            if g not in index:
+                index[g] = len(faces)
+                faces.append(g)
+            new_col[gi] = index[g]
+        rows, cols = q_rows[hit], new_col[q_col[hit]]
+        all_rows.append(rows)     # each round is one depth deeper: no face is reached twice
+        all_cols.append(cols)
+    bits = SparseBits(np.concatenate(all_rows), np.concatenate(all_cols), len(faces))
+    return faces, index, bits
+
+
+def _row_signatures(rows, cols, m):
+    """Exact ids of the per-row sets of True columns: ``(ids (m,), first row of each id)``."""
+    rows = np.asarray(rows, dtype=np.int64)
+    cols = np.asarray(cols, dtype=np.int64)
+    order = np.lexsort((cols, rows))
+    rows, cols = rows[order], cols[order]
+    count = np.bincount(rows, minlength=m)
+    width = int(count.max()) if len(count) and len(rows) else 0
+    pad = np.full((m, max(width, 1)), -1, dtype=np.int64)
+    if len(rows):
+        start = np.concatenate([[0], np.cumsum(count)[:-1]])
+        pad[rows, np.arange(len(rows)) - start[rows]] = cols
+    pad = np.ascontiguousarray(pad)
+    void = pad.view(np.dtype((np.void, pad.shape[1] * 8))).ravel()
+    _, first, inv = np.unique(void, return_index=True, return_inverse=True)
+    return inv.reshape(-1), first
 
 
 # ----------------------------------------------------------------------------------------
@@ -211,7 +292,7 @@ def _carriers(tree, R, faces, index, split_bits):
         known = (sorted_codes[pos] == fc) if len(sorted_codes) else np.zeros(len(rows), bool)
         col = order[pos] if len(sorted_codes) else pos
         is_split = known & (dim > 0) & (dim < d)
-        is_split[is_split] = split_bits[leaf[rows[is_split]], col[is_split]]
+        is_split[is_split] = split_bits.get(leaf[rows[is_split]], col[is_split])
         active[rows[~is_split]] = False
         if not active.any():
             break
@@ -246,39 +327,35 @@ def triangulate_tree(tree, pts) -> Triangulation:
     first[1:] = (grp_leaf[1:] != grp_leaf[:-1]) | (grp_face[1:] != grp_face[:-1])
     first_rows = pk_sorted[first]
     extra_rows = pk_sorted[~first]
-    point_bits = np.zeros((m, len(pface_codes)), dtype=bool)
-    point_bits[leaf[first_rows], pface_inv[order][first]] = True
-    first_pid = {}
-    # (leaf, point column) -> first point id, as a dense lookup through sorted keys
-    fp_key = leaf[first_rows].astype(np.int64) * max(1, len(pface_codes)) + pface_inv[order][first]
+    p_rows, p_cols = leaf[first_rows], pface_inv[order][first]
+    # (leaf, point column) -> first point id, as a lookup through sorted keys
+    fp_key = p_rows.astype(np.int64) * max(1, len(pface_codes)) + p_cols
     fp_val = pid[first_rows]
     fp_order = np.argsort(fp_key)
     fp_key, fp_val = fp_key[fp_order], fp_val[fp_order]
     # carrier faces by column, for the templates
     pfaces = []
     for code in pface_codes:
-        r = pk[np.searchsorted(fcode[pk], code) if False else np.flatnonzero(fcode[pk] == code)[0]]
+        r = pk[np.flatnonzero(fcode[pk] == code)[0]]
         pfaces.append((tuple(int(x) for x in flo[r]), int(fdepth[r]),
                        tuple(int(ax) for ax in np.flatnonzero(ffree[r]))))
+    point_bits = SparseBits(p_rows, p_cols, len(pfaces))
 
-    # --- configurations -----------------------------------------------------------------
-    sig = np.concatenate([split_bits, point_bits], axis=1)
-    packed = np.packbits(sig, axis=1) if sig.shape[1] else np.zeros((m, 1), dtype=np.uint8)
-    packed = np.ascontiguousarray(packed)
-    void = packed.view(np.dtype((np.void, packed.shape[1]))).ravel()
-    _, conf_first, conf_inv = np.unique(void, return_index=True, return_inverse=True)
-    conf_inv = conf_inv.reshape(-1)
+    # --- configurations: the set of split faces and pointed faces of each leaf ----------
+    nf = len(faces)
+    conf_inv, conf_first = _row_signatures(np.concatenate([split_bits.rows, point_bits.rows]),
+                                           np.concatenate([split_bits.cols, point_bits.cols + nf]), m)
 
     # --- instantiate templates ----------------------------------------------------------
     A, L = tree.leaf_anchor, tree.leaf_level
     simplex_blocks, leaf_blocks = [], []
     grid_blocks = []        # fine coordinates of the grid vertices referenced, per block
     label_kind = []         # per block: (is_point (s, d+1) bool, vertex ids or grid index)
-    face_sig = _face_signatures(faces, pfaces, split_bits, point_bits, d, R)
+    face_sig = _face_signatures(faces, pfaces, split_bits, point_bits, d, R, m)
     builder = TemplateBuilder(d, R)
     for t, r0 in enumerate(conf_first):
-        split = frozenset(faces[i] for i in np.flatnonzero(split_bits[r0]))
-        pfs = np.flatnonzero(point_bits[r0])
+        split = frozenset(faces[i] for i in split_bits.cols_of(r0))
+        pfs = point_bits.cols_of(r0)
         pointed_set = frozenset(pfaces[i] for i in pfs)
         labels, simp = builder.build(split, pointed_set, {f: ids[r0] for f, ids in face_sig.items()})
         rows = np.flatnonzero(conf_inv == t)
@@ -358,7 +435,7 @@ def _contained(outer, inner, d, R):
     return np.all(np.where(ofree[:, None, :], along_free, along_fixed), axis=2)
 
 
-def _face_signatures(faces, pfaces, split_bits, point_bits, d, R):
+def _face_signatures(faces, pfaces, split_bits, point_bits, d, R, m):
     """For each depth-0 face of the leaf box, an id per leaf of the split / point
     status restricted to that face's closure (the memo key of its triangulation)."""
     out = {}
@@ -367,14 +444,13 @@ def _face_signatures(faces, pfaces, split_bits, point_bits, d, R):
         return out
     sin = _contained(roots, faces, d, R) if faces else np.zeros((len(roots), 0), bool)
     pin = _contained(roots, pfaces, d, R) if pfaces else np.zeros((len(roots), 0), bool)
+    nf = len(faces)
     for r, f in enumerate(roots):
-        sub = np.concatenate([split_bits[:, sin[r]], point_bits[:, pin[r]]], axis=1)
-        if sub.shape[1] == 0:
-            out[f] = np.zeros(len(split_bits), dtype=np.int64)
-            continue
-        packed = np.ascontiguousarray(np.packbits(sub, axis=1))
-        void = packed.view(np.dtype((np.void, packed.shape[1]))).ravel()
-        out[f] = np.unique(void, return_inverse=True)[1].reshape(-1)
+        s_ok = sin[r][split_bits.cols] if nf else np.zeros(0, bool)
+        p_ok = pin[r][point_bits.cols] if len(pfaces) else np.zeros(0, bool)
+        rows = np.concatenate([split_bits.rows[s_ok], point_bits.rows[p_ok]])
+        cols = np.concatenate([split_bits.cols[s_ok], point_bits.cols[p_ok] + nf])
+        out[f] = _row_signatures(rows, cols, m)[0]
     return out
 
 

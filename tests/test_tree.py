@@ -1,0 +1,138 @@
+"""The tree: an independent slow builder as oracle, balance as a fixpoint, point location."""
+import itertools
+
+import numpy as np
+import pytest
+
+import ndtree
+from ndtree.check import check_tree
+from ndtree.tree import _balance, floor_level
+
+import datasets
+
+
+def slow_tree(points, balance="face", truncate=False):
+    """Obviously correct, node by node: split closed boxes holding >= 2 points, then split
+    any leaf with a too-small neighbour until nothing changes.  Works on the same float
+    grid as the library (root_lo + root_size * a / 2**level)."""
+    pts = np.asarray(points, dtype=float)
+    n, d = pts.shape
+    lo, size = ndtree.tree.root_box(pts)
+    floor = floor_level(n) if truncate else None
+
+    def box(a, level):
+        lo_ = lo + size * np.ldexp(np.array(a, dtype=float), -level)
+        hi_ = lo + size * np.ldexp(np.array(a, dtype=float) + 1, -level)
+        return lo_, hi_
+
+    def count(a, level):
+        b0, b1 = box(a, level)
+        return int(np.sum(np.all((pts >= b0) & (pts <= b1), axis=1)))
+
+    leaves = set()
+    stack = [((0,) * d, 0)]
+    while stack:
+        a, level = stack.pop()
+        if count(a, level) >= 2 and (floor is None or level < floor):
+            for bits in itertools.product((0, 1), repeat=d):
+                stack.append((tuple(2 * x + b for x, b in zip(a, bits)), level + 1))
+        else:
+            leaves.add((a, level))
+
+    def touching(a, la, b, lb):
+        # closed boxes in integer units of the finer level
+        L = max(la, lb)
+        a0 = [x << (L - la) for x in a]
+        b0 = [x << (L - lb) for x in b]
+        sa, sb = 1 << (L - la), 1 << (L - lb)
+        shared = 0
+        for i in range(d):
+            lo_ = max(a0[i], b0[i])
+            hi_ = min(a0[i] + sa, b0[i] + sb)
+            if lo_ > hi_:
+                return None
+            shared += hi_ > lo_
+        return shared  # dimension of the common face
+
+    changed = True
+    while changed:
+        changed = False
+        lv = sorted(leaves, key=lambda t: t[1])
+        for (a, la) in lv:
+            for (b, lb) in lv:
+                if lb >= la + 2:
+                    dim = touching(a, la, b, lb)
+                    if dim is not None and (dim == d - 1 or balance == "full"):
+                        leaves.discard((a, la))
+                        for bits in itertools.product((0, 1), repeat=d):
+                            leaves.add((tuple(2 * x + bb for x, bb in zip(a, bits)), la + 1))
+                        changed = True
+                        break
+            if changed:
+                break
+    return leaves
+
+
+@pytest.mark.parametrize("d", [1, 2, 3])
+@pytest.mark.parametrize("balance", ["face", "full"])
+@pytest.mark.parametrize("truncate", [False, True])
+@pytest.mark.parametrize("name", ["uniform", "clustered", "grid_corners", "root_faces", "collinear"])
+def test_leaves_equal_slow_oracle(d, balance, truncate, name):
+    n = {1: 12, 2: 10, 3: 6}[d]
+    pts = datasets.make(name, n, d, seed=3)
+    tree = ndtree.build(pts, balance=balance, truncate=truncate)
+    got = {(tuple(int(x) for x in a), int(l)) for a, l in zip(tree.leaf_anchor, tree.leaf_level)}
+    assert got == slow_tree(pts, balance, truncate)
+
+
+@pytest.mark.parametrize("d", [1, 2, 3, 4, 5, 6])
+@pytest.mark.parametrize("balance", ["face", "full"])
+@pytest.mark.parametrize("truncate", [False, True])
+def test_tree_valid_and_balance_is_fixpoint(d, balance, truncate):
+    pts = datasets.make("clustered", {1: 300, 2: 300, 3: 200, 4: 100, 5: 50, 6: 30}[d], d, seed=d)
+    tree = ndtree.build(pts, balance=balance, truncate=truncate)
+    assert check_tree(tree) == []
+    split = [s.anchors for s in tree._split_levels]
+    again = _balance(split, d, balance)
+    for a, b in zip(split, again):
+        np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("d", [1, 2, 3, 4])
+@pytest.mark.parametrize("truncate", [False, True])
+def test_point_leaf_and_occupancy(d, truncate):
+    pts = datasets.make("mixed_scales", 200, d, seed=1)
+    tree = ndtree.build(pts, truncate=truncate)
+    lo, size = tree.leaf_lo[tree.point_leaf], tree.leaf_size[tree.point_leaf]
+    hi = tree.grid_to_float(tree.leaf_anchor[tree.point_leaf] + 1, tree.leaf_level[tree.point_leaf])
+    assert np.all(pts >= lo) and np.all(pts <= hi)
+    # closed-box occupancy: one point per leaf, except at the truncation floor
+    occ = np.zeros(tree.n_leaves, dtype=int)
+    for i in range(tree.n_leaves):
+        l0 = tree.leaf_lo[i]
+        l1 = tree.grid_to_float(tree.leaf_anchor[i] + 1, tree.leaf_level[i])
+        occ[i] = np.sum(np.all((pts >= l0) & (pts <= l1), axis=1))
+    deep = tree.leaf_level == (tree.floor_level if truncate else -1)
+    assert occ[~deep].max() <= 1
+    if truncate:
+        assert tree.depth <= tree.floor_level
+        assert 2 ** tree.floor_level >= len(pts) > 2 ** (tree.floor_level - 1)
+
+
+def test_morton_order():
+    pts = datasets.make("uniform", 300, 2, seed=5)
+    tree = ndtree.build(pts)
+    D = tree.depth
+    fine = tree.leaf_anchor << (D - tree.leaf_level)[:, None]
+    key = [sum(((int(x) >> b) & 1) << (2 * b + 1) | ((int(y) >> b) & 1) << (2 * b) for b in range(D))
+           for x, y in fine]
+    assert np.all(np.diff(key) > 0)
+
+
+def test_root_box_contains_points_exactly():
+    rng = np.random.default_rng(0)
+    for scale in [1e-200, 1e-3, 1.0, 7.3, 1e200]:
+        pts = (rng.random((50, 3)) - 0.3) * scale + scale / 3
+        lo, size = ndtree.tree.root_box(pts)
+        assert np.all(pts >= lo) and np.all(pts <= lo + size)
+        assert np.any(pts == lo) and size >= np.ptp(pts, axis=0).max()

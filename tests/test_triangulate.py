@@ -1,0 +1,161 @@
+"""The conforming triangulation, validated by ndtree.check over the dataset catalogue."""
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, strategies as st
+
+import ndtree
+from ndtree.check import check, check_tree
+
+import datasets
+
+SIZES = {1: 60, 2: 60, 3: 24, 4: 10, 5: 6}
+# Untruncated trees of these go 25-40 levels deep; in 4-5 dimensions their triangulations
+# have 10^6-10^7 simplices (tiny_separation, 5-D: 2e7 simplices for 4 points), so the
+# untruncated case is checked with fewer points or skipped, and the truncated one runs.
+DEEP = {("tiny_separation", 4): 4, ("tiny_separation", 5): 0, ("mixed_scales", 5): 0,
+        ("mixed_scales", 4): 6}
+
+
+def cases():
+    for name in datasets.CATALOGUE:
+        for d in SIZES:
+            for truncate in (False, True):
+                n = SIZES[d] if truncate or (name, d) not in DEEP else DEEP[(name, d)]
+                if n:
+                    yield pytest.param(name, d, n, truncate, id=f"{name}-{d}d-{'trunc' if truncate else 'full'}")
+
+
+@pytest.mark.parametrize("name,d,n,truncate", list(cases()))
+@pytest.mark.parametrize("balance", ["face", "full"])
+def test_catalogue_is_valid(name, d, n, balance, truncate):
+    pts = datasets.make(name, n, d, seed=d)
+    before = pts.copy()
+    try:
+        tri = ndtree.triangulate(pts, balance=balance, truncate=truncate)
+    except ValueError as exc:
+        # the untruncated tree may need more levels than float64 resolves
+        assert not truncate and "truncate=True" in str(exc)
+        return
+    assert check(tri, pts) == []
+    np.testing.assert_array_equal(pts, before)                   # input not modified
+    assert tri.points[:len(pts)].tobytes() == pts.tobytes()     # input bitwise first
+    assert tri.simplices.dtype == np.intp and tri.simplices.shape[1] == d + 1
+    assert not tri.points.flags.writeable and not tri.simplices.flags.writeable
+    assert tri.tree.balance == balance and check_tree(tri.tree) == []
+    # every simplex lies in one leaf: its vertices are in that leaf's closed box
+    leaf = tri.simplex_leaf
+    lo = tri.tree.leaf_lo[leaf][:, None, :]
+    hi = tri.tree.grid_to_float(tri.tree.leaf_anchor[leaf] + 1, tri.tree.leaf_level[leaf])[:, None, :]
+    P = tri.points[tri.simplices]
+    assert np.all((P >= lo) & (P <= hi))
+
+
+@pytest.mark.parametrize("d", [1, 2, 3])
+def test_steiner_points_are_corners_and_centres(d):
+    """Steiner points sit on the tree's dyadic grid, at most 2 levels below their leaf."""
+    pts = datasets.make("uniform", 40, d, seed=2)
+    tri = ndtree.triangulate(pts)
+    t = tri.tree
+    s = tri.points[tri.n_input:]
+    g = (s - t.root_lo) / t.root_size * 2.0 ** (t.depth + 2)
+    np.testing.assert_allclose(g, np.round(g), atol=1e-6)
+
+
+def test_known_counts_2d():
+    """Two points at opposite corners of the unit square: the root splits once, its four
+    children are leaves, each pulled into 2 triangles: 4 leaves, 8 triangles, 9 vertices."""
+    tri = ndtree.triangulate(np.array([[0.0, 0.0], [1.0, 1.0]]))
+    assert tri.tree.n_leaves == 4
+    assert len(tri.simplices) == 8 and len(tri.points) == 9
+    # 12 unit-half sides + 4 diagonals of length sqrt(2)/2
+    assert math.isclose(tri.total_edge_length, 12 * 0.5 + 4 * math.sqrt(0.5))
+
+
+def test_known_counts_3d_kuhn():
+    """An unsplit, point-free cube is pulled from its lowest corner into d! = 6 simplices."""
+    tri = ndtree.triangulate(np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]]))
+    assert tri.tree.n_leaves == 8
+    assert len(tri.simplices) == 8 * 6
+
+
+def test_edges_and_lengths():
+    pts = datasets.make("clustered", 50, 2, seed=0)
+    tri = ndtree.triangulate(pts)
+    e = tri.edges
+    assert np.all(e[:, 0] < e[:, 1])
+    assert len(np.unique(e, axis=0)) == len(e)
+    # Euler: V - E + F = 1 for a triangulated disk
+    assert len(tri.points) - len(e) + len(tri.simplices) == 1
+    np.testing.assert_allclose(tri.edge_lengths, np.linalg.norm(tri.points[e[:, 0]] - tri.points[e[:, 1]], axis=1))
+    assert math.isclose(tri.total_edge_length, tri.edge_lengths.sum())
+
+
+@pytest.mark.parametrize("scale", [1e-200, 1e200])
+def test_extreme_scales_lengths_scale(scale):
+    pts = datasets.make("uniform", 30, 2, seed=4)
+    a = ndtree.triangulate(pts)
+    b = ndtree.triangulate(pts * scale)
+    assert check(b, pts * scale) == []
+    assert math.isclose(b.total_edge_length, a.total_edge_length * scale, rel_tol=1e-9)
+    assert np.isfinite(b.total_edge_length) and b.total_edge_length > 0
+
+
+coords = st.integers(0, 64).map(lambda k: k / 64.0) | st.floats(0, 1, allow_nan=False, allow_subnormal=False)
+
+
+@given(st.integers(1, 3).flatmap(lambda d: st.lists(st.tuples(*[coords] * d), min_size=2, max_size=25,
+                                                     unique=True)),
+       st.sampled_from(["face", "full"]), st.booleans())
+def test_property_random_inputs(rows, balance, truncate):
+    pts = np.array(rows, dtype=float) + 0.0
+    if len(np.unique(pts, axis=0)) < len(pts):
+        return                            # -0.0 and 0.0 are the same point
+    try:
+        tri = ndtree.triangulate(pts, balance=balance, truncate=truncate)
+    except ValueError as exc:
+        assert "too close" in str(exc) or "same" in str(exc) or "coincide" in str(exc)
+        return
+    assert check(tri, pts) == []
+
+
+# --------------------------------------------------------------------------- bad input
+
+
+@pytest.mark.parametrize("bad,match", [
+    ([[0.0, np.nan], [1.0, 1.0]], "non-finite.*rows 0"),
+    ([[0.0, 0.0], [1.0, np.inf], [2.0, 2.0]], "non-finite.*rows 1"),
+    ([0.0, 1.0, 2.0], r"shape \(n, d\)"),
+    ([[[0.0]]], r"shape \(n, d\)"),
+    ([["a", "b"], ["c", "d"]], "real numbers"),
+    ([[0.0, 0.0]], "at least 2 points"),
+    (np.zeros((0, 3)), "at least 2 points"),
+    ([[0.0, 0.0], [1.0, 1.0], [0.0, 0.0]], "duplicate points: rows 0 and 2"),
+    ([[-1e308, 0.0], [1e308, 1.0]], "overflows"),
+])
+def test_bad_points(bad, match):
+    with pytest.raises(ValueError, match=match):
+        ndtree.triangulate(bad)
+
+
+def test_bad_options():
+    pts = np.array([[0.0, 0.0], [1.0, 1.0]])
+    with pytest.raises(ValueError, match="unknown balance='diagonal'"):
+        ndtree.triangulate(pts, balance="diagonal")
+    with pytest.raises(ValueError, match="truncate must be True or False"):
+        ndtree.triangulate(pts, truncate="yes")
+
+
+def test_too_close_suggests_truncate():
+    pts = np.array([[0.0, 0.0], [1.0, 1.0], [0.5, 0.5], [0.5, np.nextafter(0.5, 1)]])
+    with pytest.raises(ValueError, match=r"points 2 and 3 are too close.*truncate=True"):
+        ndtree.triangulate(pts)
+    tri = ndtree.triangulate(pts, truncate=True)
+    assert check(tri, pts) == []
+
+
+def test_unresolvable_floor_is_an_error_not_a_hang():
+    pts = 1e17 + np.arange(4.0)[:, None] * np.array([[16.0, 16.0]])
+    with pytest.raises(ValueError, match="float64"):
+        ndtree.triangulate(pts, truncate=True)
