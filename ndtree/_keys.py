@@ -11,6 +11,37 @@ import numpy as np
 _BITS = 62  # usable bits of a non-negative int64 key
 
 
+def unique(a, return_index=False, return_inverse=False, return_counts=False):
+    """``np.unique`` for 1-D arrays, always by sorting.
+
+    numpy >= 2.3 answers ``np.unique(a)`` on integers with a hash table that is
+    two orders of magnitude slower than sorting for 10^7 keys on this hardware
+    (25 s against 0.2 s), so hot paths call this instead.
+    """
+    a = np.asarray(a).ravel()
+    need_order = return_index or return_inverse
+    if need_order:
+        order = np.argsort(a, kind="stable")
+        s = a[order]
+    else:
+        s = np.sort(a)
+    flag = np.empty(len(s), dtype=bool)
+    if len(s):
+        flag[0] = True
+        np.not_equal(s[1:], s[:-1], out=flag[1:])
+    out = [s[flag]]
+    if return_index:
+        out.append(order[flag])
+    if return_inverse:
+        inv = np.empty(len(a), dtype=np.intp)
+        inv[order] = np.cumsum(flag) - 1
+        out.append(inv)
+    if return_counts:
+        idx = np.flatnonzero(flag)
+        out.append(np.diff(np.append(idx, len(s))))
+    return out[0] if len(out) == 1 else tuple(out)
+
+
 def pack_rows(rows: np.ndarray, bits: int):
     """Return int64 keys for non-negative ``rows (k, d)`` whose entries are < 2**bits,
     or None when ``d * bits`` exceeds 62."""
@@ -34,9 +65,9 @@ def row_ids(*blocks: np.ndarray, bits: int):
         key = np.zeros(len(rows), dtype=np.int64)
         for i in range(rows.shape[1]):
             # combine the previous rank with the next column and re-rank: exact, any width
-            col_rank = np.unique(rows[:, i], return_inverse=True)[1].reshape(-1)
+            col_rank = unique(rows[:, i], return_inverse=True)[1]
             m = int(col_rank.max()) + 1 if len(col_rank) else 1
-            key = np.unique(key * m + col_rank, return_inverse=True)[1].reshape(-1).astype(np.int64)
+            key = unique(key * m + col_rank, return_inverse=True)[1].astype(np.int64)
     out, start = [], 0
     for b in blocks:
         out.append(key[start:start + len(b)])
@@ -49,7 +80,7 @@ def rows_in(query: np.ndarray, table: np.ndarray, bits: int) -> np.ndarray:
     if len(query) == 0 or len(table) == 0:
         return np.zeros(len(query), dtype=bool)
     q, t = row_ids(query, table, bits=bits)
-    t = np.unique(t)
+    t = unique(t)
     pos = np.searchsorted(t, q)
     pos[pos == len(t)] = 0
     return t[pos] == q
@@ -60,7 +91,7 @@ def unique_rows(rows: np.ndarray, bits: int) -> np.ndarray:
     if len(rows) == 0:
         return rows
     (ids,) = row_ids(rows, bits=bits)
-    _, first = np.unique(ids, return_index=True)
+    _, first = unique(ids, return_index=True)
     return rows[first]
 
 

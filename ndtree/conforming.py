@@ -20,7 +20,7 @@ import itertools
 import numpy as np
 
 from ._input import as_points, check_option
-from ._keys import pack_rows, row_ids
+from ._keys import pack_rows, row_ids, unique
 from ._tolerances import MAX_GRID_BITS
 from .templates import TemplateBuilder, cube_faces, face_code, face_code_of, subdivision_faces
 from .stellar import insert_points
@@ -177,7 +177,7 @@ class SparseBits:
 
     def __init__(self, rows, cols, n_cols):
         self.n_cols = max(int(n_cols), 1)
-        key = np.unique(np.asarray(rows, dtype=np.int64) * self.n_cols + np.asarray(cols, dtype=np.int64))
+        key = unique(np.asarray(rows, dtype=np.int64) * self.n_cols + np.asarray(cols, dtype=np.int64))
         self.key = key
         self.rows, self.cols = key // self.n_cols, key % self.n_cols
 
@@ -219,7 +219,7 @@ def _split_configuration(tree, R):
             break
         q_col, q_rows, q_lev, q_cells = [], [], [], []
         for gi, g in enumerate(items):
-            r, lv, cells = _face_split_queries(tree, g, R, np.unique(np.concatenate(need[g])))
+            r, lv, cells = _face_split_queries(tree, g, R, unique(np.concatenate(need[g])))
             q_col.append(np.full(len(r), gi))
             q_rows.append(r)
             q_lev.append(lv)
@@ -243,6 +243,14 @@ def _row_signatures(rows, cols, m):
     """Exact ids of the per-row sets of True columns: ``(ids (m,), first row of each id)``."""
     rows = np.asarray(rows, dtype=np.int64)
     cols = np.asarray(cols, dtype=np.int64)
+    distinct = unique(cols)
+    if len(distinct) <= 62:
+        # few distinct columns (always in 2-D): a bitmask per row is an exact signature
+        bit = np.searchsorted(distinct, cols)
+        code = np.zeros(m, dtype=np.int64)
+        np.bitwise_or.at(code, rows, np.left_shift(1, bit).astype(np.int64))
+        _, first, inv = unique(code, return_index=True, return_inverse=True)
+        return inv, first
     order = np.lexsort((cols, rows))
     rows, cols = rows[order], cols[order]
     count = np.bincount(rows, minlength=m)
@@ -318,7 +326,7 @@ def triangulate_tree(tree, pts) -> Triangulation:
     pointed = ~corner
     # first (lowest-numbered) point of each (leaf, carrier face); the others are inserted later
     pk = np.flatnonzero(pointed)
-    pface_codes, pface_inv = np.unique(fcode[pk], return_inverse=True)
+    pface_codes, pface_inv = unique(fcode[pk], return_inverse=True)
     pface_inv = pface_inv.reshape(-1)
     order = np.lexsort((pid[pk], pface_inv, leaf[pk]))
     pk_sorted = pk[order]
@@ -379,7 +387,7 @@ def triangulate_tree(tree, pts) -> Triangulation:
     all_fine = np.concatenate([b[3][:, ~b[4], :].reshape(-1, d) for b in simplex_blocks])
     corner_fine = _fine_of_codes(tree, leaf[corner], flo[corner], R, G)
     (gid_all, gid_corner) = row_ids(all_fine, corner_fine, bits=G + 1)
-    uniq, inv = np.unique(gid_all, return_inverse=True)
+    uniq, inv = unique(gid_all, return_inverse=True)
     inv = inv.reshape(-1)
     vert_of_grid = np.full(len(uniq), -1, dtype=np.int64)
     # grid positions occupied by input points become those points

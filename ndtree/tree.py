@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._input import as_points, check_option
-from ._keys import CellSet, pack_rows, row_ids, unique_rows
+from ._keys import CellSet, pack_rows, row_ids, unique, unique_rows
 from ._tolerances import MAX_GRID_BITS, RESOLUTION_ULPS
 from .triangulation import Tree
 
@@ -162,8 +162,7 @@ def _split_phase(pts, lo, size, floor, max_level):
         level = cp.level
         cells = cp.cells()
         keys = _ids_at_level(cells, level)
-        uniq, inv, cnt = np.unique(keys, return_inverse=True, return_counts=True)
-        inv = inv.reshape(-1)
+        uniq, inv, cnt = unique(keys, return_inverse=True, return_counts=True)
         if floor is not None and level >= floor:
             break
         is_split = cnt[inv] >= 2

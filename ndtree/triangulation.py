@@ -111,7 +111,9 @@ def unique_edges(simplices: np.ndarray) -> np.ndarray:
     lo = np.minimum(a, b).astype(np.int64)
     hi = np.maximum(a, b).astype(np.int64)
     n = int(hi.max()) + 1
-    key = np.unique(lo * n + hi)
+    key = np.sort(lo * n + hi)           # sort-unique: np.unique hashes, far slower here
+    if len(key):
+        key = key[np.concatenate([[True], key[1:] != key[:-1]])]
     return np.stack([key // n, key % n], axis=1).astype(np.intp)
 
 

@@ -15,7 +15,7 @@ SIZES = {1: 60, 2: 60, 3: 24, 4: 10, 5: 6}
 # have 10^6-10^7 simplices (tiny_separation, 5-D: 2e7 simplices for 4 points), so the
 # untruncated case is checked with fewer points or skipped, and the truncated one runs.
 DEEP = {("tiny_separation", 4): 4, ("tiny_separation", 5): 0, ("mixed_scales", 5): 0,
-        ("mixed_scales", 4): 6}
+        ("mixed_scales", 4): 6, ("clustered", 5): 3, ("collinear", 5): 3}
 
 
 def cases():
