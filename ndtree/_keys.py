@@ -21,7 +21,8 @@ def unique(a, return_index=False, return_inverse=False, return_counts=False):
     a = np.asarray(a).ravel()
     need_order = return_index or return_inverse
     if need_order:
-        order = np.argsort(a, kind="stable")
+        # the first occurrence needs a stable order; the inverse alone does not
+        order = np.argsort(a, kind="stable" if return_index else None)
         s = a[order]
     else:
         s = np.sort(a)

@@ -356,35 +356,34 @@ def triangulate_tree(tree, pts) -> Triangulation:
 
     # --- instantiate templates ----------------------------------------------------------
     A, L = tree.leaf_anchor, tree.leaf_level
-    simplex_blocks, leaf_blocks = [], []
-    grid_blocks = []        # fine coordinates of the grid vertices referenced, per block
-    label_kind = []         # per block: (is_point (s, d+1) bool, vertex ids or grid index)
     face_sig = _face_signatures(faces, pfaces, split_bits, point_bits, d, R, m)
     builder = TemplateBuilder(d, R)
+    by_conf = np.argsort(conf_inv, kind="stable")
+    bounds = np.searchsorted(conf_inv[by_conf], np.arange(len(conf_first) + 1))
+    blocks = []             # (rows, template simplices, vertex ids, is_point) per configuration
+    fine_blocks = []        # fine grid coordinates of the grid labels, per configuration
     for t, r0 in enumerate(conf_first):
         split = frozenset(faces[i] for i in split_bits.cols_of(r0))
         pfs = point_bits.cols_of(r0)
         pointed_set = frozenset(pfaces[i] for i in pfs)
         labels, simp = builder.build(split, pointed_set, {f: ids[r0] for f, ids in face_sig.items()})
-        rows = np.flatnonzero(conf_inv == t)
-        nl = len(labels)
+        rows = by_conf[bounds[t]:bounds[t + 1]]
         is_pt = np.array([lab[0] == "p" for lab in labels])
-        local = np.array([lab[1] if lab[0] != "p" else (0,) * d for lab in labels],
-                         dtype=np.int64).reshape(nl, d)
-        col_of = {f: i for i, f in zip(pfs, (pfaces[i] for i in pfs))}
-        pcols = np.array([col_of[lab[1]] if lab[0] == "p" else -1 for lab in labels], dtype=np.int64)
-        # vertex ids per (leaf, label): grid vertices get fine coordinates; points their id
-        shift = (G - L[rows] - R)[:, None, None]
-        fine = (A[rows][:, None, :] << (G - L[rows])[:, None, None]) + (local[None] << shift)
-        vid = np.full((len(rows), nl), -1, dtype=np.int64)
+        grid_local = np.array([lab[1] for lab in labels if lab[0] != "p"], dtype=np.int64).reshape(-1, d)
+        # grid vertices: fine coordinates of the leaf corner plus the local offset
+        lv = (G - L[rows])[:, None, None]
+        fine_blocks.append(((A[rows][:, None, :] << lv) + (grid_local[None] << (lv - R))).reshape(-1, d))
+        vid = np.full((len(rows), len(labels)), -1, dtype=np.int64)
         if is_pt.any():
-            q = rows[:, None].astype(np.int64) * max(1, len(pface_codes)) + pcols[None, is_pt]
+            col_of = {pfaces[i]: i for i in pfs}
+            pcols = np.array([col_of[lab[1]] for lab in labels if lab[0] == "p"], dtype=np.int64)
+            q = rows[:, None].astype(np.int64) * max(1, len(pface_codes)) + pcols[None, :]
             pos = np.searchsorted(fp_key, q.ravel())
             vid[:, is_pt] = fp_val[pos].reshape(len(rows), -1)
-        simplex_blocks.append((rows, simp, vid, fine, is_pt))
+        blocks.append((rows, simp, vid, is_pt))
 
     # --- vertex identity -----------------------------------------------------------------
-    all_fine = np.concatenate([b[3][:, ~b[4], :].reshape(-1, d) for b in simplex_blocks])
+    all_fine = np.concatenate(fine_blocks)
     corner_fine = _fine_of_codes(tree, leaf[corner], flo[corner], R, G)
     (gid_all, gid_corner) = row_ids(all_fine, corner_fine, bits=G + 1)
     uniq, inv = unique(gid_all, return_inverse=True)
@@ -405,7 +404,7 @@ def triangulate_tree(tree, pts) -> Triangulation:
     points_out = np.concatenate([pts, steiner_xyz.reshape(-1, d)])
 
     simplices, simplex_leaf, start = [], [], 0
-    for rows, simp, vid, fine, is_pt in simplex_blocks:
+    for rows, simp, vid, is_pt in blocks:
         cnt = len(rows) * int((~is_pt).sum())
         vid[:, ~is_pt] = vert_of_grid[inv[start:start + cnt]].reshape(len(rows), -1)
         start += cnt

@@ -158,14 +158,16 @@ def _split_phase(pts, lo, size, floor, max_level):
     """Split sets per level (unbalanced): cells whose closed box holds >= 2 points."""
     cp = _Copies(pts, lo, size)
     split = []
+    resume = []     # copies leaving the split phase, by level: point location resumes there
     while cp.pid.size:
         level = cp.level
         cells = cp.cells()
         keys = _ids_at_level(cells, level)
         uniq, inv, cnt = unique(keys, return_inverse=True, return_counts=True)
-        if floor is not None and level >= floor:
-            break
         is_split = cnt[inv] >= 2
+        if floor is not None and level >= floor:
+            is_split[:] = False
+        resume.append((level, cp.pid[~is_split], cp.a[~is_split], cp.ex[~is_split], cp.sig[~is_split]))
         if not is_split.any():
             break
         cp.keep(is_split)
@@ -181,7 +183,7 @@ def _split_phase(pts, lo, size, floor, max_level):
                 f"than {max_level} levels, beyond what float64 resolves at these coordinates; "
                 "use truncate=True (Section 3.1)")
         cp.bisect()
-    return split
+    return split, resume
 
 
 def _balance(split, d, mode):
@@ -263,7 +265,7 @@ class LeafIndex:
         return out
 
 
-def locate(pts, tree: Tree, split_sets, resolution: int):
+def locate(pts, tree: Tree, split_sets, resolution: int, resume=None):
     """Every (point, leaf) incidence of closed leaf boxes, with local positions.
 
     Returns ``pid (k,)``, ``leaf (k,)``, ``upper (k, d) bool`` (the point lies on
@@ -271,13 +273,25 @@ def locate(pts, tree: Tree, split_sets, resolution: int):
     coordinate inside the leaf at ``resolution`` levels below it, as ``2 t``
     when exactly on grid line ``t`` of that sub-grid and ``2 t + 1`` when
     strictly between lines ``t`` and ``t + 1`` (upper faces: ``2 * 2**resolution``).
+
+    ``resume``: copies handed over by the split phase, ``(level, pid, a, ex, sig)``;
+    each continues from its level (cells above it are split in any case).
     """
     lo, size = tree.root_lo, tree.root_size
     index = LeafIndex(tree.leaf_anchor, tree.leaf_level)
     cp = _Copies(pts, lo, size)
+    pools = {}
+    if resume is not None:
+        pools = {lv: (p, a, e, s) for lv, p, a, e, s in resume if len(p)}
+        cp.keep(np.zeros(len(cp.pid), dtype=bool))
+        cp.level = min(pools) if pools else 0
     found = []          # (pid, leaf, sig, a, ex, level) of copies that reached their leaf
-    while cp.pid.size:
+    while cp.pid.size or any(lv >= cp.level for lv in pools):
         level = cp.level
+        if level in pools:
+            p, a_, e, s = pools.pop(level)
+            cp.pid, cp.a = np.concatenate([cp.pid, p]), np.concatenate([cp.a, a_])
+            cp.ex, cp.sig = np.concatenate([cp.ex, e]), np.concatenate([cp.sig, s])
         cells = cp.cells()
         if level < len(split_sets) and len(split_sets[level]):
             inside = split_sets[level].contains(cells)
@@ -357,7 +371,7 @@ def _build(pts, truncate, balance, resolution=None):
         raise ValueError(
             f"float64 cannot resolve the truncation floor (level {floor} = ceil(log2 n)) at these "
             f"coordinates (at most level {max_level}); translate the points towards the origin")
-    split = _split_phase(pts, lo, size, floor, max_level)
+    split, resume = _split_phase(pts, lo, size, floor, max_level)
     split = _balance(split, d, balance)
     anchors, levels = _leaves(split, d)
     depth = int(levels.max())
@@ -367,7 +381,7 @@ def _build(pts, truncate, balance, resolution=None):
     tree = Tree(root_lo=lo, root_size=size, leaf_anchor=anchors, leaf_level=levels,
                 point_leaf=np.zeros(n, dtype=np.intp), balance=balance, truncate=truncate,
                 floor_level=floor, n_input=n, split_levels=split_sets)
-    pid, leaf, sig, codes = locate(pts, tree, split_sets, resolution)
+    pid, leaf, sig, codes = locate(pts, tree, split_sets, resolution, resume)
     own = ~sig.any(axis=1)
     point_leaf = np.empty(n, dtype=np.intp)
     point_leaf[pid[own]] = leaf[own]
