@@ -16,6 +16,7 @@ inserted afterwards by stellar subdivision (:mod:`ndtree.stellar`).
 from __future__ import annotations
 
 import itertools
+from functools import lru_cache
 
 import numpy as np
 
@@ -75,24 +76,29 @@ def _neighbour_offsets(d):
     return np.array(offs, dtype=np.int64).reshape(-1, d)
 
 
+@lru_cache(maxsize=None)
+def _offset_face_incidence(d, R):
+    """(offsets, inc): the neighbour offsets and which of them touch which depth-0 face
+    (the face's fixed axes take the side of the face, its free axes stay 0)."""
+    offs = _neighbour_offsets(d)
+    faces = cube_faces(d, R)
+    lo = np.array([f[0] for f in faces], dtype=np.int64).reshape(len(faces), d)
+    free = np.zeros((len(faces), d), dtype=bool)
+    for i, f in enumerate(faces):
+        free[i, list(f[2])] = True
+    o = offs[:, None, :]
+    ok_free = o == 0
+    ok_low = (o == -1) | (o == 0)
+    ok_high = (o == 0) | (o == 1)
+    ok = np.where(free[None], ok_free, np.where(lo[None] == 0, ok_low, ok_high))
+    inc = np.all(ok, axis=2)
+    return offs, inc
+
+
 def _depth0_split_bits(tree, faces, R):
     """(m, F) split bits of the leaf's own faces (depth 0), by sorted neighbour queries."""
     d, m = tree.dim, tree.n_leaves
-    offs = _neighbour_offsets(d)
-    # which offsets touch which face: the face's fixed axes take the side, free axes stay 0
-    side = 1 << R
-    inc = np.zeros((len(offs), len(faces)), dtype=bool)
-    for fi, (lo, _, free) in enumerate(faces):
-        for oi, o in enumerate(offs):
-            ok = True
-            for ax in range(d):
-                if ax in free:
-                    ok &= o[ax] == 0
-                elif lo[ax] == 0:
-                    ok &= o[ax] in (-1, 0)
-                else:
-                    ok &= o[ax] in (0, 1)
-            inc[oi, fi] = ok
+    offs, inc = _offset_face_incidence(d, R)
     nb = np.zeros((m, len(offs)), dtype=bool)
     A, L = tree.leaf_anchor, tree.leaf_level
     sets = tree._split_levels

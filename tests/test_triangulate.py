@@ -159,3 +159,12 @@ def test_unresolvable_floor_is_an_error_not_a_hang():
     pts = 1e17 + np.arange(4.0)[:, None] * np.array([[16.0, 16.0]])
     with pytest.raises(ValueError, match="float64"):
         ndtree.triangulate(pts, truncate=True)
+
+
+@pytest.mark.parametrize("balance", ["face", "full"])
+@pytest.mark.parametrize("truncate", [False, True])
+@pytest.mark.parametrize("name", ["uniform", "root_faces"])
+def test_six_dimensions(name, balance, truncate):
+    pts = datasets.make(name, 4, 6, seed=6)
+    tri = ndtree.triangulate(pts, balance=balance, truncate=truncate)
+    assert check(tri, pts) == []

@@ -1,0 +1,91 @@
+"""Benchmark the 2^d-tree triangulation against scipy.spatial.Delaunay (Qhull).
+
+Each measurement runs in a fresh subprocess so its peak memory (ru_maxrss) is its
+own; the peer is timed in the same run on the same points, and the table shows
+the ratio.  Asserts nothing (speed is never asserted in tests).
+
+Measured (issue 2, section 6):
+
+* 2-D, 10^6 uniform points, ``truncate=True``: build + triangulate + total edge length;
+* 3-D, 10^5 uniform points, ``truncate=True``;
+* time per output simplex from 10^4 to 10^6 points (2-D), Theorem 1's O(n log n + k).
+
+Examples::
+
+    python benchmarks/bench_triangulate.py             # the full set (a few minutes)
+    python benchmarks/bench_triangulate.py --quick     # 10x smaller
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.join(HERE, "..")
+
+CHILD = r"""
+import json, resource, sys, time
+import numpy as np
+sys.path.insert(0, {root!r})
+what, n, d, seed = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
+pts = np.random.default_rng(seed).random((n, d))
+t0 = time.perf_counter()
+if what == "ndtree":
+    import ndtree
+    tri = ndtree.triangulate(pts, truncate=True)
+    length = tri.total_edge_length
+    out = dict(simplices=int(len(tri.simplices)), steiner=int(tri.n_steiner), length=float(length))
+else:
+    from scipy.spatial import Delaunay
+    tri = Delaunay(pts)
+    out = dict(simplices=int(len(tri.simplices)), steiner=0, length=float("nan"))
+out["seconds"] = time.perf_counter() - t0
+out["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+print(json.dumps(out))
+"""
+
+
+def measure(what, n, d, seed=0):
+    code = CHILD.format(root=ROOT)
+    res = subprocess.run([sys.executable, "-c", code, what, str(n), str(d), str(seed)],
+                         capture_output=True, text=True, check=True)
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="10x smaller inputs")
+    ap.add_argument("--json", help="also write the rows to this JSON file")
+    args = ap.parse_args(argv)
+    scale = 10 if args.quick else 1
+    rows = []
+    for n, d in [(1_000_000 // scale, 2), (100_000 // scale, 3)]:
+        ours, peer = measure("ndtree", n, d), measure("delaunay", n, d)
+        rows.append(dict(case=f"{d}-D uniform, n={n:,}, truncated", n=n, d=d, ours=ours, peer=peer,
+                         ratio=ours["seconds"] / peer["seconds"]))
+    scaling = []
+    for n in [10_000, 100_000, 1_000_000 // scale]:
+        r = measure("ndtree", n, 2)
+        scaling.append(dict(n=n, seconds=r["seconds"], simplices=r["simplices"],
+                            us_per_simplex=1e6 * r["seconds"] / r["simplices"]))
+    print(f"{'case':38s} {'ndtree s':>9s} {'Delaunay s':>10s} {'ratio':>6s} {'peak MB':>8s} "
+          f"{'simplices':>10s} {'Steiner':>9s}")
+    for r in rows:
+        print(f"{r['case']:38s} {r['ours']['seconds']:9.2f} {r['peer']['seconds']:10.2f} {r['ratio']:6.2f} "
+              f"{r['ours']['peak_mb']:8.0f} {r['ours']['simplices']:10,d} {r['ours']['steiner']:9,d}")
+    print()
+    print(f"{'n (2-D, truncated)':>20s} {'seconds':>8s} {'simplices':>11s} {'us/simplex':>11s}")
+    for s in scaling:
+        print(f"{s['n']:20,d} {s['seconds']:8.2f} {s['simplices']:11,d} {s['us_per_simplex']:11.3f}")
+    spread = max(s["us_per_simplex"] for s in scaling) / min(s["us_per_simplex"] for s in scaling)
+    print(f"time per simplex, max/min over 1e4..{scaling[-1]['n']:.0e}: {spread:.2f}")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(dict(rows=rows, scaling=scaling, per_simplex_spread=spread), fh, indent=2)
+
+
+if __name__ == "__main__":
+    main()
