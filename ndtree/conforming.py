@@ -23,7 +23,7 @@ import numpy as np
 from ._input import as_points, check_option
 from ._keys import pack_rows, row_ids, unique
 from ._tolerances import MAX_GRID_BITS
-from .templates import TemplateBuilder, cube_faces, face_code, face_code_of, subdivision_faces
+from .templates import TemplateBuilder, centre2, cube_faces, face_code, face_code_of, subdivision_faces
 from .stellar import insert_points
 from .tree import BALANCE_MODES, _build
 from .triangulation import Triangulation
@@ -386,7 +386,9 @@ def triangulate_tree(tree, pts) -> Triangulation:
             q = rows[:, None].astype(np.int64) * max(1, len(pface_codes)) + pcols[None, :]
             pos = np.searchsorted(fp_key, q.ravel())
             vid[:, is_pt] = fp_val[pos].reshape(len(rows), -1)
-        blocks.append((rows, simp, vid, is_pt))
+        pos2 = np.array([centre2(lab[1], R) if lab[0] == "p" else tuple(2 * x for x in lab[1])
+                         for lab in labels], dtype=np.int64).reshape(len(labels), d)
+        blocks.append((rows, simp, vid, is_pt, pos2))
 
     # --- vertex identity -----------------------------------------------------------------
     all_fine = np.concatenate(fine_blocks)
@@ -410,7 +412,7 @@ def triangulate_tree(tree, pts) -> Triangulation:
     points_out = np.concatenate([pts, steiner_xyz.reshape(-1, d)])
 
     simplices, simplex_leaf, start = [], [], 0
-    for rows, simp, vid, is_pt in blocks:
+    for rows, simp, vid, is_pt, _ in blocks:
         cnt = len(rows) * int((~is_pt).sum())
         vid[:, ~is_pt] = vert_of_grid[inv[start:start + cnt]].reshape(len(rows), -1)
         start += cnt
@@ -421,11 +423,69 @@ def triangulate_tree(tree, pts) -> Triangulation:
     if len(extra_rows):
         simplices, simplex_leaf = insert_points(points_out, simplices, simplex_leaf, tree,
                                                 pid[extra_rows], leaf[extra_rows], fdim[extra_rows])
-    order = np.argsort(simplex_leaf, kind="stable")      # simplices grouped by leaf, Morton order
-    tri = Triangulation(points_out, simplices[order], n, tree=tree, variant="ndtree")
-    tri.simplex_leaf = simplex_leaf[order]
+    touched = np.zeros(m, dtype=bool)
+    touched[leaf[extra_rows]] = True
+    tri = Triangulation(points_out, simplices, n, tree=tree, variant="ndtree",
+                        edges_fn=lambda: _owned_edges(blocks, touched, simplices, simplex_leaf,
+                                                      points_out, tree, R))
+    tri.simplex_leaf = simplex_leaf
     tri.simplex_leaf.setflags(write=False)
     return tri
+
+
+def _local_edges(simp, nl):
+    k = simp.shape[1]
+    ia, ib = np.triu_indices(k, 1)
+    a, b = simp[:, ia].ravel(), simp[:, ib].ravel()
+    key = unique(np.minimum(a, b) * nl + np.maximum(a, b))
+    return key // nl, key % nl
+
+
+def _owned_edges(blocks, touched, simplices, simplex_leaf, points, tree, R):
+    """Unique edges without a global sort: each edge is counted by the one leaf that
+    contains the point just below its midpoint (midpoint - eps * (1, ..., 1); at the root's
+    lower faces, just above).  That leaf contains the edge, since every simplex through
+    the midpoint contains the edge; and only one leaf contains that point."""
+    A = tree.leaf_anchor
+    out = []
+    for rows, simp, vid, is_pt, pos2 in blocks:
+        keep = ~touched[rows]
+        rows, vid = rows[keep], vid[keep]
+        if not len(rows):
+            continue
+        u, v = _local_edges(simp, len(pos2))
+        lower = (pos2[u] + pos2[v]) == 0                 # the edge lies on the leaf's lower face
+        always = ~lower.any(axis=1)
+        out.append(np.stack([vid[:, u[always]].ravel(), vid[:, v[always]].ravel()], axis=1))
+        if not always.all():
+            lw = lower[~always]
+            at_root = A[rows] == 0                       # lower face on the root boundary
+            own = np.all(~lw[None] | at_root[:, None, :], axis=2)
+            r, e = np.nonzero(own)
+            uu, vv = u[~always][e], v[~always][e]
+            out.append(np.stack([vid[r, uu], vid[r, vv]], axis=1))
+    if touched.any():
+        out.append(_owned_edges_geometric(simplices, simplex_leaf, touched, points, tree))
+    e = np.concatenate(out) if out else np.zeros((0, 2), dtype=np.int64)
+    return np.stack([np.minimum(e[:, 0], e[:, 1]), np.maximum(e[:, 0], e[:, 1])], axis=1).astype(np.intp)
+
+
+def _owned_edges_geometric(simplices, simplex_leaf, touched, points, tree):
+    """The same ownership rule for leaves whose simplices came from stellar insertion,
+    read off exact coordinates (vertices on a leaf face equal its float bound exactly)."""
+    sel = touched[simplex_leaf]
+    s, sl = simplices[sel], simplex_leaf[sel]
+    k = s.shape[1]
+    ia, ib = np.triu_indices(k, 1)
+    a, b = s[:, ia].ravel(), s[:, ib].ravel()
+    lf = np.repeat(sl, len(ia))
+    N = len(points)
+    key = unique((lf.astype(np.int64) * N + np.minimum(a, b)) * N + np.maximum(a, b))
+    lf, i, j = key // (N * N), (key // N) % N, key % N
+    lo = tree.leaf_lo[lf]
+    lower = (points[i] == lo) & (points[j] == lo)
+    own = np.all(~lower | (tree.leaf_anchor[lf] == 0), axis=1)
+    return np.stack([i[own], j[own]], axis=1)
 
 
 def _face_arrays(faces, d, R):

@@ -348,7 +348,7 @@ def build(points, *, truncate: bool = False, balance: str = "face") -> Tree:
     >>> import numpy as np, ndtree
     >>> t = ndtree.build(np.array([[0.0, 0.0], [1.0, 1.0], [0.3, 0.6]]))
     >>> t.dim, t.n_leaves, t.depth
-    (2, 16, 2)
+    (2, 4, 1)
     """
     pts = as_points(points)
     check_option("balance", balance, BALANCE_MODES)

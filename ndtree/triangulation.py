@@ -146,7 +146,9 @@ class Triangulation:
     total_edge_length : float, lazy
     """
 
-    def __init__(self, points, simplices, n_input, tree=None, *, variant="ndtree", stats=None):
+    def __init__(self, points, simplices, n_input, tree=None, *, variant="ndtree", stats=None,
+                 edges_fn=None):
+        self._edges_fn = edges_fn   # a faster exact edge extractor the builder may provide
         self.points = _frozen(points, np.float64)
         self.simplices = _frozen(simplices, np.intp)
         self.n_input = int(n_input)
@@ -164,6 +166,10 @@ class Triangulation:
 
     @cached_property
     def edges(self) -> np.ndarray:
+        if self._edges_fn is not None:
+            e = self._edges_fn()
+            self._edges_fn = None
+            return _frozen(e, np.intp)
         return _frozen(unique_edges(self.simplices))
 
     @cached_property

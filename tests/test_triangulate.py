@@ -7,6 +7,7 @@ from hypothesis import given, strategies as st
 
 import ndtree
 from ndtree.check import check, check_tree
+from ndtree.triangulation import unique_edges
 
 import datasets
 
@@ -44,6 +45,9 @@ def test_catalogue_is_valid(name, d, n, balance, truncate):
     assert tri.simplices.dtype == np.intp and tri.simplices.shape[1] == d + 1
     assert not tri.points.flags.writeable and not tri.simplices.flags.writeable
     assert tri.tree.balance == balance and check_tree(tri.tree) == []
+    # the owner-based edge extraction equals a plain sort-unique of all simplex edges
+    e = np.asarray(tri.edges)
+    np.testing.assert_array_equal(e[np.lexsort((e[:, 1], e[:, 0]))], unique_edges(tri.simplices))
     # every simplex lies in one leaf: its vertices are in that leaf's closed box
     leaf = tri.simplex_leaf
     lo = tri.tree.leaf_lo[leaf][:, None, :]
@@ -85,6 +89,7 @@ def test_edges_and_lengths():
     tri = ndtree.triangulate(pts)
     e = tri.edges
     assert np.all(e[:, 0] < e[:, 1])
+    np.testing.assert_array_equal(e[np.lexsort((e[:, 1], e[:, 0]))], unique_edges(tri.simplices))
     assert len(np.unique(e, axis=0)) == len(e)
     # Euler: V - E + F = 1 for a triangulated disk
     assert len(tri.points) - len(e) + len(tri.simplices) == 1
