@@ -56,6 +56,12 @@ def pack_rows(rows: np.ndarray, bits: int):
     return key
 
 
+def unpack_rows(keys: np.ndarray, bits: int, d: int) -> np.ndarray:
+    """Inverse of :func:`pack_rows`."""
+    mask = (1 << bits) - 1
+    return np.stack([(keys >> (bits * (d - 1 - i))) & mask for i in range(d)], axis=1).astype(np.int64)
+
+
 def row_ids(*blocks: np.ndarray, bits: int):
     """Dense exact ids for the rows of several ``(k_i, d)`` blocks, equal rows getting
     equal ids across blocks. Returns one id array per block (int64), increasing with
@@ -114,6 +120,11 @@ class CellSet:
         self.origin = np.zeros(d, dtype=np.int64)
         self.keys = pack_rows(self.anchors, self.bits)
         self._set = None
+        self._dense = None
+        if self.keys is not None and d * self.bits <= 26 and len(self.keys) * 64 >= (1 << (d * self.bits)):
+            # a dense bitmap answers membership without a search (dense shallow levels)
+            self._dense = np.zeros(1 << (d * self.bits), dtype=bool)
+            self._dense[self.keys] = True
         if self.keys is None and len(self.anchors):
             self.origin = self.anchors.min(axis=0)
             span = int((self.anchors - self.origin).max()) + 1
@@ -139,6 +150,9 @@ class CellSet:
         if not inside.any():
             return out
         qk = pack_rows(rel[inside], self.bits)
+        if self._dense is not None:
+            out[inside] = self._dense[qk]
+            return out
         pos = np.searchsorted(self.keys, qk)
         pos[pos == len(self.keys)] = 0
         out[inside] = self.keys[pos] == qk

@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._input import as_points, check_option
-from ._keys import CellSet, pack_rows, row_ids, unique, unique_rows
+from ._keys import CellSet, pack_rows, row_ids, unique, unique_rows, unpack_rows
 from ._tolerances import MAX_GRID_BITS, RESOLUTION_ULPS
 from .triangulation import Tree
 
@@ -156,22 +156,36 @@ def _ids_at_level(cells, level):
 
 def _split_phase(pts, lo, size, floor, max_level):
     """Split sets per level (unbalanced): cells whose closed box holds >= 2 points."""
+    d = pts.shape[1]
     cp = _Copies(pts, lo, size)
     split = []
     resume = []     # copies leaving the split phase, by level: point location resumes there
     while cp.pid.size:
         level = cp.level
         cells = cp.cells()
-        keys = _ids_at_level(cells, level)
-        uniq, inv, cnt = unique(keys, return_inverse=True, return_counts=True)
-        is_split = cnt[inv] >= 2
+        bits = max(level, 1)
+        keys = pack_rows(cells, bits)
+        split_cells = None
+        if keys is not None and (1 << (d * bits)) <= 8 * len(keys) + 1024:
+            # few cells at this level: count copies per cell with a dense histogram, no sort
+            cnt = np.bincount(keys, minlength=1 << (d * bits))
+            is_split = cnt[keys] >= 2
+            split_cells = unpack_rows(np.flatnonzero(cnt >= 2), bits, d)
+        else:
+            packed = keys is not None
+            if not packed:
+                (keys,) = row_ids(cells, bits=bits)
+            uniq, inv, cnt = unique(keys, return_inverse=True, return_counts=True)
+            is_split = cnt[inv] >= 2
+            if packed:
+                split_cells = unpack_rows(uniq[cnt >= 2], bits, d)
         if floor is not None and level >= floor:
             is_split[:] = False
         resume.append((level, cp.pid[~is_split], cp.a[~is_split], cp.ex[~is_split], cp.sig[~is_split]))
         if not is_split.any():
             break
         cp.keep(is_split)
-        split.append(unique_rows(cp.cells(), max(level, 1)))
+        split.append(split_cells if split_cells is not None else unique_rows(cp.cells(), bits))
         if level + 1 > max_level:
             # two points still share a cell at the deepest level float64 resolves
             keys = keys[is_split]
@@ -223,11 +237,25 @@ def _leaves(split, d):
     return np.concatenate(anchors), np.concatenate(levels)
 
 
+def _spread_bits_2d(x):
+    """Insert a zero bit between the low 31 bits of ``x`` (magic-number bit spreading)."""
+    x = x & 0x7FFFFFFF
+    x = (x | (x << 16)) & 0x0000FFFF0000FFFF
+    x = (x | (x << 8)) & 0x00FF00FF00FF00FF
+    x = (x | (x << 4)) & 0x0F0F0F0F0F0F0F0F
+    x = (x | (x << 2)) & 0x3333333333333333
+    x = (x | (x << 1)) & 0x5555555555555555
+    return x
+
+
 def morton_order(anchors: np.ndarray, levels: np.ndarray, depth: int) -> np.ndarray:
     """Permutation sorting cells by the Morton (Z) order of their lowest corners
     (ties, which only a cell and its descendants can have, by level)."""
     m, d = anchors.shape
     fine = anchors << (depth - levels)[:, None]
+    if d == 2 and depth <= 31:
+        key = (_spread_bits_2d(fine[:, 0]) << 1) | _spread_bits_2d(fine[:, 1])
+        return np.lexsort((levels, key))
     per_word = max(1, 62 // d)
     words = []
     for top in range(depth, 0, -per_word):
@@ -243,20 +271,36 @@ def morton_order(anchors: np.ndarray, levels: np.ndarray, depth: int) -> np.ndar
 class LeafIndex:
     """Map (level, anchor) of a leaf to its position in the tree's leaf arrays."""
 
+    DENSE_CELLS = 1 << 24          # a level with at most this many cells may use a dense table
+
     def __init__(self, anchors, levels):
         self.sets = {}
-        for level in np.unique(levels):
-            idx = np.flatnonzero(levels == level)
-            keys = _ids_at_level(anchors[idx], int(level))
-            order = np.argsort(keys)
-            self.sets[int(level)] = (idx[order], anchors[idx[order]])
+        d = anchors.shape[1]
+        order = np.argsort(levels, kind="stable")
+        bounds = np.searchsorted(levels[order], np.arange(int(levels.max()) + 2))
+        for level in range(len(bounds) - 1):
+            idx = order[bounds[level]:bounds[level + 1]]
+            if not len(idx):
+                continue
+            bits = max(level, 1)
+            if d * bits <= 24 and len(idx) * 16 >= (1 << (d * bits)):
+                table = np.full(1 << (d * bits), -1, dtype=np.int64)
+                table[pack_rows(anchors[idx], bits)] = idx
+                self.sets[level] = ("dense", table)
+                continue
+            keys = _ids_at_level(anchors[idx], level)
+            o = np.argsort(keys)
+            self.sets[level] = ("sorted", (idx[o], anchors[idx[o]]))
 
     def lookup(self, anchors, level):
         """Leaf indices of cells ``anchors`` at ``level``; -1 where no leaf."""
         out = np.full(len(anchors), -1, dtype=np.intp)
         if level not in self.sets or not len(anchors):
             return out
-        idx, table = self.sets[level]
+        kind, data = self.sets[level]
+        if kind == "dense":
+            return data[pack_rows(anchors, max(level, 1))]
+        idx, table = data
         q, t = row_ids(anchors, table, bits=max(level, 1))
         pos = np.searchsorted(t, q)
         pos[pos == len(t)] = 0
