@@ -153,7 +153,16 @@ class CellSet:
         if self._dense is not None:
             out[inside] = self._dense[qk]
             return out
-        pos = np.searchsorted(self.keys, qk)
-        pos[pos == len(self.keys)] = 0
-        out[inside] = self.keys[pos] == qk
+        if len(qk) > 4096:
+            # searching sorted queries walks the table once instead of jumping around it
+            order = np.argsort(qk)
+            pos = np.searchsorted(self.keys, qk[order])
+            pos[pos == len(self.keys)] = 0
+            hit = np.empty(len(qk), dtype=bool)
+            hit[order] = self.keys[pos] == qk[order]
+        else:
+            pos = np.searchsorted(self.keys, qk)
+            pos[pos == len(self.keys)] = 0
+            hit = self.keys[pos] == qk
+        out[inside] = hit
         return out

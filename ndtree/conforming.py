@@ -102,7 +102,7 @@ def _depth0_split_bits(tree, faces, R):
     nb = np.zeros((m, len(offs)), dtype=bool)
     A, L = tree.leaf_anchor, tree.leaf_level
     sets = tree._split_levels
-    for level in np.unique(L):
+    for level in unique(L):
         level = int(level)
         if level >= len(sets) or not len(sets[level]):
             continue
@@ -170,7 +170,7 @@ def _split_lookup(tree, levels, cells):
     """Membership of cells (at various levels) in the tree's split sets."""
     out = np.zeros(len(cells), dtype=bool)
     sets = tree._split_levels
-    for lv in np.unique(levels):
+    for lv in unique(levels):
         lv = int(lv)
         if lv < len(sets) and len(sets[lv]):
             sel = np.flatnonzero(levels == lv)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._keys import unique
 from .predicates import simplex_orientation
 
 __all__ = ["insert_points"]
@@ -68,7 +69,7 @@ def insert_points(points, simplices, simplex_leaf, tree, extra_pid, extra_leaf, 
             orig[:, i, :] = qv
             signs[:, i] = simplex_orientation(orig)
         inside = np.all(signs >= 0, axis=1)
-        hit_leaves = np.unique(cl[inside])
+        hit_leaves = unique(cl[inside])
         if len(hit_leaves) != int(sel.sum()):  # pragma: no cover - points lie in their boxes
             raise RuntimeError("internal error: a truncated box's point lies in none of its simplices")
         rows, cols = np.nonzero(signs[inside] > 0)

@@ -355,7 +355,7 @@ def locate(pts, tree: Tree, split_sets, resolution: int, resume=None):
     sub = _Copies.__new__(_Copies)
     sub.pts, sub.lo, sub.size = pts, lo, size
     codes = np.empty_like(a)
-    for level in np.unique(lev):
+    for level in unique(lev):
         rows = np.flatnonzero(lev == level)
         sub.pid, sub.a, sub.ex, sub.sig = pid[rows], a[rows].copy(), ex[rows].copy(), sig[rows]
         sub.level = int(level)
