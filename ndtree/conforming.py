@@ -332,7 +332,7 @@ def triangulate_tree(tree, pts) -> Triangulation:
     pointed = ~corner
     # first (lowest-numbered) point of each (leaf, carrier face); the others are inserted later
     pk = np.flatnonzero(pointed)
-    pface_codes, pface_inv = unique(fcode[pk], return_inverse=True)
+    pface_codes, pface_first, pface_inv = unique(fcode[pk], return_index=True, return_inverse=True)
     pface_inv = pface_inv.reshape(-1)
     order = np.lexsort((pid[pk], pface_inv, leaf[pk]))
     pk_sorted = pk[order]
@@ -349,8 +349,7 @@ def triangulate_tree(tree, pts) -> Triangulation:
     fp_key, fp_val = fp_key[fp_order], fp_val[fp_order]
     # carrier faces by column, for the templates
     pfaces = []
-    for code in pface_codes:
-        r = pk[np.flatnonzero(fcode[pk] == code)[0]]
+    for r in pk[pface_first]:
         pfaces.append((tuple(int(x) for x in flo[r]), int(fdepth[r]),
                        tuple(int(ax) for ax in np.flatnonzero(ffree[r]))))
     point_bits = SparseBits(p_rows, p_cols, len(pfaces))
