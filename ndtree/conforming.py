@@ -133,7 +133,7 @@ def _face_split_queries(tree, face, R, rows):
     the level-(l+j) cells containing it.  Returns (row, level, cell anchors)."""
     lo, j, free = face
     d = tree.dim
-    A, L = tree.leaf_anchor[rows], tree.leaf_level[rows]
+    A = tree.leaf_anchor[rows]
     glo = (A << j) + np.array(lo, dtype=np.int64) // (1 << (R - j))
     fixed = [ax for ax in range(d) if ax not in free]
     out_rows, out_cells = [], []
@@ -204,7 +204,7 @@ def _split_configuration(tree, R):
     """Registry of queried faces and the split bits as :class:`SparseBits` (the BFS of
     split faces: children of split faces are queried only for the leaves where the
     parent is split)."""
-    d, m = tree.dim, tree.n_leaves
+    d = tree.dim
     faces = list(cube_faces(d, R))
     index = {f: i for i, f in enumerate(faces)}
     rows, cols = (np.nonzero(_depth0_split_bits(tree, faces, R)) if faces else
@@ -242,7 +242,7 @@ def _split_configuration(tree, R):
         all_rows.append(rows)     # each round is one depth deeper: no face is reached twice
         all_cols.append(cols)
     bits = SparseBits(np.concatenate(all_rows), np.concatenate(all_cols), len(faces))
-    return faces, index, bits
+    return faces, bits
 
 
 def _row_signatures(rows, cols, m):
@@ -275,13 +275,12 @@ def _row_signatures(rows, cols, m):
 # points: the face that carries each (point, leaf) incidence
 
 
-def _carriers(tree, R, faces, index, split_bits):
+def _carriers(tree, R, faces, split_bits):
     """Carrier face of every incidence: the unsplit face (of the leaf's subdivision)
     holding the point in its relative interior.  Returns pid, leaf, carrier code,
     carrier dim, lo (local), depth, free mask."""
     pid, leaf, sig, codes, _ = tree._incidence
     d = tree.dim
-    top = 2 << R
     codes = codes.astype(np.int64)
     k = len(pid)
     depth = np.zeros(k, dtype=np.int64)
@@ -324,10 +323,10 @@ def triangulate_tree(tree, pts) -> Triangulation:
     G = tree.depth + R                       # fine grid level naming every vertex
     if G > MAX_GRID_BITS:                    # pragma: no cover - guarded by the build
         raise ValueError("tree too deep for exact vertex coordinates; use truncate=True")
-    faces, index, split_bits = _split_configuration(tree, R)
+    faces, split_bits = _split_configuration(tree, R)
 
     # --- points -------------------------------------------------------------------------
-    pid, leaf, fcode, fdim, flo, fdepth, ffree = _carriers(tree, R, faces, index, split_bits)
+    pid, leaf, fcode, fdim, flo, fdepth, ffree = _carriers(tree, R, faces, split_bits)
     corner = fdim == 0
     pointed = ~corner
     # first (lowest-numbered) point of each (leaf, carrier face); the others are inserted later
@@ -447,7 +446,7 @@ def _owned_edges(blocks, touched, simplices, simplex_leaf, points, tree, R):
     the midpoint contains the edge; and only one leaf contains that point."""
     A = tree.leaf_anchor
     out = []
-    for rows, simp, vid, is_pt, pos2 in blocks:
+    for rows, simp, vid, _, pos2 in blocks:
         keep = ~touched[rows]
         rows, vid = rows[keep], vid[keep]
         if not len(rows):

@@ -103,7 +103,7 @@ def test_tree_valid_and_balance_is_fixpoint(d, balance, truncate):
 def test_point_leaf_and_occupancy(d, truncate):
     pts = datasets.make("mixed_scales", 200, d, seed=1)
     tree = ndtree.build(pts, truncate=truncate)
-    lo, size = tree.leaf_lo[tree.point_leaf], tree.leaf_size[tree.point_leaf]
+    lo = tree.leaf_lo[tree.point_leaf]
     hi = tree.grid_to_float(tree.leaf_anchor[tree.point_leaf] + 1, tree.leaf_level[tree.point_leaf])
     assert np.all(pts >= lo) and np.all(pts <= hi)
     # closed-box occupancy: one point per leaf, except at the truncation floor
