@@ -26,6 +26,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from .predicates import exact_det_sign
+
 __all__ = ["Face", "cube_faces", "subdivision_faces", "build_template", "TemplateBuilder", "face_code", "face_contains"]
 
 Face = tuple  # (lo: tuple[int, ...], depth: int, free: tuple[int, ...])
@@ -282,27 +284,5 @@ def _orient(p):
     # integer matrices: |det| >= 1 unless zero; recheck the doubtful ones exactly
     doubt = np.abs(det) < 4
     for i in np.flatnonzero(doubt):
-        sign[i] = _exact_det_sign(m[i].astype(np.int64).tolist())
+        sign[i] = exact_det_sign(m[i].astype(np.int64).tolist())
     return sign
-
-
-def _exact_det_sign(rows):
-    """Sign of an integer determinant by fraction-free Gaussian elimination (Bareiss)."""
-    a = [list(map(int, r)) for r in rows]
-    n = len(a)
-    sign, prev = 1, 1
-    for k in range(n - 1):
-        if a[k][k] == 0:
-            for r in range(k + 1, n):
-                if a[r][k] != 0:
-                    a[k], a[r] = a[r], a[k]
-                    sign = -sign
-                    break
-            else:
-                return 0
-        for i in range(k + 1, n):
-            for j in range(k + 1, n):
-                a[i][j] = (a[i][j] * a[k][k] - a[i][k] * a[k][j]) // prev
-        prev = a[k][k]
-    det = a[n - 1][n - 1] if n else 1
-    return sign * (det > 0) - sign * (det < 0)
