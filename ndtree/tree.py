@@ -116,7 +116,9 @@ class _Copies:
 
     def _spawn(self, new_exact):
         """Duplicate copies on axes where the point just landed on a cell's lower face."""
-        for i in range(self.pid.size and new_exact.shape[1]):
+        if not self.pid.size:
+            return
+        for i in range(new_exact.shape[1]):
             rows = np.flatnonzero(new_exact[:, i] & (self.a[:, i] > 0))
             if rows.size == 0:
                 continue
