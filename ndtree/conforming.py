@@ -136,13 +136,21 @@ def _face_split_queries(tree, face, R, rows):
     A = tree.leaf_anchor[rows]
     glo = (A << j) + np.array(lo, dtype=np.int64) // (1 << (R - j))
     fixed = [ax for ax in range(d) if ax not in free]
+    side = 1 << R
     out_rows, out_cells = [], []
     for shift in itertools.product((-1, 0), repeat=len(fixed)):
+        # cells inside the leaf itself are never split: skip them
+        outside = any((s == -1 and lo[ax] == 0) or (s == 0 and lo[ax] == side)
+                      for ax, s in zip(fixed, shift))
+        if not outside:
+            continue
         cell = glo.copy()
         for ax, s in zip(fixed, shift):
             cell[:, ax] += s
         out_rows.append(rows)
         out_cells.append(cell)
+    if not out_rows:
+        return rows[:0], tree.leaf_level[rows[:0]], np.zeros((0, d), dtype=np.int64)
     rows = np.concatenate(out_rows)
     return rows, tree.leaf_level[rows] + j, np.concatenate(out_cells)
 
