@@ -82,17 +82,6 @@ def row_ids(*blocks: np.ndarray, bits: int):
     return out
 
 
-def rows_in(query: np.ndarray, table: np.ndarray, bits: int) -> np.ndarray:
-    """Boolean mask: which rows of ``query`` occur in ``table`` (exact)."""
-    if len(query) == 0 or len(table) == 0:
-        return np.zeros(len(query), dtype=bool)
-    q, t = row_ids(query, table, bits=bits)
-    t = unique(t)
-    pos = np.searchsorted(t, q)
-    pos[pos == len(t)] = 0
-    return t[pos] == q
-
-
 def unique_rows(rows: np.ndarray, bits: int) -> np.ndarray:
     """Unique rows, sorted lexicographically."""
     if len(rows) == 0:

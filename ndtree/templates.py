@@ -28,7 +28,7 @@ import numpy as np
 
 from .predicates import exact_det_sign
 
-__all__ = ["Face", "cube_faces", "subdivision_faces", "build_template", "TemplateBuilder", "face_code", "face_contains"]
+__all__ = ["Face", "cube_faces", "subdivision_faces", "TemplateBuilder", "face_code"]
 
 Face = tuple  # (lo: tuple[int, ...], depth: int, free: tuple[int, ...])
 
@@ -255,25 +255,6 @@ class TemplateBuilder:
         if neg.any():
             arr[neg, 0], arr[neg, 1] = arr[neg, 1].copy(), arr[neg, 0].copy()
         return labels, arr
-
-
-def build_template(d: int, R: int, split: frozenset, pointed: frozenset):
-    """One template without cross-template memo (see :class:`TemplateBuilder`)."""
-    return TemplateBuilder(d, R).build(split, pointed, {})
-
-
-def face_contains(outer: Face, inner: Face, R: int) -> bool:
-    """Whether ``inner`` lies in the closed face ``outer``."""
-    (olo, _, ofree), (ilo, _, ifree) = outer, inner
-    oside, iside = face_side(outer, R), face_side(inner, R)
-    for ax in range(len(olo)):
-        if ax in ofree:
-            hi = ilo[ax] + (iside if ax in ifree else 0)
-            if ilo[ax] < olo[ax] or hi > olo[ax] + oside:
-                return False
-        elif ax in ifree or ilo[ax] != olo[ax]:
-            return False
-    return True
 
 
 def _orient(p):

@@ -258,18 +258,14 @@ def test_thin_slivers_are_valid(rel, scale):
     assert "inverted" in codes(flipped)
 
 
-def test_exactly_flat_simplex_is_degenerate_where_floats_round():
-    """Three exactly collinear points whose float determinant rounds to nonzero."""
-    a = np.array([0.1, 0.7])
-    b = np.array([0.30000000000000004, 2.1])     # b = 3a in exact binary arithmetic? not quite:
-    c = a * 3.0                                   # c is exactly 3 * a (a power-of-two-free multiple)
-    pts = np.array([[0.0, 0.0], a, c])
+@pytest.mark.parametrize("lift,expected", [(0.0, "degenerate"), (2.0 ** -53, None), (-(2.0 ** -53), "inverted")])
+def test_orientation_is_exact(lift, expected):
+    """(0, 0), (1, 1), (0.5, 0.5 + lift): flat for lift 0, a proper sliver of
+    determinant +-2**-53 otherwise -- far below any relative threshold, decided exactly."""
+    pts = np.array([[0.0, 0.0], [1.0, 1.0], [0.5, 0.5 + lift]])
     tri = Triangulation(pts, [[0, 1, 2]], 3, tree=uniform_tree(2, 0))
-    from fractions import Fraction
-    exact = Fraction(a[0]) * Fraction(c[1]) - Fraction(a[1]) * Fraction(c[0])
-    assert ("degenerate" in codes(tri)) == (exact == 0)
-    assert ("inverted" in codes(tri)) == (exact < 0)
-    del b
+    found = codes(tri) & {"degenerate", "inverted"}
+    assert found == ({expected} if expected else set())
 
 
 def test_moved_input_point():
