@@ -300,7 +300,8 @@ def check(tri, points=None, *, domain=None) -> list[str]:
     points : (n, d) array, optional
         The input points: ``tri.points[:tri.n_input]`` must equal them bitwise.
     domain : None or Domain
-        The region to cover.  None means the root cube of ``tri.tree``
+        The region to cover.  None means ``tri.domain`` when the triangulation
+        carries one (planar results do), else the root cube of ``tri.tree``
         (or, without a tree, the bounding box of ``tri.points``).
 
     Checked: array shapes and dtypes, index range, repeated vertices in a simplex;
@@ -364,6 +365,8 @@ def check(tri, points=None, *, domain=None) -> list[str]:
         if tree_ok and tree.dim != d:
             _defect(out, "tree-shape", f"tree has dimension {tree.dim}, points have {d}")
             tree_ok = False
+    if domain is None:
+        domain = getattr(tri, "domain", None)   # e.g. planar results carry their region
     if domain is None:
         if tree_ok:
             domain = Box.root_cube(tree)

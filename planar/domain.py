@@ -1,0 +1,177 @@
+"""Convex polygonal domains for :func:`ndtree.check`: the convex hull (Section 2.1's
+clipped quadtree covers exactly the hull), the aligned root row (Section 3, Fig. 4,
+a rectangle in rotated coordinates) and convex input polygons (Theorem 9).
+
+Boundary vertices such as the hull's crossings with quadtree lines (Section 2.1)
+are computed by interpolation, so they lie on the boundary only up to rounding;
+membership and "lies on an edge" are therefore judged within
+:data:`BOUNDARY_RTOL` of the domain's coordinate magnitude.  Topology inside the
+triangulation is still decided exactly by the validator.
+"""
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+
+from ndtree.check import Domain
+
+__all__ = ["ConvexPolygon", "BOUNDARY_RTOL", "convex_hull_ccw"]
+
+#: Relative distance (to max(|coordinates|, extent)) within which a point counts as on
+#: the boundary: interpolated crossings carry a few ulps of error, rotated coordinates
+#: (Section 3's aligned frame, mapped back) a few more; 1e-11 leaves ample room while
+#: staying far below the size of any leaf float64 can resolve.
+BOUNDARY_RTOL = 1e-11
+
+
+def convex_hull_ccw(points: np.ndarray) -> np.ndarray:
+    """Indices of the strict convex hull vertices, counter-clockwise, starting at the
+    lexicographically smallest point (Andrew's monotone chain; collinear boundary
+    points are not hull vertices).
+
+    Turns are decided exactly: a float cross product with an error bound, and
+    rational arithmetic where the bound cannot decide.
+    """
+    P = np.asarray(points, dtype=np.float64)
+    order = np.lexsort((P[:, 1], P[:, 0]))
+    if len(order) < 3:
+        return order.copy()
+    cand = _hull_candidates(P, order)
+    c = P[cand].mean(axis=0)
+    Q = P - c
+    mag = float(np.abs(Q[cand]).max()) or 1.0
+    bound = 16 * np.finfo(float).eps * mag * mag
+    X, Y = Q[:, 0].tolist(), Q[:, 1].tolist()
+    PX, PY = P[:, 0].tolist(), P[:, 1].tolist()
+
+    def left_turn(i, j, k):
+        cr = (X[j] - X[i]) * (Y[k] - Y[i]) - (Y[j] - Y[i]) * (X[k] - X[i])
+        if cr > bound:
+            return True
+        if cr < -bound:
+            return False
+        ax, ay = Fraction(PX[i]), Fraction(PY[i])
+        return (Fraction(PX[j]) - ax) * (Fraction(PY[k]) - ay) - (Fraction(PY[j]) - ay) * (Fraction(PX[k]) - ax) > 0
+
+    def chain(idx):
+        out = []
+        for i in idx:
+            while len(out) >= 2 and not left_turn(out[-2], out[-1], i):
+                out.pop()
+            out.append(i)
+        return out
+
+    cand = cand.tolist()
+    lower = chain(cand)
+    upper = chain(cand[::-1])
+    return np.array(lower[:-1] + upper[:-1], dtype=np.intp)
+
+
+def _hull_candidates(P, order):
+    """Points of ``order`` not clearly inside the polygon of the extreme points in
+    x, y, x+y and x-y (Akl-Toussaint prefilter), still in lexicographic order.
+
+    A point is dropped only when the float cross product puts it inside every edge
+    by more than its rounding error, so no hull vertex is ever dropped; the exact
+    chain decides the rest.
+    """
+    ext = np.unique(np.array([np.argmin(P[:, 0]), np.argmin(P[:, 0] + P[:, 1]), np.argmin(P[:, 1]),
+                              np.argmax(P[:, 0] - P[:, 1]), np.argmax(P[:, 0]),
+                              np.argmax(P[:, 0] + P[:, 1]), np.argmax(P[:, 1]),
+                              np.argmin(P[:, 0] - P[:, 1])]))
+    if len(ext) < 3:
+        return order
+    c = P[ext].mean(axis=0)
+    ang = np.arctan2(P[ext, 1] - c[1], P[ext, 0] - c[0])
+    poly = ext[np.argsort(ang)]
+    Q = P - c                                    # centred: smaller magnitudes, smaller errors
+    mag = float(np.abs(Q).max()) or 1.0
+    margin = 64 * np.finfo(float).eps * mag * mag
+    inside = np.ones(len(P), dtype=bool)
+    for a, b in zip(poly, np.roll(poly, -1)):
+        cross = (Q[b, 0] - Q[a, 0]) * (Q[:, 1] - Q[a, 1]) - (Q[b, 1] - Q[a, 1]) * (Q[:, 0] - Q[a, 0])
+        inside &= cross > margin
+    return order[~inside[order]]
+
+
+class ConvexPolygon(Domain):
+    """The closed convex polygon with counter-clockwise ``vertices (h, 2)``.
+
+    Parameters
+    ----------
+    vertices : (h, 2) array_like, h >= 3, counter-clockwise, strictly convex.
+    scale : float, optional
+        Unit of the normalised coordinates the validator works in (default: the
+        polygon's largest extent).
+    """
+
+    def __init__(self, vertices, scale=None):
+        V = np.array(vertices, dtype=np.float64).reshape(-1, 2)
+        if len(V) < 3:
+            raise ValueError(f"a convex polygon needs at least 3 vertices, got {len(V)}")
+        self.vertices = V
+        self.dim = 2
+        self.origin = V.min(axis=0)
+        ext = float(np.ptp(V, axis=0).max())
+        self.scale = float(scale) if scale else (ext if ext > 0 else 1.0)
+        X = (V - self.origin) / self.scale
+        Xn = np.roll(X, -1, axis=0)
+        area2 = float(np.sum(X[:, 0] * Xn[:, 1] - X[:, 1] * Xn[:, 0]))
+        if not area2 > 0:
+            raise ValueError("polygon vertices must be counter-clockwise with positive area")
+        self.volume = area2 / 2
+        self.boundary_measure = float(np.sum(np.hypot(*(Xn - X).T)))
+        mag = max(float(np.abs(V).max()), ext)
+        self.tol = BOUNDARY_RTOL * mag / self.scale          # in normalised units
+        self._X = X
+        self._c = X.mean(axis=0)                              # strictly inside
+        ang = np.arctan2(X[:, 1] - self._c[1], X[:, 0] - self._c[0])
+        self._start = np.argmin(ang)
+        self._ang = np.roll(ang, -self._start)               # increasing, in (-pi, pi]
+
+    def _norm(self, points):
+        return (np.asarray(points, dtype=np.float64) - self.origin) / self.scale
+
+    def _edge_dist(self, X, e):
+        """Signed distance of normalised points X to the line of edge e (positive inside)."""
+        a = self._X[e]
+        b = self._X[(e + 1) % len(self._X)]
+        t = b - a
+        L = np.hypot(t[..., 0], t[..., 1])
+        return ((t[..., 0] * (X[..., 1] - a[..., 1]) - t[..., 1] * (X[..., 0] - a[..., 0])) / L)
+
+    def contains(self, points):
+        X = self._norm(points).reshape(-1, 2)
+        out = np.ones(len(X), dtype=bool)
+        for e in range(len(self._X)) if len(self._X) <= 64 else []:
+            out &= self._edge_dist(X, np.full(len(X), e)) >= -self.tol
+        if len(self._X) > 64:
+            for e in self._candidate_edges(X):
+                out &= self._edge_dist(X, e) >= -self.tol
+        return out
+
+    def _candidate_edges(self, X):
+        """For each point the edge its direction from the centre hits, and both neighbours."""
+        h = len(self._X)
+        ang = np.arctan2(X[:, 1] - self._c[1], X[:, 0] - self._c[0])
+        k = (np.searchsorted(self._ang, ang, side="right") - 1) % h
+        e = (k + self._start) % h
+        return [e, (e - 1) % h, (e + 1) % h]
+
+    def classify_boundary_facets(self, facets, apex):
+        F = self._norm(facets)                  # (F, 2, 2)
+        A = self._norm(apex)                    # (F, 2)
+        on = np.zeros(len(F), dtype=bool)
+        out = np.zeros(len(F), dtype=bool)
+        mid = F.mean(axis=1)
+        for e in self._candidate_edges(mid):
+            d0 = self._edge_dist(F[:, 0], e)
+            d1 = self._edge_dist(F[:, 1], e)
+            hit = (np.abs(d0) <= self.tol) & (np.abs(d1) <= self.tol)
+            on |= hit
+            out |= hit & (self._edge_dist(A, e) > 0)
+        return on, out
+
+    def __repr__(self):
+        return f"ConvexPolygon({len(self.vertices)} vertices)"

@@ -1,0 +1,99 @@
+"""The planar result type: :class:`PlanarTriangulation`, ndtree's
+:class:`~ndtree.Triangulation` with 2-D conveniences (``triangles``, ``angles()``,
+``summary()``) and the region it covers (``domain``), which :func:`ndtree.check`
+uses as the default domain.
+
+Every planar builder -- the quadtree variants and the baselines alike -- returns
+this type, so results compare field by field.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ndtree.predicates import simplex_orientation
+from ndtree.triangulation import Triangulation
+
+__all__ = ["PlanarTriangulation", "orient_triangles", "triangle_angles"]
+
+
+def triangle_angles(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Interior angles in degrees, ``(m, 3)``: column ``i`` is the angle at ``triangles[:, i]``.
+
+    Computed with ``atan2(|cross|, dot)``, accurate also for angles near 0 and 180.
+    """
+    P = np.asarray(points, dtype=np.float64)
+    T = np.asarray(triangles)
+    if len(T) == 0:
+        return np.zeros((0, 3))
+    span = np.ptp(P, axis=0).max() if len(P) else 1.0
+    scale = span if np.isfinite(span) and span > 0 else 1.0
+    V = P[T] / scale                                      # (m, 3, 2)
+    out = np.empty((len(T), 3))
+    for i in range(3):
+        a = V[:, (i + 1) % 3] - V[:, i]
+        b = V[:, (i + 2) % 3] - V[:, i]
+        cross = np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
+        dot = np.einsum("ij,ij->i", a, b)
+        out[:, i] = np.degrees(np.arctan2(cross, dot))
+    return out
+
+
+def orient_triangles(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Return ``triangles`` with every row counter-clockwise (decided exactly).
+
+    Raises ``ValueError`` naming the rows whose three vertices are collinear.
+    """
+    T = np.array(triangles, dtype=np.intp, copy=True).reshape(-1, 3)
+    s = simplex_orientation(np.asarray(points, dtype=np.float64)[T])
+    bad = np.flatnonzero(s == 0)
+    if bad.size:
+        raise ValueError(f"degenerate (zero-area) triangles in rows {bad[:5].tolist()}")
+    neg = s < 0
+    T[neg] = T[neg][:, [0, 2, 1]]
+    return T
+
+
+class PlanarTriangulation(Triangulation):
+    """A 2-D triangulation (same fields as :class:`ndtree.Triangulation`) plus
+
+    triangles : (m, 3) intp
+        Alias of ``simplices``: counter-clockwise triangles.
+    domain : ndtree.check.Domain or None
+        The region the triangulation covers (the convex hull, the aligned root
+        row, a polygon); :func:`ndtree.check` checks against it by default.
+    stats : dict
+        ``variant``, ``n``, ``steiner``, ``time`` (seconds) and builder-specific
+        figures; :meth:`summary` adds lengths and angles.
+    """
+
+    def __init__(self, points, simplices, n_input, tree=None, *, variant="planar", stats=None,
+                 domain=None, edges_fn=None):
+        super().__init__(points, simplices, n_input, tree, variant=variant, stats=stats,
+                         edges_fn=edges_fn)
+        if self.points.ndim != 2 or self.points.shape[1] != 2:
+            raise ValueError(f"a planar triangulation needs (N, 2) points, got {self.points.shape}")
+        self.domain = domain
+
+    @property
+    def triangles(self) -> np.ndarray:
+        return self.simplices
+
+    def angles(self) -> np.ndarray:
+        """Interior angles in degrees, ``(m, 3)``, column ``i`` at vertex ``triangles[:, i]``."""
+        return triangle_angles(self.points, self.simplices)
+
+    def summary(self) -> dict:
+        """Headline figures: variant, n, Steiner points, triangles, total edge length,
+        min and max angle, and whatever the builder recorded in ``stats``."""
+        ang = self.angles()
+        out = {"variant": self.variant, "n": self.n_input, "steiner": self.n_steiner,
+               "triangles": int(len(self.simplices)), "total_edge_length": self.total_edge_length,
+               "min_angle": float(ang.min()) if ang.size else float("nan"),
+               "max_angle": float(ang.max()) if ang.size else float("nan")}
+        for k, v in self.stats.items():
+            out.setdefault(k, v)
+        return out
+
+    def __repr__(self):
+        return (f"PlanarTriangulation(variant={self.variant!r}, n_input={self.n_input}, "
+                f"steiner={self.n_steiner}, triangles={len(self.simplices)})")
