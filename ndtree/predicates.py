@@ -12,7 +12,7 @@ import numpy as np
 
 from ._tolerances import EPS, FILTER_FACTOR
 
-__all__ = ["orientation_signs", "simplex_orientation", "exact_det_sign"]
+__all__ = ["orientation_signs", "simplex_orientation", "exact_det_sign", "orient2d"]
 
 
 def filter_bound(d: int) -> float:
@@ -101,3 +101,50 @@ def simplex_orientation(coords: np.ndarray) -> np.ndarray:
     _, e = np.frexp(big * np.sqrt(d))
     unit = np.ldexp(diff, -e[:, None, None])
     return orientation_signs(unit, coords)
+
+
+#: Shewchuk's ccwerrboundA = (3 + 16 eps) eps: with detsum = |(a-c)x (b-c)y| + |(a-c)y (b-c)x|,
+#: the float value of orient2d has the exact sign whenever |det| > ccwerrboundA * detsum
+#: (no overflow or underflow assumed; tiny magnitudes fall through to the exact path).
+_CCW_ERRBOUND_A = (3.0 + 16.0 * EPS) * EPS
+_TINY = 1e-280
+
+
+def orient2d(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Exact signs of the 2-D orientation det(b - a, c - a) for point arrays ``(..., 2)``.
+
+    A float filter (Shewchuk's error bound A) decides almost every case; the rest are
+    evaluated exactly with rationals.
+    """
+    a, b, c = (np.asarray(x, dtype=np.float64) for x in (a, b, c))
+    a, b, c = np.broadcast_arrays(a, b, c)
+    shape = a.shape[:-1]
+    with np.errstate(over="ignore", invalid="ignore"):
+        acx = a[..., 0] - c[..., 0]
+        bcx = b[..., 0] - c[..., 0]
+        acy = a[..., 1] - c[..., 1]
+        bcy = b[..., 1] - c[..., 1]
+    # an exact power-of-two scaling per triple keeps the products in range (the
+    # filter's bound is relative, so it holds for the scaled values)
+    big = np.maximum(np.maximum(np.abs(acx), np.abs(bcx)), np.maximum(np.abs(acy), np.abs(bcy)))
+    if big.size and (np.max(big) > 1e100 or np.min(big[big > 0], initial=1.0) < 1e-100):
+        e = np.frexp(np.where(big > 0, big, 1.0))[1]
+        acx, bcx, acy, bcy = (np.ldexp(v, -e) for v in (acx, bcx, acy, bcy))
+    left = acx * bcy
+    right = acy * bcx
+    det = left - right
+    detsum = np.abs(left) + np.abs(right)
+    with np.errstate(invalid="ignore"):
+        sure = (np.abs(det) > _CCW_ERRBOUND_A * detsum) & (detsum > _TINY)
+    sign = np.sign(det).astype(np.int64)
+    doubt = np.flatnonzero(~sure.ravel())
+    if doubt.size:
+        A, B, C = (x.reshape(-1, 2) for x in (a, b, c))
+        flat = sign.reshape(-1)
+        for i in doubt:
+            ax, ay = Fraction(float(A[i, 0])), Fraction(float(A[i, 1]))
+            v = ((Fraction(float(B[i, 0])) - ax) * (Fraction(float(C[i, 1])) - ay)
+                 - (Fraction(float(B[i, 1])) - ay) * (Fraction(float(C[i, 0])) - ax))
+            flat[i] = (v > 0) - (v < 0)
+        sign = flat.reshape(shape)
+    return sign

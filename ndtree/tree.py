@@ -403,9 +403,18 @@ def build(points, *, truncate: bool = False, balance: str = "face") -> Tree:
     return _build(pts, bool(truncate), balance)
 
 
-def _build(pts, truncate, balance, resolution=None):
+def _build(pts, truncate, balance, resolution=None, *, root=None, forced=None):
+    """The tree of ``pts``.  ``root = (lo, size)`` overrides :func:`root_box` (the points
+    must lie in the closed root cube); ``forced[l]`` are extra cells at level l to split
+    whatever they hold (planar's aligned root row, Section 3: the row of level-k squares
+    is forced by splitting every cell above it)."""
     n, d = pts.shape
-    lo, size = root_box(pts)
+    if root is None:
+        lo, size = root_box(pts)
+    else:
+        lo, size = np.asarray(root[0], dtype=np.float64), float(root[1])
+        if not (np.all(pts >= lo) and np.all(pts <= lo + size)):
+            raise ValueError("the given root cube does not contain every point")
     floor = floor_level(n) if truncate else None
     if resolution is None:
         resolution = template_resolution(d, balance)
@@ -418,6 +427,12 @@ def _build(pts, truncate, balance, resolution=None):
             f"float64 cannot resolve the truncation floor (level {floor} = ceil(log2 n)) at these "
             f"coordinates (at most level {max_level}); translate the points towards the origin")
     split, resume = _split_phase(pts, lo, size, floor, max_level)
+    if forced is not None:
+        split = list(split) + [np.empty((0, d), dtype=np.int64)] * max(0, len(forced) - len(split))
+        for level, cells in enumerate(forced):
+            if len(cells):
+                split[level] = unique_rows(np.concatenate([np.asarray(split[level], dtype=np.int64).reshape(-1, d),
+                                                           np.asarray(cells, dtype=np.int64)]), max(level, 1))
     split = _balance(split, d, balance)
     anchors, levels = _leaves(split, d)
     depth = int(levels.max())

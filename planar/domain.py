@@ -15,6 +15,7 @@ from fractions import Fraction
 import numpy as np
 
 from ndtree.check import Domain
+from ndtree.predicates import orient2d
 
 __all__ = ["ConvexPolygon", "BOUNDARY_RTOL", "convex_hull_ccw"]
 
@@ -39,9 +40,9 @@ def convex_hull_ccw(points: np.ndarray) -> np.ndarray:
         return order.copy()
     cand = _hull_candidates(P, order)
     c = P[cand].mean(axis=0)
-    Q = P - c
-    mag = float(np.abs(Q[cand]).max()) or 1.0
-    bound = 16 * np.finfo(float).eps * mag * mag
+    mag = float(np.abs(P[cand] - c).max()) or 1.0
+    Q = np.ldexp(P - c, -int(np.frexp(mag)[1]))      # exact power-of-two scaling: |Q| <= 1
+    bound = 16 * np.finfo(float).eps
     X, Y = Q[:, 0].tolist(), Q[:, 1].tolist()
     PX, PY = P[:, 0].tolist(), P[:, 1].tolist()
 
@@ -85,9 +86,9 @@ def _hull_candidates(P, order):
     c = P[ext].mean(axis=0)
     ang = np.arctan2(P[ext, 1] - c[1], P[ext, 0] - c[0])
     poly = ext[np.argsort(ang)]
-    Q = P - c                                    # centred: smaller magnitudes, smaller errors
-    mag = float(np.abs(Q).max()) or 1.0
-    margin = 64 * np.finfo(float).eps * mag * mag
+    mag = float(np.abs(P - c).max()) or 1.0
+    Q = np.ldexp(P - c, -int(np.frexp(mag)[1]))      # centred and scaled to |Q| <= 1
+    margin = 64 * np.finfo(float).eps
     inside = np.ones(len(P), dtype=bool)
     for a, b in zip(poly, np.roll(poly, -1)):
         cross = (Q[b, 0] - Q[a, 0]) * (Q[:, 1] - Q[a, 1]) - (Q[b, 1] - Q[a, 1]) * (Q[:, 0] - Q[a, 0])
@@ -161,16 +162,36 @@ class ConvexPolygon(Domain):
 
     def classify_boundary_facets(self, facets, apex):
         F = self._norm(facets)                  # (F, 2, 2)
-        A = self._norm(apex)                    # (F, 2)
         on = np.zeros(len(F), dtype=bool)
         out = np.zeros(len(F), dtype=bool)
+        if not len(F):
+            return on, out
+        raw_f = np.asarray(facets, dtype=np.float64)
+        raw_a = np.asarray(apex, dtype=np.float64)
         mid = F.mean(axis=1)
+        h = len(self._X)
+        best = np.full(len(F), np.inf)
+        edge = np.full(len(F), -1)
         for e in self._candidate_edges(mid):
-            d0 = self._edge_dist(F[:, 0], e)
-            d1 = self._edge_dist(F[:, 1], e)
-            hit = (np.abs(d0) <= self.tol) & (np.abs(d1) <= self.tol)
-            on |= hit
-            out |= hit & (self._edge_dist(A, e) > 0)
+            a = self._X[e]
+            t = self._X[(e + 1) % h] - a
+            s = np.einsum("ij,ij->i", mid - a, t) / np.einsum("ij,ij->i", t, t)
+            dist = np.maximum(np.abs(self._edge_dist(F[:, 0], e)), np.abs(self._edge_dist(F[:, 1], e)))
+            ok = (dist <= self.tol) & (s >= -1e-9) & (s <= 1 + 1e-9) & (dist < best)
+            best = np.where(ok, dist, best)
+            edge = np.where(ok, e, edge)
+        on = edge >= 0
+        # the simplex must lie on the domain's side of the facet itself: orient the facet
+        # along its edge's direction and decide the apex exactly (boundary vertices such
+        # as hull crossings sit within rounding of the edge line, on either side of it)
+        i = np.flatnonzero(on)
+        if len(i):
+            t = self._X[(edge[i] + 1) % h] - self._X[edge[i]]
+            fwd = np.einsum("ij,ij->i", F[i, 1] - F[i, 0], t) > 0
+            f0, f1 = raw_f[i, 0], raw_f[i, 1]
+            s0 = np.where(fwd[:, None], f0, f1)
+            s1 = np.where(fwd[:, None], f1, f0)
+            out[i] = orient2d(s0, s1, raw_a[i]) > 0
         return on, out
 
     def __repr__(self):

@@ -1,0 +1,219 @@
+"""The planar quadtree on top of ndtree's tree (Sections 2.1, 3 and 3.1).
+
+No second quadtree: :func:`build_square_tree` calls ndtree's builder, either with
+its own root square (Section 2.1) or with the *aligned root row* of Section 3
+(Fig. 4): coordinates rotated so that the longest segment between two input
+points (the diameter) is horizontal, a root square of side ``D = x2 - x1`` with
+its bottom on ``y = y1``, and the bottom row of its level-k subdivision forced
+(every cell above the row is split), k the largest integer with
+``D / 2**k > y2 - y1``.  Only the row's squares are triangulated; the rest of the
+tree "can be ignored" (Section 3).  We cap k at ``floor(log2 n)`` so that the row
+has at most n squares (the bound Section 3.2 asks of its initial squares); the cap
+only binds for nearly collinear input, where the paper's k is unbounded, and the
+row still holds every point.
+
+:func:`leaf_slots` describes each square's boundary for the per-square
+minimum-length triangulation: which of its 4 side midpoints are vertices (the
+neighbour across the side is smaller -- with the orthogonal balance condition at
+most one extra vertex per side) and where its input point sits, all decided from
+integer tree coordinates.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ndtree.tree import _build, floor_level
+
+__all__ = ["Frame", "SquareTree", "build_square_tree", "aligned_frame", "leaf_slots", "SLOT_POS",
+           "SLOT_SIDES", "N_SLOTS"]
+
+
+@dataclass(frozen=True)
+class Frame:
+    """A rigid motion: frame coordinates ``y = (x - origin) @ R.T``; back ``x = origin + y @ R``."""
+
+    origin: np.ndarray
+    R: np.ndarray
+
+    @classmethod
+    def identity(cls):
+        return cls(np.zeros(2), np.eye(2))
+
+    @property
+    def is_identity(self) -> bool:
+        return bool(np.all(self.origin == 0) and np.all(self.R == np.eye(2)))
+
+    def to_frame(self, x):
+        return x if self.is_identity else (np.asarray(x) - self.origin) @ self.R.T
+
+    def from_frame(self, y):
+        return y if self.is_identity else self.origin + np.asarray(y) @ self.R
+
+
+def diameter_pair(points: np.ndarray, hull: np.ndarray) -> tuple[int, int]:
+    """Indices of a farthest pair of points (the longest segment between input points),
+    from the hull vertices: exhaustive in vectorised blocks (exact up to the rounding of
+    squared distances, which only matters between near-equal diameters)."""
+    H = points[hull]
+    c = H.mean(axis=0)
+    scale = float(np.abs(H - c).max()) or 1.0
+    X = (H - c) / scale
+    best, bi, bj = -1.0, 0, 1
+    block = max(1, 4_000_000 // max(len(X), 1))
+    for s in range(0, len(X), block):
+        D = X[s:s + block, None, :] - X[None, :, :]
+        d2 = np.einsum("ijk,ijk->ij", D, D)
+        k = int(np.argmax(d2))
+        i, j = divmod(k, len(X))
+        if d2[i, j] > best:
+            best, bi, bj = float(d2[i, j]), s + i, j
+    a, b = int(hull[bi]), int(hull[bj])
+    return (a, b) if a < b else (b, a)
+
+
+def aligned_frame(points: np.ndarray, hull: np.ndarray) -> Frame:
+    """Section 3: rotate so that the diameter is horizontal (origin at its first endpoint)."""
+    a, b = diameter_pair(points, hull)
+    u = points[b] - points[a]
+    u = u / np.hypot(u[0], u[1])
+    R = np.array([[u[0], u[1]], [-u[1], u[0]]])
+    return Frame(points[a].copy(), R)
+
+
+@dataclass
+class SquareTree:
+    """ndtree's tree in the construction frame plus what planar needs of it."""
+
+    tree: object                 # ndtree.Tree, in frame coordinates
+    frame: Frame
+    frame_points: np.ndarray     # (n, 2) the input in frame coordinates
+    row_level: int | None        # k of Section 3 (None: a single root square)
+    leaves: np.ndarray           # (q,) the leaves to triangulate (the row's, or all)
+
+    @property
+    def root_lo(self):
+        return self.tree.root_lo
+
+    def row_rectangle(self):
+        """Corners (4, 2), counter-clockwise, of the region the leaves cover, in frame coordinates."""
+        t = self.tree
+        lo = t.root_lo
+        hi_x = t.grid_to_float(np.array([1, 0]), 0)[0]
+        top = t.grid_to_float(np.array([0, 1]), self.row_level or 0)[1]
+        return np.array([[lo[0], lo[1]], [hi_x, lo[1]], [hi_x, top], [lo[0], top]])
+
+
+def _root_row(P: np.ndarray, n: int):
+    """Root square and row level k for frame coordinates P (Section 3, Fig. 4)."""
+    lo = P.min(axis=0)
+    hi = P.max(axis=0)
+    D = float(hi[0] - lo[0])
+    if not D > 0:
+        raise ValueError("all points coincide")
+    for _ in range(64):      # round the side up until the float root square holds every point
+        if np.all(lo + D >= hi):
+            break
+        D = float(np.nextafter(D, np.inf))
+    k_cap = max(0, int(n).bit_length() - 1)          # floor(log2 n): at most n squares in the row
+    k = 0
+    while k < k_cap and lo[1] + np.ldexp(D, -(k + 1)) > hi[1]:
+        k += 1
+    return lo, D, k
+
+
+def build_square_tree(points: np.ndarray, *, aligned: bool, truncate: bool, hull=None) -> SquareTree:
+    """The balanced quadtree of Section 2.1 (``aligned=False``: ndtree's root square) or
+    Section 3 (``aligned=True``: the aligned root row), truncated at r / n when asked
+    (Section 3.1, r the root square's side)."""
+    n = len(points)
+    if not aligned:
+        from ndtree.tree import build
+        tree = build(points, truncate=truncate, balance="face")
+        return SquareTree(tree, Frame.identity(), points, None, np.arange(tree.n_leaves))
+    frame = aligned_frame(points, hull)
+    P = frame.to_frame(points)
+    lo, D, k = _root_row(P, n)
+    forced = [np.stack([np.arange(1 << level, dtype=np.int64), np.zeros(1 << level, dtype=np.int64)], axis=1)
+              for level in range(k)]
+    tree = _build(P, truncate, "face", root=(lo, D), forced=forced)
+    lvl, anc = tree.leaf_level, tree.leaf_anchor
+    row = (lvl >= k) & ((anc[:, 1] >> np.maximum(lvl - k, 0)) == 0)
+    if truncate and k > floor_level(n):  # pragma: no cover - k <= floor(log2 n) <= ceil(log2 n)
+        raise RuntimeError("internal error: root row below the truncation floor")
+    return SquareTree(tree, frame, P, k, np.flatnonzero(row))
+
+
+# ----------------------------------------------------------------------------- square boundaries
+
+# Boundary slots of a square, counter-clockwise from its lowest corner, in eighths of the
+# side: corner i, then on side i a point before the midpoint, the midpoint, a point after it.
+# Slot 4 i is corner i; 4 i + 2 the midpoint of side i; 4 i + 1 / 4 i + 3 an input point
+# strictly between corner and midpoint (positions here are only for ordering).
+N_SLOTS = 16
+_C = np.array([[0, 0], [8, 0], [8, 8], [0, 8]])
+SLOT_POS = np.array([_C[i] + (_C[(i + 1) % 4] - _C[i]) * j // 4 for i in range(4) for j in range(4)])
+#: Bitmask of the sides (bit i = side i: bottom, right, top, left) each slot lies on.
+SLOT_SIDES = np.array([(1 << i) | ((1 << ((i - 1) % 4)) if j == 0 else 0) for i in range(4) for j in range(4)],
+                      dtype=np.int64)
+
+
+def _side_neighbour_split(st: SquareTree, leaves: np.ndarray) -> np.ndarray:
+    """(q, 4) bool: the neighbour across side i has the leaf's size and is split, so
+    side i's midpoint is a vertex (orthogonal balance: at most one per side)."""
+    t = st.tree
+    anc, lvl = t.leaf_anchor[leaves], t.leaf_level[leaves]
+    out = np.zeros((len(leaves), 4), dtype=bool)
+    steps = np.array([[0, -1], [1, 0], [0, 1], [-1, 0]])
+    for level in np.unique(lvl):
+        rows = np.flatnonzero(lvl == level)
+        sset = t._split_levels[level] if level < len(t._split_levels) else None
+        if sset is None or not len(sset):
+            continue
+        for i, s in enumerate(steps):
+            nb = anc[rows] + s
+            ok = np.all((nb >= 0) & (nb < (1 << int(level))), axis=1)
+            if st.row_level is not None:
+                # the row's top side borders the ignored part of the tree
+                ok &= (nb[:, 1] >> max(int(level) - st.row_level, 0)) == 0
+            hit = np.zeros(len(rows), dtype=bool)
+            hit[ok] = sset.contains(nb[ok])
+            out[rows, i] = hit
+    return out
+
+
+def leaf_slots(st: SquareTree):
+    """Boundary slots and input points of the squares to triangulate.
+
+    Returns
+    -------
+    mids : (q, 4) bool
+        Side midpoints that are vertices.
+    inc_pid, inc_row, inc_slot : (k,) int
+        Every (input point, square) incidence of the closed squares: the row in
+        ``st.leaves``, and the boundary slot the point occupies (0..15), or -1 when it
+        lies strictly inside the square.  A point at a corner or midpoint position
+        takes that slot (it *is* that vertex).
+    """
+    t = st.tree
+    pid, leaf, sig, codes, R = t._incidence
+    if R != 2:  # pragma: no cover - 2-D trees always use resolution 2
+        raise RuntimeError("internal error: planar needs template resolution 2")
+    row_of_leaf = np.full(t.n_leaves, -1, dtype=np.intp)
+    row_of_leaf[st.leaves] = np.arange(len(st.leaves))
+    r = row_of_leaf[leaf]
+    keep = r >= 0
+    pid, r, codes = pid[keep], r[keep], codes[keep]
+    mids = _side_neighbour_split(st, st.leaves)
+    cx, cy = codes[:, 0], codes[:, 1]
+    slot = np.full(len(pid), -1, dtype=np.intp)
+    on = (cx == 0) | (cx == 8) | (cy == 0) | (cy == 8)
+    # side and position along it, counter-clockwise: bottom (y=0, x up), right (x=8, y up),
+    # top (y=8, x down), left (x=0, y down); corners belong to the side they start
+    side = np.select([(cy == 0) & (cx < 8), (cx == 8) & (cy < 8), (cy == 8) & (cx > 0), (cx == 0) & (cy > 0)],
+                     [0, 1, 2, 3], -1)
+    along = np.select([side == 0, side == 1, side == 2, side == 3], [cx, cy, 8 - cx, 8 - cy], 0)
+    sub = np.select([along == 0, along < 4, along == 4, along < 8], [0, 1, 2, 3], 0)
+    slot[on] = (4 * side + sub)[on]
+    return mids, pid, r, slot

@@ -1,0 +1,74 @@
+"""Flipping away triangles that rounding inverted when mapping back to the input frame.
+
+Section 3 builds the quadtree in rotated coordinates.  All decisions are exact there,
+but the delivered triangulation keeps the input points bitwise and maps only the
+Steiner points back, so an input point within rounding distance of a square side
+(collinear input lies on the row's bottom side up to 1e-17) can leave a sliver
+triangle with zero or negative area in the output.  Such a triangle ``(a, b, p)`` has
+its third vertex on (or just past) its longest edge ``ab``:
+
+* if ``ab`` is interior, flip it: with the neighbour ``(b, a, x)`` the two triangles
+  become ``(a, x, p)`` and ``(x, b, p)`` -- the same signed area (p splits the
+  neighbour's triangle), and both positive when p lies on ``ab`` up to rounding;
+* if ``ab`` is on the domain boundary, drop the triangle: ``p`` becomes a boundary
+  vertex within rounding of the boundary line.
+
+Rounds are vectorised; each triangle takes part in at most one repair per round.
+The result is checked again until no triangle is non-positive.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ndtree.predicates import orient2d
+
+__all__ = ["repair_inverted"]
+
+
+def repair_inverted(points, triangles, n_input: int, max_rounds: int = 64):
+    """Return ``triangles`` with every non-positive triangle flipped or dropped."""
+    P = np.asarray(points, dtype=np.float64)
+    T = np.array(triangles, dtype=np.int64, copy=True)
+    for _ in range(max_rounds):
+        s = orient2d(P[T[:, 0]], P[T[:, 1]], P[T[:, 2]])
+        bad = np.flatnonzero(s <= 0)
+        if not len(bad):
+            return T
+        M = len(T)
+        # the longest edge of each bad triangle: edge i runs T[:, i] -> T[:, i+1]
+        V = P[T[bad]]
+        d = V[:, [1, 2, 0]] - V
+        e = np.argmax(np.einsum("tij,tij->ti", d, d), axis=1)
+        a = T[bad, e]
+        b = T[bad, (e + 1) % 3]
+        p = T[bad, (e + 2) % 3]
+        # neighbour across (a, b): the triangle holding the directed edge (b, a)
+        A = T.ravel()
+        B = T[:, [1, 2, 0]].ravel()
+        span = int(P.shape[0])
+        key = A * span + B
+        order = np.argsort(key)
+        q = b * span + a
+        pos = np.searchsorted(key[order], q)
+        pos = np.minimum(pos, len(order) - 1)
+        hit = key[order][pos] == q
+        nb_edge = np.where(hit, order[pos], -1)
+        nb = np.where(hit, nb_edge // 3, -1)
+        # one repair per triangle per round
+        owner = np.full(M, np.iinfo(np.int64).max)
+        idx = np.arange(len(bad))
+        np.minimum.at(owner, bad, idx)
+        np.minimum.at(owner, nb[hit], idx[hit])
+        go = (owner[bad] == idx) & (~hit | (owner[np.maximum(nb, 0)] == idx))
+        drop = bad[go & ~hit]
+        fl = go & hit
+        t1, t2 = bad[fl], nb[fl]
+        x = T[t2, (nb_edge[fl] % 3 + 2) % 3]
+        T[t1] = np.stack([a[fl], x, p[fl]], axis=1)
+        T[t2] = np.stack([x, b[fl], p[fl]], axis=1)
+        if len(drop):
+            keep = np.ones(M, dtype=bool)
+            keep[drop] = False
+            T = T[keep]
+    raise RuntimeError("could not repair triangles inverted by rounding the rotated frame; "
+                       "use variant='basic' (no rotation) for this input")

@@ -1,0 +1,140 @@
+"""``planar.triangulate``: the quadtree triangulations of Sections 2 and 3.
+
+========== ===================================================================
+variant    construction
+========== ===================================================================
+basic      Section 2.1: ndtree's root square, split until every point is alone,
+           orthogonal balance, clipped to the convex hull (Steiner points where
+           the hull crosses quadtree segments); covers exactly the hull.
+aligned    Section 3: the aligned root row of Fig. 4; every square of the row
+           triangulated, inside and outside the hull.
+truncated  Theorem 3: ``aligned`` without splitting below r / n; floor squares
+           holding several points triangulated inside (stellar insertion, then
+           Delaunay flips constrained to the square).
+========== ===================================================================
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ndtree._input import as_points, check_option
+
+from .domain import ConvexPolygon, convex_hull_ccw
+from .flips import delaunay_flips
+from .repair import repair_inverted
+from .quadtree import build_square_tree
+from .result import PlanarTriangulation
+from .squares import SquareMesh, triangulate_multi, triangulate_squares
+
+__all__ = ["triangulate", "VARIANTS", "QUADTREE_VARIANTS"]
+
+QUADTREE_VARIANTS = ("basic", "aligned", "truncated")
+VARIANTS = QUADTREE_VARIANTS  # extended below as further variants register
+
+
+def triangulate(points, variant: str = "aligned", *, project: bool = False) -> PlanarTriangulation:
+    """Quadtree triangulation of 2-D ``points`` (Eppstein, Sections 2-3).
+
+    Parameters
+    ----------
+    points : (n, 2) array_like
+        Distinct finite points, n >= 2 (3-D points on a plane are accepted and
+        projected, see ``project``).
+    variant : str
+        One of :data:`VARIANTS`.
+    project : bool
+        For 3-D input: project onto the best-fit plane even when the points are not
+        planar within tolerance.
+
+    Returns
+    -------
+    PlanarTriangulation
+        ``points[:n]`` are the input (bitwise); ``stats`` holds ``variant``, ``n``,
+        ``steiner``, ``squares`` and ``time`` (seconds).
+
+    Examples
+    --------
+    >>> import numpy as np, planar
+    >>> pts = np.array([[0.0, 0.0], [1.0, 0.0], [0.3, 0.4], [0.9, 0.7]])
+    >>> tri = planar.triangulate(pts, "aligned")
+    >>> planar.check(tri, pts)
+    []
+    >>> tri.n_input, tri.points.shape[1]
+    (4, 2)
+    """
+    check_option("variant", variant, VARIANTS)
+    plane = None
+    raw = points
+    arr = np.asarray(getattr(points, "vertices", points)) if not isinstance(points, np.ndarray) else points
+    if getattr(arr, "ndim", 0) == 2 and arr.shape[1] == 3:
+        from .projection import to_plane
+        pts3 = as_points(raw, dim=3)
+        pts, plane = to_plane(pts3, project=project)
+    else:
+        pts = as_points(raw, dim=2)
+    t0 = time.perf_counter()
+    builder = _BUILDERS[variant]
+    tri = builder(pts)
+    tri.stats["time"] = time.perf_counter() - t0
+    if plane is not None:
+        tri.plane = plane
+    return tri
+
+
+def _hull(pts):
+    hull = convex_hull_ccw(pts)
+    return hull
+
+
+def _quadtree(pts, *, aligned, truncate, variant):
+    n = len(pts)
+    hull = _hull(pts)
+    st = build_square_tree(pts, aligned=aligned, truncate=truncate, hull=hull)
+    mesh = SquareMesh(st, pts)
+    rows = np.arange(mesh.q)
+    single = rows[mesh.count[rows] < 2]
+    tris = [triangulate_squares(mesh, single)]
+    multi = rows[mesh.count[rows] >= 2]
+    if len(multi):
+        mt, mrow = triangulate_multi(mesh, multi)
+        tris.append(delaunay_flips(mesh.work, mt, mrow))
+    T = np.concatenate(tris)
+    if not st.frame.is_identity:
+        T = repair_inverted(mesh.points, T, n)
+    P, T = _compress(mesh.points, T, n)
+    rect = st.frame.from_frame(st.row_rectangle())
+    domain = ConvexPolygon(rect, scale=float(st.tree.root_size))
+    stats = {"variant": variant, "n": n, "steiner": len(P) - n, "squares": int(mesh.q),
+             "row_level": st.row_level, "depth": int(st.tree.depth)}
+    tri = PlanarTriangulation(P, T, n, st.tree, variant=variant, stats=stats, domain=domain)
+    tri.frame = st.frame
+    return tri
+
+
+def _compress(P, T, n):
+    """Drop Steiner points no triangle uses (and renumber); input points stay first."""
+    used = np.zeros(len(P), dtype=bool)
+    used[T.ravel()] = True
+    used[:n] = True
+    if used.all():
+        return P, T
+    new = np.cumsum(used) - 1
+    return P[used], new[T]
+
+
+def _aligned(pts):
+    return _quadtree(pts, aligned=True, truncate=False, variant="aligned")
+
+
+def _truncated(pts):
+    return _quadtree(pts, aligned=True, truncate=True, variant="truncated")
+
+
+def _basic(pts):
+    from .clip import basic
+    return basic(pts)
+
+
+_BUILDERS = {"basic": _basic, "aligned": _aligned, "truncated": _truncated}
