@@ -19,7 +19,7 @@ $(VENV)/.installed: pyproject.toml
 run: setup
 	$(PY) -m ndtree experiment
 
-test: setup
+test: setup test-blender
 	$(PY) -m pytest -q
 
 bench: setup
@@ -27,3 +27,38 @@ bench: setup
 
 clean:
 	rm -rf $(VENV) results .pytest_cache .hypothesis
+
+# --- Blender extension (issue #5) ------------------------------------------------------
+# The real Blender module (bpy 5.0.1) needs Python 3.11 and numpy<2, so it gets its own
+# venv; these targets never touch .venv.
+#   make blender-venv    .venv-blender: bpy==5.0.1, numpy<2, pytest, this project (-e .)
+#   make blender-ext     build/blender_ext/mwst_quadtree-<version>.zip (wheels + Blender's blender_ext.py)
+#   make test-blender    tests/blender in .venv-blender, including the built zip installed
+#   make bench-blender   benchmarks/bench_blender.py (the operator on 50,000 vertices)
+BLENDER_PYTHON ?= python3.11
+BLENDER_VENV ?= .venv-blender
+BPY_PY := $(BLENDER_VENV)/bin/python
+BLENDER_EXT_DIR ?= build/blender_ext
+
+.PHONY: blender-venv blender-ext test-blender bench-blender clean-blender
+
+blender-venv: $(BLENDER_VENV)/.installed
+
+$(BLENDER_VENV)/.installed: pyproject.toml
+	$(BLENDER_PYTHON) -m venv $(BLENDER_VENV)
+	echo '*' > $(BLENDER_VENV)/.gitignore
+	$(BPY_PY) -m pip install --quiet "bpy==5.0.1" "numpy<2" "pytest>=7" -e .
+	touch $@
+
+blender-ext: blender-venv
+	$(BPY_PY) tools/build_blender_ext.py --out $(BLENDER_EXT_DIR)
+
+test-blender: blender-ext
+	MWST_BLENDER_EXT_ZIP="$$(ls $(abspath $(BLENDER_EXT_DIR))/mwst_quadtree-*.zip)" \
+	  $(BPY_PY) -m pytest -q -p no:cacheprovider --confcutdir=tests/blender tests/blender
+
+bench-blender: blender-venv
+	$(BPY_PY) benchmarks/bench_blender.py
+
+clean-blender:
+	rm -rf $(BLENDER_VENV) $(BLENDER_EXT_DIR)

@@ -29,9 +29,12 @@ def as_points(points, *, min_points: int = 2, name: str = "points",
     Raises ``ValueError`` for a wrong shape or dtype, non-finite values, fewer
     than ``min_points`` rows, duplicate rows (naming the first duplicated pair),
     or a wrong dimension when ``dim`` is given.
+
+    ``points`` may also be a ``trimesh.Trimesh``, ``trimesh.PointCloud`` or
+    ``trimesh.path.Path2D``/``Path3D`` (their ``vertices``; trimesh is not
+    imported for this).
     """
-    if hasattr(points, "vertices") and not isinstance(points, np.ndarray):
-        points = points.vertices  # trimesh objects and similar carry their points here
+    points, name = _unwrap_vertices(points, name)
     try:
         arr = np.asarray(points)
     except Exception as exc:  # ragged lists and the like
@@ -57,6 +60,31 @@ def as_points(points, *, min_points: int = 2, name: str = "points",
             i, j = dup
             raise ValueError(f"{name} has duplicate points: rows {i} and {j} are both {arr[i].tolist()}")
     return arr
+
+
+#: trimesh classes whose ``.vertices`` are the points: meshes, point clouds and
+#: paths.  Recognised by module and class name, so trimesh is never imported here.
+_TRIMESH_VERTEX_TYPES = ("Trimesh", "PointCloud", "Path2D", "Path3D", "Path")
+
+
+def _unwrap_vertices(points, name):
+    """``(array_like, name)`` of the points an input object stands for.
+
+    ``trimesh.Trimesh``, ``trimesh.PointCloud`` and ``trimesh.path.Path2D`` /
+    ``Path3D`` give their ``vertices`` (all of them, in order, including any no
+    face or entity uses); the name in error messages then says so.  Any other
+    non-array object with a ``vertices`` attribute is read the same way.
+    """
+    if isinstance(points, np.ndarray) or not hasattr(points, "vertices"):
+        return points, name
+    cls = type(points)
+    is_trimesh = any(c.__module__.split(".")[0] == "trimesh" and c.__name__ in _TRIMESH_VERTEX_TYPES
+                     for c in cls.__mro__)
+    label = f"trimesh.{cls.__name__}" if is_trimesh else cls.__name__
+    vertices = points.vertices
+    if callable(vertices):  # a method, not data: not a vertex container
+        return points, name
+    return vertices, f"{name} ({label}.vertices)"
 
 
 def first_duplicate_pair(arr: np.ndarray):

@@ -9,6 +9,8 @@ from functools import cached_property
 
 import numpy as np
 
+from . import export as _export  # numpy only at import; trimesh/meshio load on use
+
 __all__ = ["Tree", "Triangulation", "unique_edges", "edge_lengths"]
 
 
@@ -144,7 +146,15 @@ class Triangulation:
     edges : (E, 2) intp, lazy
     edge_lengths : (E,) float64, lazy
     total_edge_length : float, lazy
+    metadata : dict
+        Headline figures (variant, n, Steiner points, lengths, MST length).
+    plane : (origin (3,), basis (2, 3)), optional
+        Set on 2-D triangulations of points that came from a plane in 3-D
+        (:func:`planar.projection.to_plane`); exports lift ``p`` to ``origin + p @ basis``.
     """
+
+    #: ``(origin (3,), basis (2, 3))`` for 2-D points that came from a plane in 3-D.
+    plane = None
 
     def __init__(self, points, simplices, n_input, tree=None, *, variant="ndtree", stats=None,
                  edges_fn=None):
@@ -180,6 +190,46 @@ class Triangulation:
     @cached_property
     def total_edge_length(self) -> float:
         return float(self.edge_lengths.sum())
+
+    @cached_property
+    def _input_mst_length(self) -> float:
+        if self.n_input < 2:
+            return 0.0
+        from .emst import mst_length
+        return float(mst_length(self.points[:self.n_input]))
+
+    @property
+    def metadata(self) -> dict:
+        """Headline figures as a new plain dict (JSON-ready; what exported meshes carry):
+        ``variant``, ``dim``, ``n`` (input points), ``steiner``, ``simplices``,
+        ``total_edge_length``, ``mst_length`` (of the input points, computed on first
+        use by :func:`ndtree.mst_length` and cached) and, with a tree, ``balance`` and
+        ``truncate``."""
+        meta = {"variant": self.variant, "dim": self.dim, "n": self.n_input,
+                "steiner": self.n_steiner, "simplices": int(len(self.simplices)),
+                "total_edge_length": self.total_edge_length,
+                "mst_length": self._input_mst_length}
+        if self.tree is not None:
+            meta.update(balance=self.tree.balance, truncate=self.tree.truncate)
+        return meta
+
+    # conversions (ndtree.export; they need the extra mwst[mesh])
+    def to_trimesh(self):
+        """The triangles (2-D) or the outward boundary surface (3-D) as a ``trimesh.Trimesh``
+        (:func:`ndtree.export.to_trimesh`)."""
+        return _export.to_trimesh(self)
+
+    def to_path(self):
+        """The edges as a ``trimesh.path.Path2D``/``Path3D`` (:func:`ndtree.export.to_path`)."""
+        return _export.to_path(self)
+
+    def to_meshio(self):
+        """A ``meshio.Mesh`` of triangle or tetra cells (:func:`ndtree.export.to_meshio`)."""
+        return _export.to_meshio(self)
+
+    def write(self, path) -> str:
+        """Write ``.vtu``, ``.msh``, ``.ply`` or ``.obj`` by extension (:func:`ndtree.export.write`)."""
+        return _export.write(self, path)
 
     def __repr__(self):
         return (f"Triangulation(dim={self.dim}, n_input={self.n_input}, "

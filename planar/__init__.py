@@ -15,5 +15,15 @@ __all__ = ["check", "assert_valid", "defect_codes", "ConvexPolygon", "convex_hul
            "PlanarTriangulation", "triangle_angles"]
 
 # --- quadtree variants (Sections 2-3, Theorems 3-5)
+from .variants import triangulate, VARIANTS
+from .projection import fit_plane, to_plane
+__all__ += ["triangulate", "VARIANTS", "fit_plane", "to_plane"]
 # --- baselines (Delaunay, greedy, exact polygon MWT, ring heuristic)
+from .baselines import delaunay, greedy, mwt_polygon, ring, SimplePolygon
+from . import constructions
+__all__ += ["delaunay", "greedy", "mwt_polygon", "ring", "SimplePolygon", "constructions"]
 # --- convex polygons (Theorem 9)
+from .convex_polygon import (triangulate_convex_polygon, mwt_boundary_steiner, conjecture_experiment,
+                             convex_polygon_sample)
+__all__ += ["triangulate_convex_polygon", "mwt_boundary_steiner", "conjecture_experiment",
+            "convex_polygon_sample"]

@@ -187,8 +187,8 @@ class ConvexPolygon(Domain):
         i = np.flatnonzero(on)
         if len(i):
             t = self._X[(edge[i] + 1) % h] - self._X[edge[i]]
-            fwd = np.einsum("ij,ij->i", F[i, 1] - F[i, 0], t) > 0
             f0, f1 = raw_f[i, 0], raw_f[i, 1]
+            fwd = np.einsum("ij,ij->i", f1 - f0, t) > 0      # raw: normalising can merge close points
             s0 = np.where(fwd[:, None], f0, f1)
             s1 = np.where(fwd[:, None], f1, f0)
             out[i] = orient2d(s0, s1, raw_a[i]) > 0

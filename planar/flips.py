@@ -32,6 +32,12 @@ def incircle(a, b, c, d) -> np.ndarray:
     adx, ady = a[:, 0] - d[:, 0], a[:, 1] - d[:, 1]
     bdx, bdy = b[:, 0] - d[:, 0], b[:, 1] - d[:, 1]
     cdx, cdy = c[:, 0] - d[:, 0], c[:, 1] - d[:, 1]
+    # exact power-of-two scaling per test keeps the degree-4 products in range (the
+    # filter's bound is relative, so it holds for the scaled values)
+    big = np.max(np.abs(np.stack([adx, ady, bdx, bdy, cdx, cdy])), axis=0)
+    if big.size and (big.max() > 1e60 or big[big > 0].min(initial=1.0) < 1e-60):
+        s = -np.frexp(np.where(big > 0, big, 1.0))[1]
+        adx, ady, bdx, bdy, cdx, cdy = (np.ldexp(v, s) for v in (adx, ady, bdx, bdy, cdx, cdy))
     bdxcdy, cdxbdy = bdx * cdy, cdx * bdy
     cdxady, adxcdy = cdx * ady, adx * cdy
     adxbdy, bdxady = adx * bdy, bdx * ady

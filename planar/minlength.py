@@ -163,7 +163,7 @@ def min_length_triangulations(P: np.ndarray, interior: np.ndarray | None = None,
             Wc[a, g] = np.take_along_axis(C, best[None], 0)[0]
             Kc[a, g] = best + 1
     if not has_p:
-        cost = Wc[0, m - 1]
+        cost = np.ldexp(Wc[0, m - 1], e)                   # back from the normalised unit
         tris = _unfold(Kc, m, G, np.zeros(G, dtype=np.intp), np.full(G, m - 1, dtype=np.intp))
         return tris, cost
     # fan around the interior point p = m: p's neighbours a_1 < ... < a_k around the cycle;
@@ -237,7 +237,7 @@ def min_length_triangulations(P: np.ndarray, interior: np.ndarray | None = None,
             out[idx[v], fill[idx[v]]] = row[v]
             fill[idx[v]] += 1
     out[~alive] = -1
-    return out, best_cost
+    return out, np.ldexp(best_cost, e)
 
 
 def _unfold(Kc, m, G, a, b, chain_len=None):

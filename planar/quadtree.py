@@ -138,11 +138,55 @@ def build_square_tree(points: np.ndarray, *, aligned: bool, truncate: bool, hull
     forced = [np.stack([np.arange(1 << level, dtype=np.int64), np.zeros(1 << level, dtype=np.int64)], axis=1)
               for level in range(k)]
     tree = _build(P, truncate, "face", root=(lo, D), forced=forced)
+    # Points within rounding distance of a square side in the rotated frame are moved
+    # onto it (in the frame only; the output keeps the input bitwise): mapped back,
+    # such a point would otherwise make a sliver that rounding can invert.
+    for _ in range(SNAP_ROUNDS):
+        P2 = _snap_to_sides(tree, P, lo, D, k)
+        if P2 is None:
+            break
+        P = P2
+        tree = _build(P, truncate, "face", root=(lo, D), forced=forced)
     lvl, anc = tree.leaf_level, tree.leaf_anchor
     row = (lvl >= k) & ((anc[:, 1] >> np.maximum(lvl - k, 0)) == 0)
     if truncate and k > floor_level(n):  # pragma: no cover - k <= floor(log2 n) <= ceil(log2 n)
         raise RuntimeError("internal error: root row below the truncation floor")
     return SquareTree(tree, frame, P, k, np.flatnonzero(row))
+
+
+#: Rounds of moving near-side points onto square sides in the rotated frame (each
+#: round rebuilds the tree; one is almost always enough).
+SNAP_ROUNDS = 3
+#: "Within rounding": this many ulps of the frame's coordinate magnitude.  A rotation
+#: there and back moves a coordinate by a few ulps; 64 leaves room for both.
+SNAP_ULPS = 64
+
+
+def _snap_to_sides(tree, P, lo, D, k):
+    """Frame points moved onto the sides of the leaves holding them, where they lie
+    within :data:`SNAP_ULPS` ulps of a side but not on it; None when none does.
+    The row's top side (never reached by the points) is left alone."""
+    pid, leaf, sig, codes, R = tree._incidence
+    mag = float(np.max(np.abs(np.concatenate([P.ravel(), lo, lo + D]))))
+    delta = SNAP_ULPS * np.spacing(mag)
+    lo_l = tree.leaf_lo[leaf]
+    hi_l = tree.grid_to_float(tree.leaf_anchor[leaf] + 1, tree.leaf_level[leaf])
+    top = lo[1] + np.ldexp(D, -k)
+    x = P[pid]
+    out = P.copy()
+    moved = False
+    for axis in range(2):
+        d_lo = x[:, axis] - lo_l[:, axis]
+        d_hi = hi_l[:, axis] - x[:, axis]
+        near_lo = (d_lo > 0) & (d_lo <= delta)
+        near_hi = (d_hi > 0) & (d_hi <= delta) & ~near_lo
+        if axis == 1:
+            near_hi &= hi_l[:, 1] < top
+        for near, target in ((near_lo, lo_l[:, axis]), (near_hi, hi_l[:, axis])):
+            if near.any():
+                out[pid[near], axis] = target[near]
+                moved = True
+    return out if moved else None
 
 
 # ----------------------------------------------------------------------------- square boundaries

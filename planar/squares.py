@@ -38,7 +38,7 @@ from ndtree.stellar import insert_points
 from .minlength import empty_square_table, min_length_triangulations
 from .quadtree import N_SLOTS, SLOT_POS, SLOT_SIDES, SquareTree, leaf_slots
 
-__all__ = ["SquareMesh", "triangulate_squares", "triangulate_multi"]
+__all__ = ["SquareMesh", "triangulate_squares", "triangulate_multi", "lemma1_ratio"]
 
 _GRID_SLOTS = np.arange(0, N_SLOTS, 2)          # corners (4 i) and midpoints (4 i + 2)
 _HALF = SLOT_POS // 4                             # slot positions in half-sides (grid slots only)
@@ -197,3 +197,36 @@ def triangulate_multi(mesh: SquareMesh, rows: np.ndarray):
 
     tris, trow = insert_points(P, tris, trow, _Rows, pid, prow, dim)
     return tris, trow
+
+
+def lemma1_ratio(mesh: SquareMesh, rows: np.ndarray) -> float:
+    """Lemma 1's ratio over the squares ``rows``: total length of their triangulation
+    over the length of the untriangulated quadtree (the square sides, each segment
+    counted once), measured in the construction frame.
+
+    Section 2.3 bounds it by about 2.39 for the squares of the quadtree inside the
+    hull under the assumption that squares holding input points are negligible, so
+    callers pass the empty squares inside the hull (DESIGN.md: with an input point at
+    the centre of every square the plain ratio would be (2 + 2 sqrt 2) / 2 ~ 2.41).
+    """
+    from ndtree.triangulation import unique_edges
+
+    if not len(rows):
+        return float("nan")
+    T = triangulate_squares(mesh, rows)
+    E = unique_edges(T)
+    P = mesh.work
+    total = float(np.hypot(*(P[E[:, 1]] - P[E[:, 0]]).T).sum())
+    V = mesh.slot_vertex[rows]
+    pres = mesh.present[rows]
+    # side segments: consecutive present slots around each square
+    order = np.argsort(~pres, axis=1, kind="stable")          # present slots first, in cycle order
+    cnt = pres.sum(axis=1)
+    a = np.take_along_axis(V, order, axis=1)
+    nxt = (np.arange(pres.shape[1])[None, :] + 1) % cnt[:, None]
+    b = np.take_along_axis(a, nxt, axis=1)
+    valid = np.arange(pres.shape[1])[None, :] < cnt[:, None]
+    seg = np.stack([a[valid], b[valid]], axis=1)
+    S = unique_edges(seg)
+    sides = float(np.hypot(*(P[S[:, 1]] - P[S[:, 0]]).T).sum())
+    return total / sides

@@ -26,7 +26,7 @@ from .flips import delaunay_flips
 from .repair import repair_inverted
 from .quadtree import build_square_tree
 from .result import PlanarTriangulation
-from .squares import SquareMesh, triangulate_multi, triangulate_squares
+from .squares import SquareMesh, lemma1_ratio, triangulate_multi, triangulate_squares
 
 __all__ = ["triangulate", "VARIANTS", "QUADTREE_VARIANTS"]
 
@@ -106,8 +106,18 @@ def _quadtree(pts, *, aligned, truncate, variant):
     P, T = _compress(mesh.points, T, n)
     rect = st.frame.from_frame(st.row_rectangle())
     domain = ConvexPolygon(rect, scale=float(st.tree.root_size))
+    # Lemma 1 over the empty squares whose closed boxes lie inside the hull
+    from .clip import _inside_hull
+    t = st.tree
+    empty = rows[mesh.count == 0]
+    lv, an = t.leaf_level[st.leaves[empty]], t.leaf_anchor[st.leaves[empty]]
+    inside = np.ones(len(empty), dtype=bool)
+    Hf = st.frame_points[hull]
+    for off in ((0, 0), (1, 0), (1, 1), (0, 1)):
+        inside &= _inside_hull(Hf, t.grid_to_float(an + np.array(off), lv))
     stats = {"variant": variant, "n": n, "steiner": len(P) - n, "squares": int(mesh.q),
-             "row_level": st.row_level, "depth": int(st.tree.depth)}
+             "row_level": st.row_level, "depth": int(st.tree.depth),
+             "lemma1_ratio": lemma1_ratio(mesh, empty[inside]) if len(hull) >= 3 else float("nan")}
     tri = PlanarTriangulation(P, T, n, st.tree, variant=variant, stats=stats, domain=domain)
     tri.frame = st.frame
     return tri

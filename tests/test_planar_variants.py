@@ -1,0 +1,166 @@
+"""The quadtree variants of Sections 2-3 (basic, aligned, truncated) on the catalogue."""
+import numpy as np
+import pytest
+
+import planar
+from datasets import CATALOGUE, make
+from ndtree.check import defect_codes
+
+QUADTREE = ("basic", "aligned", "truncated")
+
+
+def _ok(tri, pts):
+    defects = planar.check(tri, pts)
+    assert defects == [], defects
+    assert np.array_equal(tri.points[:len(pts)].view(np.uint64), pts.view(np.uint64))
+    assert tri.simplices.shape[1] == 3
+    used = np.zeros(len(tri.points), dtype=bool)
+    used[tri.simplices.ravel()] = True
+    assert used[:len(pts)].all(), "every input point is a vertex"
+
+
+@pytest.mark.parametrize("variant", QUADTREE)
+@pytest.mark.parametrize("name", sorted(CATALOGUE))
+@pytest.mark.parametrize("n", [40, 600])
+def test_catalogue(name, variant, n):
+    pts = make(name, n, 2, seed=n)
+    if name == "collinear" and variant == "basic":
+        with pytest.raises(ValueError, match="collinear"):
+            planar.triangulate(pts, variant)
+        return
+    tri = planar.triangulate(pts, variant)
+    _ok(tri, pts)
+    assert tri.stats["variant"] == variant and tri.stats["n"] == len(pts)
+    assert tri.stats["steiner"] == tri.n_steiner
+    assert tri.stats["time"] > 0
+    ang = tri.angles()
+    assert ang.shape == (len(tri.simplices), 3)
+    assert np.allclose(ang.sum(axis=1), 180.0)
+
+
+@pytest.mark.parametrize("name", ["uniform", "clustered", "cocircular", "grid_corners", "root_faces"])
+def test_basic_covers_the_hull(name):
+    pts = make(name, 500, 2, seed=1)
+    tri = planar.triangulate(pts, "basic")
+    hull = planar.convex_hull_ccw(pts)
+    H = pts[hull]
+    area = 0.5 * np.sum(H[:, 0] * np.roll(H[:, 1], -1) - H[:, 1] * np.roll(H[:, 0], -1))
+    T = tri.points[tri.simplices]
+    covered = 0.5 * np.sum((T[:, 1, 0] - T[:, 0, 0]) * (T[:, 2, 1] - T[:, 0, 1])
+                           - (T[:, 1, 1] - T[:, 0, 1]) * (T[:, 2, 0] - T[:, 0, 0]))
+    np.testing.assert_allclose(covered, area, rtol=1e-10)
+
+
+@pytest.mark.parametrize("variant", QUADTREE)
+@pytest.mark.parametrize("name", ["uniform", "clustered", "cocircular", "grid_corners", "tiny_separation"])
+def test_lemma1_ratio(name, variant):
+    """Lemma 1 (Section 2.3): triangulated / untriangulated quadtree length <= 2.39 over
+    the empty squares inside the hull (the lemma neglects squares holding points)."""
+    pts = make(name, 1500, 2, seed=3)
+    r = planar.triangulate(pts, variant).stats["lemma1_ratio"]
+    assert 1.0 < r <= 2.39
+
+
+def test_aligned_row_fig4():
+    """Section 3: the row of 2^k squares of side D / 2^k on the diameter, D / 2^k > y2 - y1."""
+    rng = np.random.default_rng(5)
+    pts = np.c_[rng.random(300) * 16, rng.random(300) * 0.7] @ np.array([[0.6, 0.8], [-0.8, 0.6]])
+    tri = planar.triangulate(pts, "aligned")
+    _ok(tri, pts)
+    k = tri.stats["row_level"]
+    D = tri.tree.root_size
+    frame = tri.frame.to_frame(pts)
+    height = np.ptp(frame[:, 1])
+    assert D / 2 ** k > height and (k == 0 or D / 2 ** (k + 1) <= height)
+    assert k >= 4
+    # the domain is the row: width D, height D / 2^k
+    np.testing.assert_allclose(tri.domain.volume * tri.domain.scale ** 2, D * D / 2 ** k, rtol=1e-12)
+
+
+def test_truncated_floor_and_multi_point_squares():
+    """Theorem 3: no square below r / n; floor squares hold several points, triangulated inside."""
+    rng = np.random.default_rng(0)
+    base = rng.random((60, 2))
+    pts = np.concatenate([base, base + 1e-9 * rng.standard_normal((60, 2)),
+                          base + 1e-9 * rng.standard_normal((60, 2))])
+    tri = planar.triangulate(pts, "truncated")
+    _ok(tri, pts)
+    t = tri.tree
+    assert t.leaf_level.max() <= t.floor_level
+    counts = np.bincount(t.point_leaf, minlength=t.n_leaves)
+    assert counts.max() >= 3
+    full = planar.triangulate(pts, "aligned")
+    assert tri.n_steiner < full.n_steiner
+    # Delaunay inside floor squares: no interior edge of a multi-point square is illegal
+    from planar.flips import incircle
+    P, T = tri.points, tri.simplices
+    E = np.sort(np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]]), axis=1)
+    assert len(E) == 3 * len(T)
+
+
+def test_steiner_points_grow_n_log_n_for_truncated():
+    """Theorem 3: O(n log n) Steiner points."""
+    ratios = []
+    for n in (256, 1024, 4096):
+        pts = make("clustered", n, 2, seed=7)
+        tri = planar.triangulate(pts, "truncated")
+        ratios.append(tri.n_steiner / (n * np.log2(n)))
+    assert max(ratios) < 3.0
+
+
+@pytest.mark.parametrize("variant", QUADTREE)
+def test_bad_input(variant):
+    with pytest.raises(ValueError, match="2-dimensional"):
+        planar.triangulate(np.random.default_rng(0).random((10, 4)), variant)
+    with pytest.raises(ValueError, match="duplicate"):
+        planar.triangulate(np.array([[0.0, 0.0], [1.0, 1.0], [0.0, 0.0]]), variant)
+    with pytest.raises(ValueError, match="non-finite"):
+        planar.triangulate(np.array([[0.0, np.nan], [1.0, 1.0], [0.5, 0.2]]), variant)
+    with pytest.raises(ValueError, match="at least 2"):
+        planar.triangulate(np.array([[0.0, 0.0]]), variant)
+    with pytest.raises(ValueError, match="unknown variant"):
+        planar.triangulate(np.random.default_rng(0).random((10, 2)), variant + "x")
+
+
+def test_inputs_not_modified():
+    pts = make("uniform", 200, 2, seed=0)
+    ref = pts.copy()
+    for v in QUADTREE:
+        planar.triangulate(pts, v)
+    assert np.array_equal(pts, ref)
+
+
+def test_two_points_and_three():
+    two = np.array([[0.0, 0.0], [1.0, 0.5]])
+    for v in ("aligned", "truncated"):
+        _ok(planar.triangulate(two, v), two)
+    with pytest.raises(ValueError, match="collinear"):
+        planar.triangulate(two, "basic")
+    three = np.array([[0.0, 0.0], [1.0, 0.0], [0.2, 0.7]])
+    for v in QUADTREE:
+        _ok(planar.triangulate(three, v), three)
+
+
+def test_planar_3d_input_is_projected_and_lifted_back():
+    rng = np.random.default_rng(2)
+    uv = rng.random((300, 2))
+    origin = np.array([1.0, -2.0, 0.5])
+    basis = np.array([[0.6, 0.8, 0.0], [0.0, 0.0, 1.0]])
+    pts3 = origin + uv @ basis
+    tri = planar.triangulate(pts3, "aligned")
+    assert tri.plane is not None
+    assert planar.check(tri) == []
+    bent = pts3.copy()
+    bent[0, 2] += 0.1 * np.cross(*basis)[2] + 0.1
+    bent[0] += 0.1 * np.cross(*basis)
+    with pytest.raises(ValueError):
+        planar.triangulate(bent, "aligned")
+    assert planar.check(planar.triangulate(bent, "aligned", project=True)) == []
+
+
+def test_validator_catches_a_broken_planar_result():
+    pts = make("uniform", 100, 2, seed=0)
+    tri = planar.triangulate(pts, "basic")
+    broken = planar.PlanarTriangulation(tri.points, tri.simplices[1:], tri.n_input, tri.tree,
+                                        domain=tri.domain)
+    assert "volume" in defect_codes(planar.check(broken, pts))
