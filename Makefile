@@ -4,7 +4,7 @@
 PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
-EXTRAS ?= test,plot,fast
+EXTRAS ?= test,plot,fast,mesh,tetwild
 
 .PHONY: setup run test bench clean
 

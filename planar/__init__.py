@@ -15,9 +15,9 @@ __all__ = ["check", "assert_valid", "defect_codes", "ConvexPolygon", "convex_hul
            "PlanarTriangulation", "triangle_angles"]
 
 # --- quadtree variants (Sections 2-3, Theorems 3-5)
-from .variants import triangulate, VARIANTS
+from .variants import triangulate, VARIANTS, lemma1_ratio
 from .projection import fit_plane, to_plane
-__all__ += ["triangulate", "VARIANTS", "fit_plane", "to_plane"]
+__all__ += ["triangulate", "VARIANTS", "lemma1_ratio", "fit_plane", "to_plane"]
 # --- baselines (Delaunay, greedy, exact polygon MWT, ring heuristic)
 from .baselines import delaunay, greedy, mwt_polygon, ring, SimplePolygon
 from . import constructions

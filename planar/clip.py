@@ -31,7 +31,7 @@ from .domain import ConvexPolygon, convex_hull_ccw
 from .minlength import min_length_triangulations
 from .quadtree import SLOT_SIDES, build_square_tree
 from .result import PlanarTriangulation
-from .squares import SquareMesh, lemma1_ratio, triangulate_squares
+from .squares import SquareMesh, triangulate_squares
 
 __all__ = ["basic", "hull_cells", "MIN_RELATIVE_WIDTH"]
 
@@ -153,9 +153,10 @@ def basic(pts) -> PlanarTriangulation:
     P, T = _compress(P, T, n)
     stats = {"variant": "basic", "n": n, "steiner": len(P) - n, "squares": int(tree.n_leaves),
              "inside_squares": int(len(inside)), "crossed_squares": int(crossed.sum()),
-             "depth": int(tree.depth), "lemma1_ratio": lemma1_ratio(mesh, empty_inside),
-             "time": time.perf_counter() - t0}
-    return PlanarTriangulation(P, T, n, tree, variant="basic", stats=stats, domain=ConvexPolygon(H))
+             "depth": int(tree.depth), "time": time.perf_counter() - t0}
+    tri = PlanarTriangulation(P, T, n, tree, variant="basic", stats=stats, domain=ConvexPolygon(H))
+    tri._lemma1 = (mesh, hull, empty_inside)
+    return tri
 
 
 def _clip_pieces(mesh, H, hull, pe, pleaf):

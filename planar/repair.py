@@ -30,8 +30,11 @@ def repair_inverted(points, triangles, n_input: int, max_rounds: int = 64):
     P = np.asarray(points, dtype=np.float64)
     T = np.array(triangles, dtype=np.int64, copy=True)
     for _ in range(max_rounds):
-        s = orient2d(P[T[:, 0]], P[T[:, 1]], P[T[:, 2]])
-        bad = np.flatnonzero(s <= 0)
+        # only triangles with an input vertex can be slivers: triangles of grid vertices
+        # alone have area >= side**2 / 8, far beyond rounding
+        cand = np.flatnonzero(np.any(T < n_input, axis=1))
+        s = orient2d(P[T[cand, 0]], P[T[cand, 1]], P[T[cand, 2]])
+        bad = cand[s <= 0]
         if not len(bad):
             return T
         M = len(T)

@@ -76,13 +76,12 @@ class SquareMesh:
         ss = _GRID_SLOTS[ss]
         shift = (depth - lvl[rr])[:, None]
         keys = (2 * anc[rr] + _HALF[ss]) << shift
-        ids, inv = _row_ids(keys)
+        n_keys, inv, first = _row_ids(keys, depth + 2)
         # input points at grid positions claim those vertices
-        claim = np.full(ids.max() + 1 if len(ids) else 0, -1, dtype=np.int64)
+        claim = np.full(n_keys, -1, dtype=np.int64)
         gi = np.flatnonzero(on_grid)
         if len(gi):
             claim[inv[_match(rr, ss, inc_row[gi], inc_slot[gi])]] = inc_pid[gi]
-        n_keys = len(claim)
         free = claim < 0
         steiner_of_key = np.full(n_keys, -1, dtype=np.int64)
         steiner_of_key[free] = n + np.arange(int(free.sum()))
@@ -92,8 +91,6 @@ class SquareMesh:
         slot_vertex[inc_row[odd], inc_slot[odd]] = inc_pid[odd]
         self.slot_vertex = slot_vertex
         # Steiner coordinates: one representative grid key per Steiner vertex
-        first = np.full(n_keys, -1, dtype=np.int64)
-        first[inv[::-1]] = np.arange(len(inv))[::-1]
         rep = keys[first[free]]
         frame_xy = t.grid_to_float(rep, depth + 1) if len(rep) else np.zeros((0, 2))
         # construction happens in the frame (where the tree classified the points);
@@ -105,17 +102,26 @@ class SquareMesh:
         self.interior_pid[inc_row[interior]] = inc_pid[interior]
 
 
-def _row_ids(keys):
-    """Dense ids of rows of a (k, 2) int64 array (sort-based)."""
+def _row_ids(keys, bits):
+    """Ids of the rows of ``keys (k, 2)`` (entries < 2**bits), sort-based: returns the
+    number of distinct rows, the id of each row, and one row index per id."""
     if not len(keys):
-        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.intp)
-    order = np.lexsort((keys[:, 1], keys[:, 0]))
-    s = keys[order]
-    new = np.r_[True, np.any(s[1:] != s[:-1], axis=1)]
+        return 0, np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
+    if 2 * bits <= 62:                      # one int64 per row: a plain sort
+        flat = (keys[:, 0] << bits) | keys[:, 1]
+        order = np.argsort(flat)
+        s = flat[order]
+        new = np.empty(len(s), dtype=bool)
+        new[0] = True
+        np.not_equal(s[1:], s[:-1], out=new[1:])
+    else:
+        order = np.lexsort((keys[:, 1], keys[:, 0]))
+        s = keys[order]
+        new = np.r_[True, np.any(s[1:] != s[:-1], axis=1)]
     rank = np.cumsum(new) - 1
     inv = np.empty(len(keys), dtype=np.intp)
     inv[order] = rank
-    return np.arange(int(rank[-1]) + 1), inv
+    return int(rank[-1]) + 1, inv, order[new]
 
 
 def _match(rows, slots, qr, qs):

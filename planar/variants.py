@@ -26,9 +26,9 @@ from .flips import delaunay_flips
 from .repair import repair_inverted
 from .quadtree import build_square_tree
 from .result import PlanarTriangulation
-from .squares import SquareMesh, lemma1_ratio, triangulate_multi, triangulate_squares
+from .squares import SquareMesh, lemma1_ratio as _lemma1, triangulate_multi, triangulate_squares
 
-__all__ = ["triangulate", "VARIANTS", "QUADTREE_VARIANTS"]
+__all__ = ["triangulate", "VARIANTS", "QUADTREE_VARIANTS", "lemma1_ratio"]
 
 QUADTREE_VARIANTS = ("basic", "aligned", "truncated")
 VARIANTS = QUADTREE_VARIANTS  # extended below as further variants register
@@ -106,21 +106,45 @@ def _quadtree(pts, *, aligned, truncate, variant):
     P, T = _compress(mesh.points, T, n)
     rect = st.frame.from_frame(st.row_rectangle())
     domain = ConvexPolygon(rect, scale=float(st.tree.root_size))
-    # Lemma 1 over the empty squares whose closed boxes lie inside the hull
-    from .clip import _inside_hull
-    t = st.tree
-    empty = rows[mesh.count == 0]
-    lv, an = t.leaf_level[st.leaves[empty]], t.leaf_anchor[st.leaves[empty]]
-    inside = np.ones(len(empty), dtype=bool)
-    Hf = st.frame_points[hull]
-    for off in ((0, 0), (1, 0), (1, 1), (0, 1)):
-        inside &= _inside_hull(Hf, t.grid_to_float(an + np.array(off), lv))
     stats = {"variant": variant, "n": n, "steiner": len(P) - n, "squares": int(mesh.q),
-             "row_level": st.row_level, "depth": int(st.tree.depth),
-             "lemma1_ratio": lemma1_ratio(mesh, empty[inside]) if len(hull) >= 3 else float("nan")}
+             "row_level": st.row_level, "depth": int(st.tree.depth)}
     tri = PlanarTriangulation(P, T, n, st.tree, variant=variant, stats=stats, domain=domain)
     tri.frame = st.frame
+    tri._lemma1 = (mesh, hull, None)          # measured on demand by lemma1_ratio(tri)
     return tri
+
+
+def lemma1_ratio(tri) -> float:
+    """Lemma 1's ratio (Section 2.3) for a quadtree variant's result: the length of the
+    triangulated quadtree over the untriangulated one, over the empty squares whose
+    closed boxes lie inside the convex hull (the lemma neglects squares holding points).
+
+    Examples
+    --------
+    >>> import numpy as np, planar
+    >>> tri = planar.triangulate(np.random.default_rng(0).random((500, 2)), "aligned")
+    >>> 1.0 < planar.lemma1_ratio(tri) <= 2.39
+    True
+    """
+    from .clip import _inside_hull
+    data = getattr(tri, "_lemma1", None)
+    if data is None:
+        raise ValueError("lemma1_ratio needs the result of a quadtree variant "
+                         f"({', '.join(QUADTREE_VARIANTS)}), got variant {tri.variant!r}")
+    mesh, hull, rows = data
+    if rows is None:
+        if len(hull) < 3:
+            return float("nan")
+        st = mesh.st
+        t = st.tree
+        empty = np.flatnonzero(mesh.count == 0)
+        lv, an = t.leaf_level[st.leaves[empty]], t.leaf_anchor[st.leaves[empty]]
+        inside = np.ones(len(empty), dtype=bool)
+        Hf = st.frame_points[hull]
+        for off in ((0, 0), (1, 0), (1, 1), (0, 1)):
+            inside &= _inside_hull(Hf, t.grid_to_float(an + np.array(off), lv))
+        rows = empty[inside]
+    return _lemma1(mesh, rows)
 
 
 def _compress(P, T, n):

@@ -57,7 +57,7 @@ def test_lemma1_ratio(name, variant):
     """Lemma 1 (Section 2.3): triangulated / untriangulated quadtree length <= 2.39 over
     the empty squares inside the hull (the lemma neglects squares holding points)."""
     pts = make(name, 1500, 2, seed=3)
-    r = planar.triangulate(pts, variant).stats["lemma1_ratio"]
+    r = planar.lemma1_ratio(planar.triangulate(pts, variant))
     assert 1.0 < r <= 2.39
 
 
