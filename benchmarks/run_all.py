@@ -1,9 +1,9 @@
-"""Run every benchmark (triangulation vs Delaunay, EMST vs mlpack / Delaunay+MST)."""
+"""Run every benchmark (triangulation vs Delaunay, EMST vs mlpack / Delaunay+MST, planar vs Delaunay / Triangle)."""
 import os
 import subprocess
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-for script in ["bench_triangulate.py", "bench_emst.py"]:
+for script in ["bench_triangulate.py", "bench_emst.py", "bench_planar.py"]:
     print(f"== {script}", flush=True)
     subprocess.run([sys.executable, os.path.join(HERE, script)] + sys.argv[1:], check=True)

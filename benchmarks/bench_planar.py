@@ -1,0 +1,91 @@
+"""Benchmark the planar quadtree variants against scipy.spatial.Delaunay and Triangle.
+
+Issue 3, section 6: ``"truncated"`` on 10^6 uniform points (target <= 5 s and
+<= 0.35x Delaunay) and ``"basic"`` on 10^5 (target <= 3 s).  Every measurement runs
+in a fresh subprocess (its own peak memory); the peers are timed in the same run on
+the same points and the table shows the ratio.  Asserts nothing.
+
+Examples::
+
+    python benchmarks/bench_planar.py            # 10^6 truncated, 10^5 basic
+    python benchmarks/bench_planar.py --quick    # 10x smaller
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.join(HERE, "..")
+
+CHILD = r"""
+import json, resource, sys, time
+import numpy as np
+sys.path.insert(0, {root!r})
+what, n, seed = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+pts = np.random.default_rng(seed).random((n, 2))
+t0 = time.perf_counter()
+if what == "delaunay":
+    from scipy.spatial import Delaunay
+    m = len(Delaunay(pts).simplices); steiner = 0
+elif what == "triangle":
+    import triangle
+    m = len(triangle.triangulate(dict(vertices=pts), "Q")["triangles"]); steiner = 0
+elif what.startswith("triangle-q"):
+    import triangle
+    r = triangle.triangulate(dict(vertices=pts), "Q" + what.split("-")[1])
+    m = len(r["triangles"]); steiner = len(r["vertices"]) - n
+else:
+    import planar
+    tri = planar.triangulate(pts, what)
+    m = len(tri.simplices); steiner = tri.n_steiner
+out = dict(seconds=time.perf_counter() - t0, triangles=int(m), steiner=int(steiner),
+           peak_mb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
+print(json.dumps(out))
+"""
+
+
+def measure(what, n, seed=0):
+    res = subprocess.run([sys.executable, "-c", CHILD.format(root=ROOT), what, str(n), str(seed)],
+                         capture_output=True, text=True)
+    if res.returncode:
+        return {"error": res.stderr.strip().splitlines()[-1] if res.stderr.strip() else "failed"}
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="10x smaller inputs")
+    ap.add_argument("--json", help="also write the rows here")
+    args = ap.parse_args(argv)
+    scale = 10 if args.quick else 1
+    cases = [("truncated", 1_000_000 // scale), ("basic", 100_000 // scale),
+             ("aligned", 100_000 // scale)]
+    peers = ["delaunay", "triangle"]
+    rows = []
+    print(f"{'variant':>10} {'n':>9} {'seconds':>8} {'steiner':>9} {'peak MB':>8} "
+          f"{'Delaunay s':>10} {'ratio':>6} {'Triangle s':>10} {'ratio':>6}")
+    for variant, n in cases:
+        r = measure(variant, n)
+        ref = {p: measure(p, n) for p in peers}
+        row = dict(variant=variant, n=n, **r, **{f"{p}_seconds": ref[p].get("seconds") for p in peers})
+        rows.append(row)
+        if "error" in r:
+            print(f"{variant:>10} {n:>9} failed: {r['error']}")
+            continue
+        cells = []
+        for p in peers:
+            s = ref[p].get("seconds")
+            cells.append(f"{s:>10.2f} {r['seconds'] / s:>6.2f}" if s else f"{'-':>10} {'-':>6}")
+        print(f"{variant:>10} {n:>9} {r['seconds']:>8.2f} {r['steiner']:>9} {r['peak_mb']:>8.0f} " + " ".join(cells),
+              flush=True)
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(rows, fh, indent=1)
+
+
+if __name__ == "__main__":
+    main()
