@@ -29,7 +29,9 @@ from ndtree.tree import LeafIndex
 
 from .domain import ConvexPolygon, convex_hull_ccw
 from .minlength import min_length_triangulations
-from .quadtree import SLOT_SIDES, build_square_tree
+from ndtree._keys import unique
+
+from .quadtree import N_SLOTS, SLOT_SIDES, build_square_tree
 from .result import PlanarTriangulation
 from .squares import SquareMesh, triangulate_squares
 
@@ -161,155 +163,158 @@ def basic(pts) -> PlanarTriangulation:
 
 def _clip_pieces(mesh, H, hull, pe, pleaf):
     """Triangles of the pieces square ∩ hull of the crossed squares, and the new
-    crossing points (numbered after ``mesh.points``)."""
+    crossing points (numbered after ``mesh.points``).
+
+    Vectorised over the (hull edge, square) pairs: every step below is one numpy
+    pass over all crossed squares at once.  Labels are bitmasks of the lines a
+    piece vertex lies on: bits 0-3 the square's sides, bit 4 + r the square's r-th
+    crossing hull edge; the dynamic program never forms a triangle of three vertices
+    sharing a line.
+    """
     P = mesh.points
     N0 = len(P)
     h = len(H)
-    order = np.argsort(pleaf, kind="stable")
-    pe, pleaf = pe[order], pleaf[order]
-    starts = np.flatnonzero(np.r_[True, pleaf[1:] != pleaf[:-1]])
-    ends = np.r_[starts[1:], len(pleaf)]
-    hull_id = hull
-    crossing_ids: dict = {}
-    crossing_xy: list = []
-    pieces = {}          # (m, has_p) -> lists of (vertex ids, labels, interior id)
     tree = mesh.st.tree
+    if not len(pe):
+        return np.zeros((0, 2)), np.zeros((0, 3), dtype=np.int64)
+    # pairs sorted by (leaf, edge), unique; group g = crossed square, r = rank in group
+    key = pleaf.astype(np.int64) * h + pe
+    key = unique(key)
+    pleaf, pe = key // h, key % h
+    K = len(pe)
+    gstart = np.flatnonzero(np.r_[True, pleaf[1:] != pleaf[:-1]])
+    cl = pleaf[gstart]                                     # crossed leaves
+    Lc = len(cl)
+    g_of = np.repeat(np.arange(Lc), np.diff(np.r_[gstart, K]))
+    r_of = np.arange(K) - gstart[g_of]
+    if r_of.max() > 58:  # pragma: no cover - a square meets a handful of hull edges
+        raise RuntimeError("internal error: a square meets more than 59 hull edges")
+    ebit = np.left_shift(np.int64(1), 4 + r_of)
+    Ea, Eb = H[pe], H[(pe + 1) % h]
+    pres = mesh.present[cl]                                # (Lc, 16)
+    V = mesh.slot_vertex[cl]
+    # 1. side of every slot vertex w.r.t. every crossing edge of its square (exact)
+    kk, ss = np.nonzero(pres[g_of])
+    side = np.zeros((K, N_SLOTS), dtype=np.int64)
+    side[kk, ss] = orient2d(Ea[kk], Eb[kk], P[V[g_of[kk], ss]])
+    keep = np.minimum.reduceat(np.where(pres[g_of], side, 1), gstart, axis=0) >= 0      # (Lc, 16)
+    onbits = np.bitwise_or.reduceat(np.where(side == 0, ebit[:, None], 0), gstart, axis=0)
+    rows_g, rows_v, rows_lab = [], [], []
+    rg, rs = np.nonzero(pres & keep)
+    rows_g.append(rg)
+    rows_v.append(V[rg, rs])
+    rows_lab.append(SLOT_SIDES[rs] | onbits[rg, rs])
+    # 2. proper crossings of cycle edges (slot s -> next present slot) with hull edges
+    cyc = np.argsort(~pres, axis=1, kind="stable")         # present slots first, in order
+    cnt = pres.sum(axis=1)
+    pos = np.empty_like(cyc)
+    np.put_along_axis(pos, cyc, np.arange(N_SLOTS)[None, :].repeat(Lc, 0), axis=1)
+    nxt = np.take_along_axis(cyc, (pos + 1) % cnt[:, None], axis=1)                     # (Lc, 16)
+    ks, js = np.nonzero(pres[g_of])
+    gs = g_of[ks]
+    jn = nxt[gs, js]
+    su, sw = side[ks, js], side[ks, jn]
+    cross = su * sw < 0
+    ks, js, jn, gs = ks[cross], js[cross], jn[cross], gs[cross]
+    u, w = P[V[gs, js]], P[V[gs, jn]]
+    a, b = Ea[ks], Eb[ks]
+    horiz = u[:, 1] == w[:, 1]
+    c_line = np.where(horiz, u[:, 1], u[:, 0])             # the quadtree line's coordinate
+    ax_ = np.where(horiz, 1, 0)                            # the axis the line fixes
+    a_fix, b_fix = a[np.arange(len(a)), ax_], b[np.arange(len(b)), ax_]
+    a_free, b_free = a[np.arange(len(a)), 1 - ax_], b[np.arange(len(b)), 1 - ax_]
+    straddle = (np.minimum(a_fix, b_fix) < c_line) & (c_line < np.maximum(a_fix, b_fix))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        val = a_free + (c_line - a_fix) / (b_fix - a_fix) * (b_free - a_free)
+    u_free, w_free = u[np.arange(len(u)), 1 - ax_], w[np.arange(len(w)), 1 - ax_]
+    val = np.clip(val, np.minimum(u_free, w_free), np.maximum(u_free, w_free))
+    ks, js, jn, gs, ax_, c_line, val, u_free, w_free = (x[straddle] for x in
+                                                        (ks, js, jn, gs, ax_, c_line, val, u_free, w_free))
+    lab = (SLOT_SIDES[js] & SLOT_SIDES[jn] & 0xF) | ebit[ks]
+    at_u, at_w = val == u_free, val == w_free
+    vid = np.where(at_u, V[gs, js], np.where(at_w, V[gs, jn], -1))
+    new = vid < 0
+    # crossing identity: (hull edge, axis, line, value) -- one formula for both squares
+    ck = np.stack([pe[ks[new]], ax_[new], c_line[new].view(np.int64), val[new].view(np.int64)], axis=1)
+    XY = np.zeros((0, 2))
+    if len(ck):
+        order = np.lexsort(ck.T[::-1])
+        sk = ck[order]
+        first = np.r_[True, np.any(sk[1:] != sk[:-1], axis=1)]
+        rank = np.cumsum(first) - 1
+        ids = np.empty(len(ck), dtype=np.int64)
+        ids[order] = rank
+        vid[np.flatnonzero(new)] = N0 + ids
+        rep = order[first]
+        cx = np.where(ax_[new][rep] == 0, c_line[new][rep], val[new][rep])
+        cy = np.where(ax_[new][rep] == 0, val[new][rep], c_line[new][rep])
+        XY = np.stack([cx, cy], axis=1)
+    rows_g.append(gs)
+    rows_v.append(vid)
+    rows_lab.append(lab)
+    # 3. hull vertices inside the closed square
+    lo, hi = _box(tree, tree.leaf_anchor[cl], tree.leaf_level[cl])
+    for end in (pe, (pe + 1) % h):
+        q = H[end]
+        inside = np.all((q >= lo[g_of]) & (q <= hi[g_of]), axis=1)
+        rows_g.append(g_of[inside])
+        rows_v.append(hull[end[inside]])
+        rows_lab.append(ebit[inside])
+    allP = np.concatenate([P, XY])
+    # 4. the square's own interior point: on a crossing hull edge line it is a boundary vertex
+    ip = mesh.interior_pid[cl]
     is_hull_vertex = np.zeros(mesh.n, dtype=bool)
     is_hull_vertex[hull] = True
-    for s, e_ in zip(starts, ends):
-        leaf = int(pleaf[s])
-        edges = np.unique(pe[s:e_])
-        lo, hi = (v[0] for v in _box(tree, tree.leaf_anchor[leaf][None], tree.leaf_level[leaf]))
-        slots = np.flatnonzero(mesh.present[leaf])
-        cyc = mesh.slot_vertex[leaf, slots]
-        cyc_lab = SLOT_SIDES[slots]
-        C = P[cyc]
-        Ea, Eb = H[edges], H[(edges + 1) % h]
-        m = len(cyc)
-        # side of every cycle vertex w.r.t. every crossing hull edge, exactly
-        side = orient2d(np.repeat(Ea, m, 0), np.repeat(Eb, m, 0), np.tile(C, (len(edges), 1))).reshape(len(edges), m)
-        keep = np.all(side >= 0, axis=0)
-        verts, labs = [], []
-        for j in range(m):
-            k = (j + 1) % m
-            if keep[j]:
-                lab = int(cyc_lab[j])
-                for ei in np.flatnonzero(side[:, j] == 0):
-                    lab |= 1 << (4 + int(ei))
-                verts.append(int(cyc[j]))
-                labs.append(lab)
-            # proper crossings of the cycle edge (j, k) with hull edges
-            u, w = C[j], C[k]
-            horizontal = u[1] == w[1]
-            axis_side = int(cyc_lab[j] & cyc_lab[k])          # the square side both lie on
-            hits = []
-            for ei in np.flatnonzero(side[:, j] * side[:, k] < 0):
-                a, b = Ea[ei], Eb[ei]
-                if horizontal:
-                    yc = u[1]
-                    if not (min(a[1], b[1]) < yc < max(a[1], b[1])):
-                        continue
-                    x = a[0] + (yc - a[1]) / (b[1] - a[1]) * (b[0] - a[0])
-                    x = min(max(x, min(u[0], w[0])), max(u[0], w[0]))
-                    pt, t = (x, yc), (x - u[0]) / (w[0] - u[0])
-                    key = (int(edges[ei]), 0, float(yc), float(x))
-                else:
-                    xc = u[0]
-                    if not (min(a[0], b[0]) < xc < max(a[0], b[0])):
-                        continue
-                    y = a[1] + (xc - a[0]) / (b[0] - a[0]) * (b[1] - a[1])
-                    y = min(max(y, min(u[1], w[1])), max(u[1], w[1]))
-                    pt, t = (xc, y), (y - u[1]) / (w[1] - u[1])
-                    key = (int(edges[ei]), 1, float(xc), float(y))
-                if pt == (float(u[0]), float(u[1])):
-                    vid = int(cyc[j])
-                elif pt == (float(w[0]), float(w[1])):
-                    vid = int(cyc[k])
-                else:
-                    vid = crossing_ids.get(key)
-                    if vid is None:
-                        vid = N0 + len(crossing_xy)
-                        crossing_ids[key] = vid
-                        crossing_xy.append(pt)
-                hits.append((t, vid, (axis_side & 0xF) | (1 << (4 + int(ei)))))
-            for t, vid, lab in sorted(hits):
-                if not verts or verts[-1] != vid:
-                    verts.append(vid)
-                    labs.append(lab)
-        # hull vertices inside the closed square (input points: the square's own point)
-        for ei, ed in enumerate(edges):
-            for end in (ed, (ed + 1) % h):
-                q = H[end]
-                if np.all(q >= lo) and np.all(q <= hi):
-                    vid = int(hull_id[end])
-                    if vid in verts:
-                        continue
-                    lab = 0
-                    for ej, ed2 in enumerate(edges):
-                        if ed2 == end or (ed2 + 1) % h == end:
-                            lab |= 1 << (4 + ej)
-                    verts.append(vid)
-                    labs.append(lab)
-        if len(verts) >= 2 and verts[0] == verts[-1]:
-            verts.pop()
-            labs.pop()
-        if len(set(verts)) < 3:
-            continue
-        # counter-clockwise order around the piece's centroid (the piece is convex)
-        allxy = np.array([P[v] if v < N0 else crossing_xy[v - N0] for v in verts], dtype=np.float64)
-        cen = allxy.mean(axis=0)
-        ang = np.arctan2(allxy[:, 1] - cen[1], allxy[:, 0] - cen[0])
-        o = np.argsort(ang, kind="stable")
-        verts = [verts[i] for i in o]
-        labs = [labs[i] for i in o]
-        # merge labels of repeated vertices (a vertex found twice)
-        uniq, ulab = [], []
-        for v, lb in zip(verts, labs):
-            if v in uniq:
-                ulab[uniq.index(v)] |= lb
-            else:
-                uniq.append(v)
-                ulab.append(lb)
-        ip = int(mesh.interior_pid[leaf])
-        has_p = ip >= 0 and not is_hull_vertex[ip] and ip not in uniq
-        if has_p:
-            on = orient2d(Ea, Eb, np.broadcast_to(P[ip], Ea.shape)) == 0
-            if on.any():           # an input point on a hull edge is a boundary vertex of the piece
-                has_p = False
-                lab = sum(1 << (4 + int(ei)) for ei in np.flatnonzero(on))
-                xy = np.array([P[v] if v < N0 else crossing_xy[v - N0] for v in uniq] + [P[ip]])
-                ang = np.arctan2(xy[:, 1] - cen[1], xy[:, 0] - cen[0])
-                o = np.argsort(ang, kind="stable")
-                uniq = [(uniq + [ip])[i] for i in o]
-                ulab = [(ulab + [lab])[i] for i in o]
-        common = -1
-        for lb in ulab:
-            common &= lb
-        if common:                 # all on one line: the square only touches the hull
-            continue
-        pieces.setdefault((len(uniq), has_p), []).append((uniq, ulab, ip))
-    XY = np.array(crossing_xy, dtype=np.float64).reshape(-1, 2)
-    allP = np.concatenate([P, XY])
+    has = ip >= 0
+    has[has] &= ~is_hull_vertex[ip[has]]
+    kp = np.flatnonzero(has[g_of])
+    on_line = orient2d(Ea[kp], Eb[kp], P[ip[g_of[kp]]]) == 0
+    kp = kp[on_line]
+    rows_g.append(g_of[kp])
+    rows_v.append(ip[g_of[kp]])
+    rows_lab.append(ebit[kp])
+    has[g_of[kp]] = False
+    # 5. dedupe (square, vertex), OR the labels; order each piece counter-clockwise
+    G_ = np.concatenate(rows_g)
+    Vv = np.concatenate(rows_v).astype(np.int64)
+    Lb = np.concatenate(rows_lab).astype(np.int64)
+    o = np.lexsort((Vv, G_))
+    G_, Vv, Lb = G_[o], Vv[o], Lb[o]
+    firsts = np.flatnonzero(np.r_[True, (G_[1:] != G_[:-1]) | (Vv[1:] != Vv[:-1])])
+    Lb = np.bitwise_or.reduceat(Lb, firsts)
+    G_, Vv = G_[firsts], Vv[firsts]
+    cntg = np.bincount(G_, minlength=Lc)
+    XYv = allP[Vv]
+    cen = np.stack([np.bincount(G_, XYv[:, i], minlength=Lc) for i in range(2)], axis=1) / np.maximum(cntg, 1)[:, None]
+    ang = np.arctan2(XYv[:, 1] - cen[G_, 1], XYv[:, 0] - cen[G_, 0])
+    o = np.lexsort((ang, G_))
+    G_, Vv, Lb = G_[o], Vv[o], Lb[o]
+    gst = np.r_[0, np.cumsum(cntg)[:-1]]
+    common = np.full(Lc, -1, dtype=np.int64)
+    np.bitwise_and.at(common, G_, Lb)
+    good = (cntg >= 3) & (common == 0)          # else the square only touches the hull
+    # 6. minimum-length triangulations, batched by (size, interior point)
     out = []
-    for (m, has_p), items in pieces.items():
-        V = np.array([it[0] for it in items], dtype=np.int64)
-        L = np.array([it[1] for it in items], dtype=np.int64)
-        ipd = np.array([it[2] for it in items], dtype=np.int64)
-        if m == 3 and not has_p:
-            out.append(V)
-            continue
-        tris, cost = min_length_triangulations(allP[V], allP[ipd] if has_p else None, labels=L,
-                                               exact_boundary=True)
-        if not np.all(np.isfinite(cost)):
-            raise RuntimeError("internal error: a clipped square piece has no valid triangulation")
-        Vp = np.concatenate([V, ipd[:, None]], axis=1) if has_p else V
-        out.append(np.take_along_axis(Vp, tris.reshape(len(V), -1), axis=1).reshape(-1, 3))
+    for m in np.unique(cntg[good]):
+        for hp in (False, True):
+            sel = np.flatnonzero(good & (cntg == m) & (has == hp))
+            if not len(sel):
+                continue
+            idx = gst[sel][:, None] + np.arange(m)[None, :]
+            Vm, Lm = Vv[idx], Lb[idx]
+            if m == 3 and not hp:
+                out.append(Vm)
+                continue
+            tris, cost = min_length_triangulations(allP[Vm], P[ip[sel]] if hp else None, labels=Lm,
+                                                   exact_boundary=True)
+            if not np.all(np.isfinite(cost)):
+                raise RuntimeError("internal error: a clipped square piece has no valid triangulation")
+            Vp = np.concatenate([Vm, ip[sel][:, None]], axis=1) if hp else Vm
+            out.append(np.take_along_axis(Vp, tris.reshape(len(sel), -1), axis=1).reshape(-1, 3))
     T = np.concatenate(out) if out else np.zeros((0, 3), dtype=np.int64)
-    # pieces of three vertices were taken in angular order: make sure they are CCW and proper
-    if len(T):
+    if len(T):                      # 3-vertex pieces came in angular order: make them CCW
         s = orient2d(allP[T[:, 0]], allP[T[:, 1]], allP[T[:, 2]])
         T = T[s != 0]
         s = s[s != 0]
         T[s < 0] = T[s < 0][:, [0, 2, 1]]
     return XY, T
-
