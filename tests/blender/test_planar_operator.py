@@ -104,7 +104,16 @@ def test_planar_matches_library(kind, plane, variant, capfd):
         normals = np.empty(3 * len(faces), dtype=np.float32)
         obj.data.polygons.foreach_get("normal", normals)
         nz = normals.reshape(-1, 3)[:, 2]
-        assert np.all(nz > 0.99)
+        # Blender stores float32 coordinates: a sliver the library resolves exactly in
+        # float64 (a hull crossing an ulp from a grid vertex) may collapse in float32, so
+        # judge the faces whose float32 area is clearly resolved
+        co32 = mesh_co(obj)[:, :2].astype(np.float64)
+        f = np.asarray(faces)
+        a, b, c = co32[f[:, 0]], co32[f[:, 1]], co32[f[:, 2]]
+        area32 = 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+        resolved = np.abs(area32) > 1e-6 * np.abs(area32).mean()
+        assert resolved.any()
+        assert np.all(nz[resolved] > 0.99)
     boxes = next(o for o in obj.children)
     assert boxes["mwst_leaves"] == tri.tree.n_leaves
     bco = mesh_co(boxes).astype(np.float64)
