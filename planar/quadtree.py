@@ -53,23 +53,37 @@ class Frame:
 
 
 def diameter_pair(points: np.ndarray, hull: np.ndarray) -> tuple[int, int]:
-    """Indices of a farthest pair of points (the longest segment between input points),
-    from the hull vertices: exhaustive in vectorised blocks (exact up to the rounding of
-    squared distances, which only matters between near-equal diameters)."""
+    """Indices of a farthest pair of points (the longest segment between input points).
+
+    Rotating calipers, vectorised: the diameter is attained by an antipodal pair,
+    and the vertex antipodal to hull edge e starts the first edge whose direction
+    turns by pi or more from e's -- a search in the sorted edge angles.  The three
+    vertices around it are tried with both ends of e (rounding of the angles only
+    shifts the answer by one).  Distances are compared in float64: only near-equal
+    diameters could be confused.
+    """
     H = points[hull]
+    h = len(H)
     c = H.mean(axis=0)
     scale = float(np.abs(H - c).max()) or 1.0
     X = (H - c) / scale
-    best, bi, bj = -1.0, 0, 1
-    block = max(1, 4_000_000 // max(len(X), 1))
-    for s in range(0, len(X), block):
-        D = X[s:s + block, None, :] - X[None, :, :]
-        d2 = np.einsum("ijk,ijk->ij", D, D)
+    if h <= 3:
+        D = X[:, None, :] - X[None, :, :]
+        i, j = divmod(int(np.argmax(np.einsum("ijk,ijk->ij", D, D))), h)
+    else:
+        t = np.roll(X, -1, axis=0) - X
+        ang = np.unwrap(np.arctan2(t[:, 1], t[:, 0]))
+        ang2 = np.concatenate([ang, ang + 2 * np.pi])
+        j0 = np.searchsorted(ang2, ang + np.pi)            # first edge turned by >= pi
+        cand_j = (j0[:, None] + np.array([-1, 0, 1])[None, :]) % h
+        ends = np.stack([np.arange(h), (np.arange(h) + 1) % h], axis=1)
+        I = np.repeat(ends, 3, axis=1).reshape(h, 2, 3)
+        J = np.broadcast_to(cand_j[:, None, :], (h, 2, 3))
+        d = X[I] - X[J]
+        d2 = np.einsum("...k,...k->...", d, d)
         k = int(np.argmax(d2))
-        i, j = divmod(k, len(X))
-        if d2[i, j] > best:
-            best, bi, bj = float(d2[i, j]), s + i, j
-    a, b = int(hull[bi]), int(hull[bj])
+        i, j = int(I.ravel()[k]), int(J.ravel()[k])
+    a, b = int(hull[i]), int(hull[j])
     return (a, b) if a < b else (b, a)
 
 
