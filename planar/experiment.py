@@ -1325,7 +1325,9 @@ def configure_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
                      ".npy, text/CSV with x y columns).  Prints a table and fits; writes CSV, "
                      "JSON, Markdown and PNG.")
     p.add_argument("name", metavar="NAME",
-                   help="theorem6, theorem7, theorem8, random, or the path of a point file")
+                   help="theorem6, theorem7, theorem8, random, angles, or the path of a point file")
+    p.add_argument("--points", default=None, metavar="FILE",
+                   help="angles: measure on the points of this file instead of random points")
     sizes = "; ".join(f"{k}: {','.join(map(str, v))}" for k, v in DEFAULT_SIZES.items())
     p.add_argument("--sizes", type=_int_list, nargs="+", default=None, metavar="N",
                    help=f"point counts, e.g. '64,256,1024' (default: {sizes})")
@@ -1363,6 +1365,9 @@ def _flatten(lists):
 def main(args: argparse.Namespace) -> int:
     """Run from parsed arguments; exit status 1 if a method failed (not a ValueError)."""
     name = args.name
+    if name == "angles":                      # issue #4: angles per variant, against Triangle
+        from .angles import main as angles_main
+        return angles_main(args)
     if name not in EXPERIMENTS and not os.path.isfile(name):
         print(f"python -m planar experiment: {name!r} is neither an experiment "
               f"({', '.join(EXPERIMENTS)}) nor an existing point file", file=sys.stderr)

@@ -1,0 +1,43 @@
+"""python -m planar experiment angles (issue #4, section 4)."""
+import json
+import os
+
+import numpy as np
+import planar
+from planar.__main__ import main
+from planar.angles import run_angles
+
+
+def test_run_angles_rows_and_files(tmp_path):
+    P = np.random.default_rng(0).random((150, 2))
+    res = run_angles({150: P}, str(tmp_path), plot=True, quiet=True)
+    rows = {r["method"]: r for r in res["rows"]}
+    for v in planar.VARIANTS:
+        assert v in rows
+    assert rows["delaunay"]["steiner"] == 0
+    assert rows["basic"]["length/basic"] == 1.0
+    for r in rows.values():
+        if r["status"] == "ok":
+            assert 0 < r["min_angle"] <= 60 <= r["max_angle"] < 180
+            assert r["length/mst"] >= 1.0
+    if "triangle-q30" in rows:          # Triangle's own guarantee, measured
+        assert rows["triangle-q30"]["min_angle"] >= 30 - 1e-9
+        assert rows["triangle-q33"]["min_angle"] >= 33 - 1e-9
+    for f in ("angles.csv", "angles.json", "angles_hist.png", "angles_steiner.png"):
+        assert os.path.getsize(tmp_path / f) > 0
+    data = json.loads((tmp_path / "angles.json").read_text())
+    assert sum(data["histograms"]["basic"]["150"]) == 3 * rows["basic"]["triangles"]
+
+
+def test_cli_angles_on_a_point_file(tmp_path):
+    f = tmp_path / "pts.txt"
+    np.savetxt(f, np.random.default_rng(1).random((80, 2)))
+    out = tmp_path / "out"
+    assert main(["experiment", "angles", "--points", str(f), "--out", str(out), "--no-plot", "--quiet"]) == 0
+    assert (out / "angles.csv").exists()
+
+
+def test_cli_angles_bad_file(tmp_path):
+    f = tmp_path / "bad.txt"
+    f.write_text("1 2\n3 x\n")
+    assert main(["experiment", "angles", "--points", str(f), "--out", str(tmp_path), "--no-plot", "--quiet"]) == 2
