@@ -159,6 +159,14 @@ def triangulate_squares(mesh: SquareMesh, rows: np.ndarray):
             _, local = empty_square_table(config)
             out.append(V[:, local].reshape(-1, 3))
             continue
+        if has_p and len(slots) == 4:
+            # a plain square around an interior point: the 4-fan is always minimal (any
+            # other triangulation trades an edge |p c| for a diagonal, and |p c| < the
+            # diagonal for p inside); its triangles are positive since p is strictly inside
+            pid = mesh.interior_pid[sel][:, None]
+            fan = np.stack([np.concatenate([V[:, [i, (i + 1) % 4]], pid], axis=1) for i in range(4)], axis=1)
+            out.append(fan.reshape(-1, 3))
+            continue
         ip = P[mesh.interior_pid[sel]] if has_p else None
         # boundary triples not collinear by construction are far from degenerate
         # unless an input point sits on a side (odd slots): then decide them exactly

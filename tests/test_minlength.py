@@ -78,3 +78,13 @@ def test_lemma1_assumption_centre_point_ratio():
     sq = np.array([[[0., 0.], [1., 0.], [1., 1.], [0., 1.]]])
     _, cost = min_length_triangulations(sq, np.array([[0.5, 0.5]]))
     assert np.isclose(cost[0], 2 * np.sqrt(2))
+
+
+def test_plain_square_with_interior_point_is_the_four_fan():
+    """The shortcut planar.squares takes for 4 corners + 1 interior point."""
+    rng = np.random.default_rng(9)
+    ip = rng.random((500, 2)) * 0.999 + 0.0005
+    sq = np.array([[0., 0.], [1., 0.], [1., 1.], [0., 1.]])[None].repeat(len(ip), 0)
+    _, cost = min_length_triangulations(sq, ip)
+    fan = np.hypot(*(sq - ip[:, None, :]).transpose(2, 0, 1)).sum(axis=1)
+    np.testing.assert_allclose(cost, fan, rtol=1e-12)
