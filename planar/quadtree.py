@@ -46,10 +46,20 @@ class Frame:
         return bool(np.all(self.origin == 0) and np.all(self.R == np.eye(2)))
 
     def to_frame(self, x):
-        return x if self.is_identity else (np.asarray(x) - self.origin) @ self.R.T
+        if self.is_identity:
+            return x
+        d = np.asarray(x) - self.origin
+        R = self.R        # written out: a (k, 2) @ (2, 2) matmul is slow in numpy
+        return np.stack([d[..., 0] * R[0, 0] + d[..., 1] * R[0, 1],
+                         d[..., 0] * R[1, 0] + d[..., 1] * R[1, 1]], axis=-1)
 
     def from_frame(self, y):
-        return y if self.is_identity else self.origin + np.asarray(y) @ self.R
+        if self.is_identity:
+            return y
+        y = np.asarray(y)
+        R, o = self.R, self.origin
+        return np.stack([o[0] + (y[..., 0] * R[0, 0] + y[..., 1] * R[1, 0]),
+                         o[1] + (y[..., 0] * R[0, 1] + y[..., 1] * R[1, 1])], axis=-1)
 
 
 def diameter_pair(points: np.ndarray, hull: np.ndarray) -> tuple[int, int]:
