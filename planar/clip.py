@@ -44,6 +44,12 @@ __all__ = ["basic", "hull_cells", "MIN_RELATIVE_WIDTH"]
 MIN_RELATIVE_WIDTH = 1e-7
 
 
+#: An input point this many ulps (of the coordinates' magnitude) from a crossing hull
+#: edge is a boundary vertex of its piece: the rounded crossings beside it can fall on
+#: either side of it.
+NEAR_HULL_ULPS = 64
+
+
 def _relative_width(H):
     """Area over squared extent of the polygon ``H``, computed in unit scale."""
     c = H.mean(axis=0)
@@ -268,7 +274,14 @@ def _clip_pieces(mesh, H, hull, pe, pleaf):
     has = ip >= 0
     has[has] &= ~is_hull_vertex[ip[has]]
     kp = np.flatnonzero(has[g_of])
-    on_line = orient2d(Ea[kp], Eb[kp], P[ip[g_of[kp]]]) == 0
+    q = P[ip[g_of[kp]]]
+    on_line = orient2d(Ea[kp], Eb[kp], q) == 0
+    # within rounding of the hull edge (nearly collinear hull points, e.g. a rotated grid's
+    # rows): also a boundary vertex -- the crossings beside it are rounded by as much
+    t = Eb[kp] - Ea[kp]
+    dist = np.abs(t[:, 0] * (q[:, 1] - Ea[kp, 1]) - t[:, 1] * (q[:, 0] - Ea[kp, 0])) / np.hypot(t[:, 0], t[:, 1])
+    mag = float(np.abs(H).max())
+    on_line |= dist <= NEAR_HULL_ULPS * np.spacing(mag)
     kp = kp[on_line]
     rows_g.append(g_of[kp])
     rows_v.append(ip[g_of[kp]])

@@ -97,11 +97,20 @@ def diameter_pair(points: np.ndarray, hull: np.ndarray) -> tuple[int, int]:
     return (a, b) if a < b else (b, a)
 
 
-def aligned_frame(points: np.ndarray, hull: np.ndarray) -> Frame:
-    """Section 3: rotate so that the diameter is horizontal (origin at its first endpoint)."""
+def aligned_frame(points: np.ndarray, hull: np.ndarray, turn: float = 0.0) -> Frame:
+    """Section 3: rotate so that the diameter is horizontal (origin at its first endpoint).
+
+    ``turn`` (radians) tilts the frame slightly off the diameter: used only to retry
+    when the exact frame puts input points within rounding of square sides and corners
+    in ways the repair cannot undo (rotated grids); the proof of Theorem 2 "is not
+    sensitive to the exact alignment of the quadtree box positions" (Section 3.2).
+    """
     a, b = diameter_pair(points, hull)
     u = points[b] - points[a]
     u = u / np.hypot(u[0], u[1])
+    if turn:
+        c, s = np.cos(turn), np.sin(turn)
+        u = np.array([u[0] * c - u[1] * s, u[0] * s + u[1] * c])
     R = np.array([[u[0], u[1]], [-u[1], u[0]]])
     return Frame(points[a].copy(), R)
 
@@ -147,7 +156,8 @@ def _root_row(P: np.ndarray, n: int):
     return lo, D, k
 
 
-def build_square_tree(points: np.ndarray, *, aligned: bool, truncate: bool, hull=None) -> SquareTree:
+def build_square_tree(points: np.ndarray, *, aligned: bool, truncate: bool, hull=None,
+                      turn: float = 0.0) -> SquareTree:
     """The balanced quadtree of Section 2.1 (``aligned=False``: ndtree's root square) or
     Section 3 (``aligned=True``: the aligned root row), truncated at r / n when asked
     (Section 3.1, r the root square's side)."""
@@ -156,7 +166,7 @@ def build_square_tree(points: np.ndarray, *, aligned: bool, truncate: bool, hull
         from ndtree.tree import build
         tree = build(points, truncate=truncate, balance="face")
         return SquareTree(tree, Frame.identity(), points, None, np.arange(tree.n_leaves))
-    frame = aligned_frame(points, hull)
+    frame = aligned_frame(points, hull, turn)
     P = frame.to_frame(points)
     lo, D, k = _root_row(P, n)
     forced = [np.stack([np.arange(1 << level, dtype=np.int64), np.zeros(1 << level, dtype=np.int64)], axis=1)

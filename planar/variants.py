@@ -88,10 +88,32 @@ def _hull(pts):
     return hull
 
 
+#: Frame tilts (radians) tried in turn when rounding the rotated frame leaves slivers the
+#: repair cannot flip away (input points within rounding of square corners there).
+FRAME_TURNS = (0.0, 3e-7, -7e-7, 1.3e-6)
+
+
 def _quadtree(pts, *, aligned, truncate, variant):
+    err = None
+    for turn in FRAME_TURNS if aligned else (0.0,):
+        try:
+            tri = _quadtree_once(pts, aligned=aligned, truncate=truncate, variant=variant, turn=turn)
+        except _RepairFailed as exc:
+            err = exc
+            continue
+        tri.stats["frame_turn"] = turn
+        return tri
+    raise RuntimeError(f"{err}; tried frame tilts {FRAME_TURNS}")
+
+
+class _RepairFailed(RuntimeError):
+    pass
+
+
+def _quadtree_once(pts, *, aligned, truncate, variant, turn):
     n = len(pts)
     hull = _hull(pts)
-    st = build_square_tree(pts, aligned=aligned, truncate=truncate, hull=hull)
+    st = build_square_tree(pts, aligned=aligned, truncate=truncate, hull=hull, turn=turn)
     mesh = SquareMesh(st, pts)
     rows = np.arange(mesh.q)
     single = rows[mesh.count[rows] < 2]
@@ -102,7 +124,10 @@ def _quadtree(pts, *, aligned, truncate, variant):
         tris.append(delaunay_flips(mesh.work, mt, mrow))
     T = np.concatenate(tris)
     if not st.frame.is_identity:
-        T = repair_inverted(mesh.points, T, n)
+        try:
+            T = repair_inverted(mesh.points, T, n)
+        except RuntimeError as exc:
+            raise _RepairFailed(str(exc)) from None
     P, T = _compress(mesh.points, T, n)
     rect = st.frame.from_frame(st.row_rectangle())
     domain = ConvexPolygon(rect, scale=float(st.tree.root_size))

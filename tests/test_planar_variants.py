@@ -164,3 +164,18 @@ def test_validator_catches_a_broken_planar_result():
     broken = planar.PlanarTriangulation(tri.points, tri.simplices[1:], tri.n_input, tri.tree,
                                         domain=tri.domain)
     assert "volume" in defect_codes(planar.check(broken, pts))
+
+
+@pytest.mark.parametrize("variant", QUADTREE)
+@pytest.mark.parametrize("seed", range(6))
+def test_rotated_scaled_grids(variant, seed):
+    """Rotated grids put whole rows of points within rounding of hull edges (basic) and,
+    in the aligned frame, of square sides and corners: slivers the construction must
+    resolve exactly (repair, frame tilt) without moving an input point."""
+    rng = np.random.default_rng(seed)
+    k = int(rng.integers(4, 20))
+    g = np.stack(np.meshgrid(np.arange(k), np.arange(k)), -1).reshape(-1, 2).astype(float)
+    th = rng.random() * np.pi
+    R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+    pts = g @ R.T * [1e-3, 1.0, 1e5][seed % 3] + rng.random(2) * [0.0, 1.0, 1e3][seed % 3]
+    _ok(planar.triangulate(pts, variant), pts)
