@@ -278,10 +278,14 @@ def _clip_pieces(mesh, H, hull, pe, pleaf):
     on_line = orient2d(Ea[kp], Eb[kp], q) == 0
     # within rounding of the hull edge (nearly collinear hull points, e.g. a rotated grid's
     # rows): also a boundary vertex -- the crossings beside it are rounded by as much
-    t = Eb[kp] - Ea[kp]
-    dist = np.abs(t[:, 0] * (q[:, 1] - Ea[kp, 1]) - t[:, 1] * (q[:, 0] - Ea[kp, 0])) / np.hypot(t[:, 0], t[:, 1])
+    ext = float(np.ptp(H, axis=0).max())                   # normalise: no under/overflow
+    t = (Eb[kp] - Ea[kp]) / ext
+    dq = (q - Ea[kp]) / ext
+    tt = np.einsum("ij,ij->i", t, t)
+    dist = np.abs(t[:, 0] * dq[:, 1] - t[:, 1] * dq[:, 0]) / np.sqrt(tt)
+    along = np.einsum("ij,ij->i", t, dq) / tt
     mag = float(np.abs(H).max())
-    on_line |= dist <= NEAR_HULL_ULPS * np.spacing(mag)
+    on_line |= (dist <= NEAR_HULL_ULPS * np.spacing(mag) / ext) & (along > 0) & (along < 1)
     kp = kp[on_line]
     rows_g.append(g_of[kp])
     rows_v.append(ip[g_of[kp]])
