@@ -171,19 +171,23 @@ def boundary_triangles(simplices) -> np.ndarray:
     return S[t[:, None], _TET_FACETS[j]]
 
 
-def box_wireframe(tree, plane=None) -> tuple[np.ndarray, np.ndarray]:
+def box_wireframe(tree, plane=None, frame=None, leaves=None) -> tuple[np.ndarray, np.ndarray]:
     """The leaf boxes of a 2^d-tree (d = 2 or 3) as vertices ``(B, 3)`` and edges ``(K, 2)``.
 
     Box corners are computed by ``tree.grid_to_float``, exact for grid positions, so a
     corner shared by several leaves is the same float in each and is merged; box edges
     shared by two leaves of one size are merged too.  For d = 2 the corners are lifted
-    onto ``plane``.
+    onto ``plane``.  ``frame`` maps a planar tree built in rotated coordinates (the
+    aligned root row of Section 3) back to the input's; ``leaves`` selects the leaves
+    that were triangulated (the row, not the ignored rest of the root square).
     """
     d = tree.dim
     bits = (np.arange(1 << d)[:, None] >> np.arange(d)) & 1           # (2^d, d) corner offsets
     a, b = np.nonzero(np.triu(np.abs(bits[:, None, :] - bits[None, :, :]).sum(-1) == 1))
     anchor = np.asarray(tree.leaf_anchor, dtype=np.int64)
     level = np.asarray(tree.leaf_level, dtype=np.int64)
+    if leaves is not None:
+        anchor, level = anchor[leaves], level[leaves]
     m = len(anchor)
     corners = tree.grid_to_float(anchor[:, None, :] + bits[None], np.repeat(level[:, None], 1 << d, axis=1))
     corners = corners.reshape(-1, d)
@@ -193,6 +197,8 @@ def box_wireframe(tree, plane=None) -> tuple[np.ndarray, np.ndarray]:
     edges = np.unique(np.sort(edges, axis=1), axis=0).astype(np.intp)
     if d == 2:
         from planar.projection import lift
+        if frame is not None:
+            uniq = frame.from_frame(uniq)
         verts = lift(uniq, plane)
     elif d == 3:
         verts = uniq
@@ -285,10 +291,9 @@ def run(points3d, *, mode="SPATIAL", variant="basic", plane="XY", truncate=False
     mst = float(ndtree.mst_length(mst_points))
     tick(3)
     box_v = box_e = None
-    if boxes:
-        if tri.tree is None:
-            raise ValueError(f"the {label} result carries no tree, so it has no leaf boxes to show")
-        box_v, box_e = box_wireframe(tri.tree, plane_)
+    if boxes and tri.tree is not None:     # angle-bounded / nonobtuse keep their tree to themselves
+        box_v, box_e = box_wireframe(tri.tree, plane_, getattr(tri, "frame", None),
+                                     getattr(tri, "square_leaves", None))
     tick(4)
     stats = {
         "variant": label,
@@ -296,7 +301,8 @@ def run(points3d, *, mode="SPATIAL", variant="basic", plane="XY", truncate=False
         "merged": int(merged),
         "steiner": int(tri.n_steiner),
         "simplices": int(len(tri.simplices)),
-        "leaves": int(tri.tree.n_leaves) if tri.tree is not None else 0,
+        "leaves": (int(len(tri.square_leaves)) if getattr(tri, "square_leaves", None) is not None
+                   else int(tri.tree.n_leaves) if tri.tree is not None else 0),
         "total_edge_length": total,
         "mst_length": mst,
         "ratio": total / mst if mst > 0 else float("nan"),

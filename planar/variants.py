@@ -11,6 +11,9 @@ aligned    Section 3: the aligned root row of Fig. 4; every square of the row
 truncated  Theorem 3: ``aligned`` without splitting below r / n; floor squares
            holding several points triangulated inside (stellar insertion, then
            Delaunay flips constrained to the square).
+angle-bounded  Theorem 4 (after Bern, Eppstein and Gilbert): all angles in [36, 80]
+           degrees (``planar/angle_bounded.py``).
+nonobtuse  Theorem 5: no angle of 90 degrees or more (``planar/nonobtuse.py``).
 ========== ===================================================================
 """
 from __future__ import annotations
@@ -31,7 +34,9 @@ from .squares import SquareMesh, lemma1_ratio as _lemma1, triangulate_multi, tri
 __all__ = ["triangulate", "VARIANTS", "QUADTREE_VARIANTS", "lemma1_ratio"]
 
 QUADTREE_VARIANTS = ("basic", "aligned", "truncated")
-VARIANTS = QUADTREE_VARIANTS  # extended below as further variants register
+#: Every variant :func:`triangulate` accepts: the Section 2-3 quadtree variants, then
+#: Theorem 4's angle-bounded and Theorem 5's nonobtuse triangulations.
+VARIANTS = QUADTREE_VARIANTS + ("angle-bounded", "nonobtuse")
 
 
 def triangulate(points, variant: str = "aligned", *, project: bool = False) -> PlanarTriangulation:
@@ -134,7 +139,8 @@ def _quadtree_once(pts, *, aligned, truncate, variant, turn):
     stats = {"variant": variant, "n": n, "steiner": len(P) - n, "squares": int(mesh.q),
              "row_level": st.row_level, "depth": int(st.tree.depth)}
     tri = PlanarTriangulation(P, T, n, st.tree, variant=variant, stats=stats, domain=domain)
-    tri.frame = st.frame
+    tri.frame = st.frame                      # the tree lives in this frame (Section 3's rotation)
+    tri.square_leaves = st.leaves             # the tree's leaves that were triangulated (the row)
     tri._lemma1 = (mesh, hull, None)          # measured on demand by lemma1_ratio(tri)
     return tri
 
@@ -196,4 +202,15 @@ def _basic(pts):
     return basic(pts)
 
 
-_BUILDERS = {"basic": _basic, "aligned": _aligned, "truncated": _truncated}
+def _angle_bounded(pts):
+    from .angle_bounded import angle_bounded
+    return angle_bounded(pts)
+
+
+def _nonobtuse(pts):
+    from .nonobtuse import nonobtuse
+    return nonobtuse(pts)
+
+
+_BUILDERS = {"basic": _basic, "aligned": _aligned, "truncated": _truncated,
+             "angle-bounded": _angle_bounded, "nonobtuse": _nonobtuse}

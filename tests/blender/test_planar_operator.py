@@ -114,14 +114,20 @@ def test_planar_matches_library(kind, plane, variant, capfd):
         resolved = np.abs(area32) > 1e-6 * np.abs(area32).mean()
         assert resolved.any()
         assert np.all(nz[resolved] > 0.99)
+    if tri.tree is None:                  # angle-bounded / nonobtuse: no ndtree tree to show
+        assert not list(obj.children)
+        return
     boxes = next(o for o in obj.children)
-    assert boxes["mwst_leaves"] == tri.tree.n_leaves
+    leaves = getattr(tri, "square_leaves", np.arange(tri.tree.n_leaves))
+    assert boxes["mwst_leaves"] == len(leaves)
     bco = mesh_co(boxes).astype(np.float64)
     # every box corner lies on the plane, and every leaf corner is a box vertex
     resid = (bco - plane_[0]) @ np.cross(plane_[1][0], plane_[1][1])
     assert np.abs(resid).max() <= 1e-5 * max(1.0, np.abs(bco).max())
-    lo, size = tri.tree.leaf_lo, tri.tree.leaf_size
+    lo, size = tri.tree.leaf_lo[leaves], tri.tree.leaf_size[leaves]
     corners2 = np.concatenate([lo, lo + size[:, None] * [1, 0], lo + size[:, None] * [0, 1], lo + size[:, None]])
+    if getattr(tri, "frame", None) is not None:
+        corners2 = tri.frame.from_frame(corners2)       # the aligned row's tree is in rotated coordinates
     want = {tuple(r) for r in lift(corners2, plane_).astype(np.float32).tolist()}
     assert want == {tuple(r) for r in mesh_co(boxes).tolist()}
     assert len(mesh_edges(boxes)) >= 4

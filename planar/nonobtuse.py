@@ -1,0 +1,105 @@
+"""The nonobtuse quadtree triangulation (Section 3.3, Theorem 5) -- what is built, and
+how it differs from the paper.
+
+What is built
+-------------
+* *Root squares* (Section 3.3, "we can do better in this problem"): the row of
+  squares along the long diagonal has side proportional to the points' height
+  across the diagonal -- 4/3 of it, an eighth of a square of margin above and
+  below (the tree refines a few levels more near the row's edges) -- not
+  expanded to at most n squares as in Section 3.2, so the covered area is a
+  constant times ``diameter x height`` (measured: 2.3 to 3.6 times the hull's
+  area on fat inputs).  At most ``4 n`` squares, so their tiles add O(n) Steiner
+  points.
+* The well-separated, fully balanced quadtree, the acute tiles and the warp of
+  :mod:`planar.angle_bounded` (every tile triangle has all angles in [40.5, 75.5]
+  degrees), followed by the same local optimisation of the warped vertices, so
+  every triangle keeps its angles in [36, 80] (up to float64 rounding where
+  triangles are ~100 ulps across) and is strictly acute; ``stats["max_angle"]``
+  records the largest angle and tests assert it is below 90.
+
+Differences from the paper (stated plainly)
+-------------------------------------------
+* **No cluster shortcut** (Fig. 7, 8a).  Points that stay unseparated for many
+  levels are separated by ordinary splitting, so the Steiner count is
+  O(n + sum over close pairs of log(size / separation)) -- the bound of the
+  angle-bounded construction -- not O(n).  Two points 1e-9 apart cost about
+  thirty levels of rings.  Why the shortcut was left out: a constant-size
+  nonobtuse connection between a cluster's square (side sigma) and its outer
+  square (side s >> sigma) must give every boundary segment of the inner square
+  an apex whose projection falls on that segment; seen from the outer square
+  all inner vertices lie in a window of width sigma, so only segments that line
+  up with an outer vertex along an axis (the side midpoints of concentric
+  squares) can be served, with exactly right angles.  The inner square of a
+  quadtree around a cluster always has more than two segments per side (its
+  four children all touch the cluster), and the mirroring of Fig. 7 that the
+  paper uses to line them up is not reconstructed here from the text alone.
+* **No merging of empty squares into rectangles** (Fig. 8b): the cap of ``4 n``
+  squares bounds their number instead, so for nearly collinear input (height
+  below about ``diameter / (3 n)``) the covered area exceeds
+  ``4/3 x diameter x height``; ``stats["area_ratio"]`` reports covered area over
+  hull area (``inf`` for collinear input, whose hull has no area).  Note also
+  that a long thin rectangle with only its side midpoints as boundary points
+  has no acute triangulation (the triangle on a long boundary segment must
+  have its apex inside the strip, so its apex angle exceeds 90 degrees once
+  the segment is longer than about twice the strip's height), so Fig. 8b's
+  rectangles need points along their long sides in any case.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ndtree._input import as_points
+
+from . import angle_bounded as _ab
+
+__all__ = ["nonobtuse"]
+
+
+def nonobtuse(points, *, separation: int = _ab.SEPARATION):
+    """The nonobtuse quadtree triangulation (Section 3.3; see the module docstring
+    for what differs from Theorem 5).
+
+    Parameters
+    ----------
+    points : (n, 2) array_like
+        Distinct finite points, n >= 2.
+    separation : int
+        Crowding radius of the well-separated tree (>= 2).
+
+    Returns
+    -------
+    PlanarTriangulation
+        ``variant="nonobtuse"``; ``domain`` is the row of root squares;
+        ``stats`` holds ``max_angle``, ``area``, ``hull_area``, ``area_ratio``,
+        ``m``, ``depth``, ``time``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from planar.nonobtuse import nonobtuse
+    >>> from ndtree.check import check
+    >>> pts = np.random.default_rng(1).random((40, 2))
+    >>> tri = nonobtuse(pts)
+    >>> check(tri, pts), bool(tri.angles().max() < 90)
+    ([], True)
+    """
+    t0 = time.perf_counter()
+    P = as_points(points, dim=2)
+    if int(separation) != separation or separation < 2:
+        raise ValueError(f"separation must be an integer >= 2, got {separation!r}")
+    frame = _ab.Frame(P, "height")
+    tri = _ab.build_quadtree_triangulation(P, frame, separation=int(separation), variant="nonobtuse")
+    with np.errstate(over="ignore"):
+        area = frame.m * frame.S * frame.S
+    hull = frame.hull_area(P)
+    hull_units = frame.hull_area(P, units=True)       # in units of S**2: no overflow
+    tri.stats.update({
+        "max_angle": float(tri.angles().max()),
+        "area": float(area), "hull_area": hull,
+        "area_ratio": float(frame.m / hull_units) if hull_units > 0 else float("inf"),
+        "time": time.perf_counter() - t0,
+    })
+    return tri

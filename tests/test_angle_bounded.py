@@ -1,0 +1,275 @@
+"""The angle-bounded quadtree triangulation (Section 3.2, Theorem 4): tiles, tree, output.
+
+The validator (ndtree.check) is the oracle for validity; the tree is checked against
+brute-force statements of its defining rules (strengthened balance, well separation,
+uniform blocks) and the tile table against the rule that builds side points.
+"""
+import numpy as np
+import pytest
+
+from ndtree.check import check
+from planar import _tiles
+from planar.angle_bounded import Frame, angle_bounded, corner_bits, separated_tree
+from planar.result import triangle_angles
+
+import datasets
+
+#: Tile angles (Fig. 6 replacement, see planar/_tiles.py): every tile triangle lies
+#: within the paper's [36, 80].
+TILE_LO, TILE_HI = 36.0, 80.0
+
+#: The whole triangulation, after warping and the local optimisation, keeps every
+#: angle in the paper's [36, 80] -- up to float64 rounding of Steiner coordinates
+#: (the rotated frame), which is negligible unless triangles are only ~100 ulps
+#: across: the catalogue's ``tiny_separation`` puts pairs 1e-12 apart, and there
+#: rounding moves angles by up to about a degree (ROUNDING_SLACK).
+OUT_LO, OUT_HI = 36.0, 80.0
+ROUNDING_SLACK = {"tiny_separation": 1.0}
+
+DATASETS = ["uniform", "clustered", "grid_corners", "root_faces", "collinear", "cocircular",
+            "tiny_separation", "huge", "tiny", "mixed_scales", "offset_far"]
+
+
+def _catalogue(name, n, seed=0):
+    return datasets.make(name, n, 2, seed)
+
+
+# ----------------------------------------------------------------------------- tiles
+
+@pytest.mark.parametrize("cfg", range(16))
+def test_tile_angles_within_paper_bounds(cfg):
+    t = _tiles.TILES[cfg]
+    a = triangle_angles(t.points(), t.tris)
+    assert a.min() >= TILE_LO and a.max() <= TILE_HI, (cfg, a.min(), a.max())
+
+
+@pytest.mark.parametrize("cfg", range(16))
+def test_tile_is_a_triangulation_of_the_unit_square_with_the_rule_boundary(cfg):
+    t = _tiles.TILES[cfg]
+    P = t.points()
+    V = P[t.tris]
+    cross = ((V[:, 1, 0] - V[:, 0, 0]) * (V[:, 2, 1] - V[:, 0, 1])
+             - (V[:, 1, 1] - V[:, 0, 1]) * (V[:, 2, 0] - V[:, 0, 0]))
+    assert np.all(cross > 0)                                   # counter-clockwise, non-degenerate
+    np.testing.assert_allclose(cross.sum() / 2, 1.0, rtol=1e-12)   # covers the unit square once
+    bits = [(cfg >> k) & 1 for k in range(4)]
+    on_boundary = np.any((t.grid == 0) | (t.grid == 4), axis=1)
+    got = {tuple(r) for r in t.grid[on_boundary]}
+    want = {tuple(r) for r in _tiles.tile_boundary(bits)}
+    assert got == want
+    # interior vertices strictly inside
+    assert np.all((t.interior > 0) & (t.interior < 1))
+    # every boundary edge of the tile lies on the square's boundary
+    e = np.concatenate([t.tris[:, [0, 1]], t.tris[:, [1, 2]], t.tris[:, [2, 0]]])
+    key = np.sort(e, axis=1)
+    _, idx, cnt = np.unique(key, axis=0, return_index=True, return_counts=True)
+    once = key[idx[cnt == 1]]
+    mid = P[once].mean(axis=1)
+    assert np.all(np.any(np.isclose(mid, 0) | np.isclose(mid, 1), axis=1))
+
+
+def test_unequal_corner_segments_are_infeasible_as_the_tiles_docstring_says():
+    """The law-of-sines bound behind the corner rule: |cA| / l stays in [0.73, 1.37]."""
+    alpha = np.radians(np.linspace(36, 54, 181))[:, None]
+    beta = np.radians(np.linspace(36, 80, 441))[None, :]
+    gamma = np.pi - alpha - beta
+    ok = (gamma >= np.radians(36)) & (gamma <= np.radians(80))
+    ratio = np.sin(beta) / np.sin(alpha + beta)
+    assert ratio[ok].min() > 0.72 and ratio[ok].max() < 1.38
+    assert ratio[ok].max() / ratio[ok].min() < 2          # so segments 1/2 and 1 cannot meet
+
+
+# ----------------------------------------------------------------------------- tree
+
+def _leaf_boxes(tree):
+    s = np.ldexp(1.0, -tree.leaf_level)
+    lo = tree.leaf_anchor * s[:, None]
+    return lo, lo + s[:, None], s
+
+
+@pytest.mark.parametrize("name", ["uniform", "clustered", "grid_corners", "collinear", "mixed_scales"])
+def test_tree_rules_brute_force(name):
+    P = _catalogue(name, 40)
+    fr = Frame(P)
+    G = fr.to_grid(P)
+    tree = separated_tree(G, fr.m)
+    lo, hi, s = _leaf_boxes(tree)
+    # the leaves tile the row exactly
+    np.testing.assert_allclose((s * s).sum(), fr.m, rtol=1e-12)
+    # strengthened balance: touching leaves (closed boxes meet) differ by <= 1 level
+    touch = np.all((lo[:, None, :] <= hi[None, :, :]) & (lo[None, :, :] <= hi[:, None, :]), axis=2)
+    dl = np.abs(tree.leaf_level[:, None] - tree.leaf_level[None, :])
+    assert not np.any(touch & (dl > 1))
+    # well separation: no other point in the 5 x 5 block of a point's separated square,
+    # and the 3 x 3 block consists of leaves of that size (the square itself split once)
+    for p in range(len(P)):
+        lv, c = tree.point_level[p], tree.point_cell[p]
+        cell = np.floor(G * 2.0 ** lv).astype(np.int64)
+        near = np.all(np.abs(cell - c) <= 2, axis=1)
+        assert near.sum() == 1
+        for dx in (-1, 0, 1):
+            for dy in (-1, 0, 1):
+                q = c + np.array([dx, dy])
+                if dx == 0 and dy == 0:
+                    kids = 2 * q + np.array([[0, 0], [1, 0], [0, 1], [1, 1]])
+                    assert np.all(tree.leaf_of(np.full(4, lv + 1), kids) >= 0)
+                else:
+                    assert tree.leaf_of(np.array([lv]), q[None])[0] >= 0
+
+
+def test_corner_bits_match_brute_force():
+    P = _catalogue("clustered", 30)
+    fr = Frame(P)
+    tree = separated_tree(fr.to_grid(P), fr.m)
+    lo, hi, s = _leaf_boxes(tree)
+    bits = corner_bits(tree)
+    corners = np.array([[0, 0], [1, 0], [1, 1], [0, 1]])
+    for k in range(4):
+        v = lo + corners[k] * s[:, None]                      # (L, 2) corner k of every leaf
+        # a smaller leaf touches the corner iff some leaf with half the size has it in its closed box
+        inside = np.all((lo[None] <= v[:, None]) & (v[:, None] <= hi[None]), axis=2)
+        smaller = inside & (s[None, :] < s[:, None])
+        np.testing.assert_array_equal(bits[:, k], smaller.any(axis=1))
+
+
+# ----------------------------------------------------------------------------- output
+
+@pytest.mark.parametrize("name", DATASETS)
+def test_valid_on_catalogue_small(name):
+    P = _catalogue(name, 60)
+    tri = angle_bounded(P)
+    assert check(tri, P) == []
+    assert tri.points[:len(P)].tobytes() == P.tobytes()
+    a = tri.angles()
+    slack = ROUNDING_SLACK.get(name, 1e-9)
+    assert a.min() >= OUT_LO - slack and a.max() <= OUT_HI + slack, (name, a.min(), a.max())
+    assert tri.variant == "angle-bounded"
+
+
+@pytest.mark.parametrize("name", ["uniform", "clustered", "cocircular"])
+def test_valid_medium_and_linear_steiner(name):
+    P = _catalogue(name, 600, seed=3)
+    tri = angle_bounded(P)
+    assert check(tri, P) == []
+    a = tri.angles()
+    assert a.min() >= OUT_LO - 1e-9 and a.max() <= OUT_HI + 1e-9
+    # O(n + k): without close pairs the Steiner count per point stays bounded
+    assert tri.n_steiner < 800 * len(P)
+
+
+def test_points_on_square_boundaries_and_tiny_separation():
+    """Input on dyadic lines of the frame and pairs 1e-9 apart."""
+    rng = np.random.default_rng(5)
+    base = rng.random((20, 2))
+    P = np.concatenate([base, base + [1e-9, 0.0], [[0.0, 0.0], [1.0, 1.0], [0.0, 1.0], [1.0, 0.0]]])
+    P = np.unique(P, axis=0)
+    tri = angle_bounded(P)
+    assert check(tri, P) == []
+    a = tri.angles()
+    assert a.min() >= OUT_LO - 1e-9 and a.max() <= OUT_HI + 1e-9
+
+
+def test_two_points_and_axis_parallel_input():
+    for P in (np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([[0.0, 0.0], [0.0, 3.0], [0.0, 1.0]])):
+        tri = angle_bounded(P)
+        assert check(tri, P) == []
+
+
+def test_input_not_modified_and_deterministic():
+    P = _catalogue("uniform", 50)
+    before = P.copy()
+    t1 = angle_bounded(P)
+    t2 = angle_bounded(P)
+    assert np.array_equal(P, before)
+    assert np.array_equal(t1.points, t2.points) and np.array_equal(t1.simplices, t2.simplices)
+
+
+@pytest.mark.parametrize("bad", [
+    [[0.0, 0.0]],                                   # one point
+    [[0.0, 0.0], [np.nan, 1.0]],                    # non-finite
+    [[0.0, 0.0], [0.0, 0.0], [1.0, 1.0]],           # duplicate
+    [[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]],             # 3-D
+    "abc",
+])
+def test_bad_input_raises_value_error(bad):
+    with pytest.raises(ValueError):
+        angle_bounded(bad)
+
+
+def test_bad_options_raise():
+    P = _catalogue("uniform", 10)
+    with pytest.raises(ValueError):
+        angle_bounded(P, separation=1)
+    with pytest.raises(ValueError):
+        angle_bounded(P, warp_radius=0)
+
+
+def test_local_optimisation_never_worsens_and_never_inverts():
+    """improve_angles moves independent sets only, so the worst angle of the mesh can
+    only improve and no triangle can turn over -- checked on a deliberately jittered mesh."""
+    from planar.angle_bounded import _tri_violation, improve_angles, tile_mesh
+    P = _catalogue("uniform", 30, seed=9)
+    fr = Frame(P)
+    tree = separated_tree(fr.to_grid(P), fr.m)
+    mesh = tile_mesh(tree)
+    rng = np.random.default_rng(0)
+    interior = np.zeros(len(mesh.coords), dtype=bool)
+    interior[len(mesh.coords) - int(mesh.leaf_nint.sum()):] = True
+    size = np.zeros(len(mesh.coords))
+    for leaf in range(len(tree.leaf_level)):
+        ids = mesh.leaf_interior[leaf] + np.arange(mesh.leaf_nint[leaf])
+        size[ids] = np.ldexp(1.0, -int(tree.leaf_level[leaf]))
+    X0 = mesh.coords.copy()
+    X0[interior] += rng.normal(0, 0.02, (interior.sum(), 2)) * size[interior, None]
+    before = _tri_violation(X0[mesh.tris], 36, 80)
+    assert np.isfinite(before).all() and before.max() > 0        # the jitter broke some angles
+    X1 = improve_angles(X0, mesh.tris, interior)
+    after = _tri_violation(X1[mesh.tris], 36, 80)
+    assert np.isfinite(after).all()                               # nothing inverted
+    assert after.max() <= before.max()
+    assert (after > 0).sum() < (before > 0).sum()
+    assert np.array_equal(X1[~interior], X0[~interior])           # fixed vertices stay
+
+
+def test_points_closer_than_float64_can_separate_raise():
+    P = np.array([[0.0, 0.0], [1.0, 1.0], [0.5, 0.5], [0.5 + 1e-15, 0.5]])
+    with pytest.raises(ValueError, match="too close"):
+        angle_bounded(P)
+
+
+# ----------------------------------------------------------------------------- properties
+
+from hypothesis import given, strategies as st  # noqa: E402
+
+
+@st.composite
+def _point_sets(draw):
+    n = draw(st.integers(2, 20))
+    kind = draw(st.sampled_from(["float", "grid", "line", "wide"]))
+    coord = st.floats(-1.0, 1.0, allow_nan=False, allow_infinity=False, width=64)
+    if kind == "grid":
+        coord = st.integers(0, 8).map(lambda k: k / 8)
+    pts = draw(st.lists(st.tuples(coord, coord), min_size=n, max_size=n))
+    P = np.array(pts, dtype=float)
+    if kind == "line":
+        P[:, 0] = 0.25
+    if kind == "wide":
+        P[:, 1] *= 1e-3
+    P = np.unique(P, axis=0)
+    return P
+
+
+@given(_point_sets())
+def test_property_valid_and_bounded(P):
+    if len(P) < 2:
+        return
+    from planar.nonobtuse import nonobtuse
+    for fn in (angle_bounded, nonobtuse):
+        try:
+            tri = fn(P)
+        except ValueError as e:               # only for pairs float64 cannot separate
+            assert "too close" in str(e)
+            continue
+        assert check(tri, P) == []
+        a = tri.angles()
+        assert a.min() >= OUT_LO - 1e-9 and a.max() <= OUT_HI + 1e-9
