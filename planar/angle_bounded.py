@@ -68,6 +68,7 @@ from ndtree._keys import unique as _unique
 from ndtree.check import _RowIndex, _group_rows
 
 from . import _tiles
+from .quadtree import diameter_pair
 from .domain import ConvexPolygon, convex_hull_ccw
 from .result import PlanarTriangulation
 
@@ -194,36 +195,11 @@ class Frame:
 
 
 def _diameter_pair(P, hull):
-    """Indices of a farthest pair of points (the long diagonal of Section 3).
-
-    Exact over the hull vertices when there are at most 3000 of them (blocked all
-    pairs); otherwise the farthest pair among the extreme points in 720 directions,
-    which is within a factor cos(pi / 720) of the diameter -- all the alignment
-    the construction needs.
-    """
+    """The long diagonal of Section 3: planar.quadtree's exact rotating calipers."""
     if len(hull) < 2:
         order = np.lexsort((P[:, 1], P[:, 0]))
         return int(order[0]), int(order[-1])
-    H = P[hull] - P[hull].mean(axis=0)
-    scale = float(np.abs(H).max())
-    H = H / (scale if scale > 0 else 1.0)          # no overflow / underflow when squaring
-    if len(H) > 3000:
-        t = np.linspace(0, np.pi, 720, endpoint=False)
-        dirs = np.stack([np.cos(t), np.sin(t)], axis=1)
-        proj = H @ dirs.T
-        cand = np.unique(np.concatenate([proj.argmax(axis=0), proj.argmin(axis=0)]))
-        H2 = H[cand]
-        d2 = ((H2[:, None, :] - H2[None, :, :]) ** 2).sum(-1)
-        a, b = np.unravel_index(np.argmax(d2), d2.shape)
-        return int(hull[cand[a]]), int(hull[cand[b]])
-    best, pair = -1.0, (0, 1)
-    for s in range(0, len(H), 500):
-        d2 = ((H[s:s + 500, None, :] - H[None, :, :]) ** 2).sum(-1)
-        k = int(np.argmax(d2))
-        a, b = divmod(k, len(H))
-        if d2.flat[k] > best:
-            best, pair = float(d2.flat[k]), (s + a, b)
-    return int(hull[pair[0]]), int(hull[pair[1]])
+    return diameter_pair(P, hull)
 
 
 # ----------------------------------------------------------------------------- the tree
