@@ -1,20 +1,21 @@
 """``planar.triangulate``: the quadtree triangulations of Sections 2 and 3.
 
-========== ===================================================================
-variant    construction
-========== ===================================================================
-basic      Section 2.1: ndtree's root square, split until every point is alone,
-           orthogonal balance, clipped to the convex hull (Steiner points where
-           the hull crosses quadtree segments); covers exactly the hull.
-aligned    Section 3: the aligned root row of Fig. 4; every square of the row
-           triangulated, inside and outside the hull.
-truncated  Theorem 3: ``aligned`` without splitting below r / n; floor squares
-           holding several points triangulated inside (stellar insertion, then
-           Delaunay flips constrained to the square).
-angle-bounded  Theorem 4 (after Bern, Eppstein and Gilbert): all angles in [36, 80]
-           degrees (``planar/angle_bounded.py``).
-nonobtuse  Theorem 5: no angle of 90 degrees or more (``planar/nonobtuse.py``).
-========== ===================================================================
+=============  ================================================================
+variant        construction
+=============  ================================================================
+basic          Section 2.1: ndtree's root square, split until every point is
+               alone, orthogonal balance, clipped to the convex hull (Steiner
+               points where the hull crosses quadtree segments); covers exactly
+               the hull.
+aligned        Section 3: the aligned root row of Fig. 4; every square of the
+               row triangulated, inside and outside the hull.
+truncated      Theorem 3: ``aligned`` without splitting below r / n; floor
+               squares holding several points triangulated inside (stellar
+               insertion, then Delaunay flips constrained to the square).
+angle-bounded  Theorem 4 (after Bern, Eppstein and Gilbert): all angles in
+               [36, 80] degrees (``planar/angle_bounded.py``).
+nonobtuse      Theorem 5: no angle of 90 degrees or more (``planar/nonobtuse.py``).
+=============  ================================================================
 """
 from __future__ import annotations
 

@@ -91,11 +91,27 @@ def test_truncated_floor_and_multi_point_squares():
     assert counts.max() >= 3
     full = planar.triangulate(pts, "aligned")
     assert tri.n_steiner < full.n_steiner
-    # Delaunay inside floor squares: no interior edge of a multi-point square is illegal
+    # Delaunay inside floor squares: no edge between two triangles of one multi-point
+    # square has its opposite vertex strictly inside the other's circumcircle
     from planar.flips import incircle
     P, T = tri.points, tri.simplices
-    E = np.sort(np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]]), axis=1)
-    assert len(E) == 3 * len(T)
+    cen = tri.frame.to_frame(P[T].mean(axis=1))             # the tree lives in the frame
+    lo = t.leaf_lo
+    hi = lo + t.leaf_size[:, None]
+    inside = np.all((cen[:, None, :] > lo[None]) & (cen[:, None, :] < hi[None]), axis=2)
+    leaf_of = np.argmax(inside, axis=1)
+    multi = counts[leaf_of] >= 2
+    assert multi.sum() > 20
+    checked = 0
+    for i in np.flatnonzero(multi):
+        for j in np.flatnonzero(multi & (leaf_of == leaf_of[i])):
+            shared = set(T[i]) & set(T[j])
+            if j <= i or len(shared) != 2:
+                continue
+            d = (set(T[j]) - shared).pop()
+            assert incircle(P[T[i][None, 0]], P[T[i][None, 1]], P[T[i][None, 2]], P[[d]])[0] <= 0
+            checked += 1
+    assert checked > 10
 
 
 def test_steiner_points_grow_n_log_n_for_truncated():
