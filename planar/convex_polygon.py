@@ -429,7 +429,7 @@ class _Theorem9:
 
     def __init__(self, poly: _Polygon):
         self.poly = poly
-        n = self.n = poly.n
+        self.n = poly.n
         a, b = _diameter_pair(poly.P[poly.corner])
         cid = np.flatnonzero(poly.corner)
         self.diam = (int(cid[a]), int(cid[b]))
@@ -582,7 +582,6 @@ class _Theorem9:
         """Crossings of the whole boundary with the lines ``axis = values`` (sorted):
         ``(edge, t, value)`` rows, vertices on a line as ``(i, 0, value)``."""
         X = self.Xr[:, axis]
-        n = self.n
         values = np.asarray(values, dtype=np.float64)
         out = []
         if not len(values):
@@ -601,7 +600,7 @@ class _Theorem9:
         return out
 
     def build(self):
-        poly, n = self.poly, self.n
+        n = self.n
         Xr = self.Xr
         x1, y1 = Xr.min(axis=0)
         x2, y2 = Xr.max(axis=0)
