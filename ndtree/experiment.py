@@ -74,11 +74,10 @@ import platform
 import sys
 import time
 import zlib
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 
 import numpy as np
 
+from ._pool import run_tasks
 from ._progress import Progress
 
 __all__ = ["run_experiment", "fit", "linear_fit", "run_one", "make_points", "default_sizes",
@@ -361,37 +360,7 @@ def _execute(groups, balance, jobs, time_budget, max_simplices, progress):
                 {"max_simplices": max_simplices, "simplices_per_leaf": spl})
         return task, g
 
-    if jobs <= 1:
-        while available:
-            task, g = pop()
-            finish(_run_task(task), g)
-        return rows
-
-    ex = _make_pool(jobs)
-    inflight = {}
-    try:
-        while available or inflight:
-            while available and len(inflight) < jobs:
-                task, g = pop()
-                inflight[ex.submit(_run_task, task)] = (task, g)
-            done, _ = wait(list(inflight), return_when=FIRST_COMPLETED)
-            broken = False
-            for fut in done:
-                task, g = inflight.pop(fut)
-                try:
-                    row = fut.result()
-                except BrokenProcessPool:
-                    broken = True
-                    row = _died(task)
-                finish(row, g)
-            if broken:
-                for fut, (task, g) in list(inflight.items()):
-                    finish(_died(task), g)
-                inflight.clear()
-                ex.shutdown(wait=False, cancel_futures=True)
-                ex = _make_pool(jobs)
-    finally:
-        ex.shutdown(wait=True, cancel_futures=True)
+    run_tasks(lambda: bool(available), pop, finish, _run_task, _died, jobs)
     return rows
 
 
@@ -399,15 +368,6 @@ def _died(task):
     d, dist, mode, n, seed, balance = task[0]
     return _empty_row(d, dist, mode, balance, n, seed, "skipped",
                       "worker process died (out of memory?)")
-
-
-def _make_pool(jobs):
-    import multiprocessing as mp
-    methods = mp.get_all_start_methods()
-    # forkserver: no fork of a process that may hold threads (BLAS, the progress
-    # loop), and workers import numpy/scipy once each.
-    ctx = mp.get_context("forkserver" if "forkserver" in methods else "spawn")
-    return ProcessPoolExecutor(max_workers=jobs, mp_context=ctx)
 
 
 def run_experiment(dims=DEFAULT_DIMS, sizes=None, dists=tuple(DISTRIBUTIONS), modes=tuple(MODES),

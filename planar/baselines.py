@@ -29,9 +29,8 @@ from scipy.spatial import Delaunay as _QhullDelaunay
 
 from ndtree._input import as_points, format_rows
 from ndtree._keys import unique
-from ndtree.check import Domain
 
-from .domain import BOUNDARY_RTOL, ConvexPolygon, convex_hull_ccw
+from .domain import ConvexPolygon, PolygonDomain, convex_hull_ccw
 from .result import PlanarTriangulation
 
 __all__ = ["delaunay", "greedy", "mwt_polygon", "ring", "SimplePolygon"]
@@ -1243,7 +1242,7 @@ class _Rotation:
 
 # ----------------------------------------------------------------------------- polygons
 
-class SimplePolygon(Domain):
+class SimplePolygon(PolygonDomain):
     """The closed region of a simple polygon, as a :class:`ndtree.check.Domain`.
 
     ``contains`` and ``classify_boundary_facets`` compare every query with every edge
@@ -1269,28 +1268,11 @@ class SimplePolygon(Domain):
     _CHUNK = 1 << 20
 
     def __init__(self, vertices, scale=None):
-        V = np.array(vertices, dtype=np.float64).reshape(-1, 2)
-        if len(V) < 3:
-            raise ValueError(f"a polygon needs at least 3 vertices, got {len(V)}")
-        self.vertices = V
-        self.dim = 2
-        self.origin = V.min(axis=0)
-        ext = float(np.ptp(V, axis=0).max())
-        self.scale = float(scale) if scale else (ext if ext > 0 else 1.0)
-        X = (V - self.origin) / self.scale
+        X = self._setup(vertices, scale, "a polygon")
         Xn = np.roll(X, -1, axis=0)
-        area2 = float(np.sum(X[:, 0] * Xn[:, 1] - X[:, 1] * Xn[:, 0]))
-        if not area2 > 0:
-            raise ValueError("polygon vertices must be counter-clockwise with positive area")
-        self.volume = area2 / 2
-        self.boundary_measure = float(np.sum(np.hypot(*(Xn - X).T)))
-        self.tol = BOUNDARY_RTOL * max(float(np.abs(V).max()), ext) / self.scale
         self._A, self._B = X, Xn
         T = Xn - X
         self._L = np.hypot(T[:, 0], T[:, 1])
-
-    def _norm(self, points):
-        return (np.asarray(points, dtype=np.float64) - self.origin) / self.scale
 
     def _dist(self, X):
         """Signed distance to each edge's line (positive inside, ``(k, h)``) and the

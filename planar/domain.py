@@ -17,7 +17,7 @@ import numpy as np
 from ndtree.check import Domain
 from ndtree.predicates import orient2d
 
-__all__ = ["ConvexPolygon", "BOUNDARY_RTOL", "convex_hull_ccw"]
+__all__ = ["ConvexPolygon", "PolygonDomain", "BOUNDARY_RTOL", "convex_hull_ccw"]
 
 #: Relative distance (to max(|coordinates|, extent)) within which a point counts as on
 #: the boundary: interpolated crossings carry a few ulps of error, rotated coordinates
@@ -96,21 +96,15 @@ def _hull_candidates(P, order):
     return order[~inside[order]]
 
 
-class ConvexPolygon(Domain):
-    """The closed convex polygon with counter-clockwise ``vertices (h, 2)``.
+class PolygonDomain(Domain):
+    """What every polygonal domain shares: counter-clockwise ``vertices (h, 2)``, the
+    normalised frame, area, perimeter and the boundary tolerance
+    (:data:`BOUNDARY_RTOL` of the coordinates' magnitude, in normalised units)."""
 
-    Parameters
-    ----------
-    vertices : (h, 2) array_like, h >= 3, counter-clockwise, strictly convex.
-    scale : float, optional
-        Unit of the normalised coordinates the validator works in (default: the
-        polygon's largest extent).
-    """
-
-    def __init__(self, vertices, scale=None):
+    def _setup(self, vertices, scale, what):
         V = np.array(vertices, dtype=np.float64).reshape(-1, 2)
         if len(V) < 3:
-            raise ValueError(f"a convex polygon needs at least 3 vertices, got {len(V)}")
+            raise ValueError(f"{what} needs at least 3 vertices, got {len(V)}")
         self.vertices = V
         self.dim = 2
         self.origin = V.min(axis=0)
@@ -123,16 +117,31 @@ class ConvexPolygon(Domain):
             raise ValueError("polygon vertices must be counter-clockwise with positive area")
         self.volume = area2 / 2
         self.boundary_measure = float(np.sum(np.hypot(*(Xn - X).T)))
-        mag = max(float(np.abs(V).max()), ext)
-        self.tol = BOUNDARY_RTOL * mag / self.scale          # in normalised units
+        self.tol = BOUNDARY_RTOL * max(float(np.abs(V).max()), ext) / self.scale
+        return X
+
+    def _norm(self, points):
+        return (np.asarray(points, dtype=np.float64) - self.origin) / self.scale
+
+
+class ConvexPolygon(PolygonDomain):
+    """The closed convex polygon with counter-clockwise ``vertices (h, 2)``.
+
+    Parameters
+    ----------
+    vertices : (h, 2) array_like, h >= 3, counter-clockwise, strictly convex.
+    scale : float, optional
+        Unit of the normalised coordinates the validator works in (default: the
+        polygon's largest extent).
+    """
+
+    def __init__(self, vertices, scale=None):
+        X = self._setup(vertices, scale, "a convex polygon")
         self._X = X
         self._c = X.mean(axis=0)                              # strictly inside
         ang = np.arctan2(X[:, 1] - self._c[1], X[:, 0] - self._c[0])
         self._start = np.argmin(ang)
         self._ang = np.roll(ang, -self._start)               # increasing, in (-pi, pi]
-
-    def _norm(self, points):
-        return (np.asarray(points, dtype=np.float64) - self.origin) / self.scale
 
     def _edge_dist(self, X, e):
         """Signed distance of normalised points X to the line of edge e (positive inside)."""

@@ -76,11 +76,10 @@ import platform
 import sys
 import time
 import zlib
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 
 import numpy as np
 
+from ndtree._pool import run_tasks
 from ndtree._progress import Progress
 from ndtree.experiment import linear_fit
 
@@ -413,44 +412,11 @@ def _execute(experiment, groups, task_kwargs, jobs, budget, progress):
         g, seed = available.pop(i)
         return ((experiment, g.method, g.n, seed), task_kwargs(g.method, g.n, seed)), g
 
-    if jobs <= 1:
-        while available:
-            task, g = pop()
-            finish(_run_task(task), g)
-        return rows
+    def died(task):
+        return _empty_run(*task[0], "skipped", "worker process died (out of memory?)")
 
-    ex = _make_pool(jobs)
-    inflight = {}
-    try:
-        while available or inflight:
-            while available and len(inflight) < jobs:
-                task, g = pop()
-                inflight[ex.submit(_run_task, task)] = (task, g)
-            done, _ = wait(list(inflight), return_when=FIRST_COMPLETED)
-            broken = False
-            for fut in done:
-                task, g = inflight.pop(fut)
-                try:
-                    row = fut.result()
-                except BrokenProcessPool:
-                    broken = True
-                    row = _empty_run(*task[0], "skipped", "worker process died (out of memory?)")
-                finish(row, g)
-            if broken:
-                for fut, (task, g) in list(inflight.items()):
-                    finish(_empty_run(*task[0], "skipped", "worker process died (out of memory?)"), g)
-                inflight.clear()
-                ex.shutdown(wait=False, cancel_futures=True)
-                ex = _make_pool(jobs)
-    finally:
-        ex.shutdown(wait=True, cancel_futures=True)
+    run_tasks(lambda: bool(available), pop, finish, _run_task, died, jobs)
     return rows
-
-
-def _make_pool(jobs):
-    import multiprocessing as mp
-    ctx = mp.get_context("forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
-    return ProcessPoolExecutor(max_workers=jobs, mp_context=ctx)
 
 
 def _variants():
