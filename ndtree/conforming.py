@@ -21,7 +21,7 @@ from functools import lru_cache
 import numpy as np
 
 from ._input import as_points, check_option
-from ._keys import pack_rows, row_ids, unique
+from ._keys import pack_rows, row_ids, unique, unpack_rows
 from ._tolerances import MAX_GRID_BITS
 from .templates import TemplateBuilder, centre2, cube_faces, face_code, face_code_of, subdivision_faces
 from .stellar import insert_points
@@ -397,31 +397,47 @@ def triangulate_tree(tree, pts) -> Triangulation:
         blocks.append((rows, simp, vid, is_pt, pos2))
 
     # --- vertex identity -----------------------------------------------------------------
-    all_fine = np.concatenate(fine_blocks)
+    # One int64 key per grid-vertex instance (fine coordinates packed row-major); the
+    # distinct keys by a value sort, each instance's rank by a search.  The blocks list
+    # leaves in Morton order, so the searches walk the sorted keys nearly in order.
+    block_keys = [pack_rows(f, G + 1) for f in fine_blocks]
     corner_fine = _fine_of_codes(tree, leaf[corner], flo[corner], R, G)
-    (gid_all, gid_corner) = row_ids(all_fine, corner_fine, bits=G + 1)
-    uniq, inv = unique(gid_all, return_inverse=True)
-    inv = inv.reshape(-1)
+    corner_key = pack_rows(corner_fine, G + 1)
+    packed = corner_key is not None and all(k is not None for k in block_keys)
+    if not packed:
+        # too wide to pack (deep trees in high d): exact row ranks
+        ids = row_ids(*fine_blocks, corner_fine, bits=G + 1)
+        block_keys, corner_key = list(ids[:-1]), ids[-1]
+    uniq = np.concatenate(block_keys) if block_keys else np.zeros(0, np.int64)
+    uniq.sort()
+    if len(uniq):
+        keep = np.empty(len(uniq), dtype=bool)
+        keep[0] = True
+        np.not_equal(uniq[1:], uniq[:-1], out=keep[1:])
+        uniq = uniq[keep]
     vert_of_grid = np.full(len(uniq), -1, dtype=np.int64)
     # grid positions occupied by input points become those points
-    pos = np.searchsorted(uniq, gid_corner)
+    pos = np.searchsorted(uniq, corner_key)
     ok = (pos < len(uniq))
-    ok[ok] &= uniq[pos[ok]] == gid_corner[ok]
+    ok[ok] &= uniq[pos[ok]] == corner_key[ok]
     vert_of_grid[pos[ok]] = pid[corner][ok]
     steiner = np.flatnonzero(vert_of_grid < 0)
     vert_of_grid[steiner] = n + np.arange(len(steiner))
-    # coordinates of Steiner grid vertices: one representative fine row each
-    rep = np.empty(len(uniq), dtype=np.int64)
-    rep[inv] = np.arange(len(inv))
-    steiner_fine = all_fine[rep[steiner]]
+    # coordinates of the Steiner grid vertices, from their keys
+    if packed:
+        steiner_fine = unpack_rows(uniq[steiner], G + 1, d)
+    else:
+        all_fine = np.concatenate(fine_blocks)
+        all_ids = np.concatenate(block_keys)
+        rep = np.empty(len(uniq), dtype=np.int64)
+        rep[all_ids] = np.arange(len(all_ids))
+        steiner_fine = all_fine[rep[steiner]]
     steiner_xyz = tree.grid_to_float(steiner_fine, G)
     points_out = np.concatenate([pts, steiner_xyz.reshape(-1, d)])
 
-    simplices, simplex_leaf, start = [], [], 0
-    for rows, simp, vid, is_pt, _ in blocks:
-        cnt = len(rows) * int((~is_pt).sum())
-        vid[:, ~is_pt] = vert_of_grid[inv[start:start + cnt]].reshape(len(rows), -1)
-        start += cnt
+    simplices, simplex_leaf = [], []
+    for (rows, simp, vid, is_pt, _), keys in zip(blocks, block_keys):
+        vid[:, ~is_pt] = vert_of_grid[np.searchsorted(uniq, keys)].reshape(len(rows), -1)
         simplices.append(vid[:, simp].reshape(-1, d + 1))
         simplex_leaf.append(np.repeat(rows, len(simp)))
     simplices = np.concatenate(simplices)
@@ -431,7 +447,7 @@ def triangulate_tree(tree, pts) -> Triangulation:
                                                 pid[extra_rows], leaf[extra_rows], fdim[extra_rows])
     touched = np.zeros(m, dtype=bool)
     touched[leaf[extra_rows]] = True
-    tri = Triangulation(points_out, simplices, n, tree=tree, variant="ndtree",
+    tri = Triangulation(points_out, simplices, n, tree=tree, variant="ndtree", copy=False,
                         edges_fn=lambda: _owned_edges(blocks, touched, simplices, simplex_leaf,
                                                       points_out, tree, R))
     tri.simplex_leaf = simplex_leaf
@@ -472,8 +488,11 @@ def _owned_edges(blocks, touched, simplices, simplex_leaf, points, tree, R):
             out.append(np.stack([vid[r, uu], vid[r, vv]], axis=1))
     if touched.any():
         out.append(_owned_edges_geometric(simplices, simplex_leaf, touched, points, tree))
-    e = np.concatenate(out) if out else np.zeros((0, 2), dtype=np.int64)
-    return np.stack([np.minimum(e[:, 0], e[:, 1]), np.maximum(e[:, 0], e[:, 1])], axis=1).astype(np.intp)
+    e = np.concatenate(out) if out else np.zeros((0, 2), dtype=np.intp)
+    lo = np.minimum(e[:, 0], e[:, 1])
+    np.maximum(e[:, 0], e[:, 1], out=e[:, 1])
+    e[:, 0] = lo
+    return e
 
 
 def _owned_edges_geometric(simplices, simplex_leaf, touched, points, tree):

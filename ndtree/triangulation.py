@@ -14,8 +14,10 @@ from . import export as _export  # numpy only at import; trimesh/meshio load on 
 __all__ = ["Tree", "Triangulation", "unique_edges", "edge_lengths"]
 
 
-def _frozen(a, dtype=None):
-    a = np.array(a, dtype=dtype, copy=True)
+def _frozen(a, dtype=None, copy=True):
+    """A read-only array; ``copy=False`` freezes an array the caller owns in place
+    (builders hand over fresh arrays of 10^7 rows: no second copy)."""
+    a = np.array(a, dtype=dtype, copy=True) if copy else np.ascontiguousarray(a, dtype=dtype)
     a.setflags(write=False)
     return a
 
@@ -157,10 +159,11 @@ class Triangulation:
     plane = None
 
     def __init__(self, points, simplices, n_input, tree=None, *, variant="ndtree", stats=None,
-                 edges_fn=None):
+                 edges_fn=None, copy=True):
         self._edges_fn = edges_fn   # a faster exact edge extractor the builder may provide
-        self.points = _frozen(points, np.float64)
-        self.simplices = _frozen(simplices, np.intp)
+        # copy=False: the builder hands over arrays nobody else holds (they are frozen in place)
+        self.points = _frozen(points, np.float64, copy)
+        self.simplices = _frozen(simplices, np.intp, copy)
         self.n_input = int(n_input)
         self.tree = tree
         self.variant = variant
@@ -179,13 +182,13 @@ class Triangulation:
         if self._edges_fn is not None:
             e = self._edges_fn()
             self._edges_fn = None
-            return _frozen(e, np.intp)
-        return _frozen(unique_edges(self.simplices))
+            return _frozen(e, np.intp, copy=False)
+        return _frozen(unique_edges(self.simplices), copy=False)
 
     @cached_property
     def edge_lengths(self) -> np.ndarray:
         scale = self.tree.root_size if self.tree is not None else None
-        return _frozen(edge_lengths(self.points, self.edges, scale))
+        return _frozen(edge_lengths(self.points, self.edges, scale), copy=False)
 
     @cached_property
     def total_edge_length(self) -> float:
