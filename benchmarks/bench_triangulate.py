@@ -32,17 +32,18 @@ import numpy as np
 sys.path.insert(0, {root!r})
 what, n, d, seed = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
 pts = np.random.default_rng(seed).random((n, d))
-t0 = time.perf_counter()
+import ndtree                              # imports outside the timed region, both sides
+from scipy.spatial import Delaunay
+t0, c0 = time.perf_counter(), time.process_time()
 if what == "ndtree":
-    import ndtree
     tri = ndtree.triangulate(pts, truncate=True)
     length = tri.total_edge_length
     out = dict(simplices=int(len(tri.simplices)), steiner=int(tri.n_steiner), length=float(length))
 else:
-    from scipy.spatial import Delaunay
     tri = Delaunay(pts)
     out = dict(simplices=int(len(tri.simplices)), steiner=0, length=float("nan"))
 out["seconds"] = time.perf_counter() - t0
+out["cpu_seconds"] = time.process_time() - c0
 out["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 print(json.dumps(out))
 """
@@ -65,21 +66,26 @@ def main(argv=None):
     for n, d in [(1_000_000 // scale, 2), (100_000 // scale, 3)]:
         ours, peer = measure("ndtree", n, d), measure("delaunay", n, d)
         rows.append(dict(case=f"{d}-D uniform, n={n:,}, truncated", n=n, d=d, ours=ours, peer=peer,
-                         ratio=ours["seconds"] / peer["seconds"]))
+                         ratio=ours["seconds"] / peer["seconds"],
+                         cpu_ratio=ours["cpu_seconds"] / peer["cpu_seconds"]))
     scaling = []
     for n in [10_000, 100_000, 1_000_000 // scale]:
         r = measure("ndtree", n, 2)
-        scaling.append(dict(n=n, seconds=r["seconds"], simplices=r["simplices"],
-                            us_per_simplex=1e6 * r["seconds"] / r["simplices"]))
-    print(f"{'case':38s} {'ndtree s':>9s} {'Delaunay s':>10s} {'ratio':>6s} {'peak MB':>8s} "
+        scaling.append(dict(n=n, seconds=r["seconds"], cpu_seconds=r["cpu_seconds"], simplices=r["simplices"],
+                            us_per_simplex=1e6 * r["cpu_seconds"] / r["simplices"]))
+    # wall and CPU time: on a shared machine the CPU seconds of each process are the
+    # steadier measure (both sides are single-threaded)
+    print(f"{'case':38s} {'ndtree s':>9s} {'Delaunay s':>10s} {'ratio':>6s} {'cpu ratio':>9s} {'peak MB':>8s} "
           f"{'simplices':>10s} {'Steiner':>9s}")
     for r in rows:
         print(f"{r['case']:38s} {r['ours']['seconds']:9.2f} {r['peer']['seconds']:10.2f} {r['ratio']:6.2f} "
-              f"{r['ours']['peak_mb']:8.0f} {r['ours']['simplices']:10,d} {r['ours']['steiner']:9,d}")
+              f"{r['cpu_ratio']:9.2f} {r['ours']['peak_mb']:8.0f} {r['ours']['simplices']:10,d} "
+              f"{r['ours']['steiner']:9,d}")
     print()
-    print(f"{'n (2-D, truncated)':>20s} {'seconds':>8s} {'simplices':>11s} {'us/simplex':>11s}")
+    print(f"{'n (2-D, truncated)':>20s} {'seconds':>8s} {'cpu s':>7s} {'simplices':>11s} {'cpu us/simplex':>15s}")
     for s in scaling:
-        print(f"{s['n']:20,d} {s['seconds']:8.2f} {s['simplices']:11,d} {s['us_per_simplex']:11.3f}")
+        print(f"{s['n']:20,d} {s['seconds']:8.2f} {s['cpu_seconds']:7.2f} {s['simplices']:11,d} "
+              f"{s['us_per_simplex']:15.3f}")
     spread = max(s["us_per_simplex"] for s in scaling) / min(s["us_per_simplex"] for s in scaling)
     print(f"time per simplex, max/min over 1e4..{scaling[-1]['n']:.0e}: {spread:.2f}")
     if args.json:

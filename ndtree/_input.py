@@ -92,6 +92,17 @@ def first_duplicate_pair(arr: np.ndarray):
     if len(arr) < 2:
         return None
     clean = arr + 0.0  # -0.0 == 0.0 as points; make them compare equal bitwise too
+    # duplicates share their first coordinate: only rows whose first coordinate repeats
+    # need the row sort (a value sort of one column is ~20x cheaper than the lexsort)
+    x = np.sort(clean[:, 0])
+    rep = x[1:][x[1:] == x[:-1]]
+    if not len(rep):
+        return None
+    if len(rep) < len(arr) // 4:
+        # fewer than half the rows are candidates (each repeat adds at most two)
+        rows = np.flatnonzero(np.isin(clean[:, 0], rep))
+        found = first_duplicate_pair(clean[rows])
+        return None if found is None else (int(rows[found[0]]), int(rows[found[1]]))
     order = np.lexsort(clean.T[::-1])
     s = clean[order]
     same = np.all(s[1:] == s[:-1], axis=1)

@@ -46,6 +46,8 @@ def lexsort2(secondary, primary):
     if len(primary) and secondary.dtype.kind in "iub" and primary.dtype.kind in "iub":
         slo, sb = _span_bits(secondary)
         plo, pb = _span_bits(primary)
+        if sb == 0:             # a constant secondary key: the primary's stable order
+            return argsort(primary)
         if sb + pb <= 62:
             key = ((primary.astype(np.int64) - plo) << sb) | (secondary.astype(np.int64) - slo)
             return argsort(key)
@@ -185,7 +187,7 @@ class CellSet:
             return out
         if len(qk) > 4096:
             # searching sorted queries walks the table once instead of jumping around it
-            order = np.argsort(qk)
+            order = argsort(qk)
             pos = np.searchsorted(self.keys, qk[order])
             pos[pos == len(self.keys)] = 0
             hit = np.empty(len(qk), dtype=bool)
@@ -196,3 +198,72 @@ class CellSet:
             hit = self.keys[pos] == qk
         out[inside] = hit
         return out
+
+
+# ----------------------------------------------------------------------------------------
+# Morton (Z-order) keys by dilated integers: bit b of axis i goes to bit d * b + (d - 1 - i)
+
+_SPREAD = {
+    2: (31, [(16, 0x0000FFFF0000FFFF), (8, 0x00FF00FF00FF00FF), (4, 0x0F0F0F0F0F0F0F0F),
+             (2, 0x3333333333333333), (1, 0x5555555555555555)]),
+    3: (20, [(32, 0x001F00000000FFFF), (16, 0x001F0000FF0000FF), (8, 0x100F00F00F00F00F),
+             (4, 0x10C30C30C30C30C3), (2, 0x1249249249249249)]),
+}
+
+
+def morton_fits(d: int, bits: int) -> bool:
+    """Whether coordinates below ``2**bits`` in ``d`` axes have an int64 Morton key here."""
+    return d == 1 and bits <= 62 or d in _SPREAD and bits <= _SPREAD[d][0]
+
+
+def dilate(x: np.ndarray, d: int) -> np.ndarray:
+    """Spread the bits of ``x`` (int64, < 2**bits with :func:`morton_fits`) ``d`` apart."""
+    x = np.asarray(x, dtype=np.int64)
+    if d == 1:
+        return x.copy()
+    width, steps = _SPREAD[d]
+    x = x & ((1 << width) - 1)
+    for shift, mask in steps:
+        x = (x | (x << shift)) & mask
+    return x
+
+
+def undilate(x: np.ndarray, d: int) -> np.ndarray:
+    """Inverse of :func:`dilate` (bits at positions ``d * b``)."""
+    x = np.asarray(x, dtype=np.int64)
+    if d == 1:
+        return x.copy()
+    width, steps = _SPREAD[d]
+    x = x & steps[-1][1]
+    for (shift, _), (_, mask) in zip(steps[::-1], list(steps[::-1])[1:] + [(0, (1 << width) - 1)]):
+        x = (x | (x >> shift)) & mask
+    return x
+
+
+def dilated_mask(d: int) -> int:
+    """The bits a dilated integer may use (``0b..0101`` in 2-D)."""
+    return (1 << 62) - 1 if d == 1 else _SPREAD[d][1][-1][1]
+
+
+def dilated_add(a: np.ndarray, b: np.ndarray, d: int) -> np.ndarray:
+    """``dilate(x + y)`` from ``a = dilate(x)``, ``b = dilate(y)`` (carries ride the gaps)."""
+    if d == 1:
+        return a + b
+    m = dilated_mask(d)
+    return ((a | ~np.int64(m)) + b) & np.int64(m)
+
+
+def morton_keys(rows: np.ndarray, bits: int):
+    """Morton keys of ``rows (k, d)`` below ``2**bits``, or None where they do not fit."""
+    k, d = rows.shape
+    if not morton_fits(d, bits):
+        return None
+    key = np.zeros(k, dtype=np.int64)
+    for i in range(d):
+        key |= dilate(rows[:, i], d) << (d - 1 - i)
+    return key
+
+
+def morton_rows(keys: np.ndarray, d: int) -> np.ndarray:
+    """Inverse of :func:`morton_keys`."""
+    return np.stack([undilate(keys >> (d - 1 - i), d) for i in range(d)], axis=1)

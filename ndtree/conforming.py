@@ -21,9 +21,9 @@ from functools import lru_cache
 import numpy as np
 
 from ._input import as_points, check_option
-from ._keys import pack_rows, row_ids, unique, unpack_rows
+from ._keys import argsort, dilate, lexsort2, morton_fits, morton_keys, morton_rows, pack_rows, row_ids, unique
 from ._tolerances import MAX_GRID_BITS
-from .templates import TemplateBuilder, centre2, cube_faces, face_code, face_code_of, subdivision_faces
+from .templates import TemplateBuilder, cube_faces, face_code, face_code_of, subdivision_faces
 from .stellar import insert_points
 from .tree import BALANCE_MODES, _build
 from .triangulation import Triangulation
@@ -108,10 +108,19 @@ def _depth0_split_bits(tree, faces, R):
             continue
         rows = np.flatnonzero(L == level)
         cs = sets[level]
-        if cs.keys is not None and cs.bits == level and not cs.origin.any():
+        if cs._dense is not None and not cs.origin.any():
+            # a dense bitmap of the level's split cells: direct lookups
+            a = A[rows]
+            for oi, o in enumerate(offs):
+                b = a + o
+                inside = np.all((b >= 0) & (b < (1 << level)), axis=1)
+                hit = np.zeros(len(rows), dtype=bool)
+                hit[inside] = cs._dense[pack_rows(b[inside], cs.bits)]
+                nb[rows, oi] = hit
+        elif cs.keys is not None and cs.bits == level and not cs.origin.any():
             bits = cs.bits
             key = pack_rows(A[rows], bits)
-            order = np.argsort(key)
+            order = argsort(key)
             key, rows_s = key[order], rows[order]
             a = A[rows_s]
             for oi, o in enumerate(offs):
@@ -254,15 +263,20 @@ def _split_configuration(tree, R):
 
 
 def _row_signatures(rows, cols, m):
-    """Exact ids of the per-row sets of True columns: ``(ids (m,), first row of each id)``."""
+    """Exact ids of the per-row sets of True columns: ``(ids (m,), first row of each id)``.
+    The ``(row, col)`` pairs are distinct (they come from :class:`SparseBits`)."""
     rows = np.asarray(rows, dtype=np.int64)
     cols = np.asarray(cols, dtype=np.int64)
     distinct = unique(cols)
     if len(distinct) <= 62:
         # few distinct columns (always in 2-D): a bitmask per row is an exact signature
         bit = np.searchsorted(distinct, cols)
-        code = np.zeros(m, dtype=np.int64)
-        np.bitwise_or.at(code, rows, np.left_shift(1, bit).astype(np.int64))
+        if len(distinct) <= 52:
+            # distinct powers of two below 2**53 sum exactly in float64: OR by bincount
+            code = np.bincount(rows, weights=np.ldexp(1.0, bit), minlength=m).astype(np.int64)
+        else:
+            code = np.zeros(m, dtype=np.int64)
+            np.bitwise_or.at(code, rows, np.left_shift(1, bit).astype(np.int64))
         _, first, inv = unique(code, return_index=True, return_inverse=True)
         return inv, first
     order = np.lexsort((cols, rows))
@@ -341,7 +355,7 @@ def triangulate_tree(tree, pts) -> Triangulation:
     pk = np.flatnonzero(pointed)
     pface_codes, pface_first, pface_inv = unique(fcode[pk], return_index=True, return_inverse=True)
     pface_inv = pface_inv.reshape(-1)
-    order = np.lexsort((pid[pk], pface_inv, leaf[pk]))
+    order = lexsort2(pid[pk], leaf[pk].astype(np.int64) * max(1, len(pface_codes)) + pface_inv)
     pk_sorted = pk[order]
     grp_leaf, grp_face = leaf[pk_sorted], pface_inv[order]
     first = np.ones(len(pk_sorted), dtype=bool)
@@ -352,7 +366,7 @@ def triangulate_tree(tree, pts) -> Triangulation:
     # (leaf, point column) -> first point id, as a lookup through sorted keys
     fp_key = p_rows.astype(np.int64) * max(1, len(pface_codes)) + p_cols
     fp_val = pid[first_rows]
-    fp_order = np.argsort(fp_key)
+    fp_order = argsort(fp_key)
     fp_key, fp_val = fp_key[fp_order], fp_val[fp_order]
     # carrier faces by column, for the templates
     pfaces = []
@@ -370,46 +384,54 @@ def triangulate_tree(tree, pts) -> Triangulation:
     A, L = tree.leaf_anchor, tree.leaf_level
     face_sig = _face_signatures(faces, pfaces, split_bits, point_bits, d, R, m)
     builder = TemplateBuilder(d, R)
-    by_conf = np.argsort(conf_inv, kind="stable")
-    bounds = np.searchsorted(conf_inv[by_conf], np.arange(len(conf_first) + 1))
-    blocks = []             # (rows, template simplices, vertex ids, is_point) per configuration
-    fine_blocks = []        # fine grid coordinates of the grid labels, per configuration
-    for t, r0 in enumerate(conf_first):
+    # Morton keys at level G of the 2^d corners of every leaf, once: a label's key is then
+    # the key of the leaf corner it is nearest to on the upper faces, OR its small offset
+    if morton_fits(d, G + 1):
+        # per axis the dilated lower and upper coordinate, then every corner by ORs
+        side = [[dilate((A[:, i] + up) << (G - L), d) << (d - 1 - i) for up in (0, 1)] for i in range(d)]
+        dA = np.empty((m, 1 << d), dtype=np.int64)
+        for c, off in enumerate(itertools.product((0, 1), repeat=d)):
+            dA[:, c] = side[0][off[0]]
+            for i in range(1, d):
+                dA[:, c] |= side[i][off[i]]
+        del side
+    else:
+        dA = None
+    # Templates, one per configuration (Python, O(configurations)), flattened into tables;
+    # every leaf then reads its template's rows at once: one vectorised pass over all
+    # (leaf, label) and (leaf, simplex) instances, leaves in Morton order.
+    npf = max(1, len(pface_codes))
+    tab = _TemplateTables(d, R)
+    for r0 in conf_first:
         split = frozenset(faces[i] for i in split_bits.cols_of(r0))
         pfs = point_bits.cols_of(r0)
-        pointed_set = frozenset(pfaces[i] for i in pfs)
-        labels, simp = builder.build(split, pointed_set, {f: ids[r0] for f, ids in face_sig.items()})
-        rows = by_conf[bounds[t]:bounds[t + 1]]
-        is_pt = np.array([lab[0] == "p" for lab in labels])
-        grid_local = np.array([lab[1] for lab in labels if lab[0] != "p"], dtype=np.int64).reshape(-1, d)
-        # grid vertices: fine coordinates of the leaf corner plus the local offset
-        lv = (G - L[rows])[:, None, None]
-        fine_blocks.append(((A[rows][:, None, :] << lv) + (grid_local[None] << (lv - R))).reshape(-1, d))
-        vid = np.full((len(rows), len(labels)), -1, dtype=np.int64)
-        if is_pt.any():
-            col_of = {pfaces[i]: i for i in pfs}
-            pcols = np.array([col_of[lab[1]] for lab in labels if lab[0] == "p"], dtype=np.int64)
-            q = rows[:, None].astype(np.int64) * max(1, len(pface_codes)) + pcols[None, :]
-            pos = np.searchsorted(fp_key, q.ravel())
-            vid[:, is_pt] = fp_val[pos].reshape(len(rows), -1)
-        pos2 = np.array([centre2(lab[1], R) if lab[0] == "p" else tuple(2 * x for x in lab[1])
-                         for lab in labels], dtype=np.int64).reshape(len(labels), d)
-        blocks.append((rows, simp, vid, is_pt, pos2))
+        pointed = frozenset(pfaces[i] for i in pfs)
+        key = (d, R, split, pointed)
+        got = _TEMPLATE_CACHE.get(key)
+        if got is None:
+            labels, simp = builder.build(split, pointed, {f: ids[r0] for f, ids in face_sig.items()})
+            got = _TemplateTables.prepare(labels, simp, builder.last_positions, R)
+            if len(_TEMPLATE_CACHE) >= _TEMPLATE_CACHE_SIZE:
+                _TEMPLATE_CACHE.clear()
+            _TEMPLATE_CACHE[key] = got
+        tab.add(got, {pfaces[i]: i for i in pfs})
+    tab.finish()
+    lab_start, lab_leaf, lab_row = _instances(tab.n_labels[conf_inv], tab.label_offset[conf_inv])
 
     # --- vertex identity -----------------------------------------------------------------
-    # One int64 key per grid-vertex instance (fine coordinates packed row-major); the
-    # distinct keys by a value sort, each instance's rank by a search.  The blocks list
-    # leaves in Morton order, so the searches walk the sorted keys nearly in order.
-    block_keys = [pack_rows(f, G + 1) for f in fine_blocks]
+    # One int64 key per label instance (its Morton code at level G when that fits; point
+    # labels get their leaf's lowest corner, a vertex in any case, and are overwritten
+    # below); the distinct keys by a value sort, each instance's rank by a search, which
+    # walks the sorted keys nearly in order since the instances follow the Morton order.
+    fine = _grid_vertex_keys(A, G - L, tab, R, dA, lab_leaf, lab_row)
     corner_fine = _fine_of_codes(tree, leaf[corner], flo[corner], R, G)
-    corner_key = pack_rows(corner_fine, G + 1)
-    packed = corner_key is not None and all(k is not None for k in block_keys)
-    if not packed:
-        # too wide to pack (deep trees in high d): exact row ranks
-        ids = row_ids(*fine_blocks, corner_fine, bits=G + 1)
-        block_keys, corner_key = list(ids[:-1]), ids[-1]
-    uniq = np.concatenate(block_keys) if block_keys else np.zeros(0, np.int64)
-    uniq.sort()
+    packed = fine.ndim == 1
+    if packed:
+        keys, corner_key = fine, morton_keys(corner_fine, G + 1)
+    else:
+        # too wide for a Morton key (deep trees, d >= 4): exact row ranks
+        keys, corner_key = row_ids(fine, corner_fine, bits=G + 1)
+    uniq = np.sort(keys)
     if len(uniq):
         keep = np.empty(len(uniq), dtype=bool)
         keep[0] = True
@@ -423,76 +445,159 @@ def triangulate_tree(tree, pts) -> Triangulation:
     vert_of_grid[pos[ok]] = pid[corner][ok]
     steiner = np.flatnonzero(vert_of_grid < 0)
     vert_of_grid[steiner] = n + np.arange(len(steiner))
+    rank = np.searchsorted(uniq, keys)
+    vid = vert_of_grid[rank]
+    # point labels: the first point of that (leaf, carrier face)
+    pt_i = np.flatnonzero(tab.is_point[lab_row])
+    q = lab_leaf[pt_i].astype(np.int64) * npf + tab.point_col[lab_row[pt_i]]
+    vid[pt_i] = fp_val[np.searchsorted(fp_key, q)]
     # coordinates of the Steiner grid vertices, from their keys
     if packed:
-        steiner_fine = unpack_rows(uniq[steiner], G + 1, d)
+        steiner_fine = morton_rows(uniq[steiner], d)
     else:
-        all_fine = np.concatenate(fine_blocks)
-        all_ids = np.concatenate(block_keys)
         rep = np.empty(len(uniq), dtype=np.int64)
-        rep[all_ids] = np.arange(len(all_ids))
-        steiner_fine = all_fine[rep[steiner]]
+        rep[rank] = np.arange(len(rank))
+        steiner_fine = fine[rep[steiner]]
+    del keys, rank, fine, lab_leaf, lab_row
     steiner_xyz = tree.grid_to_float(steiner_fine, G)
     points_out = np.concatenate([pts, steiner_xyz.reshape(-1, d)])
 
-    simplices, simplex_leaf = [], []
-    for (rows, simp, vid, is_pt, _), keys in zip(blocks, block_keys):
-        vid[:, ~is_pt] = vert_of_grid[np.searchsorted(uniq, keys)].reshape(len(rows), -1)
-        simplices.append(vid[:, simp].reshape(-1, d + 1))
-        simplex_leaf.append(np.repeat(rows, len(simp)))
-    simplices = np.concatenate(simplices)
-    simplex_leaf = np.concatenate(simplex_leaf)
+    _, simplex_leaf, simp_row = _instances(tab.n_simplices[conf_inv], tab.simplex_offset[conf_inv])
+    simplices = tab.simplices[simp_row]
+    simplices += lab_start[simplex_leaf][:, None]
+    simplices = vid[simplices]
+    del simp_row
     if len(extra_rows):
         simplices, simplex_leaf = insert_points(points_out, simplices, simplex_leaf, tree,
                                                 pid[extra_rows], leaf[extra_rows], fdim[extra_rows])
     touched = np.zeros(m, dtype=bool)
     touched[leaf[extra_rows]] = True
     tri = Triangulation(points_out, simplices, n, tree=tree, variant="ndtree", copy=False,
-                        edges_fn=lambda: _owned_edges(blocks, touched, simplices, simplex_leaf,
-                                                      points_out, tree, R))
+                        edges_fn=lambda: _owned_edges(tab, conf_inv, lab_start, vid, touched, simplices,
+                                                      simplex_leaf, points_out, tree))
     tri.simplex_leaf = simplex_leaf
     tri.simplex_leaf.setflags(write=False)
     return tri
 
 
+def _instances(counts, offset):
+    """For ``counts[i]`` instances of item ``i`` reading table rows ``offset[i] + j``:
+    ``(start (len+1,), item, row)`` of every instance, items in order (a vectorised
+    ``for i: for j in range(counts[i])``)."""
+    counts = np.asarray(counts, dtype=np.int64)
+    start = np.zeros(len(counts) + 1, dtype=np.int64)
+    np.cumsum(counts, out=start[1:])
+    item = np.repeat(np.arange(len(counts)), counts)
+    row = np.repeat(np.asarray(offset, dtype=np.int64) - start[:-1], counts)
+    row += np.arange(int(start[-1]), dtype=np.int64)
+    return start, item, row
+
+
+#: leaf templates by (d, R, split faces, pointed faces): a pure function of the key, so
+#: they are kept across calls (experiments triangulate many point sets of one dimension)
+_TEMPLATE_CACHE: dict = {}
+_TEMPLATE_CACHE_SIZE = 200_000
+
+
+class _TemplateTables:
+    """The templates of one triangulation as flat tables indexed by configuration."""
+
+    def __init__(self, d, R):
+        self.d, self.R = d, R
+        self._parts = []
+
+    @staticmethod
+    def prepare(labels, simp, pos2, R):
+        """One template's rows (independent of the run, so they are cached); ``pos2`` the
+        labels' doubled local coordinates (point labels at their face's centre)."""
+        is_pt = np.array([lab[0] == "p" for lab in labels], dtype=bool)
+        grid = np.where(is_pt[:, None], 0, pos2 // 2)
+        u, v = _local_edges(simp, len(labels))
+        lower = (pos2[u] + pos2[v]) == 0            # the edge lies on the leaf's lower face(s)
+        inner = ~lower.any(axis=1)                  # owned by this leaf in any case
+        point_faces = [(j, lab[1]) for j, lab in enumerate(labels) if lab[0] == "p"]
+        return (is_pt, grid, simp, u[inner], v[inner], u[~inner], v[~inner], lower[~inner], point_faces)
+
+    def add(self, prepared, point_col):
+        is_pt, grid, simp, u, v, lu, lv, lower, point_faces = prepared
+        pcol = np.full(len(is_pt), -1, dtype=np.int64)
+        for j, face in point_faces:
+            pcol[j] = point_col[face]
+        self._parts.append((is_pt, grid, pcol, simp, u, v, lu, lv, lower))
+
+    def finish(self):
+        d = self.d
+        cols = list(zip(*self._parts)) if self._parts else [[]] * 9
+        is_pt, grid, pcol, simp, u, v, lu, lv, lower = cols
+
+        def cat(a, shape, dtype):
+            return np.concatenate(a) if len(a) else np.zeros(shape, dtype=dtype)
+
+        def offsets(counts):
+            return np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+
+        self.n_labels = np.array([len(x) for x in is_pt], dtype=np.int64)
+        self.n_simplices = np.array([len(x) for x in simp], dtype=np.int64)
+        self.n_edges = np.array([len(x) for x in u], dtype=np.int64)
+        self.n_lower_edges = np.array([len(x) for x in lu], dtype=np.int64)
+        self.label_offset, self.simplex_offset = offsets(self.n_labels), offsets(self.n_simplices)
+        self.edge_offset, self.lower_edge_offset = offsets(self.n_edges), offsets(self.n_lower_edges)
+        self.is_point = cat(is_pt, (0,), bool)
+        self.grid = cat(grid, (0, d), np.int64)
+        self.point_col = cat(pcol, (0,), np.int64)
+        self.simplices = cat(simp, (0, d + 1), np.int64)
+        self.edge_u, self.edge_v = cat(u, (0,), np.int64), cat(v, (0,), np.int64)
+        self.lower_u, self.lower_v = cat(lu, (0,), np.int64), cat(lv, (0,), np.int64)
+        self.lower = cat(lower, (0, d), bool)
+        del self._parts
+
+
+@lru_cache(maxsize=None)
+def _pairs(k):
+    """``np.triu_indices(k, 1)``, once per k."""
+    return np.triu_indices(k, 1)
+
+
 def _local_edges(simp, nl):
-    k = simp.shape[1]
-    ia, ib = np.triu_indices(k, 1)
+    """Distinct edges ``(u, v)``, ``u < v``, of a template's simplices over ``nl`` labels."""
+    ia, ib = _pairs(simp.shape[1])
     a, b = simp[:, ia].ravel(), simp[:, ib].ravel()
-    key = unique(np.minimum(a, b) * nl + np.maximum(a, b))
+    seen = np.zeros(nl * nl, dtype=bool)
+    seen[np.minimum(a, b) * nl + np.maximum(a, b)] = True
+    key = np.flatnonzero(seen)
     return key // nl, key % nl
 
 
-def _owned_edges(blocks, touched, simplices, simplex_leaf, points, tree, R):
+def _owned_edges(tab, conf, lab_start, vid, touched, simplices, simplex_leaf, points, tree):
     """Unique edges without a global sort: each edge is counted by the one leaf that
     contains the point just below its midpoint (midpoint - eps * (1, ..., 1); at the root's
     lower faces, just above).  That leaf contains the edge, since every simplex through
-    the midpoint contains the edge; and only one leaf contains that point."""
-    A = tree.leaf_anchor
-    out = []
-    for rows, simp, vid, _, pos2 in blocks:
-        keep = ~touched[rows]
-        rows, vid = rows[keep], vid[keep]
-        if not len(rows):
-            continue
-        u, v = _local_edges(simp, len(pos2))
-        lower = (pos2[u] + pos2[v]) == 0                 # the edge lies on the leaf's lower face
-        always = ~lower.any(axis=1)
-        out.append(np.stack([vid[:, u[always]].ravel(), vid[:, v[always]].ravel()], axis=1))
-        if not always.all():
-            lw = lower[~always]
-            at_root = A[rows] == 0                       # lower face on the root boundary
-            own = np.all(~lw[None] | at_root[:, None, :], axis=2)
-            r, e = np.nonzero(own)
-            uu, vv = u[~always][e], v[~always][e]
-            out.append(np.stack([vid[r, uu], vid[r, vv]], axis=1))
+    the midpoint contains the edge; and only one leaf contains that point.  So a leaf
+    owns its edges off its lower faces, and those on lower faces that are the root's."""
+    parts = []
+    ok = ~touched
+    _, eleaf, erow = _instances(np.where(ok, tab.n_edges[conf], 0), tab.edge_offset[conf])
+    base = lab_start[eleaf]
+    parts.append((vid[base + tab.edge_u[erow]], vid[base + tab.edge_v[erow]]))
+    del base, eleaf, erow
+    at_root = ok & np.any(tree.leaf_anchor == 0, axis=1)
+    if at_root.any():
+        _, eleaf, erow = _instances(np.where(at_root, tab.n_lower_edges[conf], 0),
+                                    tab.lower_edge_offset[conf])
+        keep = ~np.any(tab.lower[erow] & (tree.leaf_anchor[eleaf] != 0), axis=1)
+        eleaf, erow = eleaf[keep], erow[keep]
+        base = lab_start[eleaf]
+        parts.append((vid[base + tab.lower_u[erow]], vid[base + tab.lower_v[erow]]))
     if touched.any():
-        out.append(_owned_edges_geometric(simplices, simplex_leaf, touched, points, tree))
-    e = np.concatenate(out) if out else np.zeros((0, 2), dtype=np.intp)
-    lo = np.minimum(e[:, 0], e[:, 1])
-    np.maximum(e[:, 0], e[:, 1], out=e[:, 1])
-    e[:, 0] = lo
-    return e
+        g = _owned_edges_geometric(simplices, simplex_leaf, touched, points, tree)
+        parts.append((g[:, 0], g[:, 1]))
+    out = np.empty((sum(len(p[0]) for p in parts), 2), dtype=np.intp)
+    start = 0
+    for a, b in parts:
+        np.minimum(a, b, out=out[start:start + len(a), 0])
+        np.maximum(a, b, out=out[start:start + len(a), 1])
+        start += len(a)
+    return out
 
 
 def _owned_edges_geometric(simplices, simplex_leaf, touched, points, tree):
@@ -550,6 +655,30 @@ def _face_signatures(faces, pfaces, split_bits, point_bits, d, R, m):
         cols = np.concatenate([split_bits.cols[s_ok], point_bits.cols[p_ok] + nf])
         out[f] = _row_signatures(rows, cols, m)[0]
     return out
+
+
+def _grid_vertex_keys(anchor, shift, tab, R, corner_keys, leaf, row):
+    """Grid vertices ``(anchor << shift) + (grid << (shift - R))`` of label instances
+    (leaf ``leaf[k]``, template row ``row[k]``): their Morton keys at level G when they
+    fit in int64, else the fine coordinate rows ``(k, d)``.
+
+    ``corner_keys[l, c]`` is the key of leaf l's corner ``anchor + c`` (c in {0, 1}^d,
+    row-major); a label with coordinate ``2**R`` (the upper face) on the axes of c and
+    below on the others is that corner's key OR the label's remaining offset, since the
+    offset's bits lie below the corner's (no carries)."""
+    d = anchor.shape[1]
+    sh = shift[leaf]
+    if corner_keys is None:
+        return (anchor[leaf] << sh[:, None]) + (tab.grid[row] << (sh - R)[:, None])
+    upper = tab.grid == (1 << R)
+    corner = (upper * (1 << np.arange(d - 1, -1, -1))).sum(axis=1)
+    low = morton_keys(np.where(upper, 0, tab.grid), R + 1)
+    sh -= R
+    sh *= d
+    key = low[row]
+    key <<= sh
+    key |= corner_keys[leaf, corner[row]]
+    return key
 
 
 def _fine_of_codes(tree, leaf, lo_local, R, G):

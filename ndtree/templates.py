@@ -177,12 +177,17 @@ class TemplateBuilder:
         self.labels = {}          # label -> id
         self.label_list = []
         self.memo = {}
+        self._pos2 = np.zeros((64, d), dtype=np.int64)   # doubled local position per label id
 
     def _label(self, lab):
         i = self.labels.get(lab)
         if i is None:
             i = self.labels[lab] = len(self.label_list)
             self.label_list.append(lab)
+            if i == len(self._pos2):
+                self._pos2 = np.concatenate([self._pos2, np.zeros_like(self._pos2)])
+            # a point apex sits at its face's centre, which keeps every orientation sign
+            self._pos2[i] = centre2(lab[1], self.R) if lab[0] == "p" else [2 * x for x in lab[1]]
         return i
 
     def build(self, split: frozenset, pointed: frozenset, face_sig: dict):
@@ -242,13 +247,19 @@ class TemplateBuilder:
         simp = tri(cell, None) if d > 0 else np.zeros((0, 1), dtype=np.int64)
         used, arr = np.unique(simp, return_inverse=True)
         arr = arr.reshape(simp.shape).astype(np.int64)
+        # labels in a canonical order (not the builder's history), so a configuration's
+        # template is one array whatever was built before it (results are reproducible)
+        canon = sorted(range(len(used)), key=lambda i: self.label_list[used[i]])
+        rank = np.empty(len(used), dtype=np.int64)
+        rank[canon] = np.arange(len(used))
+        used, arr = used[canon], rank[arr]
         labels = [self.label_list[i] for i in used]
         # orientation in doubled local coordinates; a point apex is placed at its face's
         # centre, which keeps every sign (each apex stays inside the relative interior of
         # the face it cones, on the same side of every facet hyperplane it is coned over)
-        pos = np.array([centre2(v[1], R) if v[0] == "p" else tuple(2 * x for x in v[1])
-                        for v in labels], dtype=np.float64).reshape(len(labels), d)
-        det = _orient(pos[arr])
+        pos = self._pos2[used]
+        self.last_positions = pos       # doubled local coordinates of the labels
+        det = _orient(pos[arr].astype(np.float64))
         if np.any(det == 0):  # pragma: no cover - the rule never produces flat simplices
             raise RuntimeError("internal error: degenerate simplex in a leaf template")
         neg = det < 0

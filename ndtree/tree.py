@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._input import as_points, check_option
-from ._keys import CellSet, pack_rows, row_ids, unique, unique_rows, unpack_rows
+from ._keys import CellSet, argsort, lexsort2, morton_fits, morton_keys, morton_rows, pack_rows, row_ids, unique, unique_rows, unpack_rows
 from ._tolerances import MAX_GRID_BITS, RESOLUTION_ULPS
 from .triangulation import Tree
 
@@ -202,6 +202,98 @@ def _split_phase(pts, lo, size, floor, max_level):
     return split, resume
 
 
+class _Sorted:
+    """Points in general position, sorted once by Morton code (the fast path of the build).
+
+    Every level's classification of a coordinate is a bit of one integer: ``q`` with
+    ``grid(q) <= x < grid(q + 1)`` at the finest resolvable level ``Q``.  The float grid
+    is the same at every level (``a / 2**l`` and ``a 2**(Q-l) / 2**Q`` are one number)
+    and non-decreasing in ``q``, so ``x >= grid(j)`` exactly when ``j <= q``: the bits of
+    ``q`` are the answers the level-by-level bisection of :class:`_Copies` gets.  The
+    path applies when no coordinate lies *on* an interior grid line (then every point is
+    in exactly one closed cell per level and needs no copies); the root's own faces are
+    allowed.  Otherwise :func:`_build` takes the general path.
+    """
+
+    def __init__(self, pts, lo, size, q, Q, order, m, Ls):
+        self.pts, self.lo, self.size, self.q, self.Q = pts, lo, size, q, Q
+        self.order, self.m, self.Ls = order, m, Ls
+
+    @classmethod
+    def try_make(cls, pts, lo, size, Q):
+        n, d = pts.shape
+        Ls = min(Q, {1: 62, 2: 31, 3: 20}.get(d, 0))
+        if Ls < 1 or Q > MAX_GRID_BITS:
+            return None
+        top = (1 << Q) - 1
+        with np.errstate(invalid="ignore", over="ignore"):
+            t = np.floor(np.ldexp((pts - lo) / size, Q))
+        q = np.clip(np.nan_to_num(t, nan=0.0), 0, top).astype(np.int64)
+        for _ in range(3):          # correct the float guess to the exact grid cell
+            low = _grid(lo, size, q, Q) > pts
+            high = (_grid(lo, size, q + 1, Q) <= pts) & (q < top)
+            if not (low.any() or high.any()):
+                break
+            q = q - low + high
+        else:
+            return None
+        m = morton_keys(q >> (Q - Ls), Ls)
+        order = argsort(m)
+        return cls(pts, lo, size, q, Q, order, m[order], Ls)
+
+    def on_line(self, level):
+        """Whether a point lies on an interior grid line of ``level`` or coarser."""
+        a = self.q >> (self.Q - level)
+        return bool(np.any((self.pts == _grid(self.lo, self.size, a, level)) & (a > 0)))
+
+    def split_sets(self, floor, max_level, resolution):
+        """Split cells per level (unbalanced), or None when a pair is closer than the
+        Morton key resolves (the general path then goes deeper or reports the pair)."""
+        d, Ls, m = self.pts.shape[1], self.Ls, self.m
+        x = m[1:] ^ m[:-1]
+        # bit length of x: the float estimate, less one where float rounding went up
+        hb = np.zeros(len(x), dtype=np.int64)
+        nz = x > 0
+        hb[nz] = np.floor(np.log2(x[nz].astype(np.float64))).astype(np.int64) + 1
+        hb[nz] -= (x[nz] >> (hb[nz] - 1)) == 0
+        c = Ls - (hb + d - 1) // d            # deepest level where Morton neighbours share a cell
+        need = c if floor is None else np.minimum(c, floor - 1)     # deepest split per pair
+        if len(c) and (((floor is None or floor > Ls) and (c >= Ls).any()) or need.max() >= max_level):
+            return None
+        deepest = int(need.max()) if len(need) else -1
+        # the general path's copies appear only for points on a grid line at a level the
+        # tree (leaves down to deepest + 1) or its templates (resolution below) reach
+        self.checked = deepest + 1 + resolution
+        if self.on_line(self.checked):
+            return None
+        split, idx = [], np.arange(len(c))
+        for level in range(deepest + 1):
+            idx = idx[need[idx] >= level]
+            pre = m[idx] >> (d * (Ls - level))
+            if len(pre):
+                keep = np.empty(len(pre), dtype=bool)
+                keep[0] = True
+                np.not_equal(pre[1:], pre[:-1], out=keep[1:])
+                pre = pre[keep]
+            split.append(morton_rows(pre, d))
+        return split
+
+    def locate(self, tree, resolution):
+        """``(pid, leaf, sig, codes)`` as :func:`locate` (one incidence per point)."""
+        d, Ls, Q = self.pts.shape[1], self.Ls, self.Q
+        A, L = tree.leaf_anchor, tree.leaf_level     # leaves no deeper than Ls (see _build)
+        start = morton_keys(A << (Ls - L)[:, None], Ls)
+        pid = self.order
+        leaf = np.searchsorted(start, self.m, side="right") - 1
+        q, x = self.q[pid], self.pts[pid]
+        lv = (L[leaf] + resolution)[:, None]
+        sub = q >> (Q - lv)
+        code = 2 * (sub - (A[leaf] << resolution)) + 1
+        code[x == self.lo] = 0                               # on the root's lower faces
+        code[x == self.lo + self.size] = 2 << resolution     # on its upper faces
+        return pid, leaf, np.zeros((len(pid), d), dtype=bool), code
+
+
 def _balance(split, d, mode):
     """Close the split sets under the balance rule, from the deepest level up."""
     split = [np.asarray(s, dtype=np.int64) for s in split]
@@ -255,9 +347,8 @@ def morton_order(anchors: np.ndarray, levels: np.ndarray, depth: int) -> np.ndar
     (ties, which only a cell and its descendants can have, by level)."""
     m, d = anchors.shape
     fine = anchors << (depth - levels)[:, None]
-    if d == 2 and depth <= 31:
-        key = (_spread_bits_2d(fine[:, 0]) << 1) | _spread_bits_2d(fine[:, 1])
-        return np.lexsort((levels, key))
+    if morton_fits(d, depth):
+        return lexsort2(levels, morton_keys(fine, depth))
     per_word = max(1, 62 // d)
     words = []
     for top in range(depth, 0, -per_word):
@@ -403,11 +494,12 @@ def build(points, *, truncate: bool = False, balance: str = "face") -> Tree:
     return _build(pts, bool(truncate), balance)
 
 
-def _build(pts, truncate, balance, resolution=None, *, root=None, forced=None):
+def _build(pts, truncate, balance, resolution=None, *, root=None, forced=None, general=False):
     """The tree of ``pts``.  ``root = (lo, size)`` overrides :func:`root_box` (the points
     must lie in the closed root cube); ``forced[l]`` are extra cells at level l to split
     whatever they hold (planar's aligned root row, Section 3: the row of level-k squares
-    is forced by splitting every cell above it)."""
+    is forced by splitting every cell above it).  ``general=True`` skips the fast path
+    for points in general position (:class:`_Sorted`)."""
     n, d = pts.shape
     if root is None:
         lo, size = root_box(pts)
@@ -426,7 +518,11 @@ def _build(pts, truncate, balance, resolution=None, *, root=None, forced=None):
         raise ValueError(
             f"float64 cannot resolve the truncation floor (level {floor} = ceil(log2 n)) at these "
             f"coordinates (at most level {max_level}); translate the points towards the origin")
-    split, resume = _split_phase(pts, lo, size, floor, max_level)
+    fast = None if general else _Sorted.try_make(pts, lo, size, max_level + resolution)
+    split = fast.split_sets(floor, max_level, resolution) if fast is not None else None
+    if split is None:
+        fast = None
+        split, resume = _split_phase(pts, lo, size, floor, max_level)
     if forced is not None:
         split = list(split) + [np.empty((0, d), dtype=np.int64)] * max(0, len(forced) - len(split))
         for level, cells in enumerate(forced):
@@ -442,7 +538,14 @@ def _build(pts, truncate, balance, resolution=None, *, root=None, forced=None):
     tree = Tree(root_lo=lo, root_size=size, leaf_anchor=anchors, leaf_level=levels,
                 point_leaf=np.zeros(n, dtype=np.intp), balance=balance, truncate=truncate,
                 floor_level=floor, n_input=n, split_levels=split_sets)
-    pid, leaf, sig, codes = locate(pts, tree, split_sets, resolution, resume)
+    if fast is not None and depth + resolution > fast.checked:
+        # forced cells deeper than the points' own tree (not seen in practice): recheck
+        if depth > fast.Ls or fast.on_line(depth + resolution):
+            return _build(pts, truncate, balance, resolution, root=root, forced=forced, general=True)
+    if fast is not None:
+        pid, leaf, sig, codes = fast.locate(tree, resolution)
+    else:
+        pid, leaf, sig, codes = locate(pts, tree, split_sets, resolution, resume)
     own = ~sig.any(axis=1)
     point_leaf = np.empty(n, dtype=np.intp)
     point_leaf[pid[own]] = leaf[own]

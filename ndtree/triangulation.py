@@ -125,11 +125,19 @@ def edge_lengths(points: np.ndarray, edges: np.ndarray, scale: float | None = No
     """Euclidean lengths of ``edges``; computed in units of ``scale`` so that
     coordinates near 1e-200 or 1e200 neither underflow nor overflow."""
     points = np.asarray(points, dtype=np.float64)
+    edges = np.asarray(edges)
     if scale is None:
         span = np.ptp(points, axis=0).max() if len(points) else 1.0
         scale = span if np.isfinite(span) and span > 0 else 1.0
-    diff = (points[edges[:, 1]] - points[edges[:, 0]]) / scale
-    return np.sqrt(np.einsum("ij,ij->i", diff, diff)) * scale
+    out = np.empty(len(edges), dtype=np.float64)
+    step = 1 << 20          # chunks: the temporaries stay in cache instead of 10^7-row arrays
+    for s in range(0, len(edges), step):
+        e = edges[s:s + step]
+        diff = points[e[:, 1]] - points[e[:, 0]]
+        diff /= scale
+        np.sqrt(np.einsum("ij,ij->i", diff, diff), out=out[s:s + step])
+        out[s:s + step] *= scale
+    return out
 
 
 class Triangulation:
@@ -160,7 +168,8 @@ class Triangulation:
 
     def __init__(self, points, simplices, n_input, tree=None, *, variant="ndtree", stats=None,
                  edges_fn=None, copy=True):
-        self._edges_fn = edges_fn   # a faster exact edge extractor the builder may provide
+        self._edges_fn = edges_fn   # a faster exact edge extractor: edges or (edges, lengths)
+        self._lengths = None
         # copy=False: the builder hands over arrays nobody else holds (they are frozen in place)
         self.points = _frozen(points, np.float64, copy)
         self.simplices = _frozen(simplices, np.intp, copy)
@@ -180,15 +189,22 @@ class Triangulation:
     @cached_property
     def edges(self) -> np.ndarray:
         if self._edges_fn is not None:
+            # the builder's extractor returns the edges, or the edges and their lengths
             e = self._edges_fn()
+            if isinstance(e, tuple):
+                e, self._lengths = e
             self._edges_fn = None
             return _frozen(e, np.intp, copy=False)
         return _frozen(unique_edges(self.simplices), copy=False)
 
     @cached_property
     def edge_lengths(self) -> np.ndarray:
+        edges = self.edges
+        if self._lengths is not None:
+            length, self._lengths = self._lengths, None
+            return _frozen(length, np.float64, copy=False)
         scale = self.tree.root_size if self.tree is not None else None
-        return _frozen(edge_lengths(self.points, self.edges, scale), copy=False)
+        return _frozen(edge_lengths(self.points, edges, scale), copy=False)
 
     @cached_property
     def total_edge_length(self) -> float:

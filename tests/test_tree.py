@@ -136,3 +136,39 @@ def test_root_box_contains_points_exactly():
         lo, size = ndtree.tree.root_box(pts)
         assert np.all(pts >= lo) and np.all(pts <= lo + size)
         assert np.any(pts == lo) and size >= np.ptp(pts, axis=0).max()
+
+
+def _incidences(tree):
+    pid, leaf, sig, codes, _ = tree._incidence
+    order = np.lexsort((leaf, pid))
+    return pid[order], leaf[order], sig[order], codes[order]
+
+
+@pytest.mark.parametrize("d", [1, 2, 3])
+@pytest.mark.parametrize("truncate", [False, True])
+@pytest.mark.parametrize("balance", ["face", "full"])
+def test_general_position_path_equals_general_path(d, truncate, balance):
+    """The one-sort fast path (points off every grid line the tree reaches) builds the very
+    tree of the level-by-level path: leaves, point leaves and every (point, leaf) code."""
+    used = 0
+    for name in datasets.CATALOGUE:
+        for n in (40, 600):
+            p = datasets.make(name, n, d)
+            try:
+                general = ndtree.tree._build(p, truncate, balance, general=True)
+            except ValueError:
+                continue
+            pts = np.asarray(p, dtype=float)
+            lo, size = ndtree.tree.root_box(pts)
+            R = ndtree.tree.template_resolution(d, balance)
+            Q = ndtree.tree.max_resolvable_level(lo, size)
+            fast = ndtree.tree._Sorted.try_make(pts, lo, size, Q)
+            floor = floor_level(len(pts)) if truncate else None
+            used += fast is not None and fast.split_sets(floor, Q - R, R) is not None
+            tree = ndtree.tree._build(p, truncate, balance)
+            assert np.array_equal(tree.leaf_anchor, general.leaf_anchor), name
+            assert np.array_equal(tree.leaf_level, general.leaf_level), name
+            assert np.array_equal(tree.point_leaf, general.point_leaf), name
+            for a, b in zip(_incidences(tree), _incidences(general)):
+                assert np.array_equal(a, b), name
+    assert used >= 10          # the fast path is taken on most of the catalogue
