@@ -153,8 +153,10 @@ class CellSet:
         self.keys = pack_rows(self.anchors, self.bits)
         self._set = None
         self._dense = None
-        if self.keys is not None and d * self.bits <= 26 and len(self.keys) * 64 >= (1 << (d * self.bits)):
-            # a dense bitmap answers membership without a search (dense shallow levels)
+        cells = d * self.bits
+        if self.keys is not None and (cells <= 22 or cells <= 26 and len(self.keys) * 64 >= (1 << cells)):
+            # a dense bitmap answers membership without a search (shallow levels: at most
+            # 4 MB whatever the set's size, or 64 MB for a set filling 1/64 of its level)
             self._dense = np.zeros(1 << (d * self.bits), dtype=bool)
             self._dense[self.keys] = True
         if self.keys is None and len(self.anchors):
