@@ -213,9 +213,14 @@ _SPREAD = {
 }
 
 
+def morton_max_bits(d: int) -> int:
+    """Most bits per axis of an int64 Morton key here (0: no Morton keys in ``d`` axes)."""
+    return 62 if d == 1 else _SPREAD[d][0] if d in _SPREAD else 0
+
+
 def morton_fits(d: int, bits: int) -> bool:
     """Whether coordinates below ``2**bits`` in ``d`` axes have an int64 Morton key here."""
-    return d == 1 and bits <= 62 or d in _SPREAD and bits <= _SPREAD[d][0]
+    return bits <= morton_max_bits(d)
 
 
 def dilate(x: np.ndarray, d: int) -> np.ndarray:

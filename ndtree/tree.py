@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._input import as_points, check_option
-from ._keys import CellSet, argsort, lexsort2, morton_fits, morton_keys, morton_rows, pack_rows, row_ids, unique, unique_rows, unpack_rows
+from ._keys import CellSet, argsort, lexsort2, morton_fits, morton_keys, morton_max_bits, morton_rows, pack_rows, row_ids, unique, unique_rows, unpack_rows
 from ._tolerances import MAX_GRID_BITS, RESOLUTION_ULPS
 from .triangulation import Tree
 
@@ -222,13 +222,11 @@ class _Sorted:
     @classmethod
     def try_make(cls, pts, lo, size, Q):
         n, d = pts.shape
-        Ls = min(Q, {1: 62, 2: 31, 3: 20}.get(d, 0))
+        Ls = min(Q, morton_max_bits(d))          # levels the Morton keys resolve
         if Ls < 1 or Q > MAX_GRID_BITS:
             return None
         top = (1 << Q) - 1
-        with np.errstate(invalid="ignore", over="ignore"):
-            t = np.floor(np.ldexp((pts - lo) / size, Q))
-        q = np.clip(np.nan_to_num(t, nan=0.0), 0, top).astype(np.int64)
+        q = np.clip(np.floor(np.ldexp((pts - lo) / size, Q)), 0, top).astype(np.int64)
         for _ in range(3):          # correct the float guess to the exact grid cell
             low = _grid(lo, size, q, Q) > pts
             high = (_grid(lo, size, q + 1, Q) <= pts) & (q < top)
