@@ -9,6 +9,7 @@ Examples::
 
     python benchmarks/bench_planar.py            # 10^6 truncated, 10^5 basic
     python benchmarks/bench_planar.py --quick    # 10x smaller
+    python benchmarks/bench_planar.py --repeat 3 # best of 3, planar and peers interleaved
 """
 from __future__ import annotations
 
@@ -60,6 +61,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="10x smaller inputs")
     ap.add_argument("--json", help="also write the rows here")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="runs per measurement, interleaved with the peers'; the fastest counts")
     args = ap.parse_args(argv)
     scale = 10 if args.quick else 1
     cases = [("truncated", 1_000_000 // scale), ("basic", 100_000 // scale),
@@ -69,8 +72,13 @@ def main(argv=None):
     print(f"{'variant':>10} {'n':>9} {'seconds':>8} {'steiner':>9} {'peak MB':>8} "
           f"{'Delaunay s':>10} {'ratio':>6} {'Triangle s':>10} {'ratio':>6}")
     for variant, n in cases:
-        r = measure(variant, n)
-        ref = {p: measure(p, n) for p in peers}
+        runs = {w: [] for w in [variant] + peers}
+        for _ in range(max(1, args.repeat)):      # interleaved: load changes hit all alike
+            for w in runs:
+                runs[w].append(measure(w, n))
+        best = {w: min(rs, key=lambda x: x.get("seconds", float("inf"))) for w, rs in runs.items()}
+        r = best[variant]
+        ref = {p: best[p] for p in peers}
         row = dict(variant=variant, n=n, **r, **{f"{p}_seconds": ref[p].get("seconds") for p in peers})
         rows.append(row)
         if "error" in r:

@@ -27,7 +27,7 @@ import numpy as np
 from ndtree.predicates import orient2d
 from ndtree.tree import LeafIndex
 
-from .domain import ConvexPolygon, convex_hull_ccw
+from .domain import ConvexPolygon
 from .minlength import min_length_triangulations
 from ndtree._keys import unique
 
@@ -130,7 +130,8 @@ def basic(pts) -> PlanarTriangulation:
     """Section 2.1: the quadtree triangulation clipped to the convex hull."""
     t0 = time.perf_counter()
     n = len(pts)
-    hull = convex_hull_ccw(pts)
+    from .variants import _hull
+    hull = _hull(pts)
     if len(hull) < 3:
         raise ValueError("the points are collinear: their convex hull has no area, so the 'basic' "
                          "variant (clipped to the hull, Section 2.1) has nothing to triangulate; "
@@ -162,7 +163,7 @@ def basic(pts) -> PlanarTriangulation:
     stats = {"variant": "basic", "n": n, "steiner": len(P) - n, "squares": int(tree.n_leaves),
              "inside_squares": int(len(inside)), "crossed_squares": int(crossed.sum()),
              "depth": int(tree.depth), "time": time.perf_counter() - t0}
-    tri = PlanarTriangulation(P, T, n, tree, variant="basic", stats=stats, domain=ConvexPolygon(H))
+    tri = PlanarTriangulation(P, T, n, tree, variant="basic", stats=stats, domain=ConvexPolygon(H), copy=False)
     tri._lemma1 = (mesh, hull, empty_inside)
     return tri
 
@@ -197,8 +198,7 @@ def _clip_pieces(mesh, H, hull, pe, pleaf):
         raise RuntimeError("internal error: a square meets more than 59 hull edges")
     ebit = np.left_shift(np.int64(1), 4 + r_of)
     Ea, Eb = H[pe], H[(pe + 1) % h]
-    pres = mesh.present[cl]                                # (Lc, 16)
-    V = mesh.slot_vertex[cl]
+    pres, V = mesh.slot_table(cl)                          # (Lc, 16)
     # 1. side of every slot vertex w.r.t. every crossing edge of its square (exact)
     kk, ss = np.nonzero(pres[g_of])
     side = np.zeros((K, N_SLOTS), dtype=np.int64)

@@ -364,3 +364,198 @@ def exhaustive_min_length(P: np.ndarray, interior=None) -> float:
     rec([], set(cand), 0.0, 0)
     return best
 
+
+
+# ----------------------------------------------------------------------------- closed form
+
+def _side_labels(cyc):
+    """Bit i set when a cycle point (half-units) lies on side i (bottom, right, top, left)."""
+    return [(1 if y == 0 else 0) | (2 if x == 2 else 0) | (4 if y == 2 else 0) | (8 if x == 0 else 0)
+            for x, y in cyc]
+
+
+@lru_cache(maxsize=None)
+def _chain_triangulations(chain, lab):
+    """All triangulations (tuples of CCW triangles) of the convex chain polygon ``chain``
+    (a tuple of vertex indices in cycle order, closed by its last -> first chord) that
+    use no triangle of three vertices on one side line (``lab``: side bits per
+    vertex); () when there is none."""
+    if len(chain) < 3:
+        return ((),)
+    out = []
+    a, b = chain[0], chain[-1]
+    for j in range(1, len(chain) - 1):
+        k = chain[j]
+        if lab[a] & lab[k] & lab[b]:
+            continue
+        for left in _chain_triangulations(chain[:j + 1], lab):
+            for right in _chain_triangulations(chain[j:], lab):
+                out.append(((a, k, b),) + left + right)
+    return tuple(out)
+
+
+@lru_cache(maxsize=None)
+def square_point_candidates(config: int):
+    """Every triangulation of the empty square ``config`` (:func:`square_cycle`) plus one
+    interior point ``p`` (local index m), for the closed-form choice of
+    :func:`min_length_square_point`.
+
+    A triangulation with an interior point is a fan around ``p`` -- neighbours
+    ``a_1 < ... < a_k`` around the cycle -- whose pockets between consecutive
+    neighbours are triangulated from the boundary alone (the structure the dynamic
+    program of :func:`min_length_triangulations` searches).  It is valid for a given
+    ``p`` exactly when every fan triangle ``(a_i, a_i+1, p)`` is positive: ``p`` lies
+    left of the chord ``a_i -> a_i+1``.  Pocket triangles are fixed shapes, positive
+    unless their three vertices share a side (those are left out).
+
+    Returns ``(tris (K, m, 3), fan (K, m), const (K,), lines (J, 2), need (K, J))``:
+    the triangles, the fan neighbours (0/1), the length of the boundary-only
+    diagonals of the unit square, the chords whose side of ``p`` varies (not on one
+    side line), and the sign ``p`` must have with respect to each (+1 left, -1
+    right, 0 no condition).
+    """
+    cyc = square_cycle(config)
+    m = len(cyc)
+    lab = tuple(_side_labels(cyc))
+    xy = np.array(cyc, dtype=np.float64) / 2.0
+    dist = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)).tolist()
+    centre = np.array([0.5, 0.5])
+
+    def fixed_sign(a, b):            # p's side of a -> b when a and b share a side line
+        d = (xy[b] - xy[a]) @ np.array([[0.0, 1.0], [-1.0, 0.0]]) @ (centre - xy[a])
+        return 1 if d > 0 else -1
+
+    lines = [(a, b) for a in range(m) for b in range(a + 1, m) if not (lab[a] & lab[b])]
+    line_col = {ab: j for j, ab in enumerate(lines)}
+    tris, fans, consts, needs = [], [], [], []
+    from itertools import combinations, product
+    for k in range(3, m + 1):
+        for A in combinations(range(m), k):
+            need = np.zeros(len(lines), dtype=np.int64)
+            ok = True
+            pockets = []
+            for i in range(k):
+                x, y = A[i], A[(i + 1) % k]
+                a, b, sgn = (x, y, 1) if x < y else (y, x, -1)   # (x, y, p) > 0 <=> sgn * side(a -> b) > 0
+                if lab[a] & lab[b]:
+                    if fixed_sign(a, b) != sgn:
+                        ok = False
+                        break
+                else:
+                    need[line_col[(a, b)]] = sgn
+                chain = tuple((x + j) % m for j in range((y - x) % m + 1))
+                tri = _chain_triangulations(chain, lab)
+                if not tri:
+                    ok = False
+                    break
+                pockets.append((chain, tri))
+            if not ok:
+                continue
+            fan_tris = [(A[i], A[(i + 1) % k], m) for i in range(k)]
+            chords = sum(dist[c[0]][c[-1]] for c, _ in pockets if len(c) > 2)
+            f = np.zeros(m)
+            f[list(A)] = 1.0
+            for choice in product(*[t for _, t in pockets]):
+                inner = [tr for part in choice for tr in part]
+                # a pocket of g + 1 vertices has g - 2 diagonals of its own: the triangle
+                # edges that are neither cycle sides nor the pocket's closing chord
+                extra = 0.0
+                for (c, _), part in zip(pockets, choice):
+                    ends = {c[0], c[-1]}
+                    for a_, b_, c_ in part:
+                        for u, v in ((a_, b_), (b_, c_), (c_, a_)):
+                            if (v - u) % m not in (1, m - 1) and {u, v} != ends:
+                                extra += dist[u][v] / 2      # each inner diagonal is in two triangles
+                tris.append(fan_tris + inner)
+                fans.append(f)
+                consts.append(chords + extra)
+                needs.append(need)
+    T = np.array(tris, dtype=np.intp)
+    out = (T, np.array(fans), np.array(consts), np.array(lines, dtype=np.intp).reshape(-1, 2),
+           np.array(needs, dtype=np.int64).reshape(len(T), len(lines)))
+    for a in out:
+        a.setflags(write=False)
+    return out
+
+
+#: Up to this many chords, the valid candidates of every sign pattern come from a table.
+_TABLE_LINES = 4
+
+
+@lru_cache(maxsize=None)
+def _candidate_matrices(config: int):
+    """Candidates plus what picks the valid ones: ``pen[code]`` (0 or inf per candidate)
+    for the sign pattern ``code = sum(pos_j << j) + sum(neg_j << (J + j))`` when there
+    are few chords, else the bitmasks each candidate needs."""
+    T, fan, const, lines, need = square_point_candidates(config)
+    J = len(lines)
+    w = 1 << np.arange(J, dtype=np.int64)
+    req_pos = ((need > 0) * w).sum(axis=1)
+    req_neg = ((need < 0) * w).sum(axis=1)
+    pen = None
+    if J <= _TABLE_LINES:
+        code = np.arange(1 << (2 * J), dtype=np.int64)[:, None]
+        pos, neg = code & ((1 << J) - 1), code >> J
+        ok = ((pos & req_pos) == req_pos) & ((neg & req_neg) == req_neg)
+        pen = np.where(ok, 0.0, np.inf)
+    return T, np.ascontiguousarray(fan.T), const, lines, pen, req_pos, req_neg
+
+
+#: A float orientation whose magnitude exceeds this fraction of |l| + |r| has the right
+#: sign (Shewchuk's bound is ~3.3e-16); others are decided exactly.
+_SURE = 1e-12
+
+
+def min_length_square_point(P: np.ndarray, interior: np.ndarray, config: int):
+    """:func:`min_length_triangulations` for squares with midpoint configuration
+    ``config`` and one interior point, in closed form: the cheapest valid one of the
+    few candidate triangulations (:func:`square_point_candidates`).
+
+    ``P (G, m, 2)``: the cycle of each square (corners exactly on their grid, so the
+    boundary-only diagonals have the unit square's lengths times the side);
+    ``interior (G, 2)``: a point strictly inside each.  The side of ``p`` with respect
+    to each chord is decided exactly (a float filter, then
+    :func:`ndtree.predicates.orient2d`); lengths in float64.  Returns ``(triangles
+    (G, m, 3), cost (G,), margin (G,))`` -- the first two like the dynamic program
+    (ties may pick another triangulation of the same length) -- with ``margin`` a
+    lower bound on the doubled area of every triangle at ``p`` (0 where unsure).
+    """
+    T, fanT, const, lines, pen, req_pos, req_neg = _candidate_matrices(config)
+    G, m, _ = P.shape
+    # lengths are only compared within a square: in units of a power of two near its side
+    e = np.frexp(np.abs(P[:, :, 0] - P[:, :1, 0]).max(axis=1))[1]
+    d = np.ldexp(P - interior[:, None, :], -e[:, None, None])      # vertices relative to p, scaled
+    side = np.abs(d[:, :, 0] - d[:, :1, 0]).max(axis=1)
+    L = np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)                    # (G, m): |p a|
+    # (einsum: a plain C loop -- BLAS threads only contend on these thin products)
+    cost = np.einsum("ga,ak->gk", L, fanT) + side[:, None] * const[None, :]     # (G, K)
+    # a fan triangle on a side has doubled area >= s / 2 * (distance of p to that side)
+    dist = np.minimum(np.minimum(-d[:, 0, 0], -d[:, 0, 1]), np.minimum(d[:, 0, 0] + side, d[:, 0, 1] + side))
+    margin = 0.5 * side * dist
+    if len(lines):
+        a, b = d[:, lines[:, 0]], d[:, lines[:, 1]]                  # (G, J, 2), relative to p
+        with np.errstate(over="ignore", invalid="ignore"):
+            left = a[..., 0] * b[..., 1]
+            right = a[..., 1] * b[..., 0]
+            det = left - right                                      # orient(a, b, p)
+            detsum = np.abs(left) + np.abs(right)
+            sure = (np.abs(det) > _SURE * detsum) & (detsum > 1e-250) & (detsum < 1e250)
+        sgn = np.sign(det)
+        g, j = np.nonzero(~sure)
+        if len(g):
+            sgn[g, j] = orient2d(P[g, lines[j, 0]], P[g, lines[j, 1]], interior[g])
+        adet = np.where(sure, np.abs(det), 0.0)
+        margin = np.minimum(margin, adet.min(axis=1))
+        # candidate k is invalid where p is on the wrong side of one of its fan chords
+        J = len(lines)
+        w = 1 << np.arange(J, dtype=np.int64)
+        pos = (sgn > 0) @ w
+        neg = (sgn < 0) @ w
+        if pen is not None:
+            cost += pen[pos | (neg << J)]
+        else:
+            ok = ((pos[:, None] & req_pos) == req_pos) & ((neg[:, None] & req_neg) == req_neg)
+            cost[~ok] = np.inf
+    best = np.argmin(cost, axis=1)
+    with np.errstate(over="ignore"):
+        return T[best], np.ldexp(cost[np.arange(G), best], e), np.ldexp(margin, 2 * e)

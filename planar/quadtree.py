@@ -12,11 +12,12 @@ has at most n squares (the bound Section 3.2 asks of its initial squares); the c
 only binds for nearly collinear input, where the paper's k is unbounded, and the
 row still holds every point.
 
-:func:`leaf_slots` describes each square's boundary for the per-square
-minimum-length triangulation: which of its 4 side midpoints are vertices (the
-neighbour across the side is smaller -- with the orthogonal balance condition at
-most one extra vertex per side) and where its input point sits, all decided from
-integer tree coordinates.
+:func:`square_vertices` and :func:`incidence_slots` describe each square's boundary
+for the per-square minimum-length triangulation: which of its 4 side midpoints are
+vertices (the neighbour across the side is smaller -- with the orthogonal balance
+condition at most one extra vertex per side), one id per grid vertex shared by all
+the squares around it, and where the input points sit, all decided from integer
+tree coordinates.
 """
 from __future__ import annotations
 
@@ -24,10 +25,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ndtree._keys import dilate, morton_add, morton_axis_mask, unique
 from ndtree.tree import _build, floor_level
 
-__all__ = ["Frame", "SquareTree", "build_square_tree", "aligned_frame", "leaf_slots", "SLOT_POS",
-           "SLOT_SIDES", "N_SLOTS"]
+__all__ = ["Frame", "SquareTree", "build_square_tree", "aligned_frame", "leaf_slots", "incidence_slots",
+           "square_vertices", "GridVertices", "SLOT_POS", "SLOT_SIDES", "N_SLOTS", "MORTON_DEPTH"]
 
 
 @dataclass(frozen=True)
@@ -53,13 +55,24 @@ class Frame:
         return np.stack([d[..., 0] * R[0, 0] + d[..., 1] * R[0, 1],
                          d[..., 0] * R[1, 0] + d[..., 1] * R[1, 1]], axis=-1)
 
-    def from_frame(self, y):
+    def from_frame(self, y, out=None):
+        """Back to input coordinates; ``out (k, 2)``: write there (same values)."""
         if self.is_identity:
-            return y
+            if out is None:
+                return y
+            out[...] = y
+            return out
         y = np.asarray(y)
         R, o = self.R, self.origin
-        return np.stack([o[0] + (y[..., 0] * R[0, 0] + y[..., 1] * R[1, 0]),
-                         o[1] + (y[..., 0] * R[0, 1] + y[..., 1] * R[1, 1])], axis=-1)
+        if out is None:
+            return np.stack([o[0] + (y[..., 0] * R[0, 0] + y[..., 1] * R[1, 0]),
+                             o[1] + (y[..., 0] * R[0, 1] + y[..., 1] * R[1, 1])], axis=-1)
+        for j in range(2):
+            c = out[..., j]
+            np.multiply(y[..., 0], R[0, j], out=c)
+            c += y[..., 1] * R[1, j]
+            c += o[j]            # o + (a + b): the same roundings as above
+        return out
 
 
 def diameter_pair(points: np.ndarray, hull: np.ndarray) -> tuple[int, int]:
@@ -203,8 +216,9 @@ def _snap_to_sides(tree, P, lo, D, k):
     pid, leaf, sig, codes, R = tree._incidence
     mag = float(np.max(np.abs(np.concatenate([P.ravel(), lo, lo + D]))))
     delta = SNAP_ULPS * np.spacing(mag)
-    lo_l = tree.leaf_lo[leaf]
-    hi_l = tree.grid_to_float(tree.leaf_anchor[leaf] + 1, tree.leaf_level[leaf])
+    a, lv = np.take(tree.leaf_anchor, leaf, axis=0), np.take(tree.leaf_level, leaf)
+    lo_l = grid_float(tree, a, lv)
+    hi_l = grid_float(tree, a + 1, lv)
     top = lo[1] + np.ldexp(D, -k)
     x = P[pid]
     out = P.copy()
@@ -235,6 +249,8 @@ SLOT_POS = np.array([_C[i] + (_C[(i + 1) % 4] - _C[i]) * j // 4 for i in range(4
 #: Bitmask of the sides (bit i = side i: bottom, right, top, left) each slot lies on.
 SLOT_SIDES = np.array([(1 << i) | ((1 << ((i - 1) % 4)) if j == 0 else 0) for i in range(4) for j in range(4)],
                       dtype=np.int64)
+#: Half-side positions of the grid slots in the 8-column layout (corner i, midpoint i).
+_HALF8 = SLOT_POS[0::2] // 4
 
 
 def _side_neighbour_split(st: SquareTree, leaves: np.ndarray) -> np.ndarray:
@@ -261,6 +277,290 @@ def _side_neighbour_split(st: SquareTree, leaves: np.ndarray) -> np.ndarray:
     return out
 
 
+_XBITS = morton_axis_mask(2, 0)           # Morton key bits of x (odd positions below 63)
+_YBITS = morton_axis_mask(2, 1)           # and of y (even positions)
+
+
+def _morton(x, y):
+    """Morton (Z-order) keys of coordinates below 2**31: ndtree's order of the leaves."""
+    return (dilate(x, 2) << 1) | dilate(y, 2)
+
+
+def _add_x(key, dx):
+    """Morton key of ``(x + s, y)`` from that of ``(x, y)``, ``dx = dilate(s) << 1``."""
+    return morton_add(key, dx, 2, 0)
+
+
+def _add_y(key, dy):
+    return morton_add(key, dy, 2, 1)
+
+
+def grid_float(tree, anchor, level, out=None):
+    """``tree.grid_to_float(anchor, level)`` for integer ``anchor (k, 2)`` and levels
+    ``level (k,)``, bitwise: ``ldexp(a, -l)`` is the exact product ``a * 2**-l``,
+    which numpy evaluates several times faster.  ``out``: write there."""
+    if out is None:
+        out = np.empty(anchor.shape, dtype=np.float64)
+    np.multiply(anchor, np.ldexp(1.0, -np.asarray(level))[:, None], out=out)
+    out *= tree.root_size
+    out += tree.root_lo                   # root_lo + root_size * frac, as grid_to_float
+    return out
+
+
+#: Deepest tree whose vertices :func:`square_vertices` names by Morton-order search
+#: (fine coordinates up to 2**30, keys of 62 bits); deeper trees sort the grid keys.
+MORTON_DEPTH = 30
+
+
+@dataclass
+class GridVertices:
+    """The grid vertices of the squares (Section 2.1): corners, and side midpoints where
+    the neighbour across is smaller (orthogonal balance: at most one per side).
+
+    ``gid[r, 2 i]`` is corner i of square r, ``gid[r, 2 i + 1]`` the midpoint of side i
+    or -1; equal positions get equal ids, ``offset .. offset + n_ids - 1``, and
+    ``fill(out)`` writes their construction-frame coordinates (bitwise the tree's ``grid_to_float``,
+    the values the points were classified against).  Every id is a vertex of some
+    square unless the tree has leaves outside ``st.leaves``."""
+
+    mids: np.ndarray
+    gid: np.ndarray
+    n_ids: int
+    fill: object                 # fill(out (n_ids, 2)): write the coordinates
+
+    @property
+    def xy(self):
+        out = np.empty((self.n_ids, 2))
+        self.fill(out)
+        return out
+
+
+def square_vertices(st: SquareTree, offset: int = 0) -> GridVertices:
+    """Grid vertex ids of the squares ``st.leaves``, without a global sort when the tree
+    is at most :data:`MORTON_DEPTH` deep.
+
+    The leaves tile the root square and come in Morton order, each covering one
+    interval of Morton codes of the finest grid, so the leaf holding a grid point
+    ``v`` (half-open: ``v + (eps, eps)`` inside) is a search among the leaves' first
+    codes -- with queries that arrive nearly sorted, because neighbours are close
+    in Morton order.  Vertex ``v`` is then named by that leaf ``B``: ``v`` is B's
+    lowest corner, or (balance) the midpoint of B's left or bottom side; on the root's
+    right and top sides no leaf lies beyond and the positions are named by a sort of
+    those few.  A side's midpoint is a vertex when the neighbour across is smaller:
+    the leaf beyond the right (top) side's lower (left) end is deeper, and for the
+    left (bottom) side the leaf on the left (below) finds this square beyond its
+    right (top) side being shallower.  Ids: the leaves' lowest corners, then the
+    bottom midpoints, the left midpoints and the root-side positions.
+    """
+    t = st.tree
+    if t.depth > MORTON_DEPTH:
+        return _square_vertices_sorted(st, offset)
+    depth = t.depth
+    N = t.n_leaves
+    L = st.leaves
+    q = len(L)
+    full_row = q == N
+    lv_all = t.leaf_level
+    sh_all = depth - lv_all
+    F = t.leaf_anchor << sh_all[:, None]                        # lowest corners, finest grid
+    M = _morton(F[:, 0], F[:, 1])
+    if len(M) > 1 and not np.all(M[1:] > M[:-1]):               # pragma: no cover - ndtree sorts leaves
+        return _square_vertices_sorted(st, offset)
+    W = np.int64(1) << depth
+
+    def locate(key):
+        return np.searchsorted(M, key, side="right") - 1
+
+    if full_row:
+        K, X, Y, sh = M, F[:, 0], F[:, 1], sh_all
+    else:
+        K = _morton(F[L, 0], F[L, 1])
+        X, Y, sh = F[L, 0], F[L, 1], sh_all[L]
+    S = np.int64(1) << sh
+    okx, oky = X + S < W, Y + S < W
+    okd = okx & oky
+    one = np.int64(1)
+    KR = _add_x(K, one << (2 * sh + 1))                         # (x + s, y): beyond the right side
+    KU = _add_y(K, one << (2 * sh))                             # (x, y + s): beyond the top
+    KD = (KR & _XBITS) | (KU & _YBITS)                          # (x + s, y + s)
+    R, D = locate(KR), locate(KD)                               # garbage where not ok (masked)
+    # Morton order visits the children (x, y) of a cell as (0, 0), (0, 1), (1, 0), (1, 1)
+    # and the first leaf below a cell holds its lowest corner: a bottom child's upper
+    # sibling starts right after it, so its first leaf holds (x, y + s)
+    U = L + 1
+    top = np.flatnonzero(t.leaf_anchor[:, 1] & 1 if full_row else t.leaf_anchor[L, 1] & 1)
+    U[top] = locate(KU[top])
+    if full_row:
+        row_of = None
+        in_row_U = np.ones(q, dtype=bool)
+    else:
+        row_of = np.full(N, -1, dtype=np.intp)
+        row_of[L] = np.arange(q)
+        in_row_U = np.take(row_of, U) >= 0                      # the row's top borders the ignored tree
+    lv8 = lv_all.astype(np.int8)                                # levels <= 53: small gathers
+    lv = lv8 if full_row else lv8[L]
+    lvR, lvU, lvD = np.take(lv8, R), np.take(lv8, U), np.take(lv8, D)
+    mids = np.zeros((q, 4), dtype=bool)
+    mids[:, 1] = okx & (lvR > lv)
+    mids[:, 2] = oky & (lvU > lv) & in_row_U
+    a = np.take(R, np.flatnonzero(okx & (lvR < lv)))            # a smaller leaf left of R[a]
+    mids[a if full_row else row_of[a], 3] = True
+    a = np.take(U, np.flatnonzero(oky & (lvU < lv) & in_row_U))  # a smaller leaf below U[a]
+    mids[a if full_row else row_of[a], 0] = True
+    # how the corners beyond are named: a lowest corner, else a left / bottom midpoint.
+    # The corner (x + s, y) lies on R's left side; R is at most one level shallower
+    # (balance), and then it starts at y exactly when this square is a bottom child.
+    # Likewise for U; D (corner to corner) is at most two levels shallower: the four
+    # leaves around the corner are face neighbours in turn
+    anc = t.leaf_anchor if full_row else t.leaf_anchor[L]
+    bx, by = (anc[:, 0] & 1).astype(bool), (anc[:, 1] & 1).astype(bool)
+    r_mid = np.flatnonzero(okx & (lvR < lv) & by)
+    u_mid = np.flatnonzero(oky & (lvU < lv) & bx)
+    ds = np.flatnonzero(okd & (lvD < lv))
+    span = (one << (lv[ds] - lvD[ds]).astype(np.int64)) - 1
+    xd_off = ((anc[ds, 0] + 1) & span) != 0                     # x + s inside D's bottom side
+    yd_off = ((anc[ds, 1] + 1) & span) != 0
+    d_lmid = ds[~xd_off & yd_off]                               # on D's left side
+    d_bmid = ds[xd_off]                                         # on D's bottom side
+    own_b, own_l = np.flatnonzero(mids[:, 0]), np.flatnonzero(mids[:, 3])
+    has_b = np.zeros(N, dtype=bool)                             # leaves whose bottom midpoint is a vertex
+    has_b[np.take(L, own_b)] = True
+    has_b[np.take(U, u_mid)] = True
+    has_b[np.take(D, d_bmid)] = True
+    has_l = np.zeros(N, dtype=bool)
+    has_l[np.take(L, own_l)] = True
+    has_l[np.take(R, r_mid)] = True
+    has_l[np.take(D, d_lmid)] = True
+    n_b, n_l = int(has_b.sum()), int(has_l.sum())
+    rank_b = np.cumsum(has_b)                                   # ids of the bottom midpoints
+    rank_b += offset + N - 1
+    rank_l = np.cumsum(has_l)                                   # and of the left midpoints
+    rank_l += offset + N + n_b - 1
+    base_bd = offset + N + n_b + n_l
+    dtype = np.int32 if base_bd + 3 * q < np.iinfo(np.int32).max else np.int64
+    gid = np.empty((q, 8), dtype=dtype)
+    gid[:, 0] = L + offset
+    c = gid[:, 2]
+    np.add(R, offset, out=c)
+    c[r_mid] = np.take(rank_l, np.take(R, r_mid))
+    c = gid[:, 6]
+    np.add(U, offset, out=c)
+    c[u_mid] = np.take(rank_b, np.take(U, u_mid))
+    c = gid[:, 4]
+    np.add(D, offset, out=c)
+    c[d_lmid] = np.take(rank_l, np.take(D, d_lmid))
+    c[d_bmid] = np.take(rank_b, np.take(D, d_bmid))
+    gid[:, 1::2] = -1
+    gid[own_b, 1] = np.take(rank_b, np.take(L, own_b))
+    gid[own_l, 7] = np.take(rank_l, np.take(L, own_l))
+    r = np.flatnonzero(mids[:, 1])                              # lowest corner of the upper right neighbour
+    gid[r, 3] = locate(_add_y(KR[r], one << (2 * sh[r] - 2))) + offset
+    r = np.flatnonzero(mids[:, 2])                              # lowest corner of the right upper neighbour
+    gid[r, 5] = locate(_add_x(KU[r], one << (2 * sh[r] - 1))) + offset
+    # the root's right and top sides: positions named by a sort of those few
+    bx = []
+    for col, ok, dx, dy in ((2, okx, 1, 0), (4, okd, 1, 1), (6, oky, 0, 1)):
+        rb = np.flatnonzero(~ok)
+        bx.append((col, rb, X[rb] + dx * S[rb], Y[rb] + dy * S[rb]))
+    bkey = np.concatenate([x * (W + 1) + y for _, _, x, y in bx])
+    bpos = np.zeros((0, 2), dtype=np.int64)
+    if len(bkey):
+        ukey, inv = unique(bkey, return_inverse=True)
+        start = 0
+        for col, rb, _, _ in bx:
+            gid[rb, col] = base_bd + inv[start:start + len(rb)]
+            start += len(rb)
+        bpos = np.stack([ukey // (W + 1), ukey % (W + 1)], axis=1)
+    anchor = t.leaf_anchor
+    hb, hl = np.flatnonzero(has_b), np.flatnonzero(has_l)
+
+    def fill(out):               # coordinates, in id order
+        grid_float(t, anchor, lv_all, out=out[:N])
+        half = np.concatenate([2 * anchor[hb] + np.array([1, 0]), 2 * anchor[hl] + np.array([0, 1])])
+        grid_float(t, half, np.concatenate([lv_all[hb], lv_all[hl]]) + 1, out=out[N:N + n_b + n_l])
+        grid_float(t, bpos, np.full(len(bpos), depth), out=out[N + n_b + n_l:])
+
+    return GridVertices(mids, gid, base_bd - offset + len(bpos), fill)
+
+
+def _square_vertices_sorted(st: SquareTree, offset: int = 0) -> GridVertices:
+    """:func:`square_vertices` for trees deeper than :data:`MORTON_DEPTH`: grid keys at
+    level ``depth + 1`` (half-sides), deduplicated by one sort."""
+    t = st.tree
+    depth = t.depth
+    L = st.leaves
+    q = len(L)
+    mids = _side_neighbour_split(st, L)
+    present = np.zeros((q, 8), dtype=bool)
+    present[:, 0::2] = True
+    present[:, 1::2] = mids
+    rr, cc = np.nonzero(present)
+    lvl, anc = t.leaf_level[L], t.leaf_anchor[L]
+    keys = (2 * anc[rr] + _HALF8[cc]) << (depth - lvl[rr])[:, None]
+    n_ids, inv, first = _row_ids(keys, depth + 2)
+    gid = np.full((q, 8), -1, dtype=np.int64)
+    gid[rr, cc] = inv + offset
+
+    def fill(out):
+        out[...] = t.grid_to_float(keys[first], depth + 1)
+
+    return GridVertices(mids, gid, n_ids, fill)
+
+
+def _row_ids(keys, bits):
+    """Ids of the rows of ``keys (k, 2)`` (entries < 2**bits), sort-based: returns the
+    number of distinct rows, the id of each row, and one row index per id."""
+    if not len(keys):
+        return 0, np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
+    if 2 * bits <= 62:                      # one int64 per row: a plain sort
+        flat = (keys[:, 0] << bits) | keys[:, 1]
+        order = np.argsort(flat)
+        s = flat[order]
+        new = np.empty(len(s), dtype=bool)
+        new[0] = True
+        np.not_equal(s[1:], s[:-1], out=new[1:])
+    else:
+        order = np.lexsort((keys[:, 1], keys[:, 0]))
+        s = keys[order]
+        new = np.r_[True, np.any(s[1:] != s[:-1], axis=1)]
+    rank = np.cumsum(new) - 1
+    inv = np.empty(len(keys), dtype=np.intp)
+    inv[order] = rank
+    return int(rank[-1]) + 1, inv, order[new]
+
+
+def incidence_slots(st: SquareTree):
+    """Every (input point, square) incidence of the closed squares ``st.leaves``:
+    ``(pid, row, slot)`` with ``row`` the position in ``st.leaves`` and ``slot`` the
+    boundary slot the point occupies (0..15), or -1 when it lies strictly inside.
+    A point at a corner or midpoint position takes that slot (it *is* that vertex)."""
+    t = st.tree
+    pid, leaf, sig, codes, R = t._incidence
+    if R != 2:  # pragma: no cover - 2-D trees always use resolution 2
+        raise RuntimeError("internal error: planar needs template resolution 2")
+    if len(st.leaves) == t.n_leaves:
+        r = leaf
+    else:
+        row_of_leaf = np.full(t.n_leaves, -1, dtype=np.intp)
+        row_of_leaf[st.leaves] = np.arange(len(st.leaves))
+        r = row_of_leaf[leaf]
+        keep = r >= 0
+        pid, r, codes = pid[keep], r[keep], codes[keep]
+    cx, cy = codes[:, 0], codes[:, 1]
+    slot = np.full(len(pid), -1, dtype=np.intp)
+    on = np.flatnonzero((cx == 0) | (cx == 8) | (cy == 0) | (cy == 8))
+    if len(on):
+        cx, cy = cx[on], cy[on]
+        # side and position along it, counter-clockwise: bottom (y=0, x up), right (x=8, y up),
+        # top (y=8, x down), left (x=0, y down); corners belong to the side they start
+        side = np.select([(cy == 0) & (cx < 8), (cx == 8) & (cy < 8), (cy == 8) & (cx > 0), (cx == 0) & (cy > 0)],
+                         [0, 1, 2, 3], -1)
+        along = np.select([side == 0, side == 1, side == 2, side == 3], [cx, cy, 8 - cx, 8 - cy], 0)
+        sub = np.select([along == 0, along < 4, along == 4, along < 8], [0, 1, 2, 3], 0)
+        slot[on] = 4 * side + sub
+    return pid, r, slot
+
+
 def leaf_slots(st: SquareTree):
     """Boundary slots and input points of the squares to triangulate.
 
@@ -269,29 +569,6 @@ def leaf_slots(st: SquareTree):
     mids : (q, 4) bool
         Side midpoints that are vertices.
     inc_pid, inc_row, inc_slot : (k,) int
-        Every (input point, square) incidence of the closed squares: the row in
-        ``st.leaves``, and the boundary slot the point occupies (0..15), or -1 when it
-        lies strictly inside the square.  A point at a corner or midpoint position
-        takes that slot (it *is* that vertex).
+        As :func:`incidence_slots`.
     """
-    t = st.tree
-    pid, leaf, sig, codes, R = t._incidence
-    if R != 2:  # pragma: no cover - 2-D trees always use resolution 2
-        raise RuntimeError("internal error: planar needs template resolution 2")
-    row_of_leaf = np.full(t.n_leaves, -1, dtype=np.intp)
-    row_of_leaf[st.leaves] = np.arange(len(st.leaves))
-    r = row_of_leaf[leaf]
-    keep = r >= 0
-    pid, r, codes = pid[keep], r[keep], codes[keep]
-    mids = _side_neighbour_split(st, st.leaves)
-    cx, cy = codes[:, 0], codes[:, 1]
-    slot = np.full(len(pid), -1, dtype=np.intp)
-    on = (cx == 0) | (cx == 8) | (cy == 0) | (cy == 8)
-    # side and position along it, counter-clockwise: bottom (y=0, x up), right (x=8, y up),
-    # top (y=8, x down), left (x=0, y down); corners belong to the side they start
-    side = np.select([(cy == 0) & (cx < 8), (cx == 8) & (cy < 8), (cy == 8) & (cx > 0), (cx == 0) & (cy > 0)],
-                     [0, 1, 2, 3], -1)
-    along = np.select([side == 0, side == 1, side == 2, side == 3], [cx, cy, 8 - cx, 8 - cy], 0)
-    sub = np.select([along == 0, along < 4, along == 4, along < 8], [0, 1, 2, 3], 0)
-    slot[on] = (4 * side + sub)[on]
-    return mids, pid, r, slot
+    return (square_vertices(st).mids,) + incidence_slots(st)

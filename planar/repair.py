@@ -25,18 +25,33 @@ from ndtree.predicates import orient2d
 __all__ = ["repair_inverted"]
 
 
-def repair_inverted(points, triangles, n_input: int, max_rounds: int = 64):
-    """Return ``triangles`` with every non-positive triangle flipped or dropped."""
+def repair_inverted(points, triangles, n_input: int, max_rounds: int = 64, *, candidates=None):
+    """Return ``triangles`` with every non-positive triangle flipped or dropped.
+
+    ``candidates``: indices of the only triangles that can be non-positive (the
+    builder proved the others keep their orientation, see
+    :func:`planar.squares.triangulate_squares`); default: every triangle with an input
+    vertex (triangles of grid vertices alone have area >= side**2 / 8, far beyond
+    rounding).  Later rounds check the triangles the previous round changed.
+    """
     P = np.asarray(points, dtype=np.float64)
-    T = np.array(triangles, dtype=np.int64, copy=True)
-    for _ in range(max_rounds):
-        # only triangles with an input vertex can be slivers: triangles of grid vertices
-        # alone have area >= side**2 / 8, far beyond rounding
+    T = np.asarray(triangles)
+    if candidates is None:
         cand = np.flatnonzero(np.any(T < n_input, axis=1))
+    else:
+        cand = np.unique(np.asarray(candidates, dtype=np.int64))
+    alive = None
+    copied = False
+    for _ in range(max_rounds):
+        if alive is not None:
+            cand = cand[alive[cand]]
         s = orient2d(P[T[cand, 0]], P[T[cand, 1]], P[T[cand, 2]])
         bad = cand[s <= 0]
         if not len(bad):
-            return T
+            return T if alive is None else T[alive]
+        if not copied:
+            T = np.array(T, dtype=np.int64, copy=True)
+            copied = True
         M = len(T)
         # the longest edge of each bad triangle: edge i runs T[:, i] -> T[:, i+1]
         V = P[T[bad]]
@@ -45,9 +60,10 @@ def repair_inverted(points, triangles, n_input: int, max_rounds: int = 64):
         a = T[bad, e]
         b = T[bad, (e + 1) % 3]
         p = T[bad, (e + 2) % 3]
-        # neighbour across (a, b): the triangle holding the directed edge (b, a)
-        A = T.ravel()
-        B = T[:, [1, 2, 0]].ravel()
+        # neighbour across (a, b): the live triangle holding the directed edge (b, a)
+        live = np.arange(M) if alive is None else np.flatnonzero(alive)
+        A = T[live].ravel()
+        B = T[live][:, [1, 2, 0]].ravel()
         span = int(P.shape[0])
         key = A * span + B
         order = np.argsort(key)
@@ -56,7 +72,8 @@ def repair_inverted(points, triangles, n_input: int, max_rounds: int = 64):
         pos = np.minimum(pos, len(order) - 1)
         hit = key[order][pos] == q
         nb_edge = np.where(hit, order[pos], -1)
-        nb = np.where(hit, nb_edge // 3, -1)
+        nb = np.where(hit, live[np.maximum(nb_edge, 0) // 3], -1)
+        nb_corner = np.where(hit, nb_edge % 3, 0)
         # one repair per triangle per round
         owner = np.full(M, np.iinfo(np.int64).max)
         idx = np.arange(len(bad))
@@ -66,12 +83,14 @@ def repair_inverted(points, triangles, n_input: int, max_rounds: int = 64):
         drop = bad[go & ~hit]
         fl = go & hit
         t1, t2 = bad[fl], nb[fl]
-        x = T[t2, (nb_edge[fl] % 3 + 2) % 3]
+        x = T[t2, (nb_corner[fl] + 2) % 3]
         T[t1] = np.stack([a[fl], x, p[fl]], axis=1)
         T[t2] = np.stack([x, b[fl], p[fl]], axis=1)
         if len(drop):
-            keep = np.ones(M, dtype=bool)
-            keep[drop] = False
-            T = T[keep]
+            if alive is None:
+                alive = np.ones(M, dtype=bool)
+            alive[drop] = False
+        # next round: the changed triangles and the bad ones left for later
+        cand = np.unique(np.concatenate([bad[~go], t1, t2]))
     raise RuntimeError("could not repair triangles inverted by rounding the rotated frame; "
                        "use variant='basic' (no rotation) for this input")

@@ -67,9 +67,9 @@ class PlanarTriangulation(Triangulation):
     """
 
     def __init__(self, points, simplices, n_input, tree=None, *, variant="planar", stats=None,
-                 domain=None, edges_fn=None):
+                 domain=None, edges_fn=None, copy=True):
         super().__init__(points, simplices, n_input, tree, variant=variant, stats=stats,
-                         edges_fn=edges_fn)
+                         edges_fn=edges_fn, copy=copy)
         if self.points.ndim != 2 or self.points.shape[1] != 2:
             raise ValueError(f"a planar triangulation needs (N, 2) points, got {self.points.shape}")
         self.domain = domain

@@ -6,8 +6,12 @@ points on its sides -- and its input point, grouped by boundary configuration:
 
 * empty squares: the per-configuration table of :func:`planar.minlength.empty_square_table`
   (16 midpoint configurations);
-* squares holding one input point: the vectorised dynamic program of
-  :func:`planar.minlength.min_length_triangulations`, one batch per configuration;
+* a plain square around one input point: the 4-fan (always minimal);
+* a square with midpoints around one input point: the cheapest valid one of its few
+  candidate triangulations (:func:`planar.minlength.min_length_square_point`, the
+  same optimum as the dynamic program), one batch per configuration;
+* one-point squares with input points inside their sides: the vectorised dynamic
+  program of :func:`planar.minlength.min_length_triangulations`;
 * truncated squares holding several points (Theorem 3): the empty square's table
   triangulation, then every point inserted by exact stellar subdivision (ndtree's
   :func:`~ndtree.stellar.insert_points`, Lemma 4: any triangulation of the k points
@@ -20,13 +24,17 @@ corner of the smaller) and the input points on it (a point on a side lies in bot
 closed squares) -- and each square keeps its sides as edges subdivided exactly by
 those vertices.
 
-Vertex identity is exact: grid vertices are keyed by integer positions at level
-``depth + 1``; an input point at a grid position takes that vertex's place.
-Geometry is decided exactly in the construction frame, where the tree classified
-the points (Section 3 rotates the input).  The output keeps the input bitwise and
-maps Steiner points back, which can leave a sliver at an input point within
-rounding of a square side inverted; :func:`planar.repair.repair_inverted` flips
-those away and the validator checks the delivered result.
+Vertex identity is exact: grid vertices are named from integer tree positions
+(:func:`planar.quadtree.square_vertices`: each by the leaf whose lowest corner or
+left / bottom midpoint it is, found by Morton-order search); an input point at a
+grid position takes that vertex's place.  Geometry is decided exactly in the
+construction frame, where the tree classified the points (Section 3 rotates the
+input).  The output keeps the input bitwise and maps Steiner points back, which
+can leave a sliver at an input point within rounding of a square side inverted;
+the triangles that could be -- too little area in the frame for the rounding to
+leave their orientation alone -- are flagged here, and
+:func:`planar.repair.repair_inverted` checks those exactly and flips the inverted
+ones away; the validator checks the delivered result.
 """
 from __future__ import annotations
 
@@ -35,149 +43,251 @@ import numpy as np
 from ndtree._keys import unique
 from ndtree.stellar import insert_points
 
-from .minlength import empty_square_table, min_length_triangulations
-from .quadtree import N_SLOTS, SLOT_POS, SLOT_SIDES, SquareTree, leaf_slots
+from .minlength import empty_square_table, min_length_square_point, min_length_triangulations
+from .quadtree import N_SLOTS, SLOT_SIDES, SquareTree, incidence_slots, square_vertices
 
 __all__ = ["SquareMesh", "triangulate_squares", "triangulate_multi", "lemma1_ratio"]
 
-_GRID_SLOTS = np.arange(0, N_SLOTS, 2)          # corners (4 i) and midpoints (4 i + 2)
-_HALF = SLOT_POS // 4                             # slot positions in half-sides (grid slots only)
-
 
 class SquareMesh:
-    """Vertices of the squares: slot table, input incidences and Steiner coordinates."""
+    """Vertices of the squares, compact: for square r, ``vid[r, 2 i]`` is corner i and
+    ``vid[r, 2 i + 1]`` the midpoint of side i or -1 (global vertex ids: input points
+    first, then Steiner points); input points strictly between a corner and a midpoint
+    of a one-point square (odd slots) are listed sparsely.  :meth:`slot_table` expands
+    rows to the 16-slot layout of :mod:`planar.quadtree`."""
 
     def __init__(self, st: SquareTree, points: np.ndarray):
         self.st = st
-        t = st.tree
         q = len(st.leaves)
         self.q = q
         n = len(points)
         self.n = n
-        mids, inc_pid, inc_row, inc_slot = leaf_slots(st)
-        self.mids = mids
+        gv = square_vertices(st, offset=n)                   # vertex ids: input points first
+        self.mids = gv.mids
+        inc_pid, inc_row, inc_slot = incidence_slots(st)
         self.inc_pid, self.inc_row, self.inc_slot = inc_pid, inc_row, inc_slot
         self.count = np.bincount(inc_row, minlength=q)
-        # present[r, s]: slot s is a vertex of square r
-        present = np.zeros((q, N_SLOTS), dtype=bool)
-        present[:, 0::4] = True
-        present[:, 2::4] = mids
-        on_grid = (inc_slot >= 0) & (inc_slot % 2 == 0)
-        present[inc_row[on_grid], inc_slot[on_grid]] = True
+        self.level = st.tree.leaf_level[st.leaves]
+        # bit i: side i's midpoint is a vertex (a smaller neighbour, or an input point there)
+        m = gv.mids
+        config = m[:, 0] | (m[:, 1] << 1) | (m[:, 2] << 2) | (m[:, 3] << 3)
+        # input points at grid positions claim those vertices: every square referring to
+        # the position holds the point in its closed box, so has the incidence (the
+        # Steiner vertex left unused is dropped at the end)
+        vid = gv.gid
+        on_grid = np.flatnonzero((inc_slot >= 0) & (inc_slot % 2 == 0))
+        g_row, g_col = inc_row[on_grid], inc_slot[on_grid] // 2
+        vid[g_row, g_col] = inc_pid[on_grid]
+        # every Steiner id is some square's vertex unless an input point claimed it or
+        # the tree has leaves outside the row (their lowest corners are numbered too)
+        self.steiner_all_used = not len(on_grid) and q == st.tree.n_leaves
+        mid = g_col % 2 == 1
+        np.bitwise_or.at(config, g_row[mid], 1 << (g_col[mid] // 2))
+        self.vid = vid
+        self.config = config.astype(np.uint8)
+        # odd slots: points strictly inside a side of a one-point square (a square
+        # holding several gets them by stellar insertion)
         single = self.count[inc_row] == 1
-        odd = (inc_slot >= 0) & (inc_slot % 2 == 1) & single
-        present[inc_row[odd], inc_slot[odd]] = True
-        self.present = present
-        # grid keys of every present grid slot (level depth + 1, half-side units)
-        depth = t.depth
-        lvl = t.leaf_level[st.leaves]
-        anc = t.leaf_anchor[st.leaves]
-        rr, ss = np.nonzero(present[:, _GRID_SLOTS])
-        ss = _GRID_SLOTS[ss]
-        shift = (depth - lvl[rr])[:, None]
-        keys = (2 * anc[rr] + _HALF[ss]) << shift
-        n_keys, inv, first = _row_ids(keys, depth + 2)
-        # input points at grid positions claim those vertices
-        claim = np.full(n_keys, -1, dtype=np.int64)
-        gi = np.flatnonzero(on_grid)
-        if len(gi):
-            claim[inv[_match(rr, ss, inc_row[gi], inc_slot[gi])]] = inc_pid[gi]
-        free = claim < 0
-        steiner_of_key = np.full(n_keys, -1, dtype=np.int64)
-        steiner_of_key[free] = n + np.arange(int(free.sum()))
-        vert_of_key = np.where(free, steiner_of_key, claim)
-        slot_vertex = np.full((q, N_SLOTS), -1, dtype=np.int64)
-        slot_vertex[rr, ss] = vert_of_key[inv]
-        slot_vertex[inc_row[odd], inc_slot[odd]] = inc_pid[odd]
-        self.slot_vertex = slot_vertex
-        # Steiner coordinates: one representative grid key per Steiner vertex
-        rep = keys[first[free]]
-        frame_xy = t.grid_to_float(rep, depth + 1) if len(rep) else np.zeros((0, 2))
-        # construction happens in the frame (where the tree classified the points);
-        # `points` is the output: the input bitwise, Steiner points mapped back
-        self.work = np.concatenate([st.frame_points, frame_xy])
-        self.points = np.concatenate([points, st.frame.from_frame(frame_xy)])
+        odd = np.flatnonzero((inc_slot >= 0) & (inc_slot % 2 == 1) & single)
+        self.odd_row, self.odd_slot, self.odd_pid = inc_row[odd], inc_slot[odd], inc_pid[odd]
+        self.has_odd = np.zeros(q, dtype=bool)
+        self.has_odd[self.odd_row] = True
         interior = (inc_slot < 0) & single
         self.interior_pid = np.full(q, -1, dtype=np.int64)
         self.interior_pid[inc_row[interior]] = inc_pid[interior]
+        # Steiner coordinates; construction happens in the frame (where the tree
+        # classified the points), `points` is the output: the input bitwise, Steiner
+        # points mapped back
+        N = n + gv.n_ids
+        self.work = np.empty((N, 2))
+        self.work[:n] = st.frame_points
+        gv.fill(self.work[n:])
+        self.points = np.empty((N, 2))
+        self.points[:n] = points
+        st.frame.from_frame(self.work[n:], out=self.points[n:])
+
+    def slot_table(self, rows):
+        """``(present, slot_vertex)``, both ``(len(rows), 16)``, of the squares ``rows``."""
+        rows = np.asarray(rows, dtype=np.intp)
+        sv = np.full((len(rows), N_SLOTS), -1, dtype=np.int64)
+        sv[:, 0::2] = self.vid[rows]
+        if len(self.odd_row):
+            pos = np.full(self.q, -1, dtype=np.intp)
+            pos[rows] = np.arange(len(rows))
+            k = np.flatnonzero(pos[self.odd_row] >= 0)
+            sv[pos[self.odd_row[k]], self.odd_slot[k]] = self.odd_pid[k]
+        return sv >= 0, sv
+
+    @property
+    def present(self):
+        return self.slot_table(np.arange(self.q))[0]
+
+    @property
+    def slot_vertex(self):
+        return self.slot_table(np.arange(self.q))[1]
 
 
-def _row_ids(keys, bits):
-    """Ids of the rows of ``keys (k, 2)`` (entries < 2**bits), sort-based: returns the
-    number of distinct rows, the id of each row, and one row index per id."""
-    if not len(keys):
-        return 0, np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
-    if 2 * bits <= 62:                      # one int64 per row: a plain sort
-        flat = (keys[:, 0] << bits) | keys[:, 1]
-        order = np.argsort(flat)
-        s = flat[order]
-        new = np.empty(len(s), dtype=bool)
-        new[0] = True
-        np.not_equal(s[1:], s[:-1], out=new[1:])
-    else:
-        order = np.lexsort((keys[:, 1], keys[:, 0]))
-        s = keys[order]
-        new = np.r_[True, np.any(s[1:] != s[:-1], axis=1)]
-    rank = np.cumsum(new) - 1
-    inv = np.empty(len(keys), dtype=np.intp)
-    inv[order] = rank
-    return int(rank[-1]) + 1, inv, order[new]
+#: Frame coordinates of a vertex and its output coordinates mapped into the frame differ
+#: by at most this many ulps of the largest coordinate: the snap of Section 3's rotated
+#: points onto square sides (SNAP_ULPS = 64) plus a few roundings of each rotation.
+ROUNDING_ULPS = 128
 
 
-def _match(rows, slots, qr, qs):
-    """Positions j with (rows[j], slots[j]) == (qr[i], qs[i]) for each query (all present)."""
-    key = rows.astype(np.int64) * N_SLOTS + slots
-    qk = qr.astype(np.int64) * N_SLOTS + qs
-    order = np.argsort(key)
-    pos = np.searchsorted(key[order], qk)
-    return order[pos]
+def rounding_margin(mesh: SquareMesh) -> float:
+    """Bound ``E`` on the distance between a vertex's frame coordinates and its output
+    coordinates mapped into the frame (0 when the frame is the identity)."""
+    st = mesh.st
+    if st.frame.is_identity:
+        return 0.0
+    # every frame coordinate lies in the root square; an output Steiner coordinate is
+    # origin + a rotation of one, so at most |origin| + 2 max|frame| (R's rows have norm ~1)
+    t = st.tree
+    frame = float(np.abs(np.concatenate([t.root_lo, t.root_lo + t.root_size])).max())
+    inputs = float(np.abs(mesh.points[:mesh.n]).max())
+    mag = max(frame, inputs, float(np.abs(st.frame.origin).max()) + 2 * frame)
+    return ROUNDING_ULPS * float(np.spacing(mag))
 
 
-def triangulate_squares(mesh: SquareMesh, rows: np.ndarray):
+def _risk_threshold(side, E):
+    """Twice the area a triangle in a square of side ``side`` needs in the frame to keep
+    its orientation when every vertex moves by up to ``E``: moving the vertices changes
+    det(b - a, c - a) by at most 8 E s + 8 E**2 (each edge is at most sqrt 2 s long);
+    the factor 4 more covers the float evaluation of the determinant."""
+    with np.errstate(over="ignore"):       # inf: every triangle checked
+        return 32.0 * E * (side + E)
+
+
+def _cycle_cols(config: int) -> np.ndarray:
+    """Columns of ``SquareMesh.vid`` around a square with midpoint configuration ``config``."""
+    return np.array([c for i in range(4) for c in ((2 * i, 2 * i + 1) if (config >> i) & 1 else (2 * i,))],
+                    dtype=np.intp)
+
+
+def triangulate_squares(mesh: SquareMesh, rows: np.ndarray, *, risk: bool = False, tail=None):
     """Triangles (global vertex ids, counter-clockwise in the construction frame) of
-    the squares ``rows``."""
+    the squares ``rows`` holding at most one point.
+
+    Squares are grouped by (midpoint configuration, interior point) with one counting
+    sort; the groups are written straight into the output.  With ``risk=True`` also
+    returns the indices of the triangles whose orientation could change when the
+    output maps the Steiner points back from Section 3's rotated frame (see
+    :func:`planar.repair.repair_inverted`): every other triangle has at least
+    :func:`_risk_threshold` of (doubled) area in the frame.  ``tail``: more triangles
+    (the multi-point squares') to append, all of them counted at risk.
+    """
     P = mesh.work
-    out = []
-    present = mesh.present[rows]
-    interior = mesh.interior_pid[rows]
-    multi = mesh.count[rows] >= 2
-    mask = (present * (1 << np.arange(N_SLOTS))).sum(axis=1)
-    code = mask * 2 + (interior >= 0)
-    code = np.where(multi, -1, code)
-    codes, inv = unique(code, return_inverse=True)
-    order = np.argsort(inv, kind="stable")
-    bounds = np.searchsorted(inv[order], np.arange(len(codes) + 1))
-    for gi, c in enumerate(codes):
-        sel = rows[order[bounds[gi]:bounds[gi + 1]]]
-        if c < 0:
-            continue
-        msk, has_p = int(c) >> 1, bool(c & 1)
-        slots = np.array([s for s in range(N_SLOTS) if (msk >> s) & 1], dtype=np.intp)
-        V = mesh.slot_vertex[sel][:, slots]                       # (G, m) global ids
-        if not has_p and not (msk & 0xAAAA):                      # an empty square: the table
-            config = sum(1 << i for i in range(4) if (msk >> (4 * i + 2)) & 1)
+    rows = np.asarray(rows, dtype=np.intp)
+    rows = rows[mesh.count[rows] < 2]
+    odd = mesh.has_odd[rows]
+    irr = rows[odd]
+    reg = rows[~odd]
+    ip_reg = mesh.interior_pid[reg]
+    code = mesh.config[reg] | ((ip_reg >= 0).astype(np.uint8) << 4)
+    order = np.argsort(code, kind="stable")                   # a radix sort on uint8
+    counts = np.bincount(code, minlength=32)
+    bounds = np.r_[0, np.cumsum(counts)]
+    pop = np.array([bin(c & 15).count("1") for c in range(32)])
+    per = 4 + pop - np.where(np.arange(32) >= 16, 0, 2)       # triangles per square
+    if len(irr):
+        pres_irr, sv_irr = mesh.slot_table(irr)
+        m_irr = pres_irr.sum(axis=1)
+        n_irr = int((m_irr - 2 + 2 * (mesh.interior_pid[irr] >= 0)).sum())
+    else:
+        n_irr = 0
+    n_tail = 0 if tail is None else len(tail)
+    T = np.empty((int((counts * per).sum()) + n_irr + n_tail, 3), dtype=np.intp)
+    E = rounding_margin(mesh) if risk else 0.0
+    level = mesh.level
+    side_of_level = mesh.st.tree.root_size * np.ldexp(1.0, -np.arange(128))
+    flagged = []
+    start = 0
+    for c in np.flatnonzero(counts):
+        c = int(c)
+        sel = reg[order[bounds[c]:bounds[c + 1]]]
+        G = len(sel)
+        config, has_p = c & 15, c >= 16
+        cols = _cycle_cols(config)
+        m = len(cols)
+        k = G * int(per[c])
+        out = T[start:start + k].reshape(G, -1, 3)
+        R8 = np.take(mesh.vid, sel, axis=0)                         # (G, 8) global ids
+        if risk:
+            side = np.take(side_of_level, np.take(level, sel))
+            thr = _risk_threshold(side, E)
+        if not has_p:                                               # an empty square: the table
             _, local = empty_square_table(config)
-            out.append(V[:, local].reshape(-1, 3))
+            out.reshape(G, -1)[:] = R8[:, cols[local].ravel()]
+            if risk:
+                # triangles of grid positions have area >= s**2 / 8 (half-side legs)
+                with np.errstate(over="ignore"):    # an overflowed area is larger still
+                    small = np.flatnonzero(~(side * side / 4 > thr))
+                flagged.append((start + small[:, None] * out.shape[1] + np.arange(out.shape[1])).ravel())
+            start += k
             continue
-        if has_p and len(slots) == 4:
+        pid = mesh.interior_pid[sel]
+        if m == 4:
             # a plain square around an interior point: the 4-fan is always minimal (any
             # other triangulation trades an edge |p c| for a diagonal, and |p c| < the
             # diagonal for p inside); its triangles are positive since p is strictly inside
-            pid = mesh.interior_pid[sel][:, None]
-            fan = np.stack([np.concatenate([V[:, [i, (i + 1) % 4]], pid], axis=1) for i in range(4)], axis=1)
-            out.append(fan.reshape(-1, 3))
+            o = out.reshape(G, 12)
+            o[:, [0, 1, 3, 4, 6, 7, 9, 10]] = R8[:, [0, 2, 2, 4, 4, 6, 6, 0]]
+            o[:, 2::3] = pid[:, None]
+            if risk:
+                # triangle i has doubled area s * (distance of p to side i)
+                lo = np.take(P, R8[:, 0], axis=0)
+                p = np.take(P, pid, axis=0)
+                d = np.minimum(np.minimum(p[:, 0] - lo[:, 0], p[:, 1] - lo[:, 1]),
+                               np.minimum(lo[:, 0] + side - p[:, 0], lo[:, 1] + side - p[:, 1]))
+                with np.errstate(over="ignore"):
+                    small = np.flatnonzero(~(side * d > thr))
+                flagged.append((start + small[:, None] * 4 + np.arange(4)).ravel())
+            start += k
             continue
-        ip = P[mesh.interior_pid[sel]] if has_p else None
-        # boundary triples not collinear by construction are far from degenerate
-        # unless an input point sits on a side (odd slots): then decide them exactly
-        tris, cost = min_length_triangulations(P[V], ip, labels=SLOT_SIDES[slots],
-                                               exact_boundary=bool(msk & 0xAAAA))
+        V = R8[:, cols]
+        Q = np.take(P, V, axis=0)
+        ip = np.take(P, pid, axis=0)
+        # midpoints and a point: the cheapest valid candidate (closed form, the same
+        # optimum as the dynamic program of Section 2.1's "minimum length triangulation")
+        tris, cost, margin = min_length_square_point(Q, ip, config)
         if not np.all(np.isfinite(cost)):  # pragma: no cover - a convex square always has one
             bad = sel[~np.isfinite(cost)]
             raise RuntimeError(f"internal error: no triangulation of squares {bad[:5].tolist()}")
-        Vp = np.concatenate([V, mesh.interior_pid[sel][:, None]], axis=1) if has_p else V
-        out.append(np.take_along_axis(Vp, tris.reshape(len(sel), -1), axis=1).reshape(-1, 3))
-    return np.concatenate(out) if out else np.zeros((0, 3), dtype=np.int64)
+        Vp = np.concatenate([V, pid[:, None]], axis=1)
+        out[:] = np.take(Vp.ravel(), tris + ((m + 1) * np.arange(G))[:, None, None])
+        if risk:
+            # triangles at p have doubled area >= margin; the others are grid-shaped
+            with np.errstate(over="ignore"):
+                small = np.flatnonzero(~((margin > thr) & (side * side / 4 > thr)))
+            flagged.append((start + small[:, None] * m + np.arange(m)).ravel())
+        start += k
+    if len(irr):
+        # input points inside sides: the dynamic program over the 16-slot cycles, with
+        # every boundary orientation decided exactly; all their triangles are checked
+        ip = mesh.interior_pid[irr]
+        key = m_irr * 2 + (ip >= 0)
+        for c in unique(key):
+            g = np.flatnonzero(key == c)
+            sel, has_p = irr[g], bool(c & 1)
+            pres, sv = pres_irr[g], sv_irr[g]
+            slots = np.nonzero(pres)[1].reshape(len(g), -1)                        # (G, m) in cycle order
+            V = np.take_along_axis(sv, slots, axis=1)
+            tris, cost = min_length_triangulations(P[V], P[ip[g]] if has_p else None,
+                                                   labels=SLOT_SIDES[slots], exact_boundary=True)
+            if not np.all(np.isfinite(cost)):  # pragma: no cover - a convex square always has one
+                raise RuntimeError(f"internal error: no triangulation of squares {sel[:5].tolist()}")
+            Vp = np.concatenate([V, ip[g][:, None]], axis=1) if has_p else V
+            res = np.take_along_axis(Vp[:, None, :], tris, axis=2).reshape(-1, 3)
+            T[start:start + len(res)] = res
+            flagged.append(np.arange(start, start + len(res)))
+            start += len(res)
+    if n_tail:
+        T[start:] = tail
+        flagged.append(np.arange(start, len(T)))
+        start = len(T)
+    assert start == len(T)
+    if not risk:
+        return T
+    return T, (np.concatenate(flagged) if flagged else np.zeros(0, dtype=np.intp))
 
 
 def triangulate_multi(mesh: SquareMesh, rows: np.ndarray):
@@ -188,13 +298,11 @@ def triangulate_multi(mesh: SquareMesh, rows: np.ndarray):
         return np.zeros((0, 3), dtype=np.int64), np.zeros(0, dtype=np.intp)
     P = mesh.work
     tris, trow = [], []
-    grid_mask = mesh.present[rows][:, _GRID_SLOTS]
-    config = (grid_mask[:, 1::2] * (1 << np.arange(4))).sum(axis=1)
+    config = mesh.config[rows]
     for c in unique(config):
         sel = rows[config == c]
         cyc, local = empty_square_table(int(c))
-        slots = np.array([s for s in _GRID_SLOTS if (s % 4 == 0) or (int(c) >> (s // 4)) & 1], dtype=np.intp)
-        V = mesh.slot_vertex[sel][:, slots]
+        V = mesh.vid[sel][:, _cycle_cols(int(c))]
         tris.append(V[:, local].reshape(-1, 3))
         trow.append(np.repeat(sel, len(local)))
     tris = np.concatenate(tris)
@@ -231,8 +339,7 @@ def lemma1_ratio(mesh: SquareMesh, rows: np.ndarray) -> float:
     E = unique_edges(T)
     P = mesh.work
     total = float(np.hypot(*(P[E[:, 1]] - P[E[:, 0]]).T).sum())
-    V = mesh.slot_vertex[rows]
-    pres = mesh.present[rows]
+    pres, V = mesh.slot_table(rows)
     # side segments: consecutive present slots around each square
     order = np.argsort(~pres, axis=1, kind="stable")          # present slots first, in cycle order
     cnt = pres.sum(axis=1)

@@ -90,8 +90,13 @@ def triangulate(points, variant: str = "aligned", *, project: bool = False) -> P
 
 
 def _hull(pts):
-    hull = convex_hull_ccw(pts)
-    return hull
+    """``convex_hull_ccw(pts)``, with the Akl-Toussaint prefilter (which never drops a
+    hull vertex) applied before the sort: the chain then sorts only the survivors."""
+    from .domain import _hull_candidates
+    if len(pts) < 64:
+        return convex_hull_ccw(pts)
+    cand = _hull_candidates(pts, np.arange(len(pts)))
+    return cand[convex_hull_ccw(pts[cand])]
 
 
 #: Frame tilts (radians) tried in turn when rounding the rotated frame leaves slivers the
@@ -121,25 +126,29 @@ def _quadtree_once(pts, *, aligned, truncate, variant, turn):
     hull = _hull(pts)
     st = build_square_tree(pts, aligned=aligned, truncate=truncate, hull=hull, turn=turn)
     mesh = SquareMesh(st, pts)
-    rows = np.arange(mesh.q)
-    single = rows[mesh.count[rows] < 2]
-    tris = [triangulate_squares(mesh, single)]
-    multi = rows[mesh.count[rows] >= 2]
+    rotated = not st.frame.is_identity
+    multi = np.flatnonzero(mesh.count >= 2)
+    tail = None
     if len(multi):
+        # floor squares holding several points (their triangles are all checked below)
         mt, mrow = triangulate_multi(mesh, multi)
-        tris.append(delaunay_flips(mesh.work, mt, mrow))
-    T = np.concatenate(tris)
-    if not st.frame.is_identity:
+        tail = delaunay_flips(mesh.work, mt, mrow)
+    T = triangulate_squares(mesh, np.arange(mesh.q), risk=rotated, tail=tail)
+    all_used = mesh.steiner_all_used
+    if rotated:
+        T, risk = T
+        m0 = len(T)
         try:
-            T = repair_inverted(mesh.points, T, n)
+            T = repair_inverted(mesh.points, T, n, candidates=risk)
         except RuntimeError as exc:
             raise _RepairFailed(str(exc)) from None
-    P, T = _compress(mesh.points, T, n)
+        all_used &= len(T) == m0                  # a dropped sliver may leave a vertex unused
+    P, T = (mesh.points, T) if all_used else _compress(mesh.points, T, n)
     rect = st.frame.from_frame(st.row_rectangle())
     domain = ConvexPolygon(rect, scale=float(st.tree.root_size))
     stats = {"variant": variant, "n": n, "steiner": len(P) - n, "squares": int(mesh.q),
              "row_level": st.row_level, "depth": int(st.tree.depth)}
-    tri = PlanarTriangulation(P, T, n, st.tree, variant=variant, stats=stats, domain=domain)
+    tri = PlanarTriangulation(P, T, n, st.tree, variant=variant, stats=stats, domain=domain, copy=False)
     tri.frame = st.frame                      # the tree lives in this frame (Section 3's rotation)
     tri.square_leaves = st.leaves             # the tree's leaves that were triangulated (the row)
     tri._lemma1 = (mesh, hull, None)          # measured on demand by lemma1_ratio(tri)

@@ -88,3 +88,33 @@ def test_plain_square_with_interior_point_is_the_four_fan():
     _, cost = min_length_triangulations(sq, ip)
     fan = np.hypot(*(sq - ip[:, None, :]).transpose(2, 0, 1)).sum(axis=1)
     np.testing.assert_allclose(cost, fan, rtol=1e-12)
+
+
+@pytest.mark.parametrize("config", range(16))
+def test_closed_form_square_point_matches_exhaustive(config):
+    """planar.squares picks, for a square with midpoints and one interior point, the
+    cheapest valid candidate of square_point_candidates: the exhaustive optimum, and
+    the dynamic program's, also for points on chords through grid vertices."""
+    from planar.minlength import min_length_square_point, square_point_candidates
+    rng = np.random.default_rng(config)
+    P = np.array(square_cycle(config), dtype=float) / 2
+    special = np.array([[0.5, 0.5], [0.25, 0.5], [0.5, 0.25], [0.25, 0.25], [0.75, 0.5], [0.25, 0.75],
+                        [0.3, 0.3], [0.6, 0.8]])
+    ip = np.concatenate([special, rng.random((8, 2)) * 0.98 + 0.01])
+    scale = 2.0 ** rng.integers(-30, 30, len(ip))
+    off = rng.random((len(ip), 2)) * 8
+    Q = P[None] * scale[:, None, None] + off[:, None, :]
+    q = ip * scale[:, None] + off
+    tris, cost, margin = min_length_square_point(Q, q, config)
+    dp_tris, dp_cost = min_length_triangulations(Q, q, labels=_labels(config), exact_boundary=False)
+    np.testing.assert_allclose(cost, dp_cost, rtol=1e-12)
+    assert len(square_point_candidates(config)[0]) >= 5
+    for g in range(len(ip)):
+        if g < 8 or g % 3 == 0:                     # the oracle is slow: a sample
+            assert np.isclose(cost[g] / scale[g], exhaustive_min_length(P, ip[g]))
+        W = np.vstack([Q[g], q[g]])
+        A = _area(W, tris[g])
+        assert np.all(A > 0) and np.isclose(A.sum(), scale[g] ** 2)
+        # the margin bounds the doubled area of the triangles at the point
+        at_p = np.any(tris[g] == len(P), axis=1)
+        assert np.all(2 * A[at_p] >= margin[g] * (1 - 1e-12))

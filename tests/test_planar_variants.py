@@ -195,3 +195,72 @@ def test_rotated_scaled_grids(variant, seed):
     R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
     pts = g @ R.T * [1e-3, 1.0, 1e5][seed % 3] + rng.random(2) * [0.0, 1.0, 1e3][seed % 3]
     _ok(planar.triangulate(pts, variant), pts)
+
+
+def _triangle_set(tri):
+    """The triangles as sets of vertex coordinates (bitwise): independent of numbering."""
+    P = tri.points.view(np.uint64).reshape(-1, 2)
+    keys = P[tri.simplices]                                          # (m, 3, 2)
+    return {tuple(sorted(map(tuple, t.tolist()))) for t in keys}
+
+
+@pytest.mark.parametrize("variant", QUADTREE)
+@pytest.mark.parametrize("name", ["uniform", "clustered", "grid_corners", "root_faces", "collinear",
+                                  "tiny_separation", "mixed_scales"])
+def test_morton_vertex_naming_matches_sorted_keys(name, variant, monkeypatch):
+    """planar.quadtree.square_vertices names grid vertices by Morton-order search among
+    the leaves; trees deeper than MORTON_DEPTH sort integer grid keys instead.  Both
+    must give the same triangulation."""
+    from planar import quadtree
+    pts = make(name, 500, 2, seed=4)
+    if name == "collinear" and variant == "basic":
+        return
+    a = planar.triangulate(pts, variant)
+    monkeypatch.setattr(quadtree, "MORTON_DEPTH", -1)
+    b = planar.triangulate(pts, variant)
+    _ok(b, pts)
+    assert a.n_steiner == b.n_steiner
+    assert _triangle_set(a) == _triangle_set(b)
+
+
+def test_rounding_risk_flags_cover_every_inverted_triangle():
+    """Section 3's rotated frame: mapping the Steiner points back can invert a triangle
+    whose point lies (within rounding) on a chord through grid vertices of its square.
+    triangulate_squares flags the triangles with too little area in the frame to be
+    sure; every triangle the output really inverts must be among them (repair only
+    checks those), and the delivered result is valid."""
+    from ndtree.predicates import orient2d
+    from planar.quadtree import build_square_tree
+    from planar.squares import SquareMesh, triangulate_squares
+    from planar.variants import _hull
+
+    def squares(pts):
+        st = build_square_tree(pts, aligned=True, truncate=True, hull=_hull(pts))
+        mesh = SquareMesh(st, pts)
+        T, risk = triangulate_squares(mesh, np.flatnonzero(mesh.count < 2), risk=True)
+        return st, mesh, T, risk
+
+    rng = np.random.default_rng(3)
+    pts = rng.random((3000, 2)) * [3.0, 1.0] + [1e3, 7.0]
+    st, mesh, _, _ = squares(pts)
+    # put interior points of squares with midpoints on chords between two of their grid
+    # vertices (in the frame), keeping the hull and the extremes -- so the frame and
+    # the tree stay -- and map them back to input coordinates
+    keep = set(_hull(pts).tolist()) | set(np.argmin(st.frame_points, 0).tolist()) \
+        | set(np.argmax(st.frame_points, 0).tolist())
+    moved = pts.copy()
+    for r in np.flatnonzero((mesh.interior_pid >= 0) & (mesh.config != 0)):
+        p = int(mesh.interior_pid[r])
+        if p in keep:
+            continue
+        v = mesh.vid[r][mesh.vid[r] >= 0]
+        a, b = mesh.work[rng.choice(v, 2, replace=False)]
+        moved[p] = st.frame.from_frame((a + rng.uniform(0.3, 0.7) * (b - a))[None])[0]
+    st2, mesh, T, risk = squares(moved)
+    assert np.array_equal(st2.frame.R, st.frame.R)
+    P = mesh.points
+    bad = np.flatnonzero(orient2d(P[T[:, 0]], P[T[:, 1]], P[T[:, 2]]) <= 0)
+    assert len(bad) > 0, "the construction should produce inverted triangles"
+    assert np.isin(bad, risk).all()
+    assert len(risk) < len(T) // 4
+    _ok(planar.triangulate(moved, "truncated"), moved)
