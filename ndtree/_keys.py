@@ -274,3 +274,16 @@ def morton_keys(rows: np.ndarray, bits: int):
 def morton_rows(keys: np.ndarray, d: int) -> np.ndarray:
     """Inverse of :func:`morton_keys`."""
     return np.stack([undilate(keys >> (d - 1 - i), d) for i in range(d)], axis=1)
+
+
+def morton_axis_mask(d: int, axis: int) -> np.int64:
+    """The bits of ``axis`` in a ``d``-axis Morton key."""
+    return np.int64((dilated_mask(d) << (d - 1 - axis)) & ((1 << 63) - 1))      # below the sign bit
+
+
+def morton_add(key: np.ndarray, delta: np.ndarray, d: int, axis: int) -> np.ndarray:
+    """Morton key of the cell ``axis`` steps further, from ``key`` and ``delta`` (the key of
+    the step: ``dilate(s, d) << (d - 1 - axis)``); the other axes' bits are set so the
+    carries ride through them, then restored."""
+    m = morton_axis_mask(d, axis)
+    return (((key | ~m) + delta) & m) | (key & ~m)

@@ -25,7 +25,6 @@ import random
 import time
 
 import numpy as np
-from scipy.spatial import Delaunay as _QhullDelaunay
 
 from ndtree._input import as_points, format_rows
 from ndtree._keys import unique
@@ -647,6 +646,7 @@ def _qhull(G: _Geom, sub: np.ndarray):
     if big > 0:
         Q = np.ldexp(Q, -int(np.frexp(big)[1]))
     try:
+        from scipy.spatial import Delaunay as _QhullDelaunay   # here: `import planar` stays light
         d = _QhullDelaunay(Q)
     except Exception:          # scipy raises QhullError for a (numerically) flat subset
         return None
