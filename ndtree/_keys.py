@@ -148,9 +148,13 @@ class CellSet:
         anchors = np.asarray(anchors, dtype=np.int64).reshape(-1, anchors.shape[-1])
         d = anchors.shape[1]
         self.bits = max(level, 1)
-        self.anchors = unique_rows(anchors, self.bits)
+        keys = pack_rows(anchors, self.bits)
+        if keys is not None and (len(keys) < 2 or bool(np.all(keys[1:] > keys[:-1]))):
+            self.anchors, self.keys = anchors, keys      # already sorted and distinct
+        else:
+            self.anchors = unique_rows(anchors, self.bits)
+            self.keys = pack_rows(self.anchors, self.bits)
         self.origin = np.zeros(d, dtype=np.int64)
-        self.keys = pack_rows(self.anchors, self.bits)
         self._set = None
         self._dense = None
         cells = d * self.bits

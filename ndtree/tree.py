@@ -314,8 +314,9 @@ def _balance(split, d, mode):
     return split
 
 
-def _leaves(split, d):
-    """Leaves: children of split cells that are not split themselves."""
+def _leaves(split, d, sets=None):
+    """Leaves: children of split cells that are not split themselves (``sets``: the split
+    sets as :class:`CellSet` per level, when already built)."""
     offsets = np.array([[(m >> (d - 1 - i)) & 1 for i in range(d)] for m in range(1 << d)], dtype=np.int64)
     anchors, levels = [], []
     for level, a in enumerate(split):
@@ -323,21 +324,11 @@ def _leaves(split, d):
             continue
         child = ((a << 1)[:, None, :] + offsets[None]).reshape(-1, d)
         if level + 1 < len(split) and len(split[level + 1]):
-            child = child[~CellSet(split[level + 1], level + 1).contains(child)]
+            inner = sets[level + 1] if sets is not None else CellSet(split[level + 1], level + 1)
+            child = child[~inner.contains(child)]
         anchors.append(child)
         levels.append(np.full(len(child), level + 1, dtype=np.int64))
     return np.concatenate(anchors), np.concatenate(levels)
-
-
-def _spread_bits_2d(x):
-    """Insert a zero bit between the low 31 bits of ``x`` (magic-number bit spreading)."""
-    x = x & 0x7FFFFFFF
-    x = (x | (x << 16)) & 0x0000FFFF0000FFFF
-    x = (x | (x << 8)) & 0x00FF00FF00FF00FF
-    x = (x | (x << 4)) & 0x0F0F0F0F0F0F0F0F
-    x = (x | (x << 2)) & 0x3333333333333333
-    x = (x | (x << 1)) & 0x5555555555555555
-    return x
 
 
 def morton_order(anchors: np.ndarray, levels: np.ndarray, depth: int) -> np.ndarray:
@@ -528,11 +519,11 @@ def _build(pts, truncate, balance, resolution=None, *, root=None, forced=None, g
                 split[level] = unique_rows(np.concatenate([np.asarray(split[level], dtype=np.int64).reshape(-1, d),
                                                            np.asarray(cells, dtype=np.int64)]), max(level, 1))
     split = _balance(split, d, balance)
-    anchors, levels = _leaves(split, d)
+    split_sets = [CellSet(s, level) for level, s in enumerate(split)]
+    anchors, levels = _leaves(split, d, split_sets)
     depth = int(levels.max())
     order = morton_order(anchors, levels, depth)
     anchors, levels = anchors[order], levels[order]
-    split_sets = [CellSet(s, level) for level, s in enumerate(split)]
     tree = Tree(root_lo=lo, root_size=size, leaf_anchor=anchors, leaf_level=levels,
                 point_leaf=np.zeros(n, dtype=np.intp), balance=balance, truncate=truncate,
                 floor_level=floor, n_input=n, split_levels=split_sets)
