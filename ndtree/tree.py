@@ -310,7 +310,18 @@ def _balance(split, d, mode):
             cand.append(parent + step * pat)
         cand = np.concatenate(cand)
         inside = np.all((cand >= 0) & (cand < (1 << (level - 1))), axis=1)
-        split[level - 1] = unique_rows(np.concatenate([split[level - 1], cand[inside]]), max(level - 1, 1))
+        rows = np.concatenate([split[level - 1], cand[inside]])
+        bits = max(level - 1, 1)
+        keys = pack_rows(rows, bits)
+        if keys is None:
+            split[level - 1] = unique_rows(rows, bits)
+        else:
+            # the set is all that matters: distinct packed keys by a value sort
+            keys.sort()
+            keep = np.empty(len(keys), dtype=bool)
+            keep[:1] = True
+            np.not_equal(keys[1:], keys[:-1], out=keep[1:])
+            split[level - 1] = unpack_rows(keys[keep], bits, d)
     return split
 
 
@@ -331,13 +342,17 @@ def _leaves(split, d, sets=None):
     return np.concatenate(anchors), np.concatenate(levels)
 
 
-def morton_order(anchors: np.ndarray, levels: np.ndarray, depth: int) -> np.ndarray:
+def morton_order(anchors: np.ndarray, levels: np.ndarray, depth: int, distinct: bool = False) -> np.ndarray:
     """Permutation sorting cells by the Morton (Z) order of their lowest corners
-    (ties, which only a cell and its descendants can have, by level)."""
+    (ties, which only a cell and its descendants can have, by level; ``distinct``: the
+    cells are disjoint, like the leaves, so there are no ties)."""
     m, d = anchors.shape
     fine = anchors << (depth - levels)[:, None]
     if morton_fits(d, depth):
-        return lexsort2(levels, morton_keys(fine, depth))
+        key = morton_keys(fine, depth)
+        if distinct:
+            return argsort(key)
+        return lexsort2(levels, key)
     per_word = max(1, 62 // d)
     words = []
     for top in range(depth, 0, -per_word):
@@ -522,7 +537,7 @@ def _build(pts, truncate, balance, resolution=None, *, root=None, forced=None, g
     split_sets = [CellSet(s, level) for level, s in enumerate(split)]
     anchors, levels = _leaves(split, d, split_sets)
     depth = int(levels.max())
-    order = morton_order(anchors, levels, depth)
+    order = morton_order(anchors, levels, depth, distinct=True)
     anchors, levels = anchors[order], levels[order]
     tree = Tree(root_lo=lo, root_size=size, leaf_anchor=anchors, leaf_level=levels,
                 point_leaf=np.zeros(n, dtype=np.intp), balance=balance, truncate=truncate,
