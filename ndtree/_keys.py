@@ -183,8 +183,8 @@ class CellSet:
         if self._set is not None:
             q = np.ascontiguousarray(query)
             return np.fromiter((r.tobytes() in self._set for r in q), dtype=bool, count=len(q))
-        rel = query - self.origin
-        inside = np.all((rel >= 0) & (rel < (1 << self.bits)), axis=1)
+        rel = query - self.origin if self.origin.any() else query
+        inside = ~np.any(rel >> self.bits, axis=1)        # 0 <= rel < 2**bits on every axis
         if not inside.any():
             return out
         qk = pack_rows(rel[inside], self.bits)
