@@ -11,14 +11,19 @@ Construction, step by step (each step is vectorised over points, cells or tiles)
    most ``n`` squares), and with a margin of ``S / 4`` around the points (the
    hull is well separated from the outside of the initial squares).
 2. *Well separation* (BEG): a cell holding a point is split while any other point
-   lies in the ``(2 R + 1) x (2 R + 1)`` block of same-size cells around it, or
-   while its ``3 x 3`` block leaves the row.  ``R = 2``, so the warps of step 5
-   (radius one square) of different points never overlap.
+   lies in the ``3 x 3`` block of same-size cells around it (``R = 1``), while
+   its ``3 x 3`` block leaves the row, or while the point's nearest other point
+   is closer (Chebyshev) than the *gap* ``2 (r + REACH) s`` for cell side ``s``
+   (:func:`gap_for`; ``r = 1`` is the warp radius of step 5 and ``REACH = 0.13``
+   bounds how far the warp's vertex is from its point).  The gap rule is what
+   makes warp supports of different points disjoint at any levels; it replaced
+   the 5 x 5 rule (``R = 2``), which costs 7% more Steiner points and only
+   guaranteed supports 1.75 squares apart where 2 are needed.
 3. *Strengthened balance* (Section 3.2, first bullet): leaves touching at a side
    or a corner differ by at most one level; the split sets are closed under this
    rule by the bottom-up ripple of :mod:`ndtree.tree` (rebuilt here for a row of
-   roots from integer cell sets).  Then BEG's requirement that a point's square be
-   surrounded by empty squares of the *same* size: if a cell of the ``3 x 3``
+   roots from sorted packed cell keys per level).  Then BEG's requirement that
+   a point's square be surrounded by empty squares of the *same* size: if a cell of the ``3 x 3``
    block around a point's square was split (by balance), the point's square is
    split too, and balance is restored again, until nothing changes.
 4. *Tiles* (Fig. 6): every empty square is replaced by a tile from
@@ -30,27 +35,46 @@ Construction, step by step (each step is vectorised over points, cells or tiles)
    angles in [36, 80]).  Sides are shared consistently because the subdivision of
    a segment depends only on its end points.
 5. *Warping* (Section 3.2, last bullet): each point's square is split once more,
-   the tile vertex of those four half-size tiles nearest the point is moved onto
-   it, and the tile vertices around it follow a tent-shaped displacement of
-   radius one square, so the distortion is spread over the ``3 x 3`` block.
+   the tile vertex of those four half-size tiles nearest the point (within
+   ``REACH`` squares, Chebyshev) is moved onto it, and the tile vertices around
+   it follow a tent-shaped displacement of radius one square, so the distortion
+   is spread over the ``3 x 3`` block.  Supports of different points are
+   disjoint (step 2), so every vertex moves for at most one point.
 6. *Local optimisation* (not in the paper): the warp alone leaves angles in about
    [34, 85.5] (about one triangle per point outside [36, 80]); a vectorised
    pattern search (:func:`improve_angles`) moves the Steiner vertices inside the
-   points' 3 x 3 blocks until every angle is back in [36, 80].  It only ever
-   improves the worst angle of a star, so it cannot invert a triangle; where it
-   cannot reach the bounds it stops (never seen on the test catalogue).
+   points' 3 x 3 blocks until every angle is back in [36, 80] (violations fall
+   by a factor ~0.63 a round: 45 rounds at 10^4 points, 42 at 10^5; the cap is
+   200).  It only ever improves the worst angle of a star, so it cannot invert a
+   triangle; where it cannot reach the bounds it stops and ``stats["unrepaired"]``
+   counts the triangles left outside (0 on the whole test catalogue and on
+   10^4 / 10^5 uniform points).
+
+Leaves, mesh keys and the points of step 5 are processed in Z order (leaves by
+their lowest corner, tile boundary vertices by interleaved-bit keys), so sorts
+see long runs and lookups and gathers stay local.
 
 Measured (tests/datasets catalogue, n = 1000): every angle in [36.0, 80.0] on
-every dataset except ``tiny_separation`` (pairs 1e-12 apart: [35.97, 80.82]),
+every dataset except ``tiny_separation`` (pairs 1e-12 apart: [36.04, 80.69]),
 where float64 rounding of the rotated Steiner coordinates -- triangles there
 are only ~100 ulps across -- moves angles by up to a degree; pairs 1e-9 apart
-stay within [36, 80].  Steiner points: O(n + k) as in Theorem 4 but with a large
-constant, 235 to 665 per input point (about 340 on uniform input; 3800 with
-pairs 1e-9 apart, which need ~30 extra levels each), from the 5 x 5
-separation and the tiles' interior vertices.  Triangle's ``q30`` uses 1.8 per
-point (with angles up to 120).  Time on this 2-core machine: 5 s for 10^4
-uniform points, 80 s and 11.5 GB for 10^5 (3.4e7 Steiner points; Triangle
-``q30``: 1.2 s) -- the cost follows the output size.
+stay within [36, 80]; pairs needing more than ``MAX_LEVEL_BITS - ceil(log2 m)``
+levels raise ValueError (for (0, 0), (0, 1e-14), (0, 1) rounding alone had
+given [37.5, 82.9]).  Steiner points: O(n + k) as in Theorem 4 but with a large
+constant, 264 to 632 per input point (323 on the catalogue's uniform set; 5100
+with pairs 1e-12 apart, which need ~30 extra levels each).  On 10^4 / 10^5
+uniform points: 312.4 / 311.5 per point (the R = 2 rule before: 337.4 / 335.8),
+about 29 leaves per point times 10.7 vertices per leaf; a config-0 tile cannot
+have fewer than its 4 interior vertices (each square corner needs its own apex,
+:mod:`planar._tiles`), so the constant is set by the leaves: point squares are
+about 1/7 of the typical spacing, because the warp needs the nearest point 2.26
+squares away.  Triangle's ``q30`` uses 1.8 per point (with angles up to 120).
+Time on this 2-core machine, shared with other jobs (load ~2): 2.3 s and
+0.68 GB for 10^4 uniform points, 44.9 s and 6.0 GB for 10^5 (3.1e7 Steiner
+points: tree 3.4 s, tiles 13.2 s, warp 9.6 s, local optimisation 15.7 s);
+the R = 2 code before took 6.2 s and 89.7 s / 9.2 GB on the same points, and
+Triangle ``q30`` takes 0.6 s on the 10^5 points -- the cost follows the output
+size.
 
 
 Output: ``points[:n]`` are the input (bitwise), Steiner points follow; the domain
@@ -64,7 +88,7 @@ import time
 import numpy as np
 
 from ndtree._input import as_points
-from ndtree._keys import unique as _unique
+from ndtree._keys import argsort as _argsort, dilate, undilate, unique as _unique
 from ndtree.check import _RowIndex, _group_rows
 
 from . import _tiles
@@ -73,14 +97,39 @@ from .domain import ConvexPolygon, convex_hull_ccw
 from .result import PlanarTriangulation
 
 __all__ = ["angle_bounded", "build_quadtree_triangulation", "Frame", "separated_tree", "corner_bits",
-           "tile_mesh", "warp", "improve_angles", "SEPARATION"]
+           "tile_mesh", "warp", "improve_angles", "gap_for", "SEPARATION", "REACH"]
 
 #: Crowding radius R of step 2: a point is alone in the (2R+1)^2 block of cells
-#: around its square.  With 2, two points' squares are >= 3 cells apart, so their
-#: warps (radius one square around a vertex of the square) are disjoint.  (R = 1
-#: with a half-square warp saves ~28% of the Steiner points but leaves angles in
-#: [32.6, 85.5] after the local optimisation: measured, not adopted.)
-SEPARATION = 2
+#: around its square.  R = 1 (the 3 x 3 block the warp works in); the disjointness
+#: of warps comes from the gap rule (:func:`gap_for`), not from R.  (R = 2 alone
+#: allowed warp centres 1.75 squares apart, less than the 2 two supports need,
+#: and costs 7% more Steiner points.)
+SEPARATION = 1
+
+#: Chebyshev distance, in units of a point's square, within which the warp finds
+#: a tile vertex: the vertices of the four half-size all-coarse tiles of the split
+#: square are never farther than 0.125 from a point of the square
+#: (tests/test_angle_bounded.py measures it); 0.13 leaves room for rounding.
+REACH = 0.13
+
+
+#: Depth limit of the tree below a unit root square, for a row of ``m <= 2``
+#: squares (one level less per doubling of ``m``): pairs about 1e-13 of the
+#: diameter apart need it; closer ones raise ValueError ("too close").  At the
+#: limit float64 rounding moves angles by up to ~1 degree (tests/datasets'
+#: ``tiny_separation``, pairs 1e-12 apart, 43 levels: [36.04, 80.69]).
+MAX_LEVEL_BITS = 45
+
+
+def gap_for(warp_radius=1.0):
+    """The gap rule of step 2: a point's square of side ``s`` needs every other
+    point at Chebyshev distance ``>= 2 (warp_radius + REACH) s``; then the warp
+    supports (radius ``warp_radius`` squares around vertices within ``REACH``
+    squares of their points) of any two points are disjoint, whatever their
+    levels (``|v_p - v_q| >= 2 (r + REACH) max(s_p, s_q) - REACH (s_p + s_q)
+    >= r (s_p + s_q)``)."""
+    return 2.0 * (warp_radius + REACH)
+
 
 #: Radius of the uniform block (step 3): the 3 x 3 squares around a point's square
 #: are leaves of its size, so the warp's support holds only leaves of known
@@ -169,11 +218,18 @@ class Frame:
         U = self._rotate(X)
         return np.stack([(U[..., 0] - self.u0) / self.S, (U[..., 1] - self.v0) / self.S], axis=-1)
 
-    def to_world(self, G):
+    def to_world(self, G, out=None):
+        """Grid units to input coordinates; ``out`` may be ``G`` itself ((k, 2) float64)."""
         G = np.asarray(G, dtype=np.float64)
         u = self.u0 + self.S * G[..., 0]
         v = self.v0 + self.S * G[..., 1]
-        return self.c + u[..., None] * self.e + v[..., None] * self.f
+        if out is None:
+            return self.c + u[..., None] * self.e + v[..., None] * self.f
+        for k in range(2):
+            np.multiply(u, self.e[k], out=out[..., k])
+            out[..., k] += self.c[k]
+            out[..., k] += v * self.f[k]
+        return out
 
     def domain(self, height=1.0):
         """The row ``[0, m] x [0, height]`` as a ConvexPolygon in input coordinates."""
@@ -204,6 +260,20 @@ def _diameter_pair(P, hull):
 
 # ----------------------------------------------------------------------------- the tree
 
+def _rows(A, idx):
+    """``A[idx]`` for a 2-D ``A`` through ``np.take`` (several times faster than
+    fancy indexing of rows in numpy 2.4)."""
+    idx = np.asarray(idx)
+    return np.take(A, idx.ravel(), axis=0).reshape(idx.shape + A.shape[1:])
+
+
+def _set_rows(A, idx, V):
+    """``A[idx] = V`` for a C-contiguous (k, 2) ``A``, as two 1-D scatters."""
+    flat = A.reshape(-1)
+    flat[2 * idx] = V[:, 0]
+    flat[2 * idx + 1] = V[:, 1]
+
+
 def _offsets(r):
     a = np.arange(-r, r + 1)
     return np.stack(np.meshgrid(a, a, indexing="ij"), axis=-1).reshape(-1, 2).astype(np.int64)
@@ -212,15 +282,72 @@ def _offsets(r):
 _NEIGH = np.array([[-1, -1], [-1, 0], [-1, 1], [0, -1], [0, 1], [1, -1], [1, 0], [1, 1]], dtype=np.int64)
 
 
-def _unique_cells(c):
-    if not len(c):
-        return c.reshape(0, 2)
-    order, starts, _ = _group_rows(np.ascontiguousarray(c, dtype=np.int64))
-    return c[order[starts]]
-
-
 def _in_row(c, level, m):
     return (c[:, 0] >= 0) & (c[:, 0] < (m << level)) & (c[:, 1] >= 0) & (c[:, 1] < (1 << level))
+
+
+def _packable(level, m):
+    """Cells of ``level`` in a row of ``m`` roots fit one int64 key ``x << (level+1) | y``."""
+    return 2 * level + 2 + int(m).bit_length() <= 62
+
+
+class _CellIndex:
+    """The sorted set of distinct cells of one level; ``find`` gives positions or -1.
+
+    One packed int64 key per cell (sort-based, see :mod:`ndtree._keys`) when the
+    level allows, else the exact row hashing of :class:`ndtree.check._RowIndex`.
+    ``cells`` holds the distinct cells in key order.
+    """
+
+    def __init__(self, cells, level, m, counts=False, first=False):
+        c = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+        self.level, self.m = level, m
+        self.packed = _packable(level, m)
+        self.counts = None
+        self.first = None             # with ``first=True``: input row of each distinct cell
+        if self.packed:
+            yb = level + 1
+            res = _unique((c[:, 0] << yb) | c[:, 1], return_index=first, return_counts=counts)
+            res = res if isinstance(res, tuple) else (res,)
+            self.keys = res[0]
+            if first:
+                self.first = res[1]
+            if counts:
+                self.counts = res[-1]
+            self.cells = np.stack([self.keys >> yb, self.keys & ((1 << yb) - 1)], axis=1)
+        else:
+            if len(c):
+                order, starts, cnt = _group_rows(c)
+                u = c[order[starts]]
+                o = np.lexsort((u[:, 1], u[:, 0]))
+                self.cells, cnt = u[o], cnt[o]
+                if first:
+                    self.first = order[starts][o]
+            else:
+                self.cells, cnt = c, np.zeros(0, dtype=np.int64)
+                self.first = np.zeros(0, dtype=np.int64)
+            self.counts = cnt if counts else None
+            self.index = _RowIndex(self.cells)
+
+    def __len__(self):
+        return len(self.cells)
+
+    def find(self, q):
+        q = np.asarray(q, dtype=np.int64).reshape(-1, 2)
+        if not len(self.cells) or not len(q):
+            return np.full(len(q), -1, dtype=np.int64)
+        ok = _in_row(q, self.level, self.m)
+        if not self.packed:
+            return np.where(ok, self.index.find(q), -1)
+        k = np.where(ok, (q[:, 0] << (self.level + 1)) | q[:, 1], -1)
+        pos = np.minimum(np.searchsorted(self.keys, k), len(self.keys) - 1)
+        return np.where(ok & (self.keys[pos] == k), pos, -1)
+
+
+def _cells_union(level, m, *parts):
+    """Distinct cells of ``level`` among the arrays ``parts`` (key order)."""
+    c = np.concatenate([np.asarray(p, dtype=np.int64).reshape(-1, 2) for p in parts])
+    return _CellIndex(c, level, m).cells
 
 
 class SeparatedTree:
@@ -230,8 +357,9 @@ class SeparatedTree:
     ----------
     m : int
     split : list of (k, 2) int64
-        Split cells per level.
+        Split cells per level (distinct, key order).
     leaf_anchor : (L, 2) int64, leaf_level : (L,) int64
+        Leaves, level by level.
     point_level : (n,) int64, point_cell : (n, 2) int64
         The leaf holding each point (half-open cells).
     """
@@ -241,12 +369,12 @@ class SeparatedTree:
         self.split = split
         self.point_level = point_level
         self.point_cell = point_cell
-        self.index = [(_RowIndex(s) if len(s) else None) for s in split]
+        self.index = [_CellIndex(s, lv, m) for lv, s in enumerate(split)]
         anchors, levels = [], []
         roots = np.stack([np.arange(m, dtype=np.int64), np.zeros(m, dtype=np.int64)], axis=1)
         anchors.append(roots[~self.is_split(roots, 0)])
         levels.append(np.zeros(len(anchors[-1]), dtype=np.int64))
-        kids = np.array([[0, 0], [1, 0], [0, 1], [1, 1]], dtype=np.int64)
+        kids = np.array([[0, 0], [0, 1], [1, 0], [1, 1]], dtype=np.int64)
         for lv, s in enumerate(split):
             if not len(s):
                 continue
@@ -254,27 +382,59 @@ class SeparatedTree:
             ch = ch[~self.is_split(ch, lv + 1)]
             anchors.append(ch)
             levels.append(np.full(len(ch), lv + 1, dtype=np.int64))
-        self.leaf_anchor = np.concatenate(anchors)
-        self.leaf_level = np.concatenate(levels)
-
-    @property
-    def leaf_index(self):
-        if getattr(self, "_leaf_index", None) is None:
-            self._leaf_index = _RowIndex(np.concatenate([self.leaf_level[:, None], self.leaf_anchor], axis=1))
-        return self._leaf_index
+        anchor = np.concatenate(anchors)
+        level = np.concatenate(levels)
+        # leaves in Z order of their lowest corner (locality for the mesh's sorts and
+        # lookups); per level, a lookup from anchor to leaf id
+        order = _z_order(anchor, level, m)
+        self.leaf_anchor, self.leaf_level = anchor[order], level[order]
+        rank = np.empty(len(order), dtype=np.int64)
+        rank[order] = np.arange(len(order))
+        self._leaf_idx = {}
+        s0 = 0
+        for a_l, l_l in zip(anchors, levels):
+            if len(a_l):
+                ix = _CellIndex(a_l, int(l_l[0]), m, first=True)
+                ix.first = rank[s0 + ix.first]          # sorted position -> leaf id
+                self._leaf_idx[int(l_l[0])] = ix
+            s0 += len(a_l)
 
     def leaf_of(self, level, cells):
         """Leaf ids of cells given by level and anchor (-1 where not a leaf)."""
-        return self.leaf_index.find(np.concatenate([np.asarray(level)[:, None], cells], axis=1))
+        level = np.asarray(level, dtype=np.int64)
+        cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+        out = np.full(len(cells), -1, dtype=np.int64)
+        for lv in np.unique(level):
+            if int(lv) not in self._leaf_idx:
+                continue
+            rows = np.flatnonzero(level == lv)
+            ix = self._leaf_idx[int(lv)]
+            pos = ix.find(cells[rows])
+            out[rows] = np.where(pos >= 0, ix.first[np.maximum(pos, 0)], -1)
+        return out
 
     @property
     def depth(self):
         return int(self.leaf_level.max())
 
     def is_split(self, cells, level):
-        if level >= len(self.index) or self.index[level] is None or not len(cells):
+        if level >= len(self.index) or not len(self.index[level]) or not len(cells):
             return np.zeros(len(cells), dtype=bool)
         return self.index[level].find(cells) >= 0
+
+
+def _z_order(anchor, level, m):
+    """Permutation sorting cells (any levels) by the Z order of their lowest corner
+    (ties, which nested cells cannot have among leaves, by level); x-major order
+    where the finest grid needs more than 31 bits."""
+    if not len(anchor):
+        return np.zeros(0, dtype=np.int64)
+    D = int(level.max())
+    X = anchor[:, 0] << (D - level)
+    Y = anchor[:, 1] << (D - level)
+    if D + int(m).bit_length() <= 31:
+        return _argsort(dilate(X, 2) | (dilate(Y, 2) << 1))
+    return np.lexsort((Y, X))
 
 
 def _balance_full(split, m):
@@ -286,12 +446,11 @@ def _balance_full(split, m):
             continue
         nb = (a[:, None, :] + _NEIGH[None]).reshape(-1, 2)
         nb = nb[_in_row(nb, lv, m)]
-        par = np.concatenate([a >> 1, nb >> 1])
-        split[lv - 1] = _unique_cells(np.concatenate([split[lv - 1], par]))
+        split[lv - 1] = _cells_union(lv - 1, m, split[lv - 1], a >> 1, nb >> 1)
     return split
 
 
-def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, max_level=None):
+def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max_level=None):
     """The well-separated, fully balanced quadtree of BEG on grid points ``G (n, 2)``.
 
     Steps 2 and 3 of the module docstring.  ``max_level`` bounds the depth
@@ -299,12 +458,23 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, max_level=No
     """
     n = len(G)
     if max_level is None:
-        max_level = 50 - int(np.ceil(np.log2(max(m, 1))))
+        # grid coordinates lie in [0, m]: below this level the tiles' triangles
+        # (1/8 of a leaf) are under ~16 ulps across and rounding alone moves
+        # their angles by degrees, so such inputs are refused, not mis-meshed
+        max_level = MAX_LEVEL_BITS - int(np.ceil(np.log2(max(m, 1))))
     point_level = np.full(n, -1, dtype=np.int64)
     point_cell = np.zeros((n, 2), dtype=np.int64)
     split = []
     blocks = _offsets(uniform)
     crowd = _offsets(separation)
+    # the gap rule: a point's square of side s needs its nearest other point at
+    # Chebyshev distance >= gap * s (first level where that holds, per point)
+    need = np.zeros(n, dtype=np.int64)
+    if gap > 0 and n > 1:
+        from scipy.spatial import cKDTree
+        dnn = cKDTree(G).query(G, k=2, p=np.inf)[0][:, 1]
+        with np.errstate(divide="ignore"):
+            need = np.ceil(np.log2(gap / dnn)).clip(0, max_level + 1).astype(np.int64)
     active = np.arange(n)
     level = 0
     while active.size:
@@ -315,69 +485,70 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, max_level=No
                 f"points {sorted(int(active[i]) for i in order[:2])} are too close to separate "
                 f"within float64 resolution ({max_level} levels below the root squares)")
         c = np.floor(G[active] * 2.0 ** level).astype(np.int64)
-        order, starts, counts = _group_rows(c)
-        cells = c[order[starts]]
-        idx = _RowIndex(cells)
-        total = np.zeros(len(c), dtype=np.int64)
-        for off in crowd:
-            hit = idx.find(c + off)
-            total += np.where(hit >= 0, counts[np.maximum(hit, 0)], 0)
         W, H = m << level, 1 << level
         inside = ((c[:, 0] - uniform >= 0) & (c[:, 0] + uniform < W)
                   & (c[:, 1] - uniform >= 0) & (c[:, 1] + uniform < H))
-        sep = (total == 1) & inside
+        sep = inside & (need[active] <= level)
+        if sep.any():
+            idx = _CellIndex(c, level, m, counts=True)
+            total = np.zeros(len(c), dtype=np.int64)
+            for off in crowd:
+                hit = idx.find(c + off)
+                total += np.where(hit >= 0, idx.counts[np.maximum(hit, 0)], 0)
+            sep &= total == 1
         done = active[sep]
         point_level[done] = level
         point_cell[done] = c[sep]
-        split.append(_unique_cells(c[~sep]))
+        split.append(_CellIndex(c[~sep], level, m).cells)
         active = active[~sep]
         level += 1
     split.append(np.zeros((0, 2), dtype=np.int64))
-    _add_block_parents(split, point_level, point_cell, blocks)
-    # Step 3: balance, then keep each point's 5 x 5 block uniform, to a fixpoint.
+    _add_block_parents(split, point_level, point_cell, blocks, m)
+    # Step 3: balance, then keep each point's 3 x 3 block uniform, to a fixpoint.
     for _ in range(64):
         split = _balance_full(split, m)
-        idx = [(_RowIndex(s) if len(s) else None) for s in split]
+        idx = [_CellIndex(s, lv, m) for lv, s in enumerate(split)]
         bad = np.zeros(n, dtype=bool)
-        for off in blocks:
-            q = point_cell + off
-            for lv in np.unique(point_level):
-                rows = np.flatnonzero(point_level == lv)
-                if idx[lv] is not None:
-                    bad[rows] |= idx[lv].find(q[rows]) >= 0
+        for lv in np.unique(point_level):
+            rows = np.flatnonzero(point_level == lv)
+            if len(idx[lv]):
+                q = (point_cell[rows][:, None, :] + blocks[None]).reshape(-1, 2)
+                bad[rows] = (idx[lv].find(q) >= 0).reshape(len(rows), -1).any(axis=1)
         if not bad.any():
             break
         rows = np.flatnonzero(bad)
         for lv in np.unique(point_level[rows]):
             sel = rows[point_level[rows] == lv]
-            split[lv] = _unique_cells(np.concatenate([split[lv], point_cell[sel]]))
+            split[lv] = _cells_union(lv, m, split[lv], point_cell[sel])
         point_level[rows] += 1
         point_cell[rows] = np.floor(G[rows] * np.ldexp(1.0, point_level[rows])[:, None]).astype(np.int64)
         while len(split) <= int(point_level.max()) + 1:
             split.append(np.zeros((0, 2), dtype=np.int64))
         if int(point_level.max()) > max_level:
-            raise ValueError("points too close to separate within float64 resolution")
-        _add_block_parents(split, point_level[rows], point_cell[rows], blocks)
+            deep = np.flatnonzero(point_level > max_level)[:2].tolist()
+            raise ValueError(f"points {deep} are too close to separate within float64 resolution "
+                             f"({max_level} levels below the root squares)")
+        _add_block_parents(split, point_level[rows], point_cell[rows], blocks, m)
     else:  # pragma: no cover - the fixpoint is reached in a few rounds
         raise RuntimeError("internal error: well-separation did not converge")
     # one more split of each point's square: the warp picks its vertex among four
     # half-size tiles (the block around it is uniform, so balance still holds)
     for lv in np.unique(point_level):
         rows = np.flatnonzero(point_level == lv)
-        split[lv] = _unique_cells(np.concatenate([split[lv], point_cell[rows]]))
+        split[lv] = _cells_union(lv, m, split[lv], point_cell[rows])
     while len(split) > 1 and not len(split[-1]):
         split.pop()
     return SeparatedTree(m, split, point_level, point_cell)
 
 
-def _add_block_parents(split, point_level, point_cell, blocks):
+def _add_block_parents(split, point_level, point_cell, blocks, m):
     """Each point's block cells must exist: their parents are split."""
     for lv in np.unique(point_level):
         if lv == 0:
             continue
         rows = np.flatnonzero(point_level == lv)
         q = (point_cell[rows][:, None, :] + blocks[None]).reshape(-1, 2) >> 1
-        split[lv - 1] = _unique_cells(np.concatenate([split[lv - 1], q]))
+        split[lv - 1] = _cells_union(lv - 1, m, split[lv - 1], q)
 
 
 # ----------------------------------------------------------------------------- tiles
@@ -391,12 +562,12 @@ def corner_bits(tree: SeparatedTree):
     nb_split = np.zeros((len(a), 3, 3), dtype=bool)
     for level in np.unique(lv):
         rows = np.flatnonzero(lv == level)
-        for dx in (-1, 0, 1):
-            for dy in (-1, 0, 1):
-                if dx == 0 and dy == 0:
-                    continue
-                q = a[rows] + np.array([dx, dy])
-                nb_split[rows, dx + 1, dy + 1] = tree.is_split(q, int(level))
+        if level + 1 >= len(tree.index) and level >= len(tree.index):
+            continue
+        q = (a[rows][:, None, :] + _NEIGH[None]).reshape(-1, 2)
+        hit = tree.is_split(q, int(level)).reshape(len(rows), 8)
+        for j, (dx, dy) in enumerate(_NEIGH):
+            nb_split[rows, dx + 1, dy + 1] = hit[:, j]
     for k, (cx, cy) in enumerate([(0, 0), (1, 0), (1, 1), (0, 1)]):
         xs = (0, 1) if cx == 0 else (1, 2)
         ys = (0, 1) if cy == 0 else (1, 2)
@@ -405,35 +576,57 @@ def corner_bits(tree: SeparatedTree):
     return out
 
 
-class _VertexIndex:
-    """Exact lookup of grid vertices ``(X, Y)`` at the mesh's key level: one packed
-    int64 key when ``X`` and ``Y`` fit (the common case), else row hashing."""
+class _VertexKeys:
+    """Exact int64 keys of grid vertices ``0 <= X <= m 2^D``, ``0 <= Y <= 2^D``:
+    Z order (interleaved bits) when both fit 31 bits -- vertex ids then follow the
+    plane, which keeps every later gather local -- else ``X << (D+1) | Y``, else
+    rows (``mode == "rows"``, deep trees only)."""
 
-    def __init__(self, rows, xbits, ybits):
-        self.packed = xbits + ybits <= 62
-        self.ybits = ybits
-        if self.packed:
-            self.keys = (rows[:, 0] << ybits) | rows[:, 1]       # sorted: rows come sorted
+    def __init__(self, D, m):
+        self.D, self.m = D, m
+        self.ybits = D + 1
+        xb = D + 1 + int(m).bit_length()
+        self.mode = "z" if xb <= 31 else ("xy" if xb + self.ybits <= 62 else "rows")
+
+    def encode(self, X, Y):
+        if self.mode == "z":
+            return dilate(X, 2) | (dilate(Y, 2) << 1)
+        return (X << self.ybits) | Y
+
+    def decode(self, k):
+        if self.mode == "z":
+            return np.stack([undilate(k, 2), undilate(k >> 1, 2)], axis=1)
+        return np.stack([k >> self.ybits, k & ((1 << self.ybits) - 1)], axis=1)
+
+    def valid(self, X, Y):
+        return (X >= 0) & (Y >= 0) & (X <= (self.m << self.D)) & (Y <= (1 << self.D))
+
+
+class _VertexIndex:
+    """Exact lookup of grid vertices ``(X, Y)`` at the mesh's key level, through
+    the sorted keys of :class:`_VertexKeys` (row hashing for ``mode == "rows"``)."""
+
+    def __init__(self, rows, codec):
+        self.codec = codec
+        if codec.mode != "rows":
+            self.keys = codec.encode(rows[:, 0], rows[:, 1])       # sorted: rows come in key order
         else:
             self.index = _RowIndex(rows)
 
     def find(self, X, Y):
         X = np.asarray(X, dtype=np.int64)
         Y = np.asarray(Y, dtype=np.int64)
-        if not self.packed:
+        if self.codec.mode == "rows":
             return self.index.find(np.stack([X.ravel(), Y.ravel()], axis=1)).reshape(X.shape)
-        q = (X << self.ybits) | Y
+        ok = self.codec.valid(X, Y)
+        q = np.where(ok, self.codec.encode(X, Y), -1)
         pos = np.searchsorted(self.keys, q)
         pos = np.minimum(pos, len(self.keys) - 1)
-        return np.where(self.keys[pos] == q, pos, -1)
+        return np.where(ok & (self.keys[pos] == q), pos, -1)
 
 
-def _sorted_unique_rows(K, xbits, ybits):
-    """``(unique rows sorted, inverse)`` for int64 rows (X, Y)."""
-    if xbits + ybits <= 62:
-        key = (K[:, 0] << ybits) | K[:, 1]
-        u, inv = _unique(key, return_inverse=True)
-        return np.stack([u >> ybits, u & ((1 << ybits) - 1)], axis=1), inv
+def _sorted_unique_rows(K):
+    """``(unique rows sorted, inverse)`` for int64 rows (X, Y) too wide to pack."""
     order, starts, counts = _group_rows(K)
     uid = np.empty(len(K), dtype=np.int64)
     uid[order] = np.repeat(np.arange(len(starts)), counts)
@@ -446,19 +639,24 @@ def _sorted_unique_rows(K, xbits, ybits):
 
 
 class Mesh:
-    """Tile mesh in grid units: ``coords (V, 2)`` (grid vertices first, sorted by
-    key, then each leaf's interior vertices), ``tris (T, 3)`` counter-clockwise,
-    ``tri_leaf (T,)``; per leaf the first id and number of its interior vertices
-    (``leaf_interior``, ``leaf_nint``) and of its triangles (``leaf_tri``,
-    ``leaf_ntri``); ``key_index``: ``(lookup of grid vertices, key level)``."""
+    """Tile mesh in grid units: ``coords (V, 2)`` (grid vertices first, in key
+    order (:class:`_VertexKeys`), then each leaf's interior vertices), ``tris (T, 3)`` counter-clockwise;
+    per leaf the first id and number of its interior vertices (``leaf_interior``,
+    ``leaf_nint``), of its triangles (``leaf_tri``, ``leaf_ntri``) and of its
+    tile's grid vertices in ``grid_ids`` (``leaf_grid``, ``leaf_ngrid``);
+    ``key_index``: ``(lookup of grid vertices by integer position, key level)``."""
 
-    def __init__(self, coords, tris, key_index, tri_leaf, leaf_interior, leaf_nint):
+    def __init__(self, coords, tris, keys, leaf_interior, leaf_nint):
         self.leaf_interior = leaf_interior      # id of each leaf's first interior vertex
         self.leaf_nint = leaf_nint              # number of interior vertices of each leaf
         self.coords = coords
         self.tris = tris
-        self.key_index = key_index
-        self.tri_leaf = tri_leaf
+        self._keys = keys                       # (grid rows in key order, codec, key level)
+
+    @property
+    def key_index(self):
+        rows, codec, D = self._keys
+        return _VertexIndex(rows, codec), D
 
 
 def tile_mesh(tree: SeparatedTree, tiles=None):
@@ -467,7 +665,9 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
     Boundary vertices of tiles (corners, midpoints, quarter points) are identified
     exactly by integer coordinates on the grid two levels below the deepest leaf;
     interior tile vertices belong to one leaf each.  Leaves are handled per
-    configuration (16 groups), each group by broadcasting its tile over its leaves.
+    configuration (16 groups), each group by broadcasting its tile over its leaves
+    (in the tree's Z order, which keeps the sort of keys and the later lookups
+    cache-friendly) and writing contiguous runs.
     """
     tiles = _tiles.TILES if tiles is None else tiles
     a, lv = tree.leaf_anchor, tree.leaf_level
@@ -476,78 +676,88 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
     config = bits[:, 0] * 1 + bits[:, 1] * 2 + bits[:, 2] * 4 + bits[:, 3] * 8
     groups = [(cfg, np.flatnonzero(config == cfg)) for cfg in range(16)]
     groups = [(cfg, rows) for cfg, rows in groups if len(rows)]
+    codec = _VertexKeys(D, tree.m)
+    packed = codec.mode != "rows"
+    # each group writes one contiguous run of keys, interior vertices and triangles
+    # (its leaves in Z order); per leaf the start of its run pieces
+    sizes = np.array([[len(rows) * len(tiles[cfg].grid), len(rows) * len(tiles[cfg].interior),
+                       len(rows) * len(tiles[cfg].tris)] for cfg, rows in groups]).reshape(-1, 3)
+    gstart = np.cumsum(sizes, axis=0) - sizes
     # pass 1: grid-vertex keys of every tile, deduplicated exactly
-    key_rows = []
-    for cfg, rows in groups:
+    nkey = int(sizes[:, 0].sum())
+    K = np.empty(nkey, dtype=np.int64) if packed else np.empty((nkey, 2), dtype=np.int64)
+    for (cfg, rows), g0 in zip(groups, gstart[:, 0]):
         qb = tiles[cfg].grid
         shift = (D - _SUB - lv[rows])[:, None]
         X = ((4 * a[rows, 0])[:, None] + qb[None, :, 0]) << shift
         Y = ((4 * a[rows, 1])[:, None] + qb[None, :, 1]) << shift
-        key_rows.append(np.stack([X.ravel(), Y.ravel()], axis=1))
-    K = np.concatenate(key_rows)
-    del key_rows
-    ybits = D + 1
-    xbits = D + 1 + int(tree.m).bit_length()
-    ukeys, uid = _sorted_unique_rows(K, xbits, ybits)
+        if packed:
+            K[g0:g0 + X.size] = codec.encode(X, Y).ravel()
+        else:
+            K[g0:g0 + X.size] = np.stack([X.ravel(), Y.ravel()], axis=1)
+    if packed:
+        # sort by value, then locate: both fast on keys in (per group) Z order
+        u = np.sort(K)
+        keep = np.empty(len(u), dtype=bool)
+        keep[:1] = True
+        np.not_equal(u[1:], u[:-1], out=keep[1:])
+        u = u[keep]
+        del keep
+        uid = np.searchsorted(u, K)
+        ukeys = codec.decode(u)
+        del u
+    else:
+        ukeys, uid = _sorted_unique_rows(K)
     del K
     nb = len(ukeys)
     # pass 2: interior vertices and triangles
-    icoords, tris, tri_leaf = [], [], []
+    coords = np.empty((nb + int(sizes[:, 1].sum()), 2))
+    coords[:nb] = np.ldexp(ukeys.astype(np.float64), -D)
+    tris = np.empty((int(sizes[:, 2].sum()), 3), dtype=np.int64)
     leaf_int = np.zeros(len(a), dtype=np.int64)
     leaf_nint = np.zeros(len(a), dtype=np.int64)
+    leaf_grid = np.zeros(len(a), dtype=np.int64)
+    leaf_ngrid = np.zeros(len(a), dtype=np.int64)
     leaf_tri = np.zeros(len(a), dtype=np.int64)
     leaf_ntri = np.zeros(len(a), dtype=np.int64)
-    kslot = 0
-    n_int = 0
-    n_tri = 0
-    for cfg, rows in groups:
+    for (cfg, rows), (g0, i0, t0) in zip(groups, gstart):
         t = tiles[cfg]
-        kb, ki = len(t.grid), len(t.interior)
+        g, k, nt = len(t.grid), len(t.interior), len(t.tris)
         scale = np.ldexp(1.0, -lv[rows])
-        icoords.append(((a[rows][:, None, :] + t.interior[None]) * scale[:, None, None]).reshape(-1, 2))
-        # per leaf: the global ids of its tile's vertices (grid ones first), then one gather
-        ids = np.empty((len(rows), kb + ki), dtype=np.int64)
-        ids[:, :kb] = uid[kslot:kslot + len(rows) * kb].reshape(-1, kb)
-        ids[:, kb:] = (nb + n_int) + np.arange(len(rows) * ki, dtype=np.int64).reshape(-1, ki)
-        tris.append(ids[:, t.tris].reshape(-1, 3))
-        tri_leaf.append(np.repeat(rows, len(t.tris)))
-        leaf_int[rows] = nb + n_int + np.arange(len(rows)) * ki
-        leaf_nint[rows] = ki
-        leaf_tri[rows] = n_tri + np.arange(len(rows)) * len(t.tris)
-        leaf_ntri[rows] = len(t.tris)
-        kslot += len(rows) * kb
-        n_int += len(rows) * ki
-        n_tri += len(rows) * len(t.tris)
-    bcoords = np.ldexp(ukeys.astype(np.float64), -D)
-    coords = np.concatenate([bcoords] + icoords)
-    mesh = Mesh(coords, np.concatenate(tris), (_VertexIndex(ukeys, xbits, ybits), D),
-                np.concatenate(tri_leaf), leaf_int, leaf_nint)
+        i0 += nb
+        coords[i0:i0 + len(rows) * k] = ((a[rows][:, None, :] + t.interior[None])
+                                         * scale[:, None, None]).reshape(-1, 2)
+        ids = np.empty((len(rows), g + k), dtype=np.int64)
+        ids[:, :g] = uid[g0:g0 + len(rows) * g].reshape(-1, g)
+        ids[:, g:] = i0 + np.arange(len(rows) * k, dtype=np.int64).reshape(-1, k)
+        tris[t0:t0 + len(rows) * nt] = np.take(ids, t.tris.ravel(), axis=1).reshape(-1, 3)
+        leaf_int[rows] = i0 + np.arange(len(rows)) * k
+        leaf_nint[rows] = k
+        leaf_grid[rows] = g0 + np.arange(len(rows)) * g
+        leaf_ngrid[rows] = g
+        leaf_tri[rows] = t0 + np.arange(len(rows)) * nt
+        leaf_ntri[rows] = nt
+    mesh = Mesh(coords, tris, (ukeys, codec, D), leaf_int, leaf_nint)
     mesh.leaf_tri, mesh.leaf_ntri = leaf_tri, leaf_ntri
+    mesh.grid_ids, mesh.leaf_grid, mesh.leaf_ngrid = uid, leaf_grid, leaf_ngrid
     return mesh
 
 
 # ----------------------------------------------------------------------------- warping
 
-def _grid_block(c, lv, lo, span, sub, D, index):
-    """Vertex ids (n, (span*2^sub + 1)^2) of the grid positions of the ``span x span``
-    block of level-``lv`` cells whose lowest cell is ``c + lo``, at ``sub`` levels below
-    (``-1`` where no vertex)."""
-    k = span * (1 << sub) + 1
-    i = np.arange(k)
-    sh = (D - lv - sub)[:, None]
-    X = ((((c[:, 0] + lo) << sub)[:, None] + i[None]) << sh)
-    Y = ((((c[:, 1] + lo) << sub)[:, None] + i[None]) << sh)
-    XX = np.repeat(X, k, axis=1)
-    YY = np.tile(Y, (1, k))
-    return index.find(XX, YY)
-
-
-def _interior_block(mesh, leaf, width):
-    """Interior vertex ids (n, L * width) of leaves ``leaf (n, L)`` (``-1`` padding)."""
-    j = np.arange(width)
-    ids = mesh.leaf_interior[leaf][..., None] + j
-    ok = (leaf[..., None] >= 0) & (j < mesh.leaf_nint[leaf][..., None])
-    return np.where(ok, ids, -1).reshape(len(leaf), -1)
+def _leaf_vertices(mesh, leaf):
+    """Vertex ids (n, k) of the tiles of leaves ``leaf (n, L)``: their grid vertices
+    (shared ones repeated) and interior vertices, ``-1`` padding."""
+    ok = leaf >= 0
+    lf = np.maximum(leaf, 0)
+    wg, wi = int(mesh.leaf_ngrid[lf].max()), int(mesh.leaf_nint[lf].max())
+    jg, ji = np.arange(wg), np.arange(wi)
+    g = np.where(ok[..., None] & (jg < mesh.leaf_ngrid[lf][..., None]),
+                 mesh.leaf_grid[lf][..., None] + jg, -1)
+    gid = np.where(g >= 0, mesh.grid_ids[np.maximum(g, 0)], -1)
+    iid = np.where(ok[..., None] & (ji < mesh.leaf_nint[lf][..., None]),
+                   mesh.leaf_interior[lf][..., None] + ji, -1)
+    return np.concatenate([gid.reshape(len(leaf), -1), iid.reshape(len(leaf), -1)], axis=1)
 
 
 def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0):
@@ -555,12 +765,13 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0):
 
     The point's separated square C (level ``point_level``) was split once more
     (``separated_tree``), so the candidates are the vertices of four half-size
-    tiles: the nearest is within about a tenth of C's side.  Vertices within
-    Chebyshev distance ``radius`` (in units of C's side) of the moved vertex
-    follow the tent displacement ``(p - v0) * (1 - dist / radius)``, so the
-    distortion is spread over the 3 x 3 block around C.  Warp supports of
-    different points are disjoint (separation >= 2 squares between them, radius
-    <= 1), so displacements never add up.
+    tiles: the nearest is within ``REACH`` (Chebyshev, 0.125 measured) of C's
+    side.  Vertices within Chebyshev distance ``radius`` (in units of C's side)
+    of the moved vertex follow the tent displacement ``(p - v0) * (1 - dist /
+    radius)``, so the distortion is spread over the 3 x 3 block around C.  Warp
+    supports of different points are disjoint (the gap rule of
+    :func:`gap_for`, built with the same ``radius``), so displacements never add
+    up.  The block's vertices come from its leaves' tiles (no searches).
 
     Returns ``(v0, coords, movable, inner, block_tris)``: the vertex each point
     takes, the displaced grid coordinates of all vertices, which Steiner vertices
@@ -568,51 +779,59 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0):
     triangles of those blocks.
     """
     n = len(G)
-    lv = tree.point_level
-    c = tree.point_cell
+    # points in Z order of their squares: the vertex lookups below then walk the
+    # sorted key table nearly in order (much faster than in input order)
+    zo = _z_order(tree.point_cell, tree.point_level, tree.m)
+    lv = tree.point_level[zo]
+    c = tree.point_cell[zo]
+    G = G[zo]
     s = np.ldexp(1.0, -lv)
-    index, D = mesh.key_index
     kids = np.array([[0, 0], [1, 0], [0, 1], [1, 1]], dtype=np.int64)
     child = (2 * c[:, None, :] + kids[None]).reshape(-1, 2)
     cleaf = tree.leaf_of(np.repeat(lv + 1, 4), child).reshape(n, 4)
     if np.any(cleaf < 0):  # pragma: no cover
         raise RuntimeError("internal error: a point's square was not split for the warp")
-    # candidates: vertices of C's four child tiles (grid three levels below C, and interiors)
-    cand = np.concatenate([_grid_block(c, lv, 0, 1, 3, D, index),
-                           _interior_block(mesh, cleaf, int(mesh.leaf_nint[cleaf].max()))], axis=1)
-    d2 = ((mesh.coords[np.maximum(cand, 0)] - G[:, None, :]) ** 2).sum(-1)
+    # candidates: vertices of C's four child tiles
+    cand = _leaf_vertices(mesh, cleaf)
+    d2 = ((_rows(mesh.coords, np.maximum(cand, 0)) - G[:, None, :]) ** 2).sum(-1)
     d2[cand < 0] = np.inf
     v0 = cand[np.arange(n), np.argmin(d2, axis=1)]
     ref0 = mesh.coords[v0]
     disp = G - ref0
+    if np.any(np.abs(disp).max(axis=1) > REACH * s):  # pragma: no cover - see REACH
+        raise RuntimeError("internal error: a point is farther than REACH from its nearest tile vertex")
     # the warp support: vertices of the 3 x 3 block around C
     offs = _offsets(1)
     offs = offs[np.any(offs != 0, axis=1)]
     nleaf = tree.leaf_of(np.repeat(lv, 8), (c[:, None, :] + offs[None]).reshape(-1, 2)).reshape(n, 8)
-    width = int(max(mesh.leaf_nint[np.maximum(nleaf, 0)].max(), mesh.leaf_nint[cleaf].max()))
-    aff = np.concatenate([_grid_block(c, lv, -1, 3, 2, D, index), cand[:, :81],
-                          _interior_block(mesh, nleaf, width), cand[:, 81:]], axis=1)
+    aff = np.concatenate([_leaf_vertices(mesh, nleaf), cand], axis=1)     # shared ids repeat
     ok = aff >= 0
     pid = np.broadcast_to(np.arange(n)[:, None], aff.shape)[ok]
     aff = aff[ok]
-    r = np.abs(mesh.coords[aff] - ref0[pid]).max(axis=1) / (radius * s[pid])
+    Ca = _rows(mesh.coords, aff)
+    r = np.abs(Ca - _rows(ref0, pid)).max(axis=1) / (radius * s[pid])
     w = np.clip(1.0 - r, 0.0, 1.0)
     coords = mesh.coords.copy()
-    # repeated ids get identical values, so plain assignment is exact
-    coords[aff] = mesh.coords[aff] + disp[pid] * w[:, None]
+    # supports of distinct points are disjoint (the gap rule), so each moved vertex
+    # gets one displacement; blocks may overlap, so only the support is written
+    mv = w > 0
+    _set_rows(coords, aff[mv], Ca[mv] + _rows(disp, pid[mv]) * w[mv, None])
     coords[v0] = G
     movable = np.zeros(len(coords), dtype=bool)
-    movable[aff[w > 0]] = True
+    movable[aff[mv]] = True
     movable[v0] = False
     # for the local optimisation: the triangles of each block's leaves, and the
     # Steiner vertices strictly inside a block (their whole star is in the block)
-    local = mesh.coords[aff] * np.ldexp(1.0, lv[pid])[:, None] - c[pid]
+    local = Ca * np.ldexp(1.0, lv[pid])[:, None] - _rows(c, pid)
+    del Ca
     inner = np.zeros(len(coords), dtype=bool)
     inner[aff[np.all((local > -1) & (local < 2), axis=1)]] = True
     inner[v0] = False
     blk_leaves = np.concatenate([nleaf.ravel(), cleaf.ravel()])
-    self_tris = _leaf_tris(mesh, blk_leaves[blk_leaves >= 0])
-    return v0, coords, movable, inner, self_tris
+    self_tris = _leaf_tris(mesh, _unique(blk_leaves[blk_leaves >= 0]))     # blocks may overlap
+    v0_in = np.empty_like(v0)
+    v0_in[zo] = v0                                      # back to input order
+    return v0_in, coords, movable, inner, self_tris
 
 
 def _leaf_tris(mesh, leaf):
@@ -652,11 +871,12 @@ def _tri_violation_idx(X, T, lo, hi, chunk=1 << 16):
     """:func:`_tri_violation` of triangles ``X[T]``, in cache-sized chunks."""
     out = np.empty(len(T))
     for i in range(0, len(T), chunk):
-        out[i:i + chunk] = _tri_violation(X[T[i:i + chunk]], lo, hi)
+        out[i:i + chunk] = _tri_violation(_rows(X, T[i:i + chunk]), lo, hi)
     return out
 
 
-def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=40, seed=0, look=None):
+def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0, look=None, check=None,
+                   report=None):
     """Local optimisation after the warp (a vectorised pattern search).
 
     Vertices in ``movable`` that belong to a triangle with an angle outside
@@ -667,80 +887,99 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=40, seed=0,
     (the step grows after a success and halves after a failure).  Moving only
     independent vertices makes every accepted move an exact improvement of the
     stars involved, so the worst angle never gets worse and no triangle inverts.
-    Works on the compacted sub-mesh of the stars involved.  ``look`` (triangle ids,
+    Works on the compacted sub-mesh of the stars involved, and each round only on
+    the stars around triangles still outside the bounds.  ``look`` (triangle ids,
     optional) says where violations can be and must contain the whole star of
-    every movable vertex; by default every triangle is examined.
+    every movable vertex; by default every triangle is examined.  ``check``
+    (optional, a subset of ``look``) narrows where violations are searched.
+    ``report`` (a dict, optional) receives ``"unrepaired"``: the number of
+    triangles still outside ``[lo, hi]`` at the end.
     """
+    report = {} if report is None else report
+    report["unrepaired"] = 0
     X = coords.copy()
     rng = np.random.default_rng(seed)
     look = np.arange(len(tris)) if look is None else np.asarray(look)
-    T2 = tris[look]
-    viol = _tri_violation_idx(X, T2, lo, hi)
-    bad = look[viol > 0]
+    check = look if check is None else np.asarray(check)
+    viol = _tri_violation_idx(X, _rows(tris, check), lo, hi)
+    bad = check[viol > 0]
+    report["unrepaired"] = int(len(bad))
     if not len(bad):
         return X
+    T2 = _rows(tris, look)
     near = np.zeros(len(X), dtype=bool)
     near[T2.ravel()] = True
     cand = np.zeros(len(X), dtype=bool)
-    cand[tris[bad].ravel()] = True
+    cand[_rows(tris, bad).ravel()] = True
     ring = cand[T2].any(axis=1)                   # grow by one ring: neighbours make room
     cand[T2[ring].ravel()] = True
     cand &= movable & near              # a vertex of ``near`` has its whole star in T2
     if not cand.any():
         return X
+    stuck = int((~cand[_rows(tris, bad)].any(axis=1)).sum())     # no movable vertex at all
     star_t = np.flatnonzero(cand[T2].any(axis=1))
     # compact: local vertex numbering of the stars' vertices
-    used, Tl = _unique(T2[star_t].ravel(), return_inverse=True)
+    used, Tl = _unique(_rows(T2, star_t).ravel(), return_inverse=True)
     Tl = Tl.reshape(-1, 3)
     Xl = X[used]
     cl = cand[used]
+    # star of each candidate vertex: CSR over (vertex, triangle) slots, sorted by vertex
     flat = Tl.ravel()
     owner = np.repeat(np.arange(len(Tl)), 3)
     keep = cl[flat]
     fv, ft = flat[keep], owner[keep]
-    order = np.argsort(fv, kind="stable")
+    order = _argsort(fv)
     fv, ft = fv[order], ft[order]
-    start = np.flatnonzero(np.concatenate([[True], fv[1:] != fv[:-1]]))
-    verts = fv[start]                                         # candidate vertices (local ids)
-    cnt = np.diff(np.append(start, len(fv)))
-    slot_all = np.repeat(np.arange(len(verts)), cnt)
-    e = np.concatenate([Tl[:, [0, 1]], Tl[:, [1, 2]], Tl[:, [2, 0]]])
-    e = e[cl[e[:, 0]] & cl[e[:, 1]]]
-    el = np.sqrt(((Xl[Tl] - Xl[np.roll(Tl, 1, axis=1)]) ** 2).sum(-1)).mean(axis=1)
-    h = np.add.reduceat(el[ft], start) / cnt
+    nslot = np.bincount(fv, minlength=len(Xl))
+    sstart = np.cumsum(nslot) - nslot                    # slots of vertex v: sstart[v] + (0 .. nslot[v])
     ang = np.linspace(0, 2 * np.pi, 8, endpoint=False)
     dirs = np.stack([np.cos(ang), np.sin(ang)], 1)
-    step = np.full(len(verts), 0.06)          # per vertex, in units of its star's mean edge
-    corner_all = Tl[ft] == fv[:, None]
+    step = np.full(len(Xl), 0.06)          # per vertex, in units of its star's mean edge
     tv_all = _tri_violation_idx(Xl, Tl, lo, hi)
-    for _ in range(iters):
-        worst = np.maximum.reduceat(tv_all[ft], start)
-        active = np.zeros(len(Xl), dtype=bool)
-        active[verts[worst > 0]] = True
-        if not active.any():
+    pr = np.full(len(Xl), -1.0)
+
+    def stars(vs):
+        """(vertex, triangle) slot ids of the stars of candidate vertices ``vs``."""
+        cnt = nslot[vs]
+        return np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt - sstart[vs], cnt)
+
+    for it in range(iters):
+        badt = np.flatnonzero(tv_all > 0)
+        if not len(badt):
             break
-        nb = e[active[e[:, 0]] | active[e[:, 1]]]
-        active[nb.ravel()] = True
-        active &= cl
-        pr = rng.random(len(Xl))
-        top = active.copy()
-        ea = e[active[e[:, 0]] & active[e[:, 1]]]
-        lose = np.where(pr[ea[:, 0]] < pr[ea[:, 1]], ea[:, 0], ea[:, 1])
-        top[lose] = False
-        sel = top[verts]
-        sv = verts[sel]
-        rows = sel[slot_all]
+        # active: candidates in the star of a bad triangle's candidate vertex (one ring)
+        a = _unique(_rows(Tl, badt).ravel())
+        a = a[cl[a]]
+        if not len(a):
+            break
+        a = _unique(_rows(Tl, ft[stars(a)]).ravel())
+        a = a[cl[a]]
+        # an independent set: a vertex moves if it has the top priority in every
+        # triangle of its star among the active vertices there
+        pr[a] = rng.random(len(a))                   # -1 for the inactive
+        sl = stars(a)
+        Pt = pr[_rows(Tl, ft[sl])].max(axis=1)
+        win = np.ones(len(Xl), dtype=bool)
+        np.logical_and.at(win, fv[sl], pr[fv[sl]] >= Pt)
+        pr[a] = -1.0
+        sv = a[win[a]]
+        rows = stars(sv)
         tv, tt = fv[rows], ft[rows]
-        Vt = Xl[Tl[tt]]
-        corner = corner_all[rows]
-        first = np.flatnonzero(np.concatenate([[True], tv[1:] != tv[:-1]]))
-        best_v = worst[sel]
+        Tt = _rows(Tl, tt)
+        Vt = _rows(Xl, Tt)
+        corner = Tt == tv[:, None]
+        nrow = nslot[sv]
+        first = np.cumsum(nrow) - nrow
+        best_v = np.maximum.reduceat(tv_all[tt], first)
         best_d = np.zeros((len(sv), 2))
-        nrow = np.diff(np.append(first, len(tv)))
         slot = np.repeat(np.arange(len(sv)), nrow)
         cen = np.add.reduceat(Vt.sum(axis=1) - Xl[tv], first) / (2 * nrow)[:, None] - Xl[sv]
-        hs = (h * step)[sel][:, None]
-        for d in [cen] + [d * hs for d in dirs]:
+        # step unit: the mean edge length of the star
+        el = np.sqrt(((Vt - np.roll(Vt, 1, axis=1)) ** 2).sum(-1)).mean(axis=1)
+        hs = (np.add.reduceat(el, first) / nrow * step[sv])[:, None]
+        # the centroid of the link and four of the eight directions (alternating
+        # diagonal and axis-parallel rounds)
+        for d in [cen] + [d * hs for d in dirs[(it % 2)::2]]:
             Vn = Vt + corner[..., None] * d[slot][:, None, :]
             ww = np.maximum.reduceat(_tri_violation(Vn, lo, hi), first)
             better = ww < best_v - 1e-9
@@ -750,29 +989,42 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=40, seed=0,
         moved = np.any(best_d != 0, axis=1)
         # refresh the violations of the triangles around moved vertices
         mt = tt[moved[slot]]
-        tv_all[mt] = _tri_violation(Xl[Tl[mt]], lo, hi)
-        step[np.flatnonzero(sel)[moved]] = np.minimum(step[np.flatnonzero(sel)[moved]] * 1.5, 0.25)
-        step[np.flatnonzero(sel)[~moved]] *= 0.5
+        tv_all[mt] = _tri_violation(_rows(Xl, _rows(Tl, mt)), lo, hi)
+        step[sv[moved]] = np.minimum(step[sv[moved]] * 1.5, 0.25)
+        step[sv[~moved]] *= 0.5
     X[used] = Xl
+    report["unrepaired"] = stuck + int((tv_all > 0).sum())
     return X
 
 
 # ----------------------------------------------------------------------------- assembly
 
 def assemble(P, frame, mesh, v0, coords, tree, *, variant, stats, domain):
-    """Input points first (bitwise), Steiner points after; ccw triangles."""
+    """Input points first (bitwise), Steiner points after; ccw triangles.
+
+    Mesh vertex ``v0[i]`` becomes output vertex ``i``: a permutation that only
+    exchanges the ``<= 2 n`` ids involved (``v0`` and ``0 .. n-1``), so the
+    triangles are renumbered in place where they touch one of those."""
     n = len(P)
     V = len(coords)
-    out_index = np.full(V, -1, dtype=np.int64)
-    out_index[v0] = np.arange(n)
-    steiner = np.flatnonzero(out_index < 0)
-    out_index[steiner] = n + np.arange(len(steiner))
-    W = frame.to_world(coords[steiner])
-    points = np.concatenate([P, W])
-    T = out_index[mesh.tris]
+    tris = mesh.tris
+    src = np.concatenate([v0, np.setdiff1d(np.arange(n), v0, assume_unique=True)])
+    dst = np.concatenate([np.arange(n), np.setdiff1d(v0, np.arange(n), assume_unique=True)])
+    perm_src = np.zeros(V, dtype=bool)
+    perm_src[src] = True
+    new_id = np.zeros(V, dtype=np.int64)
+    new_id[src] = dst
+    for c in range(3):
+        col = tris[:, c]
+        hit = np.flatnonzero(perm_src[col])
+        col[hit] = new_id[col[hit]]
+    moved = coords[src]
+    points = frame.to_world(coords, out=coords)
+    points[dst] = frame.to_world(moved)
+    points[:n] = P
     # tiles are counter-clockwise in grid coordinates; the frame is a rotation (det +1)
-    return PlanarTriangulation(points, T.astype(np.intp, copy=False), n, None, variant=variant, stats=stats,
-                               domain=domain)
+    return PlanarTriangulation(points, tris, n, None, variant=variant, stats=stats,
+                               domain=domain, copy=False)
 
 
 def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius=1.0,
@@ -781,7 +1033,7 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
     warped vertices; shared by :func:`angle_bounded` and :func:`planar.nonobtuse.nonobtuse`."""
     t0 = time.perf_counter()
     G = frame.to_grid(P)
-    tree = separated_tree(G, frame.m, separation=separation)
+    tree = separated_tree(G, frame.m, separation=separation, gap=gap_for(warp_radius))
     t1 = time.perf_counter()
     mesh = tile_mesh(tree)
     t2 = time.perf_counter()
@@ -791,11 +1043,17 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
         # only the warp distorts tiles, so violations are in the points' blocks; every
         # Steiner vertex strictly inside a block may move (also beyond the warp's
         # support: a triangle straddling its edge needs both sides to give)
-        coords = improve_angles(coords, mesh.tris, inner, look=block_tris)
+        changed = movable.copy()
+        changed[v0] = True
+        check = block_tris[changed[_rows(mesh.tris, block_tris)].any(axis=1)]
+        rep_ = {}
+        coords = improve_angles(coords, mesh.tris, inner, look=block_tris, check=check, report=rep_)
     t4 = time.perf_counter()
     stats = {"m": frame.m, "depth": tree.depth, "leaves": int(len(tree.leaf_level)),
              "root_size": frame.S, "n": len(P),
-             "time_tree": t1 - t0, "time_tiles": t2 - t1, "time_warp": t3 - t2, "time_improve": t4 - t3}
+             "time_tree": t1 - t0, "time_tiles": t2 - t1, "time_warp": t3 - t2, "time_improve": t4 - t3,
+             # triangles the local optimisation left outside [36, 80] (grid units)
+             "unrepaired": rep_["unrepaired"] if improve else None}
     tri = assemble(P, frame, mesh, v0, coords, tree, variant=variant, stats=stats, domain=frame.domain())
     tri.stats["steiner"] = tri.n_steiner
     return tri
@@ -809,7 +1067,7 @@ def angle_bounded(points, *, separation: int = SEPARATION, warp_radius: float = 
     points : (n, 2) array_like
         Distinct finite points, n >= 2.
     separation : int
-        Crowding radius R (step 2), >= 2.
+        Crowding radius R (step 2), >= 1.
     warp_radius : float
         Support of the warp in squares (step 5), in (0, 1].
 
@@ -831,8 +1089,8 @@ def angle_bounded(points, *, separation: int = SEPARATION, warp_radius: float = 
     """
     t0 = time.perf_counter()
     P = as_points(points, dim=2)
-    if int(separation) != separation or separation < 2:
-        raise ValueError(f"separation must be an integer >= 2, got {separation!r}")
+    if int(separation) != separation or separation < 1:
+        raise ValueError(f"separation must be an integer >= 1, got {separation!r}")
     if not 0 < warp_radius <= 1:
         raise ValueError(f"warp_radius must be in (0, 1], got {warp_radius!r}")
     frame = Frame(P, "count")

@@ -18,6 +18,15 @@ What is built
   triangles are ~100 ulps across) and is strictly acute; ``stats["max_angle"]``
   records the largest angle and tests assert it is below 90.
 
+Measured
+--------
+Over the tests/datasets catalogue at n = 1000: max angle <= 80.0 degrees (min
+>= 36.0) on every dataset except ``tiny_separation`` (pairs 1e-12 apart, float64
+rounding: max 80.50); 212 to 625 Steiner points per input point (5250 with
+pairs 1e-12 apart).  Uniform points: 311.4 per point at 10^4 (5.0 s), 311.1 at
+10^5 (see :mod:`planar.angle_bounded` for the time and memory, the same
+pipeline; ``stats["max_angle"]`` adds one pass over the triangles).
+
 Differences from the paper (stated plainly)
 -------------------------------------------
 * **No cluster shortcut** (Fig. 7, 8a).  Points that stay unseparated for many
@@ -55,7 +64,32 @@ from ndtree._input import as_points
 
 from . import angle_bounded as _ab
 
-__all__ = ["nonobtuse"]
+__all__ = ["nonobtuse", "max_angle"]
+
+
+def max_angle(points, tris, chunk=1 << 20):
+    """The largest angle (degrees) of triangles ``points[tris]``, from the same
+    scaled coordinate differences as :func:`planar.result.triangle_angles`: the
+    smallest cosine ``a . b / (|a| |b|)`` over all corners, one ``arccos`` at the
+    end (no (T, 3) angle table; agrees with ``atan2`` to ~1e-12 degrees)."""
+    P = np.asarray(points, dtype=np.float64)
+    T = np.asarray(tris)
+    if not len(T):
+        return 0.0
+    span = np.ptp(P, axis=0).max() if len(P) else 1.0
+    scale = span if np.isfinite(span) and span > 0 else 1.0
+    px, py = P[:, 0] / scale, P[:, 1] / scale
+    cmin = 1.0
+    for i in range(0, len(T), chunk):
+        t = T[i:i + chunk]
+        x, y = px[t], py[t]                                   # (c, 3) each
+        for k in range(3):
+            k1, k2 = (k + 1) % 3, (k + 2) % 3
+            ax, ay = x[:, k1] - x[:, k], y[:, k1] - y[:, k]
+            bx, by = x[:, k2] - x[:, k], y[:, k2] - y[:, k]
+            c = (ax * bx + ay * by) / np.sqrt((ax * ax + ay * ay) * (bx * bx + by * by))
+            cmin = min(cmin, float(c.min()))
+    return float(np.degrees(np.arccos(max(-1.0, cmin))))
 
 
 def nonobtuse(points, *, separation: int = _ab.SEPARATION):
@@ -67,7 +101,7 @@ def nonobtuse(points, *, separation: int = _ab.SEPARATION):
     points : (n, 2) array_like
         Distinct finite points, n >= 2.
     separation : int
-        Crowding radius of the well-separated tree (>= 2).
+        Crowding radius of the well-separated tree (>= 1).
 
     Returns
     -------
@@ -88,8 +122,8 @@ def nonobtuse(points, *, separation: int = _ab.SEPARATION):
     """
     t0 = time.perf_counter()
     P = as_points(points, dim=2)
-    if int(separation) != separation or separation < 2:
-        raise ValueError(f"separation must be an integer >= 2, got {separation!r}")
+    if int(separation) != separation or separation < 1:
+        raise ValueError(f"separation must be an integer >= 1, got {separation!r}")
     frame = _ab.Frame(P, "height")
     tri = _ab.build_quadtree_triangulation(P, frame, separation=int(separation), variant="nonobtuse")
     with np.errstate(over="ignore"):
@@ -97,7 +131,7 @@ def nonobtuse(points, *, separation: int = _ab.SEPARATION):
     hull = frame.hull_area(P)
     hull_units = frame.hull_area(P, units=True)       # in units of S**2: no overflow
     tri.stats.update({
-        "max_angle": float(tri.angles().max()),
+        "max_angle": max_angle(tri.points, tri.simplices),
         "area": float(area), "hull_area": hull,
         "area_ratio": float(frame.m / hull_units) if hull_units > 0 else float("inf"),
         "time": time.perf_counter() - t0,

@@ -9,7 +9,7 @@ import pytest
 
 from ndtree.check import check
 from planar import _tiles
-from planar.angle_bounded import Frame, angle_bounded, corner_bits, separated_tree
+from planar.angle_bounded import REACH, Frame, angle_bounded, corner_bits, gap_for, separated_tree
 from planar.result import triangle_angles
 
 import datasets
@@ -92,7 +92,7 @@ def test_tree_rules_brute_force(name):
     P = _catalogue(name, 40)
     fr = Frame(P)
     G = fr.to_grid(P)
-    tree = separated_tree(G, fr.m)
+    tree = separated_tree(G, fr.m, gap=gap_for(1.0))
     lo, hi, s = _leaf_boxes(tree)
     # the leaves tile the row exactly
     np.testing.assert_allclose((s * s).sum(), fr.m, rtol=1e-12)
@@ -100,13 +100,17 @@ def test_tree_rules_brute_force(name):
     touch = np.all((lo[:, None, :] <= hi[None, :, :]) & (lo[None, :, :] <= hi[:, None, :]), axis=2)
     dl = np.abs(tree.leaf_level[:, None] - tree.leaf_level[None, :])
     assert not np.any(touch & (dl > 1))
-    # well separation: no other point in the 5 x 5 block of a point's separated square,
-    # and the 3 x 3 block consists of leaves of that size (the square itself split once)
+    # well separation: no other point in the 3 x 3 block of a point's separated square
+    # nor within the gap (Chebyshev, in units of the square), and the 3 x 3 block
+    # consists of leaves of that size (the square itself split once)
     for p in range(len(P)):
         lv, c = tree.point_level[p], tree.point_cell[p]
         cell = np.floor(G * 2.0 ** lv).astype(np.int64)
-        near = np.all(np.abs(cell - c) <= 2, axis=1)
+        near = np.all(np.abs(cell - c) <= 1, axis=1)
         assert near.sum() == 1
+        d = np.abs(G - G[p]).max(axis=1) * 2.0 ** lv
+        d[p] = np.inf
+        assert d.min() >= gap_for(1.0)
         for dx in (-1, 0, 1):
             for dy in (-1, 0, 1):
                 q = c + np.array([dx, dy])
@@ -117,10 +121,81 @@ def test_tree_rules_brute_force(name):
                     assert tree.leaf_of(np.array([lv]), q[None])[0] >= 0
 
 
+def test_reach_covers_the_split_square():
+    """Every point of a split square has a vertex of the four child tiles (all
+    coarse: the block around the square is uniform) within Chebyshev REACH."""
+    from scipy.spatial import cKDTree
+    t = _tiles.TILES[0]
+    V = t.points()
+    C = np.concatenate([(V + o) / 2 for o in [(0, 0), (1, 0), (0, 1), (1, 1)]])
+    g = np.linspace(0, 1, 601)
+    Q = np.stack(np.meshgrid(g, g), axis=-1).reshape(-1, 2)
+    _, j = cKDTree(C).query(Q)                      # the warp takes the Euclidean nearest
+    cheb = np.abs(Q - C[j]).max(axis=1)
+    assert cheb.max() <= REACH - 0.004, cheb.max()
+
+
+@pytest.mark.parametrize("name", ["uniform", "clustered", "mixed_scales"])
+def test_warp_supports_are_disjoint(name):
+    """The gap rule: support squares (radius 1 square around each point's vertex)
+    of different points never overlap, so no vertex gets two displacements."""
+    from planar.angle_bounded import tile_mesh, warp
+    P = _catalogue(name, 300, seed=1)
+    fr = Frame(P)
+    G = fr.to_grid(P)
+    tree = separated_tree(G, fr.m, gap=gap_for(1.0))
+    mesh = tile_mesh(tree)
+    v0, coords, movable, inner, _ = warp(mesh, tree, G, 1.0)
+    s = np.ldexp(1.0, -tree.point_level)
+    ref = mesh.coords[v0]
+    assert np.all(np.abs(ref - G).max(axis=1) <= REACH * s)
+    d = np.abs(ref[:, None, :] - ref[None, :, :]).max(axis=2)
+    np.fill_diagonal(d, np.inf)
+    assert np.all(d >= s[:, None] + s[None, :] - 1e-12)
+    np.testing.assert_array_equal(coords[v0], G)
+
+
+@pytest.mark.parametrize("D,m", [(10, 3), (25, 7), (28, 7), (60, 1)])   # z, z, xy, rows
+def test_vertex_keys_and_cell_index_are_exact_in_every_mode(D, m):
+    """Z-order, packed and row keys (deep trees) round-trip, keep distinct
+    vertices distinct, and find exactly the stored ones."""
+    from planar.angle_bounded import _CellIndex, _VertexIndex, _VertexKeys
+    rng = np.random.default_rng(D)
+    X = rng.integers(0, (m << D) + 1, 500, dtype=np.int64)
+    Y = rng.integers(0, (1 << D) + 1, 500, dtype=np.int64)
+    X[:2], Y[:2] = [0, m << D], [0, 1 << D]                    # the extreme corners
+    codec = _VertexKeys(D, m)
+    rows = np.unique(np.stack([X, Y], axis=1), axis=0)
+    if codec.mode != "rows":
+        k = codec.encode(rows[:, 0], rows[:, 1])
+        np.testing.assert_array_equal(codec.decode(k), rows)
+        assert len(np.unique(k)) == len(rows)
+        o = np.argsort(k)
+        rows = rows[o]
+    index = _VertexIndex(rows, codec)
+    got = index.find(rows[:, 0], rows[:, 1])
+    np.testing.assert_array_equal(got, np.arange(len(rows)))
+    miss = index.find(rows[:, 0] + 1, rows[:, 1])               # neighbours not stored
+    stored = {tuple(r) for r in rows}
+    want = np.array([(x + 1, y) in stored for x, y in rows])
+    np.testing.assert_array_equal(miss >= 0, want)
+    assert np.all(index.find(np.array([-1, 0]), np.array([0, -1])) == -1)
+    # cell sets at level D - 1 (packed below ~30 levels, rows beyond)
+    lv = D - 1
+    cells = np.stack([X % (m << lv), Y % (1 << lv)], axis=1)
+    ci = _CellIndex(cells, lv, m, counts=True, first=True)
+    u, cnt = np.unique(cells, axis=0, return_counts=True)
+    np.testing.assert_array_equal(ci.cells, u)
+    np.testing.assert_array_equal(ci.counts, cnt)
+    np.testing.assert_array_equal(cells[ci.first], u)
+    np.testing.assert_array_equal(ci.find(u), np.arange(len(u)))
+    assert np.all(ci.find(np.array([[-1, 0], [0, 1 << lv], [m << lv, 0]])) == -1)
+
+
 def test_corner_bits_match_brute_force():
     P = _catalogue("clustered", 30)
     fr = Frame(P)
-    tree = separated_tree(fr.to_grid(P), fr.m)
+    tree = separated_tree(fr.to_grid(P), fr.m, gap=gap_for(1.0))
     lo, hi, s = _leaf_boxes(tree)
     bits = corner_bits(tree)
     corners = np.array([[0, 0], [1, 0], [1, 1], [0, 1]])
@@ -144,6 +219,7 @@ def test_valid_on_catalogue_small(name):
     slack = ROUNDING_SLACK.get(name, 1e-9)
     assert a.min() >= OUT_LO - slack and a.max() <= OUT_HI + slack, (name, a.min(), a.max())
     assert tri.variant == "angle-bounded"
+    assert tri.stats["unrepaired"] == 0
 
 
 @pytest.mark.parametrize("name", ["uniform", "clustered", "cocircular"])
@@ -154,7 +230,7 @@ def test_valid_medium_and_linear_steiner(name):
     a = tri.angles()
     assert a.min() >= OUT_LO - 1e-9 and a.max() <= OUT_HI + 1e-9
     # O(n + k): without close pairs the Steiner count per point stays bounded
-    assert tri.n_steiner < 800 * len(P)
+    assert tri.n_steiner < 400 * len(P)          # measured 290-350 (gap rule, R = 1)
 
 
 def test_points_on_square_boundaries_and_tiny_separation():
@@ -199,7 +275,7 @@ def test_bad_input_raises_value_error(bad):
 def test_bad_options_raise():
     P = _catalogue("uniform", 10)
     with pytest.raises(ValueError):
-        angle_bounded(P, separation=1)
+        angle_bounded(P, separation=0)
     with pytest.raises(ValueError):
         angle_bounded(P, warp_radius=0)
 
@@ -223,11 +299,13 @@ def test_local_optimisation_never_worsens_and_never_inverts():
     X0[interior] += rng.normal(0, 0.02, (interior.sum(), 2)) * size[interior, None]
     before = _tri_violation(X0[mesh.tris], 36, 80)
     assert np.isfinite(before).all() and before.max() > 0        # the jitter broke some angles
-    X1 = improve_angles(X0, mesh.tris, interior)
+    rep = {}
+    X1 = improve_angles(X0, mesh.tris, interior, report=rep)
     after = _tri_violation(X1[mesh.tris], 36, 80)
     assert np.isfinite(after).all()                               # nothing inverted
     assert after.max() <= before.max()
     assert (after > 0).sum() < (before > 0).sum()
+    assert rep["unrepaired"] == (after > 0).sum()                 # the report is exact
     assert np.array_equal(X1[~interior], X0[~interior])           # fixed vertices stay
 
 
@@ -235,6 +313,12 @@ def test_points_closer_than_float64_can_separate_raise():
     P = np.array([[0.0, 0.0], [1.0, 1.0], [0.5, 0.5], [0.5 + 1e-15, 0.5]])
     with pytest.raises(ValueError, match="too close"):
         angle_bounded(P)
+    # 1e-14 apart: separable, but the tiles there would be ~10 ulps across and
+    # rounding alone gave angles in [37.5, 82.9]: refused instead
+    P = np.array([[0.0, 0.0], [0.0, 1e-14], [0.0, 1.0]])
+    for fn in (angle_bounded, __import__("planar.nonobtuse", fromlist=["nonobtuse"]).nonobtuse):
+        with pytest.raises(ValueError, match="too close"):
+            fn(P)
 
 
 # ----------------------------------------------------------------------------- properties
@@ -272,4 +356,9 @@ def test_property_valid_and_bounded(P):
             continue
         assert check(tri, P) == []
         a = tri.angles()
-        assert a.min() >= OUT_LO - 1e-9 and a.max() <= OUT_HI + 1e-9
+        # float64 rounding of Steiner coordinates only matters for pairs closer
+        # than ~1e-10 of the extent (as for the catalogue's tiny_separation)
+        d = np.abs(P[:, None, :] - P[None, :, :]).max(axis=2)
+        np.fill_diagonal(d, np.inf)
+        slack = 1.0 if d.min() < 1e-10 * max(np.ptp(P, axis=0).max(), 1e-300) else 1e-9
+        assert a.min() >= OUT_LO - slack and a.max() <= OUT_HI + slack, (a.min(), a.max())

@@ -20,7 +20,7 @@ def test_valid_and_acute_on_catalogue(name):
     assert tri.points[:len(P)].tobytes() == P.tobytes()
     a = tri.angles()
     assert a.max() < 90.0, (name, a.max())          # every triangle strictly acute
-    assert tri.stats["max_angle"] == a.max()
+    assert abs(tri.stats["max_angle"] - a.max()) < 1e-6
     assert tri.variant == "nonobtuse"
 
 
@@ -30,7 +30,7 @@ def test_medium_linear_steiner_and_area(name):
     tri = nonobtuse(P)
     assert check(tri, P) == []
     assert tri.angles().max() < 90.0
-    assert tri.n_steiner < 800 * len(P)
+    assert tri.n_steiner < 400 * len(P)          # measured 290-350 (gap rule, R = 1)
     # the row of squares covers O(1) times the hull for these fat point sets
     assert tri.stats["area_ratio"] < 6.0
 
