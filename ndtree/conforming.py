@@ -110,7 +110,7 @@ def _depth0_split_bits(tree, faces, R):
         cs = sets[level]
         if cs._dense is not None and not cs.origin.any():
             # a dense bitmap of the level's split cells: direct lookups
-            a = A[rows]
+            a = np.take(A, rows, axis=0)
             for oi, o in enumerate(offs):
                 b = a + o
                 inside = np.all((b >= 0) & (b < (1 << level)), axis=1)
@@ -463,7 +463,7 @@ def triangulate_tree(tree, pts) -> Triangulation:
     points_out = np.concatenate([pts, steiner_xyz.reshape(-1, d)])
 
     _, simplex_leaf, simp_row = _instances(tab.n_simplices[conf_inv], tab.simplex_offset[conf_inv])
-    simplices = tab.simplices[simp_row]
+    simplices = np.take(tab.simplices, simp_row, axis=0)
     simplices += lab_start[simplex_leaf][:, None]
     simplices = vid[simplices]
     del simp_row
@@ -584,7 +584,7 @@ def _owned_edges(tab, conf, lab_start, vid, touched, simplices, simplex_leaf, po
     if at_root.any():
         _, eleaf, erow = _instances(np.where(at_root, tab.n_lower_edges[conf], 0),
                                     tab.lower_edge_offset[conf])
-        keep = ~np.any(tab.lower[erow] & (tree.leaf_anchor[eleaf] != 0), axis=1)
+        keep = ~np.any(np.take(tab.lower, erow, axis=0) & (np.take(tree.leaf_anchor, eleaf, axis=0) != 0), axis=1)
         eleaf, erow = eleaf[keep], erow[keep]
         base = lab_start[eleaf]
         parts.append((vid[base + tab.lower_u[erow]], vid[base + tab.lower_v[erow]]))
@@ -669,7 +669,8 @@ def _grid_vertex_keys(anchor, shift, tab, R, corner_keys, leaf, row):
     d = anchor.shape[1]
     sh = shift[leaf]
     if corner_keys is None:
-        return (anchor[leaf] << sh[:, None]) + (tab.grid[row] << (sh - R)[:, None])
+        return ((np.take(anchor, leaf, axis=0) << sh[:, None])
+                + (np.take(tab.grid, row, axis=0) << (sh - R)[:, None]))
     upper = tab.grid == (1 << R)
     corner = (upper * (1 << np.arange(d - 1, -1, -1))).sum(axis=1)
     low = morton_keys(np.where(upper, 0, tab.grid), R + 1)
@@ -677,10 +678,12 @@ def _grid_vertex_keys(anchor, shift, tab, R, corner_keys, leaf, row):
     sh *= d
     key = low[row]
     key <<= sh
-    key |= corner_keys[leaf, corner[row]]
+    flat = leaf << d                               # corner_keys has 2^d columns
+    flat += np.take(corner, row)
+    key |= np.take(corner_keys.ravel(), flat)
     return key
 
 
 def _fine_of_codes(tree, leaf, lo_local, R, G):
-    A, L = tree.leaf_anchor[leaf], tree.leaf_level[leaf]
+    A, L = np.take(tree.leaf_anchor, leaf, axis=0), tree.leaf_level[leaf]
     return (A << (G - L)[:, None]) + (lo_local << (G - L - R)[:, None])

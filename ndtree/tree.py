@@ -283,10 +283,10 @@ class _Sorted:
         start = morton_keys(A << (Ls - L)[:, None], Ls)
         pid = self.order
         leaf = np.searchsorted(start, self.m, side="right") - 1
-        q, x = self.q[pid], self.pts[pid]
+        q, x = np.take(self.q, pid, axis=0), np.take(self.pts, pid, axis=0)
         lv = (L[leaf] + resolution)[:, None]
         sub = q >> (Q - lv)
-        code = 2 * (sub - (A[leaf] << resolution)) + 1
+        code = 2 * (sub - (np.take(A, leaf, axis=0) << resolution)) + 1
         code[x == self.lo] = 0                               # on the root's lower faces
         code[x == self.lo + self.size] = 2 << resolution     # on its upper faces
         return pid, leaf, np.zeros((len(pid), d), dtype=bool), code

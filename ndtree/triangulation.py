@@ -133,7 +133,9 @@ def edge_lengths(points: np.ndarray, edges: np.ndarray, scale: float | None = No
     step = 1 << 20          # chunks: the temporaries stay in cache instead of 10^7-row arrays
     for s in range(0, len(edges), step):
         e = edges[s:s + step]
-        diff = points[e[:, 1]] - points[e[:, 0]]
+        # np.take gathers rows ~3x faster than fancy indexing (numpy 2.4)
+        diff = np.take(points, e[:, 1], axis=0)
+        diff -= np.take(points, e[:, 0], axis=0)
         diff /= scale
         np.sqrt(np.einsum("ij,ij->i", diff, diff), out=out[s:s + step])
         out[s:s + step] *= scale
