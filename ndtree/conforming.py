@@ -401,7 +401,7 @@ def triangulate_tree(tree, pts) -> Triangulation:
     # every leaf then reads its template's rows at once: one vectorised pass over all
     # (leaf, label) and (leaf, simplex) instances, leaves in Morton order.
     npf = max(1, len(pface_codes))
-    tab = _TemplateTables(d, R)
+    tab = _TemplateTables(d)
     for r0 in conf_first:
         split = frozenset(faces[i] for i in split_bits.cols_of(r0))
         pfs = point_bits.cols_of(r0)
@@ -410,7 +410,7 @@ def triangulate_tree(tree, pts) -> Triangulation:
         got = _TEMPLATE_CACHE.get(key)
         if got is None:
             labels, simp = builder.build(split, pointed, {f: ids[r0] for f, ids in face_sig.items()})
-            got = _TemplateTables.prepare(labels, simp, builder.last_positions, R)
+            got = _TemplateTables.prepare(labels, simp, builder.last_positions)
             if len(_TEMPLATE_CACHE) >= _TEMPLATE_CACHE_SIZE:
                 _TEMPLATE_CACHE.clear()
             _TEMPLATE_CACHE[key] = got
@@ -502,12 +502,12 @@ _TEMPLATE_CACHE_SIZE = 200_000
 class _TemplateTables:
     """The templates of one triangulation as flat tables indexed by configuration."""
 
-    def __init__(self, d, R):
-        self.d, self.R = d, R
+    def __init__(self, d):
+        self.d = d
         self._parts = []
 
     @staticmethod
-    def prepare(labels, simp, pos2, R):
+    def prepare(labels, simp, pos2):
         """One template's rows (independent of the run, so they are cached); ``pos2`` the
         labels' doubled local coordinates (point labels at their face's centre)."""
         is_pt = np.array([lab[0] == "p" for lab in labels], dtype=bool)
@@ -562,9 +562,13 @@ def _local_edges(simp, nl):
     """Distinct edges ``(u, v)``, ``u < v``, of a template's simplices over ``nl`` labels."""
     ia, ib = _pairs(simp.shape[1])
     a, b = simp[:, ia].ravel(), simp[:, ib].ravel()
-    seen = np.zeros(nl * nl, dtype=bool)
-    seen[np.minimum(a, b) * nl + np.maximum(a, b)] = True
-    key = np.flatnonzero(seen)
+    key = np.minimum(a, b) * nl + np.maximum(a, b)
+    if nl * nl <= 1 << 16:          # small templates: a bitmap, no sort
+        seen = np.zeros(nl * nl, dtype=bool)
+        seen[key] = True
+        key = np.flatnonzero(seen)
+    else:
+        key = unique(key)
     return key // nl, key % nl
 
 
