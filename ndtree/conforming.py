@@ -382,7 +382,7 @@ def triangulate_tree(tree, pts) -> Triangulation:
 
     # --- instantiate templates ----------------------------------------------------------
     A, L = tree.leaf_anchor, tree.leaf_level
-    face_sig = _face_signatures(faces, pfaces, split_bits, point_bits, d, R, m)
+    face_sig = _face_signatures(faces, pfaces, split_bits, point_bits, d, R, m, conf_first)
     builder = TemplateBuilder(d, R)
     # Morton keys at level G of the 2^d corners of every leaf, once: a label's key is then
     # the key of the leaf corner it is nearest to on the upper faces, OR its small offset
@@ -402,14 +402,14 @@ def triangulate_tree(tree, pts) -> Triangulation:
     # (leaf, label) and (leaf, simplex) instances, leaves in Morton order.
     npf = max(1, len(pface_codes))
     tab = _TemplateTables(d)
-    for r0 in conf_first:
+    for t, r0 in enumerate(conf_first):
         split = frozenset(faces[i] for i in split_bits.cols_of(r0))
         pfs = point_bits.cols_of(r0)
         pointed = frozenset(pfaces[i] for i in pfs)
         key = (d, R, split, pointed)
         got = _TEMPLATE_CACHE.get(key)
         if got is None:
-            labels, simp = builder.build(split, pointed, {f: ids[r0] for f, ids in face_sig.items()})
+            labels, simp = builder.build(split, pointed, {f: ids[t] for f, ids in face_sig.items()})
             got = _TemplateTables.prepare(labels, simp, builder.last_positions)
             if len(_TEMPLATE_CACHE) >= _TEMPLATE_CACHE_SIZE:
                 _TEMPLATE_CACHE.clear()
@@ -642,22 +642,30 @@ def _contained(outer, inner, d, R):
     return np.all(np.where(ofree[:, None, :], along_free, along_fixed), axis=2)
 
 
-def _face_signatures(faces, pfaces, split_bits, point_bits, d, R, m):
-    """For each depth-0 face of the leaf box, an id per leaf of the split / point
-    status restricted to that face's closure (the memo key of its triangulation)."""
+def _face_signatures(faces, pfaces, split_bits, point_bits, d, R, m, leaves):
+    """For each depth-0 face of the leaf box, an id per leaf of ``leaves`` (the
+    configurations' representatives) of the split / point status restricted to that
+    face's closure (the memo key of its triangulation); ``ids[i]`` is that of ``leaves[i]``."""
     out = {}
     roots = list(cube_faces(d, R))
     if not roots:
         return out
+    # only the representatives' entries: their index among ``leaves``, or -1
+    slot = np.full(m, -1, dtype=np.int64)
+    slot[leaves] = np.arange(len(leaves))
+    s_rows, p_rows = slot[split_bits.rows], slot[point_bits.rows]
+    s_sel, p_sel = s_rows >= 0, p_rows >= 0
+    s_rows, s_cols = s_rows[s_sel], split_bits.cols[s_sel]
+    p_rows, p_cols = p_rows[p_sel], point_bits.cols[p_sel]
     sin = _contained(roots, faces, d, R) if faces else np.zeros((len(roots), 0), bool)
     pin = _contained(roots, pfaces, d, R) if pfaces else np.zeros((len(roots), 0), bool)
     nf = len(faces)
     for r, f in enumerate(roots):
-        s_ok = sin[r][split_bits.cols] if nf else np.zeros(0, bool)
-        p_ok = pin[r][point_bits.cols] if len(pfaces) else np.zeros(0, bool)
-        rows = np.concatenate([split_bits.rows[s_ok], point_bits.rows[p_ok]])
-        cols = np.concatenate([split_bits.cols[s_ok], point_bits.cols[p_ok] + nf])
-        out[f] = _row_signatures(rows, cols, m)[0]
+        s_ok = sin[r][s_cols] if nf else np.zeros(0, bool)
+        p_ok = pin[r][p_cols] if len(pfaces) else np.zeros(0, bool)
+        rows = np.concatenate([s_rows[s_ok], p_rows[p_ok]])
+        cols = np.concatenate([s_cols[s_ok], p_cols[p_ok] + nf])
+        out[f] = _row_signatures(rows, cols, len(leaves))[0]
     return out
 
 
