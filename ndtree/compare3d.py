@@ -38,8 +38,6 @@ radius 1, 2050 vertices).  Reading files and building shapes needs trimesh
 from __future__ import annotations
 
 import argparse
-import csv
-import json
 import math
 import os
 import platform
@@ -49,6 +47,7 @@ import time
 import numpy as np
 
 from ._progress import Progress
+from ._results import write_csv, write_json
 
 __all__ = ["SHAPES", "COLUMNS", "NDTREE_VARIANTS", "make_shape", "load_points", "dihedral_angles",
            "tet_volumes", "measure", "run_compare", "format_table", "plot_results",
@@ -448,8 +447,8 @@ def run_compare(points, faces=None, *, name="points", out=None, tetwild=True,
                 if not quiet:
                     print(f"matplotlib is not installed: wrote CSV and JSON but no PNG; "
                           f"install the extra: {_PLOT_EXTRA}", file=stdout)
-        _write_csv(rows, paths["csv"])
-        _write_json(result, paths["json"])
+        write_csv(paths["csv"], COLUMNS, rows)
+        write_json(result, paths["json"])
         if not quiet:
             for k, v in result["files"].items():
                 print(f"wrote {k:4s} {v}", file=stdout)
@@ -528,35 +527,6 @@ def format_table(rows) -> str:
                          for i, c in enumerate(cells)).rstrip()
 
     return "\n".join([line(head), "  ".join("-" * w for w in widths)] + [line(b) for b in body])
-
-
-def _jsonable(v):
-    if isinstance(v, dict):
-        return {str(k): _jsonable(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, np.integer):
-        return int(v)
-    if isinstance(v, (float, np.floating)):
-        v = float(v)
-        return v if math.isfinite(v) else None
-    if isinstance(v, np.bool_):
-        return bool(v)
-    return v
-
-
-def _write_json(result, path):
-    with open(path, "w", encoding="utf-8") as fh:
-        json.dump(_jsonable(result), fh, indent=1, allow_nan=False)
-        fh.write("\n")
-
-
-def _write_csv(rows, path):
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(COLUMNS))
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: ("" if r.get(k) is None else r[k]) for k in COLUMNS})
 
 
 _PANELS = (("tetrahedra", "tetrahedra", True), ("length_over_mst", "total edge length / MST", True),

@@ -66,8 +66,6 @@ minutes.
 from __future__ import annotations
 
 import argparse
-import csv
-import json
 import math
 import os
 import platform
@@ -79,6 +77,7 @@ import numpy as np
 
 from ._pool import run_tasks
 from ._progress import Progress
+from ._results import write_csv, write_json
 
 __all__ = ["run_experiment", "fit", "linear_fit", "run_one", "make_points", "default_sizes",
            "format_table", "format_fits", "plot_results", "configure_parser", "main",
@@ -475,8 +474,8 @@ def run_experiment(dims=DEFAULT_DIMS, sizes=None, dists=tuple(DISTRIBUTIONS), mo
                           "install the extra mwst[plot] (pip install 'mwst[plot]')", file=stdout)
             if pngs:
                 result["files"].update(pngs)
-        _write_csv(rows, csv_path)
-        _write_json(result, json_path)
+        write_csv(csv_path, COLUMNS, rows)
+        write_json(result, json_path)
         if not quiet:
             print("", file=stdout)
             for k, v in result["files"].items():
@@ -862,35 +861,6 @@ def _dims_text(e):
         return f"{e['verdict']} [{consts}]"
     se = "" if e["c_se"] is None else f" +- {e['c_se']:.3f}"
     return f"c = {e['c']:.3f}{se}, c0 = {e['c0']:.2f}; {e['verdict'].split('; ', 1)[1]} [{consts}]"
-
-
-def _jsonable(v):
-    if isinstance(v, dict):
-        return {str(k): _jsonable(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, (np.integer,)):
-        return int(v)
-    if isinstance(v, (float, np.floating)):
-        v = float(v)
-        return v if math.isfinite(v) else None
-    if isinstance(v, np.bool_):
-        return bool(v)
-    return v
-
-
-def _write_json(result, path):
-    with open(path, "w", encoding="utf-8") as fh:
-        json.dump(_jsonable(result), fh, indent=1, allow_nan=False)
-        fh.write("\n")
-
-
-def _write_csv(rows, path):
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(COLUMNS))
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: ("" if r.get(k) is None else r[k]) for k in COLUMNS})
 
 
 _COLOURS = {"uniform": "#1f77b4", "clustered": "#ff7f0e", "sphere": "#2ca02c",

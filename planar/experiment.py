@@ -68,8 +68,6 @@ Timings of the default runs on the 2-core development machine are in
 from __future__ import annotations
 
 import argparse
-import csv
-import json
 import math
 import os
 import platform
@@ -81,6 +79,7 @@ import numpy as np
 
 from ndtree._pool import run_tasks
 from ndtree._progress import Progress
+from ndtree._results import write_csv, write_json
 from ndtree.experiment import linear_fit
 
 __all__ = ["run_experiment", "make_points", "placement", "measure", "build_table", "fit",
@@ -567,13 +566,11 @@ def run_experiment(name: str, sizes=None, seeds=None, out=None, *, quick: bool =
                     print("matplotlib is not installed: no PNG; install the extra mwst[plot]",
                           file=stdout)
         result["files"] = files
-        _write_csv(files["csv"], [c for c, _, _ in columns], table)
-        _write_csv(files["runs_csv"], RUN_COLUMNS, rows)
+        write_csv(files["csv"], [c for c, _, _ in columns], table)
+        write_csv(files["runs_csv"], RUN_COLUMNS, rows)
         with open(files["markdown"], "w", encoding="utf-8") as fh:
             fh.write(format_markdown(result))
-        with open(files["json"], "w", encoding="utf-8") as fh:
-            json.dump(_jsonable(result), fh, indent=1, allow_nan=False)
-            fh.write("\n")
+        write_json(result, files["json"])
         if not quiet:
             print("", file=stdout)
             for k, v in files.items():
@@ -1018,31 +1015,6 @@ def format_markdown(result) -> str:
     lines += [("- " + ln.strip()) if ln.startswith("  ") else ln for ln in _fit_lines(result)]
     lines += [""] + [f"- {ln}" for ln in _timing_lines(result)] + [""]
     return "\n".join(lines)
-
-
-def _jsonable(v):
-    if isinstance(v, dict):
-        return {str(k): _jsonable(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, np.ndarray):
-        return _jsonable(v.tolist())
-    if isinstance(v, (bool, np.bool_)):
-        return bool(v)
-    if isinstance(v, (np.integer,)):
-        return int(v)
-    if isinstance(v, (float, np.floating)):
-        v = float(v)
-        return v if math.isfinite(v) else None
-    return v
-
-
-def _write_csv(path, columns, rows):
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(columns), extrasaction="ignore")
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: ("" if r.get(k) is None else r[k]) for k in columns})
 
 
 # ----------------------------------------------------------------------------- plots
