@@ -106,19 +106,33 @@ class Tree:
 def unique_edges(simplices: np.ndarray) -> np.ndarray:
     """Unique edges ``(E, 2)`` with ``i < j``, sorted, of a simplicial complex."""
     simplices = np.asarray(simplices)
-    k = simplices.shape[1]
+    k = simplices.shape[1] if simplices.ndim == 2 else 0
     if simplices.shape[0] == 0 or k < 2:
         return np.empty((0, 2), dtype=np.intp)
-    ia, ib = np.triu_indices(k, 1)
-    a = simplices[:, ia].ravel()
-    b = simplices[:, ib].ravel()
-    lo = np.minimum(a, b).astype(np.int64)
-    hi = np.maximum(a, b).astype(np.int64)
-    n = int(hi.max()) + 1
-    key = np.sort(lo * n + hi)           # sort-unique: np.unique hashes, far slower here
-    if len(key):
-        key = key[np.concatenate([[True], key[1:] != key[:-1]])]
-    return np.stack([key // n, key % n], axis=1).astype(np.intp)
+    S = simplices.astype(np.int64, copy=False)
+    if k == 3:          # triangles: the sides (0,1), (1,2), (2,0), no (M, 3) gather for a
+        a, b = S.ravel(), np.take(S, [1, 2, 0], axis=1).ravel()
+    else:
+        ia, ib = np.triu_indices(k, 1)
+        a, b = np.take(S, ia, axis=1).ravel(), np.take(S, ib, axis=1).ravel()
+    bits = max(1, int(S.max()).bit_length())
+    if 2 * bits > 63:   # more than 2^31 vertices: rows, not packed keys
+        e = np.unique(np.sort(np.stack([a, b], axis=1), axis=1), axis=0)
+        return e.astype(np.intp)
+    # packed key lo << bits | hi, value-sorted in place (np.unique hashes, far slower here;
+    # shifts, not int64 division, to unpack)
+    key = np.minimum(a, b)
+    key <<= bits
+    key |= np.maximum(a, b, out=b)          # b is a fresh gather, a may view the input
+    key.sort()
+    keep = np.empty(len(key), dtype=bool)
+    keep[0] = True
+    np.not_equal(key[1:], key[:-1], out=keep[1:])
+    key = key[keep]
+    out = np.empty((len(key), 2), dtype=np.intp)
+    np.right_shift(key, bits, out=out[:, 0])
+    np.bitwise_and(key, (1 << bits) - 1, out=out[:, 1])
+    return out
 
 
 def edge_lengths(points: np.ndarray, edges: np.ndarray, scale: float | None = None) -> np.ndarray:
