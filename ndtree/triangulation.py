@@ -11,7 +11,7 @@ import numpy as np
 
 from . import export as _export  # numpy only at import; trimesh/meshio load on use
 
-__all__ = ["Tree", "Triangulation", "unique_edges", "edge_lengths"]
+__all__ = ["Tree", "Triangulation", "unique_edges", "disk_edges", "edge_lengths"]
 
 
 def _frozen(a, dtype=None, copy=True):
@@ -132,6 +132,46 @@ def unique_edges(simplices: np.ndarray) -> np.ndarray:
     out = np.empty((len(key), 2), dtype=np.intp)
     np.right_shift(key, bits, out=out[:, 0])
     np.bitwise_and(key, (1 << bits) - 1, out=out[:, 1])
+    return out
+
+
+def disk_edges(triangles: np.ndarray, n_vertices: int, boundary: np.ndarray):
+    """Edges ``(E, 2)``, ``i < j``, unsorted, of a positively oriented triangulation of a
+    disk that uses all ``n_vertices`` vertices and whose boundary, counter-clockwise, is
+    the vertex cycle ``boundary`` -- without a sort.
+
+    Each interior edge is a side of two triangles, once in each direction, so the
+    triangle sides ``i -> j`` with ``i < j`` list it exactly once; a boundary edge is a
+    side of one triangle only, in the cycle's direction, so the cycle's pairs with
+    ``i > j`` are the ones still missing.  Returns None (use :func:`unique_edges`) when
+    the counts disagree with a triangulated disk's -- Euler's ``E = V + T - 1`` and, as
+    ``3 T = 2 E - B``, ``B = 2 V - T - 2`` boundary edges -- or the cycle repeats a
+    vertex: then the input is not such a triangulation.
+    """
+    T = np.asarray(triangles)
+    if T.ndim != 2 or T.shape[1] != 3:
+        return None
+    # side j of every triangle is T[:, j] -> T[:, j + 1] (column views, no gathers)
+    fwd = [T[:, j] < T[:, (j + 1) % 3] for j in range(3)]
+    u = np.asarray(boundary, dtype=np.intp)
+    V, B = int(n_vertices), len(u)
+    if B < 3 or B != 2 * V - len(T) - 2 or len(np.unique(u)) != B:
+        return None
+    v = np.roll(u, -1)
+    back = u > v
+    counts = [int(np.count_nonzero(f)) for f in fwd]
+    nf, nb = sum(counts), int(np.count_nonzero(back))
+    if nf + nb != V + len(T) - 1:
+        return None
+    out = np.empty((nf + nb, 2), dtype=np.intp)
+    start = 0
+    for j, f in enumerate(fwd):
+        stop = start + counts[j]
+        out[start:stop, 0] = T[:, j][f]
+        out[start:stop, 1] = T[:, (j + 1) % 3][f]
+        start = stop
+    out[nf:, 0] = v[back]
+    out[nf:, 1] = u[back]
     return out
 
 

@@ -159,7 +159,7 @@ def basic(pts) -> PlanarTriangulation:
     P = np.concatenate([mesh.points, extra_pts]) if len(extra_pts) else mesh.points
     T = np.concatenate(tris)
     from .variants import _compress
-    P, T = _compress(P, T, n)
+    P, T, _ = _compress(P, T, n)
     stats = {"variant": "basic", "n": n, "steiner": len(P) - n, "squares": int(tree.n_leaves),
              "inside_squares": int(len(inside)), "crossed_squares": int(crossed.sum()),
              "depth": int(tree.depth), "time": time.perf_counter() - t0}

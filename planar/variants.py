@@ -143,12 +143,21 @@ def _quadtree_once(pts, *, aligned, truncate, variant, turn):
         except RuntimeError as exc:
             raise _RepairFailed(str(exc)) from None
         all_used &= len(T) == m0                  # a dropped sliver may leave a vertex unused
-    P, T = (mesh.points, T) if all_used else _compress(mesh.points, T, n)
+    cycle = _row_boundary(st, mesh.work)
+    if all_used:
+        P = mesh.points
+    else:
+        P, T, new = _compress(mesh.points, T, n)
+        if new is not None:
+            cycle = new[cycle]
+            cycle = cycle[cycle >= 0]
     rect = st.frame.from_frame(st.row_rectangle())
     domain = ConvexPolygon(rect, scale=float(st.tree.root_size))
     stats = {"variant": variant, "n": n, "steiner": len(P) - n, "squares": int(mesh.q),
              "row_level": st.row_level, "depth": int(st.tree.depth)}
-    tri = PlanarTriangulation(P, T, n, st.tree, variant=variant, stats=stats, domain=domain, copy=False)
+    tri = PlanarTriangulation(P, T, n, st.tree, variant=variant, stats=stats, domain=domain, copy=False,
+                              edges_fn=lambda: _edges(tri))
+    tri.boundary_cycle = cycle                # the row's boundary vertices, counter-clockwise
     tri.frame = st.frame                      # the tree lives in this frame (Section 3's rotation)
     tri.square_leaves = st.leaves             # the tree's leaves that were triangulated (the row)
     tri._lemma1 = (mesh, hull, None)          # measured on demand by lemma1_ratio(tri)
@@ -188,15 +197,42 @@ def lemma1_ratio(tri) -> float:
     return _lemma1(mesh, rows)
 
 
+def _row_boundary(st, work):
+    """Vertex ids on the boundary of the row rectangle, counter-clockwise from its lowest
+    corner.  In the construction frame every vertex on a side lies on it exactly (grid
+    positions and the points classified against them)."""
+    (x0, y0), (x1, _), (_, y1), _ = st.row_rectangle()
+    X, Y = work[:, 0], work[:, 1]
+    on = ((X == x0) | (X == x1) | (Y == y0) | (Y == y1)) & (X >= x0) & (X <= x1) & (Y >= y0) & (Y <= y1)
+    ids = np.flatnonzero(on)
+    x, y = X[ids], Y[ids]
+    # corners belong to the side they start: bottom, right, top, left
+    side = np.select([(y == y0) & (x < x1), (x == x1) & (y < y1), (y == y1) & (x > x0)], [0, 1, 2], 3)
+    along = np.select([side == 0, side == 1, side == 2], [x, y, -x], -y)
+    return ids[np.lexsort((along, side))]
+
+
+def _edges(tri):
+    """The edges without a sort (:func:`ndtree.triangulation.disk_edges`: the row is a
+    disk with boundary ``tri.boundary_cycle``), else by the generic sort."""
+    from ndtree.triangulation import disk_edges, unique_edges
+    e = disk_edges(tri.simplices, len(tri.points), tri.boundary_cycle)
+    return unique_edges(tri.simplices) if e is None else e
+
+
 def _compress(P, T, n):
-    """Drop Steiner points no triangle uses (and renumber); input points stay first."""
+    """Drop Steiner points no triangle uses (and renumber, keeping the order); input
+    points stay first.  Returns ``(P, T, new)``, ``new`` the new id of each old vertex
+    (-1: dropped) or None when every vertex is used."""
     used = np.zeros(len(P), dtype=bool)
     used[T.ravel()] = True
     used[:n] = True
     if used.all():
-        return P, T
+        return P, T, None
     new = np.cumsum(used) - 1
-    return P[used], new[T]
+    T = new[T]
+    new[~used] = -1
+    return P[used], T, new
 
 
 def _aligned(pts):
