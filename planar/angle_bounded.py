@@ -44,7 +44,8 @@ Construction, step by step (each step is vectorised over points, cells or tiles)
    [34, 85.5] (about one triangle per point outside [36, 80]); a vectorised
    pattern search (:func:`improve_angles`) moves the Steiner vertices inside the
    points' 3 x 3 blocks until every angle is back in [36, 80] (violations fall
-   by a factor ~0.63 a round: 45 rounds at 10^4 points, 42 at 10^5; the cap is
+   by a factor ~0.63 a round: 44 rounds at 10^4 points, 36 at 10^5,
+   ``stats["improve_rounds"]``; the cap is
    200).  It only ever improves the worst angle of a star, so it cannot invert a
    triangle; where it cannot reach the bounds it stops and ``stats["unrepaired"]``
    counts the triangles left outside (0 on the whole test catalogue and on
@@ -52,10 +53,13 @@ Construction, step by step (each step is vectorised over points, cells or tiles)
 
 Leaves, mesh keys and the points of step 5 are processed in Z order (leaves by
 their lowest corner, tile boundary vertices by interleaved-bit keys), so sorts
-see long runs and lookups and gathers stay local.
+see long runs and lookups and gathers stay local; listing each leaf's own grid
+vertices (those of its half-open square) leaf by leaf even gives them sorted,
+so the tile mesh needs no sort of its vertex keys (:func:`tile_mesh`).
 
 Measured (tests/datasets catalogue, n = 1000): every angle in [36.0, 80.0] on
-every dataset except ``tiny_separation`` (pairs 1e-12 apart: [36.04, 80.69]),
+every dataset except ``tiny_separation`` (pairs 1e-12 apart: [35.96, 80.69];
+35.93 to 36.04 at the minimum over seeds 0 to 2),
 where float64 rounding of the rotated Steiner coordinates -- triangles there
 are only ~100 ulps across -- moves angles by up to a degree; pairs 1e-9 apart
 stay within [36, 80]; pairs needing more than ``MAX_LEVEL_BITS - ceil(log2 m)``
@@ -69,12 +73,19 @@ have fewer than its 4 interior vertices (each square corner needs its own apex,
 :mod:`planar._tiles`), so the constant is set by the leaves: point squares are
 about 1/7 of the typical spacing, because the warp needs the nearest point 2.26
 squares away.  Triangle's ``q30`` uses 1.8 per point (with angles up to 120).
-Time on this 2-core machine, shared with other jobs (load ~2): 2.3 s and
-0.68 GB for 10^4 uniform points, 44.9 s and 6.0 GB for 10^5 (3.1e7 Steiner
-points: tree 3.4 s, tiles 13.2 s, warp 9.6 s, local optimisation 15.7 s);
-the R = 2 code before took 6.2 s and 89.7 s / 9.2 GB on the same points, and
-Triangle ``q30`` takes 0.6 s on the 10^5 points -- the cost follows the output
-size.
+CPU time (``time.process_time``) on this 2-core machine, shared with other
+jobs (so +-15%): 1.9 s and 0.53 GB peak for 10^4 uniform points, 28 to 31 s
+and 4.6 GB for 10^5 (3.1e7 Steiner points: tree 2.1 to 2.9 s, tiles 11 to
+13 s, warp 3.2 to 4.1 s, local optimisation 9.7 s).  The code before the
+owner rule of :func:`_grid_ids_z`, the blocked triangle writes, the chunked
+warp, the incremental balance and the leaner local optimisation took 2.8 s /
+0.67 GB and 48.1 s / 6.0 GB (tree 3.5, tiles 16.4, warp 11.0, local
+optimisation 15.4 s); the R = 2 code before that 6.2 s and 89.7 s / 9.2 GB
+(wall); Triangle ``q30`` takes 0.6 s on the 10^5 points.  The cost follows the
+output size: writing the 6.2e7 triangles alone (1.5 GB of fresh int64 memory)
+costs ~3 s here, mostly page faults; then come the search for the grid
+vertices shared with neighbours (~1.7 s) and the violation check over the
+~1.9e7 triangles of the warp supports (~1.5 s).
 
 
 Output: ``points[:n]`` are the input (bitwise), Steiner points follow; the domain
@@ -117,7 +128,7 @@ REACH = 0.13
 #: squares (one level less per doubling of ``m``): pairs about 1e-13 of the
 #: diameter apart need it; closer ones raise ValueError ("too close").  At the
 #: limit float64 rounding moves angles by up to ~1 degree (tests/datasets'
-#: ``tiny_separation``, pairs 1e-12 apart, 43 levels: [36.04, 80.69]).
+#: ``tiny_separation``, pairs 1e-12 apart, 43 levels: [35.96, 80.69]).
 MAX_LEVEL_BITS = 45
 
 
@@ -230,6 +241,19 @@ class Frame:
             out[..., k] += self.c[k]
             out[..., k] += v * self.f[k]
         return out
+
+    def to_world_inplace(self, G, chunk=1 << 15):
+        """:meth:`to_world` of a (k, 2) float64 ``G`` written over ``G`` (the same
+        arithmetic), in cache-sized chunks."""
+        for i in range(0, len(G), chunk):
+            g = G[i:i + chunk]
+            u = self.u0 + self.S * g[:, 0]
+            v = self.v0 + self.S * g[:, 1]
+            for k in range(2):
+                np.multiply(u, self.e[k], out=g[:, k])
+                g[:, k] += self.c[k]
+                g[:, k] += v * self.f[k]
+        return G
 
     def domain(self, height=1.0):
         """The row ``[0, m] x [0, height]`` as a ConvexPolygon in input coordinates."""
@@ -437,16 +461,35 @@ def _z_order(anchor, level, m):
     return np.lexsort((Y, X))
 
 
-def _balance_full(split, m):
+def _parents_around(a, lv, m):
+    """Parents (level ``lv - 1``) of the cells ``a`` of level ``lv`` and of their
+    eight same-size neighbours in the row: the 2 x 2 parents on each cell's side
+    of its own parent (a left child's left neighbour has the parent to the left)."""
+    p = a >> 1
+    sx = 2 * (a[:, 0] & 1) - 1
+    sy = 2 * (a[:, 1] & 1) - 1
+    q = np.concatenate([p, np.stack([p[:, 0] + sx, p[:, 1]], axis=1), np.stack([p[:, 0], p[:, 1] + sy], axis=1),
+                        np.stack([p[:, 0] + sx, p[:, 1] + sy], axis=1)])
+    return q[_in_row(q, lv - 1, m)]
+
+
+def _balance_full(split, m, new=None):
     """Close split sets under the strengthened balance rule (Section 3.2), bottom-up:
-    a split cell's eight same-size neighbours must exist, so their parents split."""
-    for lv in range(len(split) - 1, 0, -1):
-        a = split[lv]
-        if not len(a):
-            continue
-        nb = (a[:, None, :] + _NEIGH[None]).reshape(-1, 2)
-        nb = nb[_in_row(nb, lv, m)]
-        split[lv - 1] = _cells_union(lv - 1, m, split[lv - 1], a >> 1, nb >> 1)
+    a split cell's eight same-size neighbours must exist, so their parents split.
+
+    ``new`` (optional, per level): cells to add to a split set that is already
+    closed; only they are propagated, then merged in (``new`` is consumed)."""
+    if new is None:
+        for lv in range(len(split) - 1, 0, -1):
+            if len(split[lv]):
+                split[lv - 1] = _cells_union(lv - 1, m, split[lv - 1], _parents_around(split[lv], lv, m))
+        return split
+    for lv in range(len(new) - 1, 0, -1):
+        if len(new[lv]):
+            new[lv - 1] = _cells_union(lv - 1, m, new[lv - 1], _parents_around(new[lv], lv, m))
+    for lv, a in enumerate(new):
+        if len(a):
+            split[lv] = _cells_union(lv, m, split[lv], a)
     return split
 
 
@@ -505,8 +548,9 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
     split.append(np.zeros((0, 2), dtype=np.int64))
     _add_block_parents(split, point_level, point_cell, blocks, m)
     # Step 3: balance, then keep each point's 3 x 3 block uniform, to a fixpoint.
+    new = None                      # after the first round only new split cells propagate
     for _ in range(64):
-        split = _balance_full(split, m)
+        split = _balance_full(split, m, new)
         idx = [_CellIndex(s, lv, m) for lv, s in enumerate(split)]
         bad = np.zeros(n, dtype=bool)
         for lv in np.unique(point_level):
@@ -517,18 +561,20 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
         if not bad.any():
             break
         rows = np.flatnonzero(bad)
+        new = [np.zeros((0, 2), dtype=np.int64) for _ in split]
         for lv in np.unique(point_level[rows]):
             sel = rows[point_level[rows] == lv]
-            split[lv] = _cells_union(lv, m, split[lv], point_cell[sel])
+            new[lv] = _cells_union(lv, m, point_cell[sel])
         point_level[rows] += 1
         point_cell[rows] = np.floor(G[rows] * np.ldexp(1.0, point_level[rows])[:, None]).astype(np.int64)
         while len(split) <= int(point_level.max()) + 1:
             split.append(np.zeros((0, 2), dtype=np.int64))
+            new.append(np.zeros((0, 2), dtype=np.int64))
         if int(point_level.max()) > max_level:
             deep = np.flatnonzero(point_level > max_level)[:2].tolist()
             raise ValueError(f"points {deep} are too close to separate within float64 resolution "
                              f"({max_level} levels below the root squares)")
-        _add_block_parents(split, point_level[rows], point_cell[rows], blocks, m)
+        _add_block_parents(new, point_level[rows], point_cell[rows], blocks, m)
     else:  # pragma: no cover - the fixpoint is reached in a few rounds
         raise RuntimeError("internal error: well-separation did not converge")
     # one more split of each point's square: the warp picks its vertex among four
@@ -558,21 +604,27 @@ def corner_bits(tree: SeparatedTree):
     touches a smaller leaf, i.e. one of the same-size cells around it is split."""
     a, lv = tree.leaf_anchor, tree.leaf_level
     out = np.zeros((len(a), 4), dtype=bool)
-    # the 8 same-size neighbours; corner k is touched by three of them
-    nb_split = np.zeros((len(a), 3, 3), dtype=bool)
+    corners = [(0, 0), (1, 0), (1, 1), (0, 1)]
     for level in np.unique(lv):
-        rows = np.flatnonzero(lv == level)
-        if level + 1 >= len(tree.index) and level >= len(tree.index):
+        if level >= len(tree.index) or not len(tree.index[level]):
             continue
-        q = (a[rows][:, None, :] + _NEIGH[None]).reshape(-1, 2)
-        hit = tree.is_split(q, int(level)).reshape(len(rows), 8)
-        for j, (dx, dy) in enumerate(_NEIGH):
-            nb_split[rows, dx + 1, dy + 1] = hit[:, j]
-    for k, (cx, cy) in enumerate([(0, 0), (1, 0), (1, 1), (0, 1)]):
-        xs = (0, 1) if cx == 0 else (1, 2)
-        ys = (0, 1) if cy == 0 else (1, 2)
-        out[:, k] = (nb_split[:, xs[0], ys[0]] | nb_split[:, xs[0], ys[1]]
-                     | nb_split[:, xs[1], ys[0]] | nb_split[:, xs[1], ys[1]])
+        rows = np.flatnonzero(lv == level)
+        if _packable(int(level), tree.m):
+            # queries in the split index's key order (x-major): each offset's
+            # queries then come sorted, and searchsorted is fast on sorted queries
+            rows = rows[_argsort((a[rows, 0] << (int(level) + 1)) | a[rows, 1])]
+        ar = a[rows]
+        o = np.zeros((4, len(rows)), dtype=bool)
+        for dx, dy in _NEIGH:
+            hit = tree.is_split(ar + np.array([dx, dy]), int(level))
+            if not hit.any():
+                continue
+            # corner (cx, cy) is touched by the neighbours with dx in {-1, 0} (cx = 0)
+            # or {0, 1} (cx = 1), and likewise dy
+            for k, (cx, cy) in enumerate(corners):
+                if dx in ((-1, 0) if cx == 0 else (0, 1)) and dy in ((-1, 0) if cy == 0 else (0, 1)):
+                    o[k] |= hit
+        out[rows] = o.T
     return out
 
 
@@ -608,8 +660,12 @@ class _VertexIndex:
 
     def __init__(self, rows, codec):
         self.codec = codec
+        self.ids = None                 # position in ``keys`` -> row, when rows are not in key order
         if codec.mode != "rows":
-            self.keys = codec.encode(rows[:, 0], rows[:, 1])       # sorted: rows come in key order
+            self.keys = codec.encode(rows[:, 0], rows[:, 1])
+            if len(self.keys) > 1 and np.any(self.keys[1:] < self.keys[:-1]):
+                self.ids = _argsort(self.keys)
+                self.keys = self.keys[self.ids]
         else:
             self.index = _RowIndex(rows)
 
@@ -622,7 +678,8 @@ class _VertexIndex:
         q = np.where(ok, self.codec.encode(X, Y), -1)
         pos = np.searchsorted(self.keys, q)
         pos = np.minimum(pos, len(self.keys) - 1)
-        return np.where(ok & (self.keys[pos] == q), pos, -1)
+        hit = ok & (self.keys[pos] == q)
+        return np.where(hit, pos if self.ids is None else self.ids[pos], -1)
 
 
 def _sorted_unique_rows(K):
@@ -639,8 +696,9 @@ def _sorted_unique_rows(K):
 
 
 class Mesh:
-    """Tile mesh in grid units: ``coords (V, 2)`` (grid vertices first, in key
-    order (:class:`_VertexKeys`), then each leaf's interior vertices), ``tris (T, 3)`` counter-clockwise;
+    """Tile mesh in grid units: ``coords (V, 2)`` (grid vertices first -- in key
+    order (:class:`_VertexKeys`), except that with Z-order keys those on the row's
+    top and right edges come last -- then each leaf's interior vertices), ``tris (T, 3)`` counter-clockwise;
     per leaf the first id and number of its interior vertices (``leaf_interior``,
     ``leaf_nint``), of its triangles (``leaf_tri``, ``leaf_ntri``) and of its
     tile's grid vertices in ``grid_ids`` (``leaf_grid``, ``leaf_ngrid``);
@@ -651,12 +709,102 @@ class Mesh:
         self.leaf_nint = leaf_nint              # number of interior vertices of each leaf
         self.coords = coords
         self.tris = tris
-        self._keys = keys                       # (grid rows in key order, codec, key level)
+        self._keys = keys                       # (grid rows by vertex id or a function giving them, codec, key level)
 
     @property
     def key_index(self):
         rows, codec, D = self._keys
-        return _VertexIndex(rows, codec), D
+        return _VertexIndex(rows() if callable(rows) else rows, codec), D
+
+
+def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
+    """Grid-vertex ids for Z-order keys without sorting them: each vertex belongs
+    to the leaf that holds it as a half-open square (the mesh is conforming, so
+    it is a vertex of that leaf's tile), except those on the row's top and right
+    edges.  A leaf's own vertices (quarter-grid offsets ``q`` below 4) have Z keys
+    ``(Z(a) << 4 | Z(q)) << 2 shift`` for anchor ``a``: inside the leaf's Z range
+    and increasing with ``Z(q)``, so listed leaf by leaf in the tree's Z order
+    they are already sorted and their ids are their positions.  The other
+    references (offset ``4 d + r`` with ``d`` in {0, 1}^2 not zero) have keys
+    ``(Z(a + d) << 4 | Z(r)) << 2 shift`` and are found by one search among those
+    keys, or among the few edge vertices.  (Only per-leaf Z keys are dilated.)
+
+    Returns ``(nb, uid, coords, rows)``: the number of grid vertices, the id of
+    each tile's grid vertex (the layout of :func:`tile_mesh`'s pass 1), the
+    coordinate array (grid vertices filled in, ``n_interior`` rows left after
+    them), and a function giving the grid vertices' integer coordinates as rows."""
+    a, lv, m = tree.leaf_anchor, tree.leaf_level, tree.m
+    shift2 = 2 * (D - _SUB - lv)
+    zx = [dilate(a[:, 0] + d, 2) for d in (0, 1)]
+    zy = [dilate(a[:, 1] + d, 2) << 1 for d in (0, 1)]
+    scale = np.ldexp(1.0, -lv)
+
+    def zq(q):
+        return dilate(q[:, 0], 2) | (dilate(q[:, 1], 2) << 1)
+
+    def keys(rows, q):
+        """Z keys of the offsets ``q (k, 2)`` (quarter grid, 0..4) of leaves ``rows``."""
+        out = np.empty((len(rows), len(q)), dtype=np.int64)
+        d, r = q >> 2, q & 3
+        low = zq(r)
+        for dx, dy in {(int(x), int(y)) for x, y in d}:
+            cols = np.flatnonzero((d[:, 0] == dx) & (d[:, 1] == dy))
+            za = (zx[dx][rows] | zy[dy][rows]) << 4
+            out[:, cols] = (za[:, None] | low[cols][None]) << shift2[rows][:, None]
+        return out
+
+    # the row's top and right edges: their vertices are nobody's own
+    top_leaf = a[:, 1] + 1 == np.left_shift(1, lv)
+    right_leaf = a[:, 0] + 1 == m << lv
+    edge = []
+    for cfg, rows in groups:
+        q = tiles[cfg].grid
+        sel = rows[top_leaf[rows] | right_leaf[rows]]
+        if len(sel):
+            on = ((q[None, :, 1] == 4) & top_leaf[sel][:, None]) | ((q[None, :, 0] == 4) & right_leaf[sel][:, None])
+            edge.append(keys(sel, q)[on])
+    ekeys = _unique(np.concatenate(edge)) if edge else np.zeros(0, dtype=np.int64)
+    own_pos, n_own = {}, np.zeros(len(a), dtype=np.int64)
+    for cfg, rows in groups:
+        q = tiles[cfg].grid
+        pos = np.flatnonzero((q[:, 0] < 4) & (q[:, 1] < 4))
+        own_pos[cfg] = pos[np.argsort(zq(q[pos]))]
+        n_own[rows] = len(pos)
+    ostart = np.cumsum(n_own) - n_own
+    N1 = int(n_own.sum())
+    nb = N1 + len(ekeys)
+    coords = np.empty((nb + n_interior, 2))
+    allkeys = np.empty(nb, dtype=np.int64)      # keys by id: the owned ones, then the edge ones
+    okeys = allkeys[:N1]
+    uid = np.empty(nkey, dtype=np.int64)
+    for (cfg, rows), g0 in zip(groups, g0s):
+        q = tiles[cfg].grid
+        pos = own_pos[cfg]
+        dst = ostart[rows][:, None] + np.arange(len(pos))
+        okeys[dst] = keys(rows, q[pos])
+        _set_rows(coords, dst.ravel(), ((a[rows][:, None, :] + q[pos][None] / 4.0)
+                                        * scale[rows][:, None, None]).reshape(-1, 2))
+        uid[g0:g0 + len(rows) * len(q)].reshape(len(rows), -1)[:, pos] = dst
+    if N1 > 1 and np.any(okeys[1:] <= okeys[:-1]):  # pragma: no cover - see the docstring
+        raise RuntimeError("internal error: owned grid vertices are not in Z order")
+    coords[N1:nb] = np.ldexp(codec.decode(ekeys).astype(np.float64), -D)
+    allkeys[N1:] = ekeys
+    # the other references, by Z key of the offset (nearly sorted queries)
+    for (cfg, rows), g0 in zip(groups, g0s):
+        q = tiles[cfg].grid
+        other = np.setdiff1d(np.arange(len(q)), own_pos[cfg])
+        if not len(other):
+            continue
+        other = other[np.argsort(zq(q[other]))]
+        k = keys(rows, q[other])
+        ids = np.searchsorted(okeys, k)
+        on = ((q[other][None, :, 1] == 4) & top_leaf[rows][:, None]) | ((q[other][None, :, 0] == 4) & right_leaf[rows][:, None])
+        if on.any():
+            ids[on] = N1 + np.searchsorted(ekeys, k[on])
+        if not np.array_equal(np.take(allkeys, np.minimum(ids, len(allkeys) - 1)), k):  # pragma: no cover
+            raise RuntimeError("internal error: a tile's grid vertex has no owner")
+        uid[g0:g0 + len(rows) * len(q)].reshape(len(rows), -1)[:, other] = ids
+    return nb, uid, coords, lambda: codec.decode(allkeys)
 
 
 def tile_mesh(tree: SeparatedTree, tiles=None):
@@ -664,10 +812,13 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
 
     Boundary vertices of tiles (corners, midpoints, quarter points) are identified
     exactly by integer coordinates on the grid two levels below the deepest leaf;
-    interior tile vertices belong to one leaf each.  Leaves are handled per
+    interior tile vertices belong to one leaf each.  With Z-order keys each grid
+    vertex is owned by the leaf holding it as a half-open square, and the owned
+    ones come out sorted, so only the other references are searched
+    (:func:`_grid_ids_z`); deeper trees sort all keys.  Leaves are handled per
     configuration (16 groups), each group by broadcasting its tile over its leaves
-    (in the tree's Z order, which keeps the sort of keys and the later lookups
-    cache-friendly) and writing contiguous runs.
+    (in the tree's Z order, which keeps the lookups cache-friendly) and writing
+    contiguous runs.
     """
     tiles = _tiles.TILES if tiles is None else tiles
     a, lv = tree.leaf_anchor, tree.leaf_level
@@ -685,34 +836,33 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
     gstart = np.cumsum(sizes, axis=0) - sizes
     # pass 1: grid-vertex keys of every tile, deduplicated exactly
     nkey = int(sizes[:, 0].sum())
-    K = np.empty(nkey, dtype=np.int64) if packed else np.empty((nkey, 2), dtype=np.int64)
-    for (cfg, rows), g0 in zip(groups, gstart[:, 0]):
-        qb = tiles[cfg].grid
-        shift = (D - _SUB - lv[rows])[:, None]
-        X = ((4 * a[rows, 0])[:, None] + qb[None, :, 0]) << shift
-        Y = ((4 * a[rows, 1])[:, None] + qb[None, :, 1]) << shift
-        if packed:
-            K[g0:g0 + X.size] = codec.encode(X, Y).ravel()
-        else:
-            K[g0:g0 + X.size] = np.stack([X.ravel(), Y.ravel()], axis=1)
-    if packed:
-        # sort by value, then locate: both fast on keys in (per group) Z order
-        u = np.sort(K)
-        keep = np.empty(len(u), dtype=bool)
-        keep[:1] = True
-        np.not_equal(u[1:], u[:-1], out=keep[1:])
-        u = u[keep]
-        del keep
-        uid = np.searchsorted(u, K)
-        ukeys = codec.decode(u)
-        del u
+    n_int = int(sizes[:, 1].sum())
+    if codec.mode == "z":
+        nb, uid, coords, rows_fn = _grid_ids_z(tree, groups, tiles, gstart[:, 0], nkey, codec, D, n_int)
     else:
-        ukeys, uid = _sorted_unique_rows(K)
-    del K
-    nb = len(ukeys)
+        K = np.empty(nkey, dtype=np.int64) if packed else np.empty((nkey, 2), dtype=np.int64)
+        for (cfg, rows), g0 in zip(groups, gstart[:, 0]):
+            qb = tiles[cfg].grid
+            shift = (D - _SUB - lv[rows])[:, None]
+            X = ((4 * a[rows, 0])[:, None] + qb[None, :, 0]) << shift
+            Y = ((4 * a[rows, 1])[:, None] + qb[None, :, 1]) << shift
+            if packed:
+                K[g0:g0 + X.size] = codec.encode(X, Y).ravel()
+            else:
+                K[g0:g0 + X.size] = np.stack([X.ravel(), Y.ravel()], axis=1)
+        if packed:
+            u = _unique(K)
+            uid = np.searchsorted(u, K)
+            ukeys = codec.decode(u)
+            del u
+        else:
+            ukeys, uid = _sorted_unique_rows(K)
+        del K
+        nb = len(ukeys)
+        rows_fn = ukeys
+        coords = np.empty((nb + n_int, 2))
+        coords[:nb] = np.ldexp(ukeys.astype(np.float64), -D)          # exact: integers < 2^53
     # pass 2: interior vertices and triangles
-    coords = np.empty((nb + int(sizes[:, 1].sum()), 2))
-    coords[:nb] = np.ldexp(ukeys.astype(np.float64), -D)
     tris = np.empty((int(sizes[:, 2].sum()), 3), dtype=np.int64)
     leaf_int = np.zeros(len(a), dtype=np.int64)
     leaf_nint = np.zeros(len(a), dtype=np.int64)
@@ -725,19 +875,31 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
         g, k, nt = len(t.grid), len(t.interior), len(t.tris)
         scale = np.ldexp(1.0, -lv[rows])
         i0 += nb
-        coords[i0:i0 + len(rows) * k] = ((a[rows][:, None, :] + t.interior[None])
-                                         * scale[:, None, None]).reshape(-1, 2)
-        ids = np.empty((len(rows), g + k), dtype=np.int64)
-        ids[:, :g] = uid[g0:g0 + len(rows) * g].reshape(-1, g)
-        ids[:, g:] = i0 + np.arange(len(rows) * k, dtype=np.int64).reshape(-1, k)
-        tris[t0:t0 + len(rows) * nt] = np.take(ids, t.tris.ravel(), axis=1).reshape(-1, 3)
+        ci = coords[i0:i0 + len(rows) * k].reshape(len(rows), k, 2)      # written in place
+        np.add(a[rows][:, None, :], t.interior[None], out=ci)
+        ci *= scale[:, None, None]
+        # per block of leaves: their vertex ids, then the triangles by a 1-D take
+        # with a fixed flat pattern (all cache-resident; several times faster than
+        # ``np.take(ids, t.tris, axis=1)`` over the whole group)
+        B = min(len(rows), 4096)
+        pattern = (np.arange(0, B * (g + k), g + k, dtype=np.int64)[:, None] + t.tris.ravel()[None]).ravel()
+        ids = np.empty((B, g + k), dtype=np.int64)
+        local = np.arange(B * k, dtype=np.int64).reshape(-1, k)
+        tg = tris[t0:t0 + len(rows) * nt].reshape(-1)
+        ug = uid[g0:g0 + len(rows) * g]
+        for r0 in range(0, len(rows), B):
+            b = min(B, len(rows) - r0)
+            ids[:b, :g] = ug[r0 * g:(r0 + b) * g].reshape(-1, g)
+            np.add(local[:b], i0 + r0 * k, out=ids[:b, g:])        # interior ids of the block
+            np.take(ids.reshape(-1), pattern[:b * nt * 3], out=tg[r0 * nt * 3:(r0 + b) * nt * 3])
+        del ids, tg, ug
         leaf_int[rows] = i0 + np.arange(len(rows)) * k
         leaf_nint[rows] = k
         leaf_grid[rows] = g0 + np.arange(len(rows)) * g
         leaf_ngrid[rows] = g
         leaf_tri[rows] = t0 + np.arange(len(rows)) * nt
         leaf_ntri[rows] = nt
-    mesh = Mesh(coords, tris, (ukeys, codec, D), leaf_int, leaf_nint)
+    mesh = Mesh(coords, tris, (rows_fn, codec, D), leaf_int, leaf_nint)
     mesh.leaf_tri, mesh.leaf_ntri = leaf_tri, leaf_ntri
     mesh.grid_ids, mesh.leaf_grid, mesh.leaf_ngrid = uid, leaf_grid, leaf_ngrid
     return mesh
@@ -760,7 +922,7 @@ def _leaf_vertices(mesh, leaf):
     return np.concatenate([gid.reshape(len(leaf), -1), iid.reshape(len(leaf), -1)], axis=1)
 
 
-def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0):
+def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *, inplace=False):
     """Step 5: move, for every point, the nearest tile vertex of its square onto it.
 
     The point's separated square C (level ``point_level``) was split once more
@@ -776,7 +938,7 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0):
     Returns ``(v0, coords, movable, inner, block_tris)``: the vertex each point
     takes, the displaced grid coordinates of all vertices, which Steiner vertices
     the warp moved, which lie strictly inside some point's 3 x 3 block, and the
-    triangles of those blocks.
+    triangles of those blocks.  ``inplace=True`` displaces ``mesh.coords`` itself.
     """
     n = len(G)
     # points in Z order of their squares: the vertex lookups below then walk the
@@ -800,38 +962,75 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0):
     disp = G - ref0
     if np.any(np.abs(disp).max(axis=1) > REACH * s):  # pragma: no cover - see REACH
         raise RuntimeError("internal error: a point is farther than REACH from its nearest tile vertex")
-    # the warp support: vertices of the 3 x 3 block around C
+    # the warp support: vertices of the 3 x 3 block around C, as (point, vertex)
+    # pairs grouped by point, a chunk of points at a time (cache-sized
+    # temporaries); every read is of the unwarped coordinates, the moves are
+    # written after the loop
     offs = _offsets(1)
     offs = offs[np.any(offs != 0, axis=1)]
     nleaf = tree.leaf_of(np.repeat(lv, 8), (c[:, None, :] + offs[None]).reshape(-1, 2)).reshape(n, 8)
-    aff = np.concatenate([_leaf_vertices(mesh, nleaf), cand], axis=1)     # shared ids repeat
-    ok = aff >= 0
-    pid = np.broadcast_to(np.arange(n)[:, None], aff.shape)[ok]
-    aff = aff[ok]
-    Ca = _rows(mesh.coords, aff)
-    r = np.abs(Ca - _rows(ref0, pid)).max(axis=1) / (radius * s[pid])
-    w = np.clip(1.0 - r, 0.0, 1.0)
-    coords = mesh.coords.copy()
-    # supports of distinct points are disjoint (the gap rule), so each moved vertex
-    # gets one displacement; blocks may overlap, so only the support is written
-    mv = w > 0
-    _set_rows(coords, aff[mv], Ca[mv] + _rows(disp, pid[mv]) * w[mv, None])
-    coords[v0] = G
+    blk = np.concatenate([nleaf, cleaf], axis=1)
+    inv = np.ldexp(1.0, lv) / radius                          # 1 / (radius s)
+    sc = np.ldexp(1.0, lv)
+    inner = np.zeros(len(mesh.coords), dtype=bool)
+    moves = []
+    for p0 in range(0, n, 2048):
+        p1 = min(n, p0 + 2048)
+        cnt, aff = _leaf_vertex_pairs(mesh, blk[p0:p1])     # shared ids repeat
+        Ca = _rows(mesh.coords, aff)
+        ax, ay = Ca[:, 0], Ca[:, 1]
+        pid = np.repeat(np.arange(p0, p1), cnt)
+        r = np.maximum(np.abs(ax - ref0[pid, 0]), np.abs(ay - ref0[pid, 1])) * inv[pid]
+        # supports of distinct points are disjoint (the gap rule), so each moved
+        # vertex gets one displacement; blocks may overlap, so only the support moves
+        mv = np.flatnonzero(r < 1.0)
+        moves.append((aff[mv], Ca[mv] + disp[pid[mv]] * (1.0 - r[mv])[:, None]))
+        # for the local optimisation: the Steiner vertices strictly inside a
+        # block (their whole star is in the block)
+        lx = ax * sc[pid] - c[pid, 0]
+        ly = ay * sc[pid] - c[pid, 1]
+        inner[aff[(lx > -1) & (lx < 2) & (ly > -1) & (ly < 2)]] = True
+    coords = mesh.coords if inplace else mesh.coords.copy()
     movable = np.zeros(len(coords), dtype=bool)
-    movable[aff[mv]] = True
+    for amv, xy in moves:
+        _set_rows(coords, amv, xy)
+        movable[amv] = True
+    del moves
+    coords[v0] = G
     movable[v0] = False
-    # for the local optimisation: the triangles of each block's leaves, and the
-    # Steiner vertices strictly inside a block (their whole star is in the block)
-    local = Ca * np.ldexp(1.0, lv[pid])[:, None] - _rows(c, pid)
-    del Ca
-    inner = np.zeros(len(coords), dtype=bool)
-    inner[aff[np.all((local > -1) & (local < 2), axis=1)]] = True
     inner[v0] = False
-    blk_leaves = np.concatenate([nleaf.ravel(), cleaf.ravel()])
+    # the triangles of each block's leaves
+    blk_leaves = blk.ravel()
     self_tris = _leaf_tris(mesh, _unique(blk_leaves[blk_leaves >= 0]))     # blocks may overlap
     v0_in = np.empty_like(v0)
     v0_in[zo] = v0                                      # back to input order
     return v0_in, coords, movable, inner, self_tris
+
+
+def _ranges(start, cnt):
+    """Concatenated ``arange(start[i], start[i] + cnt[i])``."""
+    return np.arange(int(cnt.sum()), dtype=np.int64) - np.repeat(np.cumsum(cnt) - cnt - start, cnt)
+
+
+def _leaf_vertex_pairs(mesh, leaf):
+    """Vertex ids of the tiles of leaves ``leaf (n, L)`` (-1: none), grouped by row:
+    ``(count (n,), ids)``; a row's tiles' grid vertices (shared ones repeated) and
+    interior vertices, ``ids[sum(count[:i]):][:count[i]]`` for row i."""
+    n, L = leaf.shape
+    lf = leaf.ravel()
+    ok = lf >= 0
+    lf = np.where(ok, lf, 0)
+    ng = np.where(ok, mesh.leaf_ngrid[lf], 0)
+    ni = np.where(ok, mesh.leaf_nint[lf], 0)
+    tot = ng + ni
+    start = np.cumsum(tot) - tot
+    ids = np.empty(int(tot.sum()), dtype=np.int64)
+    # slots of leaf j: its grid vertices, then its interior vertices
+    gs = _ranges(start, ng)
+    ids[gs] = np.take(mesh.grid_ids, _ranges(mesh.leaf_grid[lf], ng))
+    del gs
+    ids[_ranges(start + ng, ni)] = _ranges(mesh.leaf_interior[lf], ni)
+    return tot.reshape(n, L).sum(axis=1), ids
 
 
 def _leaf_tris(mesh, leaf):
@@ -848,9 +1047,15 @@ def _tri_violation(V, lo, hi):
     ``(cos hi - cos t) / sin hi`` are first-order exact near the bounds, where the
     comparisons of the local optimisation happen, and monotone in ``t`` everywhere.
     """
-    ax, ay = V[..., 1, 0] - V[..., 0, 0], V[..., 1, 1] - V[..., 0, 1]      # edge 0 -> 1
-    bx, by = V[..., 2, 0] - V[..., 1, 0], V[..., 2, 1] - V[..., 1, 1]      # edge 1 -> 2
-    cx, cy = V[..., 0, 0] - V[..., 2, 0], V[..., 0, 1] - V[..., 2, 1]      # edge 2 -> 0
+    return _violation_xy(V[..., 0, 0], V[..., 0, 1], V[..., 1, 0], V[..., 1, 1], V[..., 2, 0], V[..., 2, 1],
+                         lo, hi)
+
+
+def _violation_xy(x0, y0, x1, y1, x2, y2, lo, hi):
+    """:func:`_tri_violation` of the triangles with corners ``(x_k, y_k)`` (arrays)."""
+    ax, ay = x1 - x0, y1 - y0      # edge 0 -> 1
+    bx, by = x2 - x1, y2 - y1      # edge 1 -> 2
+    cx, cy = x0 - x2, y0 - y2      # edge 2 -> 0
     la = ax * ax + ay * ay
     lb = bx * bx + by * by
     lc = cx * cx + cy * cy
@@ -876,77 +1081,100 @@ def _tri_violation_idx(X, T, lo, hi, chunk=1 << 16):
 
 
 def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0, look=None, check=None,
-                   report=None):
+                   changed=None, report=None, inplace=False):
     """Local optimisation after the warp (a vectorised pattern search).
 
     Vertices in ``movable`` that belong to a triangle with an angle outside
     ``[lo, hi]`` -- and their neighbours -- are moved to improve the worst angle of
     their star: each round an independent set of them (no two share a triangle;
-    chosen by random priorities) tries eight moves of its own step length and the
-    centroid of its link, and keeps the best if it improves the star's worst angle
-    (the step grows after a success and halves after a failure).  Moving only
+    chosen by random priorities) tries four moves of its own step length (the
+    diagonal or the axis-parallel ones, alternating) and the centroid of its
+    link, and keeps the best if it improves the star's worst angle (the step
+    grows after a success and halves after a failure).  Moving only
     independent vertices makes every accepted move an exact improvement of the
     stars involved, so the worst angle never gets worse and no triangle inverts.
     Works on the compacted sub-mesh of the stars involved, and each round only on
     the stars around triangles still outside the bounds.  ``look`` (triangle ids,
     optional) says where violations can be and must contain the whole star of
     every movable vertex; by default every triangle is examined.  ``check``
-    (optional, a subset of ``look``) narrows where violations are searched.
-    ``report`` (a dict, optional) receives ``"unrepaired"``: the number of
-    triangles still outside ``[lo, hi]`` at the end.
+    (optional, a subset of ``look``) narrows where violations are searched;
+    ``changed`` (optional, a vertex mask) narrows it to the triangles of ``look``
+    with a changed vertex.  ``report`` (a dict, optional) receives
+    ``"unrepaired"``: the number of triangles still outside ``[lo, hi]`` at the
+    end, and ``"rounds"``: the rounds that moved vertices.  ``inplace=True``
+    moves the vertices of ``coords`` itself.
     """
     report = {} if report is None else report
     report["unrepaired"] = 0
-    X = coords.copy()
+    X = coords if inplace else coords.copy()
     rng = np.random.default_rng(seed)
     look = np.arange(len(tris)) if look is None else np.asarray(look)
-    check = look if check is None else np.asarray(check)
-    viol = _tri_violation_idx(X, _rows(tris, check), lo, hi)
-    bad = check[viol > 0]
+    T2 = _rows(tris, look)
+
+    def touches(mask, T=T2):
+        """Rows of T with a vertex in ``mask``."""
+        B = np.take(mask, T)
+        return B[:, 0] | B[:, 1] | B[:, 2]
+
+    if check is None and changed is None:
+        bad = look[_tri_violation_idx(X, T2, lo, hi) > 0]
+    elif changed is None:
+        check = np.asarray(check)
+        bad = check[_tri_violation_idx(X, _rows(tris, check), lo, hi) > 0]
+    else:
+        # chunk by chunk of T2: the rows with a changed vertex, their violations
+        chunk = 1 << 16
+        bad = []
+        for i in range(0, len(T2), chunk):
+            Tc = T2[i:i + chunk]
+            r = np.flatnonzero(touches(changed, Tc))
+            v = _tri_violation(_rows(X, Tc[r]), lo, hi)
+            bad.append(look[i + r[v > 0]])
+        bad = np.concatenate(bad) if bad else np.zeros(0, dtype=np.int64)
     report["unrepaired"] = int(len(bad))
     if not len(bad):
         return X
-    T2 = _rows(tris, look)
-    near = np.zeros(len(X), dtype=bool)
-    near[T2.ravel()] = True
     cand = np.zeros(len(X), dtype=bool)
     cand[_rows(tris, bad).ravel()] = True
-    ring = cand[T2].any(axis=1)                   # grow by one ring: neighbours make room
-    cand[T2[ring].ravel()] = True
-    cand &= movable & near              # a vertex of ``near`` has its whole star in T2
+    cand[T2[touches(cand)].ravel()] = True        # grow by one ring: neighbours make room
+    cand &= movable                     # (``look`` holds the whole star of each)
     if not cand.any():
         return X
     stuck = int((~cand[_rows(tris, bad)].any(axis=1)).sum())     # no movable vertex at all
-    star_t = np.flatnonzero(cand[T2].any(axis=1))
     # compact: local vertex numbering of the stars' vertices
-    used, Tl = _unique(_rows(T2, star_t).ravel(), return_inverse=True)
+    used, Tl = _unique(T2[touches(cand)].ravel(), return_inverse=True)
+    del T2
     Tl = Tl.reshape(-1, 3)
-    Xl = X[used]
+    xl, yl = X[used, 0], X[used, 1]          # contiguous coordinates of the sub-mesh
     cl = cand[used]
-    # star of each candidate vertex: CSR over (vertex, triangle) slots, sorted by vertex
+    # star of each candidate vertex: CSR over (vertex, triangle) slots, sorted by
+    # vertex, with the slot's other two corners in counter-clockwise order
     flat = Tl.ravel()
-    owner = np.repeat(np.arange(len(Tl)), 3)
     keep = cl[flat]
-    fv, ft = flat[keep], owner[keep]
+    fv = flat[keep]
+    ft = np.repeat(np.arange(len(Tl)), 3)[keep]
+    o1 = Tl[:, [1, 2, 0]].ravel()[keep]
+    o2 = Tl[:, [2, 0, 1]].ravel()[keep]
     order = _argsort(fv)
-    fv, ft = fv[order], ft[order]
-    nslot = np.bincount(fv, minlength=len(Xl))
+    fv, ft, o1, o2 = fv[order], ft[order], o1[order], o2[order]
+    nslot = np.bincount(fv, minlength=len(xl))
     sstart = np.cumsum(nslot) - nslot                    # slots of vertex v: sstart[v] + (0 .. nslot[v])
     ang = np.linspace(0, 2 * np.pi, 8, endpoint=False)
     dirs = np.stack([np.cos(ang), np.sin(ang)], 1)
-    step = np.full(len(Xl), 0.06)          # per vertex, in units of its star's mean edge
-    tv_all = _tri_violation_idx(Xl, Tl, lo, hi)
-    pr = np.full(len(Xl), -1.0)
+    step = np.full(len(xl), 0.06)          # per vertex, in units of its star's mean edge
+    tv_all = _violation_xy(*(c[Tl[:, k]] for k in range(3) for c in (xl, yl)), lo, hi)
+    pr = np.full(len(xl), -1.0)
 
     def stars(vs):
         """(vertex, triangle) slot ids of the stars of candidate vertices ``vs``."""
-        cnt = nslot[vs]
-        return np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt - sstart[vs], cnt)
+        return _ranges(sstart[vs], nslot[vs])
 
+    rounds = 0
     for it in range(iters):
         badt = np.flatnonzero(tv_all > 0)
         if not len(badt):
             break
+        rounds = it + 1
         # active: candidates in the star of a bad triangle's candidate vertex (one ring)
         a = _unique(_rows(Tl, badt).ravel())
         a = a[cl[a]]
@@ -958,68 +1186,98 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
         # triangle of its star among the active vertices there
         pr[a] = rng.random(len(a))                   # -1 for the inactive
         sl = stars(a)
-        Pt = pr[_rows(Tl, ft[sl])].max(axis=1)
-        win = np.ones(len(Xl), dtype=bool)
-        np.logical_and.at(win, fv[sl], pr[fv[sl]] >= Pt)
+        Pt = np.maximum(np.maximum(pr[fv[sl]], pr[o1[sl]]), pr[o2[sl]])
+        na = nslot[a]
+        win = np.logical_and.reduceat(np.repeat(pr[a], na) >= Pt, np.cumsum(na) - na)
         pr[a] = -1.0
-        sv = a[win[a]]
+        sv = a[win]
         rows = stars(sv)
-        tv, tt = fv[rows], ft[rows]
-        Tt = _rows(Tl, tt)
-        Vt = _rows(Xl, Tt)
-        corner = Tt == tv[:, None]
+        tt = ft[rows]
+        x1, y1 = xl[o1[rows]], yl[o1[rows]]
+        x2, y2 = xl[o2[rows]], yl[o2[rows]]
         nrow = nslot[sv]
         first = np.cumsum(nrow) - nrow
+        x0, y0 = np.repeat(xl[sv], nrow), np.repeat(yl[sv], nrow)
         best_v = np.maximum.reduceat(tv_all[tt], first)
-        best_d = np.zeros((len(sv), 2))
-        slot = np.repeat(np.arange(len(sv)), nrow)
-        cen = np.add.reduceat(Vt.sum(axis=1) - Xl[tv], first) / (2 * nrow)[:, None] - Xl[sv]
+        best_x = np.zeros(len(sv))
+        best_y = np.zeros(len(sv))
+        # the centroid of the link (each link vertex is in two star triangles)
+        cen_x = np.add.reduceat(x1 + x2, first) / (2 * nrow) - xl[sv]
+        cen_y = np.add.reduceat(y1 + y2, first) / (2 * nrow) - yl[sv]
         # step unit: the mean edge length of the star
-        el = np.sqrt(((Vt - np.roll(Vt, 1, axis=1)) ** 2).sum(-1)).mean(axis=1)
-        hs = (np.add.reduceat(el, first) / nrow * step[sv])[:, None]
+        el = (np.hypot(x1 - x0, y1 - y0) + np.hypot(x2 - x1, y2 - y1) + np.hypot(x0 - x2, y0 - y2)) / 3
+        hs = np.add.reduceat(el, first) / nrow * step[sv]
         # the centroid of the link and four of the eight directions (alternating
         # diagonal and axis-parallel rounds)
-        for d in [cen] + [d * hs for d in dirs[(it % 2)::2]]:
-            Vn = Vt + corner[..., None] * d[slot][:, None, :]
-            ww = np.maximum.reduceat(_tri_violation(Vn, lo, hi), first)
+        for dx, dy in [(cen_x, cen_y)] + [(ux * hs, uy * hs) for ux, uy in dirs[(it % 2)::2]]:
+            ww = np.maximum.reduceat(
+                _violation_xy(x0 + np.repeat(dx, nrow), y0 + np.repeat(dy, nrow), x1, y1, x2, y2, lo, hi), first)
             better = ww < best_v - 1e-9
             best_v = np.where(better, ww, best_v)
-            best_d = np.where(better[:, None], d, best_d)
-        Xl[sv] += best_d
-        moved = np.any(best_d != 0, axis=1)
+            best_x = np.where(better, dx, best_x)
+            best_y = np.where(better, dy, best_y)
+        xl[sv] += best_x
+        yl[sv] += best_y
+        moved = (best_x != 0) | (best_y != 0)
         # refresh the violations of the triangles around moved vertices
-        mt = tt[moved[slot]]
-        tv_all[mt] = _tri_violation(_rows(Xl, _rows(Tl, mt)), lo, hi)
+        mt = tt[np.repeat(moved, nrow)]
+        Tm = _rows(Tl, mt)
+        tv_all[mt] = _violation_xy(*(c[Tm[:, k]] for k in range(3) for c in (xl, yl)), lo, hi)
         step[sv[moved]] = np.minimum(step[sv[moved]] * 1.5, 0.25)
         step[sv[~moved]] *= 0.5
-    X[used] = Xl
+    X[used, 0] = xl
+    X[used, 1] = yl
     report["unrepaired"] = stuck + int((tv_all > 0).sum())
+    report["rounds"] = rounds
     return X
 
 
 # ----------------------------------------------------------------------------- assembly
 
-def assemble(P, frame, mesh, v0, coords, tree, *, variant, stats, domain):
+def assemble(P, frame, mesh, v0, coords, tree, *, variant, stats, domain, v0_tris=None):
     """Input points first (bitwise), Steiner points after; ccw triangles.
 
     Mesh vertex ``v0[i]`` becomes output vertex ``i``: a permutation that only
     exchanges the ``<= 2 n`` ids involved (``v0`` and ``0 .. n-1``), so the
-    triangles are renumbered in place where they touch one of those."""
+    triangles are renumbered in place where they touch one of those.
+    ``v0_tris`` (optional, distinct triangle ids) holds every triangle with a
+    vertex in ``v0``; then only ids below ``n`` are searched among all triangles
+    (a comparison, no gather)."""
     n = len(P)
     V = len(coords)
     tris = mesh.tris
     src = np.concatenate([v0, np.setdiff1d(np.arange(n), v0, assume_unique=True)])
     dst = np.concatenate([np.arange(n), np.setdiff1d(v0, np.arange(n), assume_unique=True)])
-    perm_src = np.zeros(V, dtype=bool)
-    perm_src[src] = True
-    new_id = np.zeros(V, dtype=np.int64)
-    new_id[src] = dst
-    for c in range(3):
-        col = tris[:, c]
-        hit = np.flatnonzero(perm_src[col])
-        col[hit] = new_id[col[hit]]
+    if v0_tris is None:
+        perm_src = np.zeros(V, dtype=bool)
+        perm_src[src] = True
+        new_id = np.zeros(V, dtype=np.int64)
+        new_id[src] = dst
+        for c in range(3):
+            col = tris[:, c]
+            hit = np.flatnonzero(perm_src[col])
+            col[hit] = new_id[col[hit]]
+    else:
+        lo_id = np.empty(n, dtype=np.int64)            # new ids of old ids 0 .. n-1 (all in src)
+        lo = src < n
+        lo_id[src[lo]] = dst[lo]
+        hi_id = np.zeros(V, dtype=bool)                # old ids >= n in src: the v0 above n
+        hi_id[src[~lo]] = True
+        # positions of the v0 ids >= n (found before any renumbering: new ids may be >= n)
+        Tb = _rows(tris, v0_tris)
+        r, c = np.nonzero(np.take(hi_id, Tb))
+        del hi_id
+        order = _argsort(src[~lo])
+        s_hi, d_hi = src[~lo][order], dst[~lo][order]
+        vals = d_hi[np.searchsorted(s_hi, Tb[r, c])]
+        del Tb
+        for k in range(3):
+            col = tris[:, k]
+            hit = np.flatnonzero(col < n)
+            col[hit] = lo_id[col[hit]]
+        tris[v0_tris[r], c] = vals
     moved = coords[src]
-    points = frame.to_world(coords, out=coords)
+    points = frame.to_world_inplace(coords)
     points[dst] = frame.to_world(moved)
     points[:n] = P
     # tiles are counter-clockwise in grid coordinates; the frame is a rotation (det +1)
@@ -1037,24 +1295,26 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
     t1 = time.perf_counter()
     mesh = tile_mesh(tree)
     t2 = time.perf_counter()
-    v0, coords, movable, inner, block_tris = warp(mesh, tree, G, warp_radius)
+    v0, coords, movable, inner, block_tris = warp(mesh, tree, G, warp_radius, inplace=True)
     t3 = time.perf_counter()
     if improve:
         # only the warp distorts tiles, so violations are in the points' blocks; every
         # Steiner vertex strictly inside a block may move (also beyond the warp's
         # support: a triangle straddling its edge needs both sides to give)
-        changed = movable.copy()
+        changed = movable
         changed[v0] = True
-        check = block_tris[changed[_rows(mesh.tris, block_tris)].any(axis=1)]
         rep_ = {}
-        coords = improve_angles(coords, mesh.tris, inner, look=block_tris, check=check, report=rep_)
+        coords = improve_angles(coords, mesh.tris, inner, look=block_tris, changed=changed, report=rep_,
+                                inplace=True)
     t4 = time.perf_counter()
     stats = {"m": frame.m, "depth": tree.depth, "leaves": int(len(tree.leaf_level)),
              "root_size": frame.S, "n": len(P),
              "time_tree": t1 - t0, "time_tiles": t2 - t1, "time_warp": t3 - t2, "time_improve": t4 - t3,
              # triangles the local optimisation left outside [36, 80] (grid units)
-             "unrepaired": rep_["unrepaired"] if improve else None}
-    tri = assemble(P, frame, mesh, v0, coords, tree, variant=variant, stats=stats, domain=frame.domain())
+             "unrepaired": rep_["unrepaired"] if improve else None,
+             "improve_rounds": rep_.get("rounds", 0) if improve else None}
+    tri = assemble(P, frame, mesh, v0, coords, tree, variant=variant, stats=stats, domain=frame.domain(),
+                   v0_tris=block_tris)
     tri.stats["steiner"] = tri.n_steiner
     return tri
 

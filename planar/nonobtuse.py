@@ -23,9 +23,11 @@ Measured
 Over the tests/datasets catalogue at n = 1000: max angle <= 80.0 degrees (min
 >= 36.0) on every dataset except ``tiny_separation`` (pairs 1e-12 apart, float64
 rounding: max 80.50); 212 to 625 Steiner points per input point (5250 with
-pairs 1e-12 apart).  Uniform points: 311.4 per point at 10^4 (5.0 s), 311.1 at
-10^5 (see :mod:`planar.angle_bounded` for the time and memory, the same
-pipeline; ``stats["max_angle"]`` adds one pass over the triangles).
+pairs 1e-12 apart).  Uniform points: 311.4 per point at 10^4 (2.4 s CPU,
+before the vectorisation pass of :mod:`planar.angle_bounded` 3.7 s), 311.1 at
+10^5 (33 to 37 s CPU and 4.6 GB peak, before 49.1 s and 6.0 GB; see
+:mod:`planar.angle_bounded`, the same pipeline; ``stats["max_angle"]`` adds one
+pass over the 6.2e7 triangles, ~5 s, compute-bound).
 
 Differences from the paper (stated plainly)
 -------------------------------------------
@@ -67,11 +69,14 @@ from . import angle_bounded as _ab
 __all__ = ["nonobtuse", "max_angle"]
 
 
-def max_angle(points, tris, chunk=1 << 20):
+def max_angle(points, tris, chunk=1 << 16):
     """The largest angle (degrees) of triangles ``points[tris]``, from the same
     scaled coordinate differences as :func:`planar.result.triangle_angles`: the
     smallest cosine ``a . b / (|a| |b|)`` over all corners, one ``arccos`` at the
-    end (no (T, 3) angle table; agrees with ``atan2`` to ~1e-12 degrees)."""
+    end (no (T, 3) angle table; agrees with ``atan2`` to ~1e-12 degrees).  Each
+    edge's difference and squared length is computed once and shared by its two
+    corners (bitwise the same cosines: ``u - v == -(v - u)`` in IEEE arithmetic),
+    in cache-sized chunks."""
     P = np.asarray(points, dtype=np.float64)
     T = np.asarray(tris)
     if not len(T):
@@ -82,12 +87,15 @@ def max_angle(points, tris, chunk=1 << 20):
     cmin = 1.0
     for i in range(0, len(T), chunk):
         t = T[i:i + chunk]
-        x, y = px[t], py[t]                                   # (c, 3) each
+        x = [np.take(px, t[:, k]) for k in range(3)]
+        y = [np.take(py, t[:, k]) for k in range(3)]
+        # edge k: from corner k to corner k + 1
+        ex = [x[(k + 1) % 3] - x[k] for k in range(3)]
+        ey = [y[(k + 1) % 3] - y[k] for k in range(3)]
+        ll = [ex[k] * ex[k] + ey[k] * ey[k] for k in range(3)]
         for k in range(3):
-            k1, k2 = (k + 1) % 3, (k + 2) % 3
-            ax, ay = x[:, k1] - x[:, k], y[:, k1] - y[:, k]
-            bx, by = x[:, k2] - x[:, k], y[:, k2] - y[:, k]
-            c = (ax * bx + ay * by) / np.sqrt((ax * ax + ay * ay) * (bx * bx + by * by))
+            kp = (k + 2) % 3                       # the edge into corner k, reversed
+            c = -(ex[k] * ex[kp] + ey[k] * ey[kp]) / np.sqrt(ll[k] * ll[kp])
             cmin = min(cmin, float(c.min()))
     return float(np.degrees(np.arccos(max(-1.0, cmin))))
 

@@ -192,6 +192,46 @@ def test_vertex_keys_and_cell_index_are_exact_in_every_mode(D, m):
     assert np.all(ci.find(np.array([[-1, 0], [0, 1 << lv], [m << lv, 0]])) == -1)
 
 
+@pytest.mark.parametrize("name", ["uniform", "clustered", "root_faces", "collinear"])
+def test_owner_rule_grid_ids_match_sorted_keys(name, monkeypatch):
+    """With Z-order keys tile_mesh names each grid vertex by the leaf owning it
+    (no sort of keys); with packed x-major keys it sorts them all.  Both must give
+    the same triangles, vertex for vertex."""
+    import planar.angle_bounded as ab
+    P = _catalogue(name, 300, seed=2)
+    fr = Frame(P)
+    tree = separated_tree(fr.to_grid(P), fr.m, gap=gap_for(1.0))
+    a = ab.tile_mesh(tree)
+    assert a._keys[1].mode == "z"
+
+    class XY(ab._VertexKeys):
+        def __init__(self, D, m):
+            super().__init__(D, m)
+            self.mode = "xy"
+
+    monkeypatch.setattr(ab, "_VertexKeys", XY)
+    b = ab.tile_mesh(tree)
+    assert len(a.coords) == len(b.coords)
+    np.testing.assert_array_equal(a.coords[a.tris], b.coords[b.tris])
+    # the key index still finds every grid vertex by its integer position
+    index, D = a.key_index
+    nb = len(a.coords) - int(a.leaf_nint.sum())
+    X = np.ldexp(a.coords[:nb], D).astype(np.int64)
+    np.testing.assert_array_equal(index.find(X[:, 0], X[:, 1]), np.arange(nb))
+
+
+def test_balance_is_closed():
+    """The incremental balance of separated_tree leaves a split set that a full
+    balance from scratch does not change."""
+    from planar.angle_bounded import _balance_full
+    P = _catalogue("clustered", 400, seed=5)
+    fr = Frame(P)
+    tree = separated_tree(fr.to_grid(P), fr.m, gap=gap_for(1.0))
+    again = _balance_full([s.copy() for s in tree.split], fr.m)
+    for s0, s1 in zip(tree.split, again):
+        np.testing.assert_array_equal(s0, s1)
+
+
 def test_corner_bits_match_brute_force():
     P = _catalogue("clustered", 30)
     fr = Frame(P)
