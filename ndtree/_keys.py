@@ -134,6 +134,17 @@ def unique_rows(rows: np.ndarray, bits: int) -> np.ndarray:
     return rows[first]
 
 
+def pad_index(rows: np.ndarray, strides: np.ndarray) -> np.ndarray:
+    """``(rows + 1) @ strides`` for int64 ``rows (k, d)`` (column by column: numpy's
+    integer matmul is slower)."""
+    rows = np.asarray(rows, dtype=np.int64)
+    idx = rows[:, 0] * int(strides[0])
+    for i in range(1, rows.shape[1]):
+        idx += rows[:, i] * int(strides[i]) if strides[i] != 1 else rows[:, i]
+    idx += int(strides.sum())
+    return idx
+
+
 class CellSet:
     """A set of cells at one level with fast exact membership.
 
@@ -170,6 +181,35 @@ class CellSet:
             self.keys = pack_rows(self.anchors - self.origin, self.bits)
             if self.keys is None:
                 self._set = {r.tobytes() for r in self.anchors}
+        self._pad = False       # not built yet (see padded)
+
+    #: largest padded bitmap (bytes) :meth:`padded` builds; dense ones up to PAD_SMALL always
+    PAD_LARGE, PAD_SMALL = 1 << 26, 1 << 22
+
+    def padded(self):
+        """``(bitmap, strides)`` or None: the set as a bitmap over the level's cells with a
+        one-cell margin, ``bitmap[(a + 1) @ strides]`` for any ``a`` in ``[-1, 2**level]^d``
+        (neighbours of cells need no bounds check).  Built on first use, when small enough."""
+        if self._pad is False:
+            self._pad = None
+            d = self.anchors.shape[1]
+            side = (1 << self.level) + 2
+            size = side ** d
+            if (not self.origin.any() and self._set is None and len(self.anchors)
+                    and (size <= self.PAD_SMALL or size <= self.PAD_LARGE and len(self) * 64 >= size)):
+                strides = np.array([side ** (d - 1 - i) for i in range(d)], dtype=np.int64)
+                bitmap = np.zeros(size, dtype=bool)
+                bitmap[pad_index(self.anchors, strides)] = True
+                self._pad = (bitmap, strides)
+        return self._pad
+
+    def contains_near(self, query: np.ndarray) -> np.ndarray:
+        """:meth:`contains` for ``query (k, d)`` anchors in ``[-1, 2**level]^d``."""
+        pad = self.padded()
+        if pad is None:
+            return self.contains(query)
+        bitmap, strides = pad
+        return np.take(bitmap, pad_index(query, strides))
 
     def __len__(self):
         return len(self.anchors)
@@ -234,8 +274,11 @@ def dilate(x: np.ndarray, d: int) -> np.ndarray:
         return x.copy()
     width, steps = _SPREAD[d]
     x = x & ((1 << width) - 1)
+    t = np.empty_like(x)            # in place, one scratch buffer: no temporaries per step
     for shift, mask in steps:
-        x = (x | (x << shift)) & mask
+        np.left_shift(x, shift, out=t)
+        x |= t
+        x &= mask
     return x
 
 
@@ -246,8 +289,11 @@ def undilate(x: np.ndarray, d: int) -> np.ndarray:
         return x.copy()
     width, steps = _SPREAD[d]
     x = x & steps[-1][1]
+    t = np.empty_like(x)
     for (shift, _), (_, mask) in zip(steps[::-1], list(steps[::-1])[1:] + [(0, (1 << width) - 1)]):
-        x = (x | (x >> shift)) & mask
+        np.right_shift(x, shift, out=t)
+        x |= t
+        x &= mask
     return x
 
 

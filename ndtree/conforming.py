@@ -21,9 +21,9 @@ from functools import lru_cache
 import numpy as np
 
 from ._input import as_points, check_option
-from ._keys import argsort, dilate, lexsort2, morton_fits, morton_keys, morton_rows, pack_rows, row_ids, unique
+from ._keys import argsort, dilate, lexsort2, morton_add, morton_fits, morton_keys, pack_rows, pad_index, row_ids, undilate, unique
 from ._tolerances import MAX_GRID_BITS
-from .templates import TemplateBuilder, cube_faces, face_code, face_code_of, subdivision_faces
+from .templates import TemplateBuilder, cube_faces, face_code, face_code_of, orient_simplices, subdivision_faces
 from .stellar import insert_points
 from .tree import BALANCE_MODES, _build
 from .triangulation import Triangulation
@@ -96,10 +96,11 @@ def _offset_face_incidence(d, R):
 
 
 def _depth0_split_bits(tree, faces, R):
-    """(m, F) split bits of the leaf's own faces (depth 0), by sorted neighbour queries."""
+    """(m, F) split bits of the leaf's own faces (depth 0): a face is split when a
+    same-level neighbour cell across it is split (its centre is then a leaf corner)."""
     d, m = tree.dim, tree.n_leaves
     offs, inc = _offset_face_incidence(d, R)
-    nb = np.zeros((m, len(offs)), dtype=bool)
+    nb = np.zeros((len(offs), m), dtype=bool)         # neighbour offset x leaf
     A, L = tree.leaf_anchor, tree.leaf_level
     sets = tree._split_levels
     for level in unique(L):
@@ -108,15 +109,13 @@ def _depth0_split_bits(tree, faces, R):
             continue
         rows = np.flatnonzero(L == level)
         cs = sets[level]
-        if cs._dense is not None and not cs.origin.any():
-            # a dense bitmap of the level's split cells: direct lookups
-            a = np.take(A, rows, axis=0)
+        pad = cs.padded()
+        if pad is not None:
+            # a bitmap with a margin: the neighbour's index is the leaf's plus a constant
+            bitmap, strides = pad
+            base = pad_index(np.take(A, rows, axis=0), strides)
             for oi, o in enumerate(offs):
-                b = a + o
-                inside = np.all((b >= 0) & (b < (1 << level)), axis=1)
-                hit = np.zeros(len(rows), dtype=bool)
-                hit[inside] = cs._dense[pack_rows(b[inside], cs.bits)]
-                nb[rows, oi] = hit
+                nb[oi, rows] = np.take(bitmap, base + int(o @ strides))
         elif cs.keys is not None and cs.bits == level and not cs.origin.any():
             bits = cs.bits
             key = pack_rows(A[rows], bits)
@@ -130,38 +129,58 @@ def _depth0_split_bits(tree, faces, R):
                 hit = cs.keys[pos] == q
                 b = a + o
                 hit &= np.all((b >= 0) & (b < (1 << level)), axis=1)
-                nb[rows_s, oi] = hit
+                nb[oi, rows_s] = hit
         else:
             for oi, o in enumerate(offs):
-                nb[rows, oi] = cs.contains(A[rows] + o)
-    return (nb.astype(np.uint8) @ inc.astype(np.uint8)) > 0
+                nb[oi, rows] = cs.contains(A[rows] + o)
+    # a face is split when any neighbour touching it is: ORs of contiguous rows
+    out = np.empty((m, inc.shape[1]), dtype=bool)
+    for f in range(inc.shape[1]):
+        out[:, f] = np.logical_or.reduce(nb[inc[:, f]], axis=0)
+    return out
 
 
-def _face_split_queries(tree, face, R, rows):
-    """Cells whose split status decides sub-face ``face`` (depth >= 1) of leaves ``rows``:
-    the level-(l+j) cells containing it.  Returns (row, level, cell anchors)."""
+def _face_split_hits(tree, face, R, rows):
+    """The leaves among ``rows`` whose sub-face ``face`` (depth j >= 1) is split: some
+    level-(l+j) cell containing it, outside the leaf, is split (its centre is then a leaf
+    corner)."""
     lo, j, free = face
     d = tree.dim
-    A = tree.leaf_anchor[rows]
-    glo = (A << j) + np.array(lo, dtype=np.int64) // (1 << (R - j))
     fixed = [ax for ax in range(d) if ax not in free]
     side = 1 << R
-    out_rows, out_cells = [], []
-    for shift in itertools.product((-1, 0), repeat=len(fixed)):
-        # cells inside the leaf itself are never split: skip them
-        outside = any((s == -1 and lo[ax] == 0) or (s == 0 and lo[ax] == side)
-                      for ax, s in zip(fixed, shift))
-        if not outside:
+    # cells inside the leaf itself are never split: only shifts to the outside
+    shifts = [sh for sh in itertools.product((-1, 0), repeat=len(fixed))
+              if any((s == -1 and lo[ax] == 0) or (s == 0 and lo[ax] == side) for ax, s in zip(fixed, sh))]
+    if not shifts or not len(rows):
+        return rows[:0]
+    off = np.array(lo, dtype=np.int64) // (1 << (R - j))
+    lv_of = tree.leaf_level[rows] + j
+    hit = np.zeros(len(rows), dtype=bool)
+    sets = tree._split_levels
+    for lv in unique(lv_of):
+        lv = int(lv)
+        if lv >= len(sets) or not len(sets[lv]):
             continue
-        cell = glo.copy()
-        for ax, s in zip(fixed, shift):
-            cell[:, ax] += s
-        out_rows.append(rows)
-        out_cells.append(cell)
-    if not out_rows:
-        return rows[:0], tree.leaf_level[rows[:0]], np.zeros((0, d), dtype=np.int64)
-    rows = np.concatenate(out_rows)
-    return rows, tree.leaf_level[rows] + j, np.concatenate(out_cells)
+        sel = np.flatnonzero(lv_of == lv)
+        glo = np.take(tree.leaf_anchor, rows[sel], axis=0)
+        glo <<= j
+        glo += off
+        h = np.zeros(len(sel), dtype=bool)
+        pad = sets[lv].padded()
+        if pad is not None:
+            # a bitmap with a margin: each shifted cell's index is the base's plus a constant
+            bitmap, strides = pad
+            base = pad_index(glo, strides)
+            for sh in shifts:
+                h |= np.take(bitmap, base + sum(s * int(strides[ax]) for ax, s in zip(fixed, sh)))
+        else:
+            for sh in shifts:
+                cell = glo.copy()
+                for ax, s in zip(fixed, sh):
+                    cell[:, ax] += s
+                h |= sets[lv].contains(cell)
+        hit[sel] = h
+    return rows[hit]
 
 
 def _may_split(face, d, R, balance):
@@ -181,18 +200,6 @@ def _may_split(face, d, R, balance):
     side = 1 << R
     on_boundary = sum(1 for ax in range(d) if ax not in free and lo[ax] in (0, side))
     return j <= on_boundary - 1
-
-
-def _split_lookup(tree, levels, cells):
-    """Membership of cells (at various levels) in the tree's split sets."""
-    out = np.zeros(len(cells), dtype=bool)
-    sets = tree._split_levels
-    for lv in unique(levels):
-        lv = int(lv)
-        if lv < len(sets) and len(sets[lv]):
-            sel = np.flatnonzero(levels == lv)
-            out[sel] = sets[lv].contains(cells[sel])
-    return out
 
 
 class SparseBits:
@@ -240,22 +247,15 @@ def _split_configuration(tree, R):
         items = sorted(need)
         if not items:
             break
-        q_col, q_rows, q_lev, q_cells = [], [], [], []
-        for gi, g in enumerate(items):
-            r, lv, cells = _face_split_queries(tree, g, R, unique(np.concatenate(need[g])))
-            q_col.append(np.full(len(r), gi))
-            q_rows.append(r)
-            q_lev.append(lv)
-            q_cells.append(cells)
-        q_col, q_rows = np.concatenate(q_col), np.concatenate(q_rows)
-        hit = _split_lookup(tree, np.concatenate(q_lev), np.concatenate(q_cells))
-        new_col = np.empty(len(items), dtype=np.int64)
-        for gi, g in enumerate(items):
+        rows, cols = [], []
+        for g in items:
             if g not in index:
                 index[g] = len(faces)
                 faces.append(g)
-            new_col[gi] = index[g]
-        rows, cols = q_rows[hit], new_col[q_col[hit]]
+            r = _face_split_hits(tree, g, R, unique(np.concatenate(need[g])))
+            rows.append(r)
+            cols.append(np.full(len(r), index[g], dtype=np.int64))
+        rows, cols = np.concatenate(rows), np.concatenate(cols)
         all_rows.append(rows)     # each round is one depth deeper: no face is reached twice
         all_cols.append(cols)
     bits = SparseBits(np.concatenate(all_rows), np.concatenate(all_cols), len(faces))
@@ -277,7 +277,10 @@ def _row_signatures(rows, cols, m):
         else:
             code = np.zeros(m, dtype=np.int64)
             np.bitwise_or.at(code, rows, np.left_shift(1, bit).astype(np.int64))
-        _, first, inv = unique(code, return_index=True, return_inverse=True)
+        # few distinct codes: rank them by a search in their sorted set, then the first row
+        # of each rank by a packed (fast) stable sort of the small ranks
+        inv = np.searchsorted(unique(code), code)
+        _, first = unique(inv, return_index=True)
         return inv, first
     order = np.lexsort((cols, rows))
     rows, cols = rows[order], cols[order]
@@ -386,7 +389,18 @@ def triangulate_tree(tree, pts) -> Triangulation:
     builder = TemplateBuilder(d, R)
     # Morton keys at level G of the 2^d corners of every leaf, once: a label's key is then
     # the key of the leaf corner it is nearest to on the upper faces, OR its small offset
-    if morton_fits(d, G + 1):
+    leaf_key = getattr(tree, "_leaf_key", None)
+    if morton_fits(d, G + 1) and leaf_key is not None and d > 1:
+        # from the lowest corners' keys (the build's, at level depth), each other corner by
+        # one dilated add on an axis to a corner already known (Morton carries ride the gaps)
+        dA = np.empty((m, 1 << d), dtype=np.int64)
+        np.left_shift(leaf_key, d * (G - tree.depth), out=dA[:, 0])
+        step = [np.left_shift(1, d * (G - L) + (d - 1 - i)) for i in range(d)]
+        for c in range(1, 1 << d):
+            b = (c & -c).bit_length() - 1             # the corner's lowest set bit: axis d-1-b
+            dA[:, c] = morton_add(dA[:, c ^ (1 << b)], step[d - 1 - b], d, d - 1 - b)
+        del step
+    elif morton_fits(d, G + 1):
         # per axis the dilated lower and upper coordinate, then every corner by ORs
         side = [[dilate((A[:, i] + up) << (G - L), d) << (d - 1 - i) for up in (0, 1)] for i in range(d)]
         dA = np.empty((m, 1 << d), dtype=np.int64)
@@ -398,40 +412,80 @@ def triangulate_tree(tree, pts) -> Triangulation:
     else:
         dA = None
     # Templates, one per configuration (Python, O(configurations)), flattened into tables;
-    # every leaf then reads its template's rows at once: one vectorised pass over all
+    # every leaf then reads its template's rows: vectorised passes over chunks of the
     # (leaf, label) and (leaf, simplex) instances, leaves in Morton order.
     npf = max(1, len(pface_codes))
     tab = _TemplateTables(d)
+    got, todo, uses = {}, {}, []
     for t, r0 in enumerate(conf_first):
         split = frozenset(faces[i] for i in split_bits.cols_of(r0))
         pfs = point_bits.cols_of(r0)
         pointed = frozenset(pfaces[i] for i in pfs)
         key = (d, R, split, pointed)
-        got = _TEMPLATE_CACHE.get(key)
-        if got is None:
-            labels, simp = builder.build(split, pointed, {f: ids[t] for f, ids in face_sig.items()})
-            got = _TemplateTables.prepare(labels, simp, builder.last_positions)
+        if key not in got and key not in todo:
+            hit = _TEMPLATE_CACHE.get(key)
+            if hit is not None:
+                got[key] = hit
+            else:
+                todo[key] = builder.build_unoriented(split, pointed, {f: ids[t] for f, ids in face_sig.items()})
+        uses.append((key, {pfaces[i]: i for i in pfs}))
+    if todo:
+        # the new templates' orientation and edges in one vectorised pass
+        for key, prepared in zip(todo, _TemplateTables.prepare_many(list(todo.values()), d)):
+            got[key] = prepared
             if len(_TEMPLATE_CACHE) >= _TEMPLATE_CACHE_SIZE:
                 _TEMPLATE_CACHE.clear()
-            _TEMPLATE_CACHE[key] = got
-        tab.add(got, {pfaces[i]: i for i in pfs})
+            _TEMPLATE_CACHE[key] = prepared
+    for key, point_col in uses:
+        tab.add(got[key], point_col)
     tab.finish()
-    lab_start, lab_leaf, lab_row = _instances(tab.n_labels[conf_inv], tab.label_offset[conf_inv])
+    lab_start = _starts(tab.n_labels[conf_inv])
 
     # --- vertex identity -----------------------------------------------------------------
     # One int64 key per label instance (its Morton code at level G when that fits; point
     # labels get their leaf's lowest corner, a vertex in any case, and are overwritten
-    # below); the distinct keys by a value sort, each instance's rank by a search, which
-    # walks the sorted keys nearly in order since the instances follow the Morton order.
-    fine = _grid_vertex_keys(A, G - L, tab, R, dA, lab_leaf, lab_row)
+    # below); the distinct keys and each instance's rank among them (by segments, below).
+    # Instances are made for chunks of leaves into preallocated arrays: the scratch arrays
+    # stay small and are reused (fresh 10^7-row temporaries cost more in page faults
+    # than the arithmetic on them).
     corner_fine = _fine_of_codes(tree, leaf[corner], flo[corner], R, G)
-    packed = fine.ndim == 1
+    packed = dA is not None
     if packed:
-        keys, corner_key = fine, morton_keys(corner_fine, G + 1)
+        keys = np.empty(int(lab_start[-1]), dtype=np.int64)
+        pt_i, q = [], []
+        for a, b in _leaf_chunks(m):
+            c = conf_inv[a:b]
+            _, lf, row = _instances(tab.n_labels[c], tab.label_offset[c])
+            lf += a
+            k0 = int(lab_start[a])
+            keys[k0:k0 + len(lf)] = _grid_vertex_keys(A, G - L, tab, R, dA, lf, row)
+            i = np.flatnonzero(np.take(tab.is_point, row))
+            pt_i.append(i + k0)
+            q.append(lf[i] * npf + np.take(tab.point_col, row[i]))
+        pt_i, q = np.concatenate(pt_i), np.concatenate(q)
+        corner_key = morton_keys(corner_fine, G + 1)
     else:
         # too wide for a Morton key (deep trees, d >= 4): exact row ranks
+        _, lab_leaf, lab_row = _instances(tab.n_labels[conf_inv], tab.label_offset[conf_inv])
+        fine = _grid_vertex_keys(A, G - L, tab, R, dA, lab_leaf, lab_row)
         keys, corner_key = row_ids(fine, corner_fine, bits=G + 1)
-    uniq = np.sort(keys)
+        pt_i = np.flatnonzero(tab.is_point[lab_row])
+        q = lab_leaf[pt_i].astype(np.int64) * npf + tab.point_col[lab_row[pt_i]]
+        del lab_leaf, lab_row
+    local = None
+    if packed and d * (G + 1) + _SEG_BITS <= 63:
+        # the distinct keys of each segment by a packed sort of a few thousand keys (in
+        # cache), each key replaced by its rank there; the distinct keys of all are the
+        # sorted union of the segments' (which barely overlap): no sort of every instance
+        local = []
+        for s0 in range(0, len(keys), 1 << _SEG_BITS):
+            seg = keys[s0:s0 + (1 << _SEG_BITS)]
+            lu, inv = unique(seg, return_inverse=True)
+            seg[:] = inv
+            local.append(lu)
+        uniq = np.sort(np.concatenate(local)) if local else keys[:0].copy()
+    else:
+        uniq = np.sort(keys)
     if len(uniq):
         keep = np.empty(len(uniq), dtype=bool)
         keep[0] = True
@@ -445,28 +499,57 @@ def triangulate_tree(tree, pts) -> Triangulation:
     vert_of_grid[pos[ok]] = pid[corner][ok]
     steiner = np.flatnonzero(vert_of_grid < 0)
     vert_of_grid[steiner] = n + np.arange(len(steiner))
-    rank = np.searchsorted(uniq, keys)
-    vid = vert_of_grid[rank]
+    if local is not None:
+        vid = keys          # local ranks become vertex ids in place, segment by segment
+        for s0, lu in zip(range(0, len(keys), 1 << _SEG_BITS), local):
+            seg = keys[s0:s0 + (1 << _SEG_BITS)]
+            g = np.take(vert_of_grid, np.searchsorted(uniq, lu))     # sorted queries: fast
+            np.take(g, seg, out=seg, mode="clip")
+        del local
+    elif packed:
+        vid = keys          # keys become vertex ids in place, segment by segment
+        for s0 in range(0, len(keys), 1 << 19):
+            seg = keys[s0:s0 + (1 << 19)]
+            np.take(vert_of_grid, np.searchsorted(uniq, seg), out=seg, mode="clip")
+    else:
+        rank = np.searchsorted(uniq, keys)
+        vid = vert_of_grid[rank]
     # point labels: the first point of that (leaf, carrier face)
-    pt_i = np.flatnonzero(tab.is_point[lab_row])
-    q = lab_leaf[pt_i].astype(np.int64) * npf + tab.point_col[lab_row[pt_i]]
     vid[pt_i] = fp_val[np.searchsorted(fp_key, q)]
-    # coordinates of the Steiner grid vertices, from their keys
+    # coordinates of the Steiner grid vertices, from their keys, written in place
+    # (Tree.grid_to_float's formula, operation for operation: the same floats)
+    points_out = np.empty((n + len(steiner), d), dtype=np.float64)
+    points_out[:n] = pts
+    xyz = points_out[n:]
     if packed:
-        steiner_fine = morton_rows(uniq[steiner], d)
+        skeys = np.take(uniq, steiner)
+        for i in range(d):
+            xyz[:, i] = undilate(skeys >> (d - 1 - i), d)
+        del skeys
     else:
         rep = np.empty(len(uniq), dtype=np.int64)
         rep[rank] = np.arange(len(rank))
-        steiner_fine = fine[rep[steiner]]
-    del keys, rank, fine, lab_leaf, lab_row
-    steiner_xyz = tree.grid_to_float(steiner_fine, G)
-    points_out = np.concatenate([pts, steiner_xyz.reshape(-1, d)])
+        xyz[:] = fine[rep[steiner]]
+        del rank, fine, rep
+    del keys
+    np.ldexp(xyz, -G, out=xyz)
+    xyz *= tree.root_size
+    xyz += tree.root_lo
 
-    _, simplex_leaf, simp_row = _instances(tab.n_simplices[conf_inv], tab.simplex_offset[conf_inv])
-    simplices = np.take(tab.simplices, simp_row, axis=0)
-    simplices += lab_start[simplex_leaf][:, None]
-    simplices = vid[simplices]
-    del simp_row
+    # simplices, by chunks of leaves into the preallocated result
+    simp_start = _starts(tab.n_simplices[conf_inv])
+    simplices = np.empty((int(simp_start[-1]), d + 1), dtype=np.int64)
+    simplex_leaf = np.empty(len(simplices), dtype=np.int64)
+    for a, b in _leaf_chunks(m):
+        c = conf_inv[a:b]
+        _, lf, row = _instances(tab.n_simplices[c], tab.simplex_offset[c])
+        lf += a
+        s0 = int(simp_start[a])
+        simplex_leaf[s0:s0 + len(lf)] = lf
+        out = simplices[s0:s0 + len(lf)]
+        np.take(tab.simplices, row, axis=0, out=out, mode="clip")     # clip: out unbuffered
+        out += np.take(lab_start, lf, out=row, mode="clip")[:, None]
+        np.take(vid, out, out=out, mode="clip")     # each index is read before its slot is written
     if len(extra_rows):
         simplices, simplex_leaf = insert_points(points_out, simplices, simplex_leaf, tree,
                                                 pid[extra_rows], leaf[extra_rows], fdim[extra_rows])
@@ -480,16 +563,46 @@ def triangulate_tree(tree, pts) -> Triangulation:
     return tri
 
 
+#: leaves per chunk of the instantiation loops; log2 of the vertex-key segment length
+_CHUNK, _SEG_BITS = 1 << 16, 15
+
+
+def _leaf_chunks(m):
+    """``(a, b)`` leaf ranges of at most ``_CHUNK`` leaves covering ``0 .. m``."""
+    return [(a, min(m, a + _CHUNK)) for a in range(0, m, _CHUNK)]
+
+
+def _starts(counts):
+    """``[0, cumsum(counts)]`` (int64)."""
+    start = np.zeros(len(counts) + 1, dtype=np.int64)
+    np.cumsum(counts, out=start[1:])
+    return start
+
+
 def _instances(counts, offset):
     """For ``counts[i]`` instances of item ``i`` reading table rows ``offset[i] + j``:
     ``(start (len+1,), item, row)`` of every instance, items in order (a vectorised
-    ``for i: for j in range(counts[i])``)."""
+    ``for i: for j in range(counts[i])``).  Both by running sums of their steps, which
+    is ~2x faster than ``np.repeat`` with counts (numpy 2.4)."""
     counts = np.asarray(counts, dtype=np.int64)
     start = np.zeros(len(counts) + 1, dtype=np.int64)
     np.cumsum(counts, out=start[1:])
-    item = np.repeat(np.arange(len(counts)), counts)
-    row = np.repeat(np.asarray(offset, dtype=np.int64) - start[:-1], counts)
-    row += np.arange(int(start[-1]), dtype=np.int64)
+    total = int(start[-1])
+    item = np.zeros(total, dtype=np.int64)
+    row = np.ones(total, dtype=np.int64)
+    if not total:
+        return start, item, row
+    ids = np.flatnonzero(counts)                 # items with instances
+    s = start[ids]
+    off = np.asarray(offset, dtype=np.int64)[ids]
+    # item steps by the gap to the next item with instances where its run starts
+    item[s[1:]] = np.diff(ids)
+    item[0] = ids[0]
+    np.cumsum(item, out=item)
+    # row steps by 1 inside a run and jumps to the next run's offset at its start
+    row[s[1:]] = off[1:] - off[:-1] - counts[ids[:-1]] + 1
+    row[0] = off[0]
+    np.cumsum(row, out=row)
     return start, item, row
 
 
@@ -507,16 +620,36 @@ class _TemplateTables:
         self._parts = []
 
     @staticmethod
-    def prepare(labels, simp, pos2):
-        """One template's rows (independent of the run, so they are cached); ``pos2`` the
-        labels' doubled local coordinates (point labels at their face's centre)."""
-        is_pt = np.array([lab[0] == "p" for lab in labels], dtype=bool)
-        grid = np.where(is_pt[:, None], 0, pos2 // 2)
-        u, v = _local_edges(simp, len(labels))
+    def prepare_many(built, d):
+        """One template's rows (independent of the run, so they are cached) for each of the templates ``built = [(labels, unoriented simplices, pos2)]``
+        at once: their labels and simplices are stacked (labels renumbered apart), so
+        orientation and the distinct edges take a few numpy calls in all."""
+        n_lab = np.array([len(b[0]) for b in built], dtype=np.int64)
+        n_simp = np.array([len(b[1]) for b in built], dtype=np.int64)
+        l_off, s_off = _starts(n_lab), _starts(n_simp)
+        total = int(l_off[-1])
+        pos2 = np.concatenate([b[2] for b in built]).reshape(-1, d)
+        simp = np.concatenate([b[1] + l_off[t] for t, b in enumerate(built)]).reshape(-1, d + 1)
+        orient_simplices(simp, pos2)
+        # distinct edges of every template (keys of distinct templates never meet), in
+        # each template sorted by (u, v)
+        ia, ib = _pairs(d + 1)
+        a, b = simp[:, ia].ravel(), simp[:, ib].ravel()
+        key = unique(np.minimum(a, b) * total + np.maximum(a, b))
+        u, v = key // total, key % total
+        e_off = np.searchsorted(u, l_off)
         lower = (pos2[u] + pos2[v]) == 0            # the edge lies on the leaf's lower face(s)
         inner = ~lower.any(axis=1)                  # owned by this leaf in any case
-        point_faces = [(j, lab[1]) for j, lab in enumerate(labels) if lab[0] == "p"]
-        return (is_pt, grid, simp, u[inner], v[inner], u[~inner], v[~inner], lower[~inner], point_faces)
+        out = []
+        for t, (labels, _, _) in enumerate(built):
+            l0, l1, s0, s1, e0, e1 = l_off[t], l_off[t + 1], s_off[t], s_off[t + 1], e_off[t], e_off[t + 1]
+            is_pt = np.array([lab[0] == "p" for lab in labels], dtype=bool)
+            grid = np.where(is_pt[:, None], 0, pos2[l0:l1] // 2)
+            tu, tv, tin = u[e0:e1] - l0, v[e0:e1] - l0, inner[e0:e1]
+            point_faces = [(j, lab[1]) for j, lab in enumerate(labels) if lab[0] == "p"]
+            out.append((is_pt, grid, simp[s0:s1] - l0, tu[tin], tv[tin], tu[~tin], tv[~tin],
+                        lower[e0:e1][~tin], point_faces))
+        return out
 
     def add(self, prepared, point_col):
         is_pt, grid, simp, u, v, lu, lv, lower, point_faces = prepared
@@ -558,50 +691,53 @@ def _pairs(k):
     return np.triu_indices(k, 1)
 
 
-def _local_edges(simp, nl):
-    """Distinct edges ``(u, v)``, ``u < v``, of a template's simplices over ``nl`` labels."""
-    ia, ib = _pairs(simp.shape[1])
-    a, b = simp[:, ia].ravel(), simp[:, ib].ravel()
-    key = np.minimum(a, b) * nl + np.maximum(a, b)
-    if nl * nl <= 1 << 16:          # small templates: a bitmap, no sort
-        seen = np.zeros(nl * nl, dtype=bool)
-        seen[key] = True
-        key = np.flatnonzero(seen)
-    else:
-        key = unique(key)
-    return key // nl, key % nl
-
-
 def _owned_edges(tab, conf, lab_start, vid, touched, simplices, simplex_leaf, points, tree):
     """Unique edges without a global sort: each edge is counted by the one leaf that
     contains the point just below its midpoint (midpoint - eps * (1, ..., 1); at the root's
     lower faces, just above).  That leaf contains the edge, since every simplex through
     the midpoint contains the edge; and only one leaf contains that point.  So a leaf
     owns its edges off its lower faces, and those on lower faces that are the root's."""
-    parts = []
     ok = ~touched
-    _, eleaf, erow = _instances(np.where(ok, tab.n_edges[conf], 0), tab.edge_offset[conf])
-    base = lab_start[eleaf]
-    parts.append((vid[base + tab.edge_u[erow]], vid[base + tab.edge_v[erow]]))
-    del base, eleaf, erow
+    # the leaves' own edges, by chunks of leaves into the preallocated result
+    cnt = np.where(ok, tab.n_edges[conf], 0)
+    e_start = _starts(cnt)
+    parts = []
     at_root = ok & np.any(tree.leaf_anchor == 0, axis=1)
     if at_root.any():
         _, eleaf, erow = _instances(np.where(at_root, tab.n_lower_edges[conf], 0),
                                     tab.lower_edge_offset[conf])
         keep = ~np.any(np.take(tab.lower, erow, axis=0) & (np.take(tree.leaf_anchor, eleaf, axis=0) != 0), axis=1)
-        eleaf, erow = eleaf[keep], erow[keep]
-        base = lab_start[eleaf]
-        parts.append((vid[base + tab.lower_u[erow]], vid[base + tab.lower_v[erow]]))
+        parts.append(_edge_ends(lab_start, vid, eleaf[keep], erow[keep], tab.lower_u, tab.lower_v))
     if touched.any():
         g = _owned_edges_geometric(simplices, simplex_leaf, touched, points, tree)
         parts.append((g[:, 0], g[:, 1]))
-    out = np.empty((sum(len(p[0]) for p in parts), 2), dtype=np.intp)
-    start = 0
+    start = int(e_start[-1])
+    out = np.empty((start + sum(len(p[0]) for p in parts), 2), dtype=np.intp)
+    for a, b in _leaf_chunks(len(cnt)):
+        _, eleaf, erow = _instances(cnt[a:b], tab.edge_offset[conf[a:b]])
+        eleaf += a
+        u, v = _edge_ends(lab_start, vid, eleaf, erow, tab.edge_u, tab.edge_v)
+        e0, e1 = int(e_start[a]), int(e_start[b])
+        np.minimum(u, v, out=out[e0:e1, 0])
+        np.maximum(u, v, out=out[e0:e1, 1])
     for a, b in parts:
         np.minimum(a, b, out=out[start:start + len(a), 0])
         np.maximum(a, b, out=out[start:start + len(a), 1])
         start += len(a)
     return out
+
+
+def _edge_ends(lab_start, vid, eleaf, erow, tab_u, tab_v):
+    """Vertex ids ``(a, b)`` of the edge instances (leaf ``eleaf``, table row ``erow``);
+    overwrites ``eleaf`` (10^7-row arrays: each buffer is reused once free)."""
+    base = np.take(lab_start, eleaf)
+    u = np.take(tab_u, erow, out=eleaf, mode="clip")     # clip: no buffered copy of out
+    u += base
+    v = np.take(tab_v, erow)
+    v += base
+    a = np.take(vid, u, out=base, mode="clip")
+    b = np.take(vid, v, out=u, mode="clip")
+    return a, b
 
 
 def _owned_edges_geometric(simplices, simplex_leaf, touched, points, tree):
@@ -679,7 +815,7 @@ def _grid_vertex_keys(anchor, shift, tab, R, corner_keys, leaf, row):
     below on the others is that corner's key OR the label's remaining offset, since the
     offset's bits lie below the corner's (no carries)."""
     d = anchor.shape[1]
-    sh = shift[leaf]
+    sh = np.take(shift, leaf)
     if corner_keys is None:
         return ((np.take(anchor, leaf, axis=0) << sh[:, None])
                 + (np.take(tab.grid, row, axis=0) << (sh - R)[:, None]))
@@ -688,11 +824,12 @@ def _grid_vertex_keys(anchor, shift, tab, R, corner_keys, leaf, row):
     low = morton_keys(np.where(upper, 0, tab.grid), R + 1)
     sh -= R
     sh *= d
-    key = low[row]
+    key = np.take(low, row)
     key <<= sh
-    flat = leaf << d                               # corner_keys has 2^d columns
-    flat += np.take(corner, row)
-    key |= np.take(corner_keys.ravel(), flat)
+    flat = np.left_shift(leaf, d, out=sh)          # corner_keys has 2^d columns
+    tmp = np.take(corner, row)
+    flat += tmp
+    key |= np.take(corner_keys.ravel(), flat, out=tmp, mode="clip")     # clip: out unbuffered
     return key
 
 

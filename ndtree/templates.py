@@ -28,7 +28,7 @@ import numpy as np
 
 from .predicates import exact_det_sign
 
-__all__ = ["Face", "cube_faces", "subdivision_faces", "TemplateBuilder", "face_code"]
+__all__ = ["Face", "cube_faces", "subdivision_faces", "TemplateBuilder", "face_code", "orient_simplices"]
 
 Face = tuple  # (lo: tuple[int, ...], depth: int, free: tuple[int, ...])
 
@@ -207,6 +207,15 @@ class TemplateBuilder:
             units, or ``("p", face)`` the (first) input point of that face.
         simplices : (s, d+1) int array into ``labels``, positively oriented.
         """
+        labels, arr, pos = self.build_unoriented(split, pointed, face_sig)
+        orient_simplices(arr, pos)
+        self.last_positions = pos       # doubled local coordinates of the labels
+        return labels, arr
+
+    def build_unoriented(self, split: frozenset, pointed: frozenset, face_sig: dict):
+        """:meth:`build` without the orientation step, and the labels' doubled local
+        positions: ``(labels, simplices, pos2)``; :func:`orient_simplices` finishes it
+        (callers batch that over many templates)."""
         d, R = self.d, self.R
         local = {}
 
@@ -245,32 +254,49 @@ class TemplateBuilder:
 
         cell = ((0,) * d, 0, tuple(range(d)))
         simp = tri(cell, None) if d > 0 else np.zeros((0, 1), dtype=np.int64)
-        used, arr = np.unique(simp, return_inverse=True)
-        arr = arr.reshape(simp.shape).astype(np.int64)
         # labels in a canonical order (not the builder's history), so a configuration's
         # template is one array whatever was built before it (results are reproducible)
-        canon = sorted(range(len(used)), key=lambda i: self.label_list[used[i]])
-        rank = np.empty(len(used), dtype=np.int64)
-        rank[canon] = np.arange(len(used))
-        used, arr = used[canon], rank[arr]
-        labels = [self.label_list[i] for i in used]
-        # orientation in doubled local coordinates; a point apex is placed at its face's
-        # centre, which keeps every sign (each apex stays inside the relative interior of
-        # the face it cones, on the same side of every facet hyperplane it is coned over)
-        pos = self._pos2[used]
-        self.last_positions = pos       # doubled local coordinates of the labels
-        det = _orient(pos[arr].astype(np.float64))
-        if np.any(det == 0):  # pragma: no cover - the rule never produces flat simplices
-            raise RuntimeError("internal error: degenerate simplex in a leaf template")
-        neg = det < 0
-        if neg.any():
-            arr[neg, 0], arr[neg, 1] = arr[neg, 1].copy(), arr[neg, 0].copy()
-        return labels, arr
+        seen = np.zeros(len(self.label_list), dtype=bool)
+        seen[simp.ravel()] = True
+        lab = self.label_list
+        used = sorted(np.flatnonzero(seen).tolist(), key=lab.__getitem__)
+        labels = [lab[i] for i in used]
+        used = np.array(used, dtype=np.int64)
+        rank = np.empty(len(seen), dtype=np.int64)
+        rank[used] = np.arange(len(used))
+        arr = rank[simp]
+        return labels, arr, self._pos2[used]
+
+
+def orient_simplices(arr, pos):
+    """Make the simplices ``arr (s, d+1)`` over label positions ``pos (L, d)`` (doubled local
+    coordinates) positively oriented, in place, by swapping their first two labels.
+
+    A point apex is placed at its face's centre, which keeps every sign (each apex stays
+    inside the relative interior of the face it cones, on the same side of every facet
+    hyperplane it is coned over)."""
+    det = _orient(pos[arr])
+    if (det == 0).any():  # pragma: no cover - the rule never produces flat simplices
+        raise RuntimeError("internal error: degenerate simplex in a leaf template")
+    neg = det < 0
+    if neg.any():
+        arr[neg, 0], arr[neg, 1] = arr[neg, 1].copy(), arr[neg, 0].copy()
 
 
 def _orient(p):
     """Signs of det(p1-p0, ..., pd-p0) for integer-valued float coordinates (exact sign)."""
     m = p[:, 1:, :] - p[:, :1, :]
+    d = m.shape[1]
+    if d in (2, 3) and len(m):
+        # small integers: the determinant is exact in int64, by its formula
+        m = m.astype(np.int64)
+        if d == 2:
+            det = m[:, 0, 0] * m[:, 1, 1] - m[:, 0, 1] * m[:, 1, 0]
+        else:
+            det = (m[:, 0, 0] * (m[:, 1, 1] * m[:, 2, 2] - m[:, 1, 2] * m[:, 2, 1])
+                   - m[:, 0, 1] * (m[:, 1, 0] * m[:, 2, 2] - m[:, 1, 2] * m[:, 2, 0])
+                   + m[:, 0, 2] * (m[:, 1, 0] * m[:, 2, 1] - m[:, 1, 1] * m[:, 2, 0]))
+        return np.sign(det).astype(np.float64)
     det = np.linalg.det(m) if m.shape[1] > 0 else np.ones(len(p))
     sign = np.sign(np.round(det, 6))
     # integer matrices: |det| >= 1 unless zero; recheck the doubtful ones exactly

@@ -280,7 +280,11 @@ class _Sorted:
         """``(pid, leaf, sig, codes)`` as :func:`locate` (one incidence per point)."""
         d, Ls, Q = self.pts.shape[1], self.Ls, self.Q
         A, L = tree.leaf_anchor, tree.leaf_level     # leaves no deeper than Ls (see _build)
-        start = morton_keys(A << (Ls - L)[:, None], Ls)
+        key = getattr(tree, "_leaf_key", None)
+        if key is not None and tree.depth <= Ls:
+            start = key << (d * (Ls - tree.depth))       # the same keys at level Ls
+        else:
+            start = morton_keys(A << (Ls - L)[:, None], Ls)
         pid = self.order
         leaf = np.searchsorted(start, self.m, side="right") - 1
         q, x = np.take(self.q, pid, axis=0), np.take(self.pts, pid, axis=0)
@@ -336,7 +340,7 @@ def _leaves(split, d, sets=None):
         child = ((a << 1)[:, None, :] + offsets[None]).reshape(-1, d)
         if level + 1 < len(split) and len(split[level + 1]):
             inner = sets[level + 1] if sets is not None else CellSet(split[level + 1], level + 1)
-            child = child[~inner.contains(child)]
+            child = child[~inner.contains_near(child)]       # children lie in the level's grid
         anchors.append(child)
         levels.append(np.full(len(child), level + 1, dtype=np.int64))
     return np.concatenate(anchors), np.concatenate(levels)
@@ -537,11 +541,20 @@ def _build(pts, truncate, balance, resolution=None, *, root=None, forced=None, g
     split_sets = [CellSet(s, level) for level, s in enumerate(split)]
     anchors, levels = _leaves(split, d, split_sets)
     depth = int(levels.max())
-    order = morton_order(anchors, levels, depth, distinct=True)
+    leaf_key = None
+    if morton_fits(d, depth):
+        # morton_order(distinct=True), keeping the sorted keys (the fast path's locate and
+        # the triangulation's corner keys reuse them)
+        leaf_key = morton_keys(anchors << (depth - levels)[:, None], depth)
+        order = argsort(leaf_key)
+        leaf_key = leaf_key[order]
+    else:
+        order = morton_order(anchors, levels, depth, distinct=True)
     anchors, levels = anchors[order], levels[order]
     tree = Tree(root_lo=lo, root_size=size, leaf_anchor=anchors, leaf_level=levels,
                 point_leaf=np.zeros(n, dtype=np.intp), balance=balance, truncate=truncate,
                 floor_level=floor, n_input=n, split_levels=split_sets)
+    tree._leaf_key = leaf_key       # Morton keys of the leaves' lowest corners at level depth, or None
     if fast is not None and depth + resolution > fast.checked:
         # forced cells deeper than the points' own tree (not seen in practice): recheck
         if depth > fast.Ls or fast.on_line(depth + resolution):

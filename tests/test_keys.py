@@ -95,3 +95,22 @@ def test_first_duplicate_pair_against_brute_force():
     assert first_duplicate_pair(big) is None
     big[123] = big[150000]
     assert first_duplicate_pair(big) == (123, 150000)
+
+
+@pytest.mark.parametrize("d", [1, 2, 3])
+def test_padded_cellset_answers_like_contains(d):
+    """CellSet.contains_near (a bitmap with a one-cell margin) agrees with contains on
+    every cell of [-1, 2**level]^d, for dense and sparse sets."""
+    from ndtree._keys import CellSet
+    rng = np.random.default_rng(d)
+    for level in (1, 3, 5):
+        side = 1 << level
+        for k in (1, 7, max(1, side ** d // 3)):
+            cells = rng.integers(0, side, (k, d))
+            cs = CellSet(cells, level)
+            assert cs.padded() is not None
+            grid = np.stack(np.meshgrid(*[np.arange(-1, side + 1)] * d, indexing="ij"), -1).reshape(-1, d)
+            assert np.array_equal(cs.contains_near(grid), cs.contains(grid))
+            inside = np.all((grid >= 0) & (grid < side), axis=1)
+            member = {tuple(r) for r in cells.tolist()}
+            assert cs.contains(grid).tolist() == [inside[i] and tuple(g) in member for i, g in enumerate(grid.tolist())]

@@ -173,3 +173,33 @@ def test_six_dimensions(name, balance, truncate):
     pts = datasets.make(name, 4, 6, seed=6)
     tri = ndtree.triangulate(pts, balance=balance, truncate=truncate)
     assert check(tri, pts) == []
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_chunked_instantiation_is_chunk_independent(d, monkeypatch):
+    """Leaves are instantiated in chunks and vertex keys ranked in segments: tiny chunks
+    and segments (many boundaries) give the same arrays bitwise."""
+    import ndtree.conforming as conforming
+    pts = datasets.clustered(3000 if d == 2 else 800, d, np.random.default_rng(5))
+    ref = ndtree.triangulate(pts, truncate=True)
+    monkeypatch.setattr(conforming, "_CHUNK", 37)
+    monkeypatch.setattr(conforming, "_SEG_BITS", 6)
+    tri = ndtree.triangulate(pts, truncate=True)
+    for a, b in ((tri.points, ref.points), (tri.simplices, ref.simplices), (tri.edges, ref.edges),
+                 (tri.simplex_leaf, ref.simplex_leaf)):
+        assert np.array_equal(a, b)
+    assert tri.total_edge_length == ref.total_edge_length
+    assert check(tri) == []
+
+
+def test_instances_is_a_vectorised_double_loop():
+    from ndtree.conforming import _instances
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        k = int(rng.integers(0, 12))
+        counts = rng.integers(0, 4, k) * (rng.random(k) < 0.7)
+        offset = rng.integers(0, 40, k)
+        start, item, row = _instances(counts, offset)
+        want = [(i, offset[i] + j) for i in range(k) for j in range(counts[i])]
+        assert start.tolist() == [0] + np.cumsum(counts).tolist()
+        assert list(zip(item.tolist(), row.tolist())) == want
