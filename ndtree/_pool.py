@@ -19,7 +19,9 @@ def make_pool(jobs: int) -> ProcessPoolExecutor:
     # forkserver: no fork of a process that may hold threads (BLAS, the progress loop),
     # and workers import numpy/scipy once each
     ctx = mp.get_context("forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
-    return ProcessPoolExecutor(max_workers=jobs, mp_context=ctx)
+    from ._threads import set_threads
+    # the workers fill the cores already: no threads inside them (ndtree._threads)
+    return ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=set_threads, initargs=(1,))
 
 
 def run_tasks(pending, pop, finish, run_task, died, jobs: int) -> None:

@@ -25,6 +25,7 @@ from ._keys import argsort, dilate, lexsort2, morton_add, morton_fits, morton_ke
 from ._tolerances import MAX_GRID_BITS
 from .templates import TemplateBuilder, cube_faces, face_code, face_code_of, orient_simplices, subdivision_faces
 from .stellar import insert_points
+from ._memory import plain_pages
 from .tree import BALANCE_MODES, _build
 from .triangulation import Triangulation
 
@@ -61,8 +62,9 @@ def triangulate(points, *, truncate: bool = False, balance: str = "face") -> Tri
     check_option("balance", balance, BALANCE_MODES)
     if not isinstance(truncate, (bool, np.bool_)):
         raise ValueError(f"truncate must be True or False, got {truncate!r}")
-    tree = _build(pts, bool(truncate), balance)
-    return triangulate_tree(tree, pts)
+    with plain_pages():                       # ndtree._memory: no huge-page faults
+        tree = _build(pts, bool(truncate), balance)
+        return triangulate_tree(tree, pts)
 
 
 # ----------------------------------------------------------------------------------------

@@ -28,6 +28,7 @@ import numpy as np
 
 from ._input import as_points, check_option
 from ._keys import CellSet, argsort, lexsort2, morton_fits, morton_keys, morton_max_bits, morton_rows, pack_rows, row_ids, unique, unique_rows, unpack_rows
+from ._memory import plain_pages
 from ._tolerances import MAX_GRID_BITS, RESOLUTION_ULPS
 from .triangulation import Tree
 
@@ -499,7 +500,8 @@ def build(points, *, truncate: bool = False, balance: str = "face") -> Tree:
     check_option("balance", balance, BALANCE_MODES)
     if not isinstance(truncate, (bool, np.bool_)):
         raise ValueError(f"truncate must be True or False, got {truncate!r}")
-    return _build(pts, bool(truncate), balance)
+    with plain_pages():                       # ndtree._memory: no huge-page faults
+        return _build(pts, bool(truncate), balance)
 
 
 def _build(pts, truncate, balance, resolution=None, *, root=None, forced=None, general=False):

@@ -9,7 +9,8 @@ from functools import cached_property
 
 import numpy as np
 
-from . import export as _export  # numpy only at import; trimesh/meshio load on use
+from . import _threads, export as _export  # numpy only at import; trimesh/meshio load on use
+from ._memory import plain_pages
 
 __all__ = ["Tree", "Triangulation", "unique_edges", "disk_edges", "edge_lengths"]
 
@@ -152,7 +153,7 @@ def disk_edges(triangles: np.ndarray, n_vertices: int, boundary: np.ndarray):
     if T.ndim != 2 or T.shape[1] != 3:
         return None
     # side j of every triangle is T[:, j] -> T[:, j + 1] (column views, no gathers)
-    fwd = [T[:, j] < T[:, (j + 1) % 3] for j in range(3)]
+    fwd = _threads.run(lambda j: T[:, j] < T[:, (j + 1) % 3], range(3))
     u = np.asarray(boundary, dtype=np.intp)
     V, B = int(n_vertices), len(u)
     if B < 3 or B != 2 * V - len(T) - 2 or len(np.unique(u)) != B:
@@ -164,12 +165,13 @@ def disk_edges(triangles: np.ndarray, n_vertices: int, boundary: np.ndarray):
     if nf + nb != V + len(T) - 1:
         return None
     out = np.empty((nf + nb, 2), dtype=np.intp)
-    start = 0
-    for j, f in enumerate(fwd):
-        stop = start + counts[j]
-        out[start:stop, 0] = T[:, j][f]
-        out[start:stop, 1] = T[:, (j + 1) % 3][f]
-        start = stop
+    starts = np.cumsum([0] + counts)
+
+    def side(j):            # on threads: each side writes its own rows
+        out[starts[j]:starts[j + 1], 0] = T[:, j][fwd[j]]
+        out[starts[j]:starts[j + 1], 1] = T[:, (j + 1) % 3][fwd[j]]
+
+    _threads.run(side, range(3))
     out[nf:, 0] = v[back]
     out[nf:, 1] = u[back]
     return out
@@ -185,7 +187,8 @@ def edge_lengths(points: np.ndarray, edges: np.ndarray, scale: float | None = No
         scale = span if np.isfinite(span) and span > 0 else 1.0
     out = np.empty(len(edges), dtype=np.float64)
     step = 1 << 20          # chunks: the temporaries stay in cache instead of 10^7-row arrays
-    for s in range(0, len(edges), step):
+
+    def chunk(s):           # on threads (ndtree._threads): each writes its own slice
         e = edges[s:s + step]
         # np.take gathers rows ~3x faster than fancy indexing (numpy 2.4)
         diff = np.take(points, e[:, 1], axis=0)
@@ -193,6 +196,8 @@ def edge_lengths(points: np.ndarray, edges: np.ndarray, scale: float | None = No
         diff /= scale
         np.sqrt(np.einsum("ij,ij->i", diff, diff), out=out[s:s + step])
         out[s:s + step] *= scale
+
+    _threads.run(chunk, range(0, len(edges), step))
     return out
 
 
@@ -244,14 +249,15 @@ class Triangulation:
 
     @cached_property
     def edges(self) -> np.ndarray:
-        if self._edges_fn is not None:
-            # the builder's extractor returns the edges, or the edges and their lengths
-            e = self._edges_fn()
-            if isinstance(e, tuple):
-                e, self._lengths = e
-            self._edges_fn = None
-            return _frozen(e, np.intp, copy=False)
-        return _frozen(unique_edges(self.simplices), copy=False)
+        with plain_pages():                   # ndtree._memory: no huge-page faults
+            if self._edges_fn is not None:
+                # the builder's extractor returns the edges, or the edges and their lengths
+                e = self._edges_fn()
+                if isinstance(e, tuple):
+                    e, self._lengths = e
+                self._edges_fn = None
+                return _frozen(e, np.intp, copy=False)
+            return _frozen(unique_edges(self.simplices), copy=False)
 
     @cached_property
     def edge_lengths(self) -> np.ndarray:
@@ -260,7 +266,8 @@ class Triangulation:
             length, self._lengths = self._lengths, None
             return _frozen(length, np.float64, copy=False)
         scale = self.tree.root_size if self.tree is not None else None
-        return _frozen(edge_lengths(self.points, edges, scale), copy=False)
+        with plain_pages():
+            return _frozen(edge_lengths(self.points, edges, scale), copy=False)
 
     @cached_property
     def total_edge_length(self) -> float:

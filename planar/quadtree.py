@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ndtree import _threads
 from ndtree._keys import dilate, morton_add, morton_axis_mask, unique
 from ndtree.tree import _build, floor_level
 
@@ -363,7 +364,9 @@ def square_vertices(st: SquareTree, offset: int = 0) -> GridVertices:
     lv_all = t.leaf_level
     sh_all = depth - lv_all
     F = t.leaf_anchor << sh_all[:, None]                        # lowest corners, finest grid
-    M = _morton(F[:, 0], F[:, 1])
+    M = getattr(t, "_leaf_key", None)                           # the build's sorted Morton keys
+    if M is None:
+        M = _morton(F[:, 0], F[:, 1])
     if len(M) > 1 and not np.all(M[1:] > M[:-1]):               # pragma: no cover - ndtree sorts leaves
         return _square_vertices_sorted(st, offset)
     W = np.int64(1) << depth
@@ -383,7 +386,7 @@ def square_vertices(st: SquareTree, offset: int = 0) -> GridVertices:
     KR = _add_x(K, one << (2 * sh + 1))                         # (x + s, y): beyond the right side
     KU = _add_y(K, one << (2 * sh))                             # (x, y + s): beyond the top
     KD = (KR & _XBITS) | (KU & _YBITS)                          # (x + s, y + s)
-    R, D = locate(KR), locate(KD)                               # garbage where not ok (masked)
+    R, D = _threads.run(locate, [KR, KD])                       # garbage where not ok (masked)
     # Morton order visits the children (x, y) of a cell as (0, 0), (0, 1), (1, 0), (1, 1)
     # and the first leaf below a cell holds its lowest corner: a bottom child's upper
     # sibling starts right after it, so its first leaf holds (x, y + s)

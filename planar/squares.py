@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ndtree import _threads
 from ndtree._keys import unique
 from ndtree.stellar import insert_points
 
@@ -127,6 +128,9 @@ class SquareMesh:
         return self.slot_table(np.arange(self.q))[1]
 
 
+#: Squares per threaded piece of :func:`triangulate_squares`.
+CHUNK = 1 << 17
+
 #: Frame coordinates of a vertex and its output coordinates mapped into the frame differ
 #: by at most this many ulps of the largest coordinate: the snap of Section 3's rotated
 #: points onto square sides (SNAP_ULPS = 64) plus a few roundings of each rotation.
@@ -199,18 +203,27 @@ def triangulate_squares(mesh: SquareMesh, rows: np.ndarray, *, risk: bool = Fals
     E = rounding_margin(mesh) if risk else 0.0
     level = mesh.level
     side_of_level = mesh.st.tree.root_size * np.ldexp(1.0, -np.arange(128))
-    flagged = []
+    # pieces of at most CHUNK squares of one group each, written to their own slices of
+    # T on threads (ndtree._threads); the layout does not depend on the chunking
+    tasks = []
     start = 0
     for c in np.flatnonzero(counts):
         c = int(c)
-        sel = reg[order[bounds[c]:bounds[c + 1]]]
+        for lo in range(int(bounds[c]), int(bounds[c + 1]), CHUNK):
+            hi = min(lo + CHUNK, int(bounds[c + 1]))
+            tasks.append((c, lo, hi, start))
+            start += (hi - lo) * int(per[c])
+
+    def piece(task):
+        c, lo, hi, start = task
+        sel = reg[order[lo:hi]]
         G = len(sel)
         config, has_p = c & 15, c >= 16
         cols = _cycle_cols(config)
         m = len(cols)
-        k = G * int(per[c])
-        out = T[start:start + k].reshape(G, -1, 3)
+        out = T[start:start + G * int(per[c])].reshape(G, -1, 3)
         R8 = np.take(mesh.vid, sel, axis=0)                         # (G, 8) global ids
+        small = None
         if risk:
             side = np.take(side_of_level, np.take(level, sel))
             thr = _risk_threshold(side, E)
@@ -221,9 +234,7 @@ def triangulate_squares(mesh: SquareMesh, rows: np.ndarray, *, risk: bool = Fals
                 # triangles of grid positions have area >= s**2 / 8 (half-side legs)
                 with np.errstate(over="ignore"):    # an overflowed area is larger still
                     small = np.flatnonzero(~(side * side / 4 > thr))
-                flagged.append((start + small[:, None] * out.shape[1] + np.arange(out.shape[1])).ravel())
-            start += k
-            continue
+            return None if small is None else (start + small[:, None] * out.shape[1] + np.arange(out.shape[1])).ravel()
         pid = mesh.interior_pid[sel]
         if m == 4:
             # a plain square around an interior point: the 4-fan is always minimal (any
@@ -240,9 +251,7 @@ def triangulate_squares(mesh: SquareMesh, rows: np.ndarray, *, risk: bool = Fals
                                np.minimum(lo[:, 0] + side - p[:, 0], lo[:, 1] + side - p[:, 1]))
                 with np.errstate(over="ignore"):
                     small = np.flatnonzero(~(side * d > thr))
-                flagged.append((start + small[:, None] * 4 + np.arange(4)).ravel())
-            start += k
-            continue
+            return None if small is None else (start + small[:, None] * 4 + np.arange(4)).ravel()
         V = R8[:, cols]
         Q = np.take(P, V, axis=0)
         ip = np.take(P, pid, axis=0)
@@ -258,8 +267,9 @@ def triangulate_squares(mesh: SquareMesh, rows: np.ndarray, *, risk: bool = Fals
             # triangles at p have doubled area >= margin; the others are grid-shaped
             with np.errstate(over="ignore"):
                 small = np.flatnonzero(~((margin > thr) & (side * side / 4 > thr)))
-            flagged.append((start + small[:, None] * m + np.arange(m)).ravel())
-        start += k
+        return None if small is None else (start + small[:, None] * m + np.arange(m)).ravel()
+
+    flagged = [f for f in _threads.run(piece, tasks) if f is not None]
     if len(irr):
         # input points inside sides: the dynamic program over the 16-slot cycles, with
         # every boundary orientation decided exactly; all their triangles are checked

@@ -24,6 +24,7 @@ import time
 import numpy as np
 
 from ndtree._input import as_points, check_option
+from ndtree._memory import plain_pages
 
 from .domain import ConvexPolygon, convex_hull_ccw
 from .flips import delaunay_flips
@@ -82,7 +83,8 @@ def triangulate(points, variant: str = "aligned", *, project: bool = False) -> P
         pts = as_points(raw, dim=2)
     t0 = time.perf_counter()
     builder = _BUILDERS[variant]
-    tri = builder(pts)
+    with plain_pages():                       # ndtree._memory: no huge-page faults
+        tri = builder(pts)
     tri.stats["time"] = time.perf_counter() - t0
     if plane is not None:
         tri.plane = plane

@@ -1,0 +1,62 @@
+"""Independent numpy pieces on threads: numpy releases the GIL inside its array loops
+(gathers, ufuncs, sorts), so disjoint slices of one big job run on both cores of a
+small machine.  Results come back in task order and every task writes only its own
+slice, so the output does not depend on the number of threads.
+
+``MWST_THREADS=1`` (or :func:`set_threads`) runs everything in the calling thread;
+the experiments' worker processes do that, as they already fill the cores.
+"""
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+
+__all__ = ["threads", "set_threads", "run"]
+
+_POOL: ThreadPoolExecutor | None = None
+_THREADS: int | None = None
+
+
+def _default() -> int:
+    env = os.environ.get("MWST_THREADS", "").strip()
+    if env:
+        try:
+            return max(1, int(env))
+        except ValueError:
+            raise ValueError(f"MWST_THREADS must be a positive integer, got {env!r}") from None
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        cores = os.cpu_count() or 1
+    return max(1, min(cores, 4))
+
+
+def threads() -> int:
+    """Threads :func:`run` uses (``MWST_THREADS``, else the usable cores, at most 4)."""
+    global _THREADS
+    if _THREADS is None:
+        _THREADS = _default()
+    return _THREADS
+
+
+def set_threads(k: int | None) -> None:
+    """Use ``k`` threads from now on (None: back to the default)."""
+    global _THREADS, _POOL
+    if k is not None and (int(k) != k or k < 1):
+        raise ValueError(f"threads must be an integer >= 1, got {k!r}")
+    _THREADS = None if k is None else int(k)
+    if _POOL is not None:
+        _POOL.shutdown(wait=True)
+        _POOL = None
+
+
+def run(fn, tasks) -> list:
+    """``[fn(t) for t in tasks]``, on :func:`threads` threads when there are several tasks."""
+    global _POOL
+    tasks = list(tasks)
+    k = threads()
+    if k <= 1 or len(tasks) <= 1:
+        return [fn(t) for t in tasks]
+    if _POOL is None:
+        _POOL = ThreadPoolExecutor(max_workers=k, thread_name_prefix="mwst")
+    return list(_POOL.map(fn, tasks))
