@@ -1,7 +1,9 @@
 """Benchmark the planar quadtree variants against scipy.spatial.Delaunay and Triangle.
 
 Issue 3, section 6: ``"truncated"`` on 10^6 uniform points (target <= 5 s and
-<= 0.35x Delaunay) and ``"basic"`` on 10^5 (target <= 3 s).  Every measurement runs
+<= 0.35x Delaunay) and ``"basic"`` on 10^5 (target <= 3 s); issue 4, section 5:
+``"angle-bounded"`` and ``"nonobtuse"`` on 10^5 (target <= 10 s), next to Triangle's
+``q30`` quality mesh of the same points.  Every measurement runs
 in a fresh subprocess (its own peak memory); the peers are timed in the same run on
 the same points and the table shows the ratio.  Asserts nothing.
 
@@ -10,6 +12,7 @@ Examples::
     python benchmarks/bench_planar.py            # 10^6 truncated, 10^5 basic
     python benchmarks/bench_planar.py --quick    # 10x smaller
     python benchmarks/bench_planar.py --repeat 3 # best of 3, planar and peers interleaved
+    python benchmarks/bench_planar.py --no-angles  # without the ~30 s angle-bounded runs
 """
 from __future__ import annotations
 
@@ -63,15 +66,22 @@ def main(argv=None):
     ap.add_argument("--json", help="also write the rows here")
     ap.add_argument("--repeat", type=int, default=1,
                     help="runs per measurement, interleaved with the peers'; the fastest counts")
+    ap.add_argument("--no-angles", action="store_true",
+                    help="skip angle-bounded and nonobtuse (10^5 points, ~30 s a run)")
     args = ap.parse_args(argv)
     scale = 10 if args.quick else 1
-    cases = [("truncated", 1_000_000 // scale), ("basic", 100_000 // scale),
-             ("aligned", 100_000 // scale)]
-    peers = ["delaunay", "triangle"]
+    # (variant, n, Triangle's switches: plain Delaunay, or q30 quality meshing for the
+    # angle-bounded variants, as issue 4 asks)
+    cases = [("truncated", 1_000_000 // scale, "triangle"), ("basic", 100_000 // scale, "triangle"),
+             ("aligned", 100_000 // scale, "triangle")]
+    if not args.no_angles:
+        cases += [("angle-bounded", 100_000 // scale, "triangle-q30"),
+                  ("nonobtuse", 100_000 // scale, "triangle-q30")]
     rows = []
-    print(f"{'variant':>10} {'n':>9} {'seconds':>8} {'steiner':>9} {'peak MB':>8} "
-          f"{'Delaunay s':>10} {'ratio':>6} {'Triangle s':>10} {'ratio':>6}")
-    for variant, n in cases:
+    print(f"{'variant':>13} {'n':>9} {'seconds':>8} {'steiner':>9} {'peak MB':>8} "
+          f"{'Delaunay s':>10} {'ratio':>6} {'Triangle':>12} {'s':>7} {'ratio':>6}")
+    for variant, n, tri_peer in cases:
+        peers = ["delaunay", tri_peer]
         runs = {w: [] for w in [variant] + peers}
         for _ in range(max(1, args.repeat)):      # interleaved: load changes hit all alike
             for w in runs:
@@ -79,16 +89,20 @@ def main(argv=None):
         best = {w: min(rs, key=lambda x: x.get("seconds", float("inf"))) for w, rs in runs.items()}
         r = best[variant]
         ref = {p: best[p] for p in peers}
-        row = dict(variant=variant, n=n, **r, **{f"{p}_seconds": ref[p].get("seconds") for p in peers})
+        row = dict(variant=variant, n=n, **r, delaunay_seconds=ref["delaunay"].get("seconds"),
+                   triangle=tri_peer, triangle_seconds=ref[tri_peer].get("seconds"),
+                   triangle_steiner=ref[tri_peer].get("steiner"))
         rows.append(row)
         if "error" in r:
-            print(f"{variant:>10} {n:>9} failed: {r['error']}")
+            print(f"{variant:>13} {n:>9} failed: {r['error']}")
             continue
         cells = []
         for p in peers:
             s = ref[p].get("seconds")
-            cells.append(f"{s:>10.2f} {r['seconds'] / s:>6.2f}" if s else f"{'-':>10} {'-':>6}")
-        print(f"{variant:>10} {n:>9} {r['seconds']:>8.2f} {r['steiner']:>9} {r['peak_mb']:>8.0f} " + " ".join(cells),
+            label = "" if p == "delaunay" else f"{p.replace('triangle', 'Triangle').replace('-', ' '):>12} "
+            cells.append(label + (f"{s:>{7 if label else 10}.2f} {r['seconds'] / s:>6.2f}" if s
+                                  else f"{'-':>{7 if label else 10}} {'-':>6}"))
+        print(f"{variant:>13} {n:>9} {r['seconds']:>8.2f} {r['steiner']:>9} {r['peak_mb']:>8.0f} " + " ".join(cells),
               flush=True)
     if args.json:
         with open(args.json, "w") as fh:

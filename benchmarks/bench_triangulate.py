@@ -14,6 +14,7 @@ Examples::
 
     python benchmarks/bench_triangulate.py             # the full set (a few minutes)
     python benchmarks/bench_triangulate.py --quick     # 10x smaller
+    python benchmarks/bench_triangulate.py --repeat 1  # one run each (default: best of 3)
 """
 from __future__ import annotations
 
@@ -60,21 +61,30 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="10x smaller inputs")
     ap.add_argument("--json", help="also write the rows to this JSON file")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="runs per measurement, ours and the peer's interleaved; the fastest counts")
     args = ap.parse_args(argv)
     scale = 10 if args.quick else 1
+    reps = max(1, args.repeat)
+
+    def best(*cases):      # interleaved runs (load changes hit all alike), fastest of each
+        runs = [[measure(*c) for c in cases] for _ in range(reps)]
+        return [min((r[i] for r in runs), key=lambda x: x["seconds"]) for i in range(len(cases))]
+
     rows = []
     for n, d in [(1_000_000 // scale, 2), (100_000 // scale, 3)]:
-        ours, peer = measure("ndtree", n, d), measure("delaunay", n, d)
+        ours, peer = best(("ndtree", n, d), ("delaunay", n, d))
         rows.append(dict(case=f"{d}-D uniform, n={n:,}, truncated", n=n, d=d, ours=ours, peer=peer,
                          ratio=ours["seconds"] / peer["seconds"],
                          cpu_ratio=ours["cpu_seconds"] / peer["cpu_seconds"]))
     scaling = []
     for n in [10_000, 100_000, 1_000_000 // scale]:
-        r = measure("ndtree", n, 2)
+        r, = best(("ndtree", n, 2))
         scaling.append(dict(n=n, seconds=r["seconds"], cpu_seconds=r["cpu_seconds"], simplices=r["simplices"],
-                            us_per_simplex=1e6 * r["cpu_seconds"] / r["simplices"]))
-    # wall and CPU time: on a shared machine the CPU seconds of each process are the
-    # steadier measure (both sides are single-threaded)
+                            us_per_simplex=1e6 * r["seconds"] / r["simplices"],
+                            cpu_us_per_simplex=1e6 * r["cpu_seconds"] / r["simplices"]))
+    # wall and CPU time: ndtree runs its pieces on the cores' threads (ndtree._threads),
+    # Qhull on one, so the CPU ratio is the work ratio and the wall ratio what users wait
     print(f"{'case':38s} {'ndtree s':>9s} {'Delaunay s':>10s} {'ratio':>6s} {'cpu ratio':>9s} {'peak MB':>8s} "
           f"{'simplices':>10s} {'Steiner':>9s}")
     for r in rows:
@@ -82,15 +92,18 @@ def main(argv=None):
               f"{r['cpu_ratio']:9.2f} {r['ours']['peak_mb']:8.0f} {r['ours']['simplices']:10,d} "
               f"{r['ours']['steiner']:9,d}")
     print()
-    print(f"{'n (2-D, truncated)':>20s} {'seconds':>8s} {'cpu s':>7s} {'simplices':>11s} {'cpu us/simplex':>15s}")
+    print(f"{'n (2-D, truncated)':>20s} {'seconds':>8s} {'cpu s':>7s} {'simplices':>11s} {'us/simplex':>11s} "
+          f"{'cpu us/simplex':>15s}")
     for s in scaling:
         print(f"{s['n']:20,d} {s['seconds']:8.2f} {s['cpu_seconds']:7.2f} {s['simplices']:11,d} "
-              f"{s['us_per_simplex']:15.3f}")
-    spread = max(s["us_per_simplex"] for s in scaling) / min(s["us_per_simplex"] for s in scaling)
-    print(f"time per simplex, max/min over 1e4..{scaling[-1]['n']:.0e}: {spread:.2f}")
+              f"{s['us_per_simplex']:11.3f} {s['cpu_us_per_simplex']:15.3f}")
+    spread = {k: max(s[k] for s in scaling) / min(s[k] for s in scaling)
+              for k in ("us_per_simplex", "cpu_us_per_simplex")}
+    print(f"time per simplex, max/min over 1e4..{scaling[-1]['n']:.0e}: {spread['us_per_simplex']:.2f} "
+          f"(CPU time: {spread['cpu_us_per_simplex']:.2f}); best of {reps} runs each")
     if args.json:
         with open(args.json, "w") as fh:
-            json.dump(dict(rows=rows, scaling=scaling, per_simplex_spread=spread), fh, indent=2)
+            json.dump(dict(rows=rows, scaling=scaling, per_simplex_spread=spread, repeat=reps), fh, indent=2)
 
 
 if __name__ == "__main__":

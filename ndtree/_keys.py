@@ -315,9 +315,11 @@ def morton_keys(rows: np.ndarray, bits: int):
     k, d = rows.shape
     if not morton_fits(d, bits):
         return None
-    key = np.zeros(k, dtype=np.int64)
-    for i in range(d):
-        key |= dilate(rows[:, i], d) << (d - 1 - i)
+    from . import _threads                  # the axes on threads (ndtree._threads)
+    parts = _threads.run(lambda i: dilate(rows[:, i], d) << (d - 1 - i), range(d))
+    key = parts[0]
+    for p in parts[1:]:
+        key |= p
     return key
 
 

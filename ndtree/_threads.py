@@ -9,11 +9,13 @@ the experiments' worker processes do that, as they already fill the cores.
 from __future__ import annotations
 
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 __all__ = ["threads", "set_threads", "run"]
 
 _POOL: ThreadPoolExecutor | None = None
+_POOL_LOCK = threading.Lock()
 _THREADS: int | None = None
 
 
@@ -44,19 +46,31 @@ def set_threads(k: int | None) -> None:
     global _THREADS, _POOL
     if k is not None and (int(k) != k or k < 1):
         raise ValueError(f"threads must be an integer >= 1, got {k!r}")
-    _THREADS = None if k is None else int(k)
-    if _POOL is not None:
-        _POOL.shutdown(wait=True)
-        _POOL = None
+    with _POOL_LOCK:
+        _THREADS = None if k is None else int(k)
+        if _POOL is not None:
+            _POOL.shutdown(wait=True)
+            _POOL = None
+
+
+_WORKER = threading.local()
+
+
+def _mark_worker():
+    _WORKER.inside = True
 
 
 def run(fn, tasks) -> list:
-    """``[fn(t) for t in tasks]``, on :func:`threads` threads when there are several tasks."""
+    """``[fn(t) for t in tasks]``, on :func:`threads` threads when there are several tasks.
+    Called from inside a task it runs serially (a task waiting on the pool it occupies
+    could deadlock it)."""
     global _POOL
     tasks = list(tasks)
     k = threads()
-    if k <= 1 or len(tasks) <= 1:
+    if k <= 1 or len(tasks) <= 1 or getattr(_WORKER, "inside", False):
         return [fn(t) for t in tasks]
-    if _POOL is None:
-        _POOL = ThreadPoolExecutor(max_workers=k, thread_name_prefix="mwst")
-    return list(_POOL.map(fn, tasks))
+    with _POOL_LOCK:
+        if _POOL is None:
+            _POOL = ThreadPoolExecutor(max_workers=k, thread_name_prefix="mwst", initializer=_mark_worker)
+        pool = _POOL
+    return list(pool.map(fn, tasks))

@@ -25,6 +25,7 @@ from ._keys import argsort, dilate, lexsort2, morton_add, morton_fits, morton_ke
 from ._tolerances import MAX_GRID_BITS
 from .templates import TemplateBuilder, cube_faces, face_code, face_code_of, orient_simplices, subdivision_faces
 from .stellar import insert_points
+from . import _threads
 from ._memory import plain_pages
 from .tree import BALANCE_MODES, _build
 from .triangulation import Triangulation
@@ -454,17 +455,21 @@ def triangulate_tree(tree, pts) -> Triangulation:
     packed = dA is not None
     if packed:
         keys = np.empty(int(lab_start[-1]), dtype=np.int64)
-        pt_i, q = [], []
-        for a, b in _leaf_chunks(m):
+
+        def label_chunk(ab):      # on threads (ndtree._threads): own slice of keys
+            a, b = ab
             c = conf_inv[a:b]
             _, lf, row = _instances(tab.n_labels[c], tab.label_offset[c])
             lf += a
             k0 = int(lab_start[a])
             keys[k0:k0 + len(lf)] = _grid_vertex_keys(A, G - L, tab, R, dA, lf, row)
             i = np.flatnonzero(np.take(tab.is_point, row))
-            pt_i.append(i + k0)
-            q.append(lf[i] * npf + np.take(tab.point_col, row[i]))
-        pt_i, q = np.concatenate(pt_i), np.concatenate(q)
+            return i + k0, lf[i] * npf + np.take(tab.point_col, row[i])
+
+        parts = _threads.run(label_chunk, _leaf_chunks(m))
+        pt_i = np.concatenate([p[0] for p in parts])
+        q = np.concatenate([p[1] for p in parts])
+        del parts
         corner_key = morton_keys(corner_fine, G + 1)
     else:
         # too wide for a Morton key (deep trees, d >= 4): exact row ranks
@@ -479,12 +484,13 @@ def triangulate_tree(tree, pts) -> Triangulation:
         # the distinct keys of each segment by a packed sort of a few thousand keys (in
         # cache), each key replaced by its rank there; the distinct keys of all are the
         # sorted union of the segments' (which barely overlap): no sort of every instance
-        local = []
-        for s0 in range(0, len(keys), 1 << _SEG_BITS):
+        def rank_segment(s0):     # on threads: each segment in place
             seg = keys[s0:s0 + (1 << _SEG_BITS)]
             lu, inv = unique(seg, return_inverse=True)
             seg[:] = inv
-            local.append(lu)
+            return lu
+
+        local = _threads.run(rank_segment, range(0, len(keys), 1 << _SEG_BITS))
         uniq = np.sort(np.concatenate(local)) if local else keys[:0].copy()
     else:
         uniq = np.sort(keys)
@@ -503,10 +509,14 @@ def triangulate_tree(tree, pts) -> Triangulation:
     vert_of_grid[steiner] = n + np.arange(len(steiner))
     if local is not None:
         vid = keys          # local ranks become vertex ids in place, segment by segment
-        for s0, lu in zip(range(0, len(keys), 1 << _SEG_BITS), local):
+
+        def name_segment(job):    # on threads
+            s0, lu = job
             seg = keys[s0:s0 + (1 << _SEG_BITS)]
             g = np.take(vert_of_grid, np.searchsorted(uniq, lu))     # sorted queries: fast
             np.take(g, seg, out=seg, mode="clip")
+
+        _threads.run(name_segment, zip(range(0, len(keys), 1 << _SEG_BITS), local))
         del local
     elif packed:
         vid = keys          # keys become vertex ids in place, segment by segment
@@ -533,7 +543,6 @@ def triangulate_tree(tree, pts) -> Triangulation:
         rep[rank] = np.arange(len(rank))
         xyz[:] = fine[rep[steiner]]
         del rank, fine, rep
-    del keys
     np.ldexp(xyz, -G, out=xyz)
     xyz *= tree.root_size
     xyz += tree.root_lo
@@ -542,7 +551,8 @@ def triangulate_tree(tree, pts) -> Triangulation:
     simp_start = _starts(tab.n_simplices[conf_inv])
     simplices = np.empty((int(simp_start[-1]), d + 1), dtype=np.int64)
     simplex_leaf = np.empty(len(simplices), dtype=np.int64)
-    for a, b in _leaf_chunks(m):
+    def simplex_chunk(ab):        # on threads: own slices of simplices, simplex_leaf
+        a, b = ab
         c = conf_inv[a:b]
         _, lf, row = _instances(tab.n_simplices[c], tab.simplex_offset[c])
         lf += a
@@ -552,6 +562,8 @@ def triangulate_tree(tree, pts) -> Triangulation:
         np.take(tab.simplices, row, axis=0, out=out, mode="clip")     # clip: out unbuffered
         out += np.take(lab_start, lf, out=row, mode="clip")[:, None]
         np.take(vid, out, out=out, mode="clip")     # each index is read before its slot is written
+
+    _threads.run(simplex_chunk, _leaf_chunks(m))
     if len(extra_rows):
         simplices, simplex_leaf = insert_points(points_out, simplices, simplex_leaf, tree,
                                                 pid[extra_rows], leaf[extra_rows], fdim[extra_rows])
@@ -715,13 +727,16 @@ def _owned_edges(tab, conf, lab_start, vid, touched, simplices, simplex_leaf, po
         parts.append((g[:, 0], g[:, 1]))
     start = int(e_start[-1])
     out = np.empty((start + sum(len(p[0]) for p in parts), 2), dtype=np.intp)
-    for a, b in _leaf_chunks(len(cnt)):
+    def edge_chunk(ab):           # on threads: own rows of out
+        a, b = ab
         _, eleaf, erow = _instances(cnt[a:b], tab.edge_offset[conf[a:b]])
         eleaf += a
         u, v = _edge_ends(lab_start, vid, eleaf, erow, tab.edge_u, tab.edge_v)
         e0, e1 = int(e_start[a]), int(e_start[b])
         np.minimum(u, v, out=out[e0:e1, 0])
         np.maximum(u, v, out=out[e0:e1, 1])
+
+    _threads.run(edge_chunk, _leaf_chunks(len(cnt)))
     for a, b in parts:
         np.minimum(a, b, out=out[start:start + len(a), 0])
         np.maximum(a, b, out=out[start:start + len(a), 1])

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import _threads
 from ._input import as_points, check_option
 from ._keys import CellSet, argsort, lexsort2, morton_fits, morton_keys, morton_max_bits, morton_rows, pack_rows, row_ids, unique, unique_rows, unpack_rows
 from ._memory import plain_pages
@@ -334,16 +335,17 @@ def _leaves(split, d, sets=None):
     """Leaves: children of split cells that are not split themselves (``sets``: the split
     sets as :class:`CellSet` per level, when already built)."""
     offsets = np.array([[(m >> (d - 1 - i)) & 1 for i in range(d)] for m in range(1 << d)], dtype=np.int64)
-    anchors, levels = [], []
-    for level, a in enumerate(split):
-        if not len(a):
-            continue
-        child = ((a << 1)[:, None, :] + offsets[None]).reshape(-1, d)
+
+    def children(level):     # levels are independent: on threads (ndtree._threads)
+        child = ((split[level] << 1)[:, None, :] + offsets[None]).reshape(-1, d)
         if level + 1 < len(split) and len(split[level + 1]):
             inner = sets[level + 1] if sets is not None else CellSet(split[level + 1], level + 1)
             child = child[~inner.contains_near(child)]       # children lie in the level's grid
-        anchors.append(child)
-        levels.append(np.full(len(child), level + 1, dtype=np.int64))
+        return child
+
+    todo = [level for level, a in enumerate(split) if len(a)]
+    anchors = _threads.run(children, todo)
+    levels = [np.full(len(c), level + 1, dtype=np.int64) for c, level in zip(anchors, todo)]
     return np.concatenate(anchors), np.concatenate(levels)
 
 

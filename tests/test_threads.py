@@ -43,3 +43,20 @@ def test_planar_output_independent_of_threads(restore_threads, monkeypatch):
         out.append((tri.points.copy(), tri.simplices.copy()))
     for P, T in out[1:]:
         assert np.array_equal(P, out[0][0]) and np.array_equal(T, out[0][1])
+
+
+def test_nested_runs_do_not_deadlock(restore_threads):
+    """A task that itself calls run() (ndtree's chunks call Morton helpers that do) runs
+    its inner tasks serially instead of waiting on the pool it occupies."""
+    import threading
+    _threads.set_threads(2)
+    out = []
+
+    def outer(i):
+        return sum(_threads.run(lambda j: i * j, range(5)))
+
+    t = threading.Thread(target=lambda: out.append(_threads.run(outer, range(8))))
+    t.start()
+    t.join(timeout=20)
+    assert not t.is_alive(), "nested run() deadlocked"
+    assert out == [[10 * i for i in range(8)]]
