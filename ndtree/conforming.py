@@ -106,10 +106,8 @@ def _depth0_split_bits(tree, faces, R):
     nb = np.zeros((len(offs), m), dtype=bool)         # neighbour offset x leaf
     A, L = tree.leaf_anchor, tree.leaf_level
     sets = tree._split_levels
-    for level in unique(L):
-        level = int(level)
-        if level >= len(sets) or not len(sets[level]):
-            continue
+
+    def one_level(level):       # levels write disjoint leaves: on threads (ndtree._threads)
         rows = np.flatnonzero(L == level)
         cs = sets[level]
         pad = cs.padded()
@@ -136,6 +134,8 @@ def _depth0_split_bits(tree, faces, R):
         else:
             for oi, o in enumerate(offs):
                 nb[oi, rows] = cs.contains(A[rows] + o)
+
+    _threads.run(one_level, [int(lv) for lv in unique(L) if lv < len(sets) and len(sets[int(lv)])])
     # a face is split when any neighbour touching it is: ORs of contiguous rows
     out = np.empty((m, inc.shape[1]), dtype=bool)
     for f in range(inc.shape[1]):

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import _threads
 from ._keys import unique
 from .predicates import simplex_orientation
 
@@ -51,7 +52,6 @@ def insert_points(points, simplices, simplex_leaf, tree, extra_pid, extra_leaf, 
     touched = np.zeros(tree.n_leaves, dtype=bool)
     touched[extra_leaf] = True
     work = touched[simplex_leaf]
-    keep_s, keep_l = simplices[~work], simplex_leaf[~work]
     ws, wl = simplices[work], simplex_leaf[work]
     point_of_leaf = np.full(tree.n_leaves, -1, dtype=np.int64)
     for r in range(int(rounds.max()) + 1 if len(rounds) else 0):
@@ -80,4 +80,26 @@ def insert_points(points, simplices, simplex_leaf, tree, extra_pid, extra_leaf, 
         dead[cand[inside]] = True
         ws = np.concatenate([ws[~dead], new])
         wl = np.concatenate([wl[~dead], wl[src]])
-    return np.concatenate([keep_s, ws]), np.concatenate([keep_l, wl])
+    return _kept_then(simplices, simplex_leaf, ~work, ws, wl)
+
+
+def _kept_then(simplices, simplex_leaf, keep, ws, wl, chunk=1 << 20):
+    """``(concatenate([simplices[keep], ws]), concatenate([simplex_leaf[keep], wl]))`` with
+    one pass over the 10^7-row arrays: the kept rows are compressed straight into the
+    result, chunk by chunk on threads (ndtree._threads)."""
+    starts = list(range(0, len(keep), chunk))
+    counts = [int(np.count_nonzero(keep[a:a + chunk])) for a in starts]
+    at = np.cumsum([0] + counts)
+    n_keep = int(at[-1])
+    out_s = np.empty((n_keep + len(ws),) + simplices.shape[1:], dtype=simplices.dtype)
+    out_l = np.empty(n_keep + len(wl), dtype=simplex_leaf.dtype)
+
+    def part(j):
+        a = starts[j]
+        np.compress(keep[a:a + chunk], simplices[a:a + chunk], axis=0, out=out_s[at[j]:at[j + 1]])
+        np.compress(keep[a:a + chunk], simplex_leaf[a:a + chunk], out=out_l[at[j]:at[j + 1]])
+
+    _threads.run(part, range(len(starts)))
+    out_s[n_keep:] = ws
+    out_l[n_keep:] = wl
+    return out_s, out_l
