@@ -23,9 +23,12 @@ def _default() -> int:
     env = os.environ.get("MWST_THREADS", "").strip()
     if env:
         try:
-            return max(1, int(env))
+            k = int(env)
         except ValueError:
-            raise ValueError(f"MWST_THREADS must be a positive integer, got {env!r}") from None
+            k = 0
+        if k < 1:
+            raise ValueError(f"MWST_THREADS must be a positive integer, got {env!r}")
+        return k
     try:
         cores = len(os.sched_getaffinity(0))
     except AttributeError:  # pragma: no cover - not Linux

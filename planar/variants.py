@@ -158,7 +158,7 @@ def _quadtree_once(pts, *, aligned, truncate, variant, turn):
     stats = {"variant": variant, "n": n, "steiner": len(P) - n, "squares": int(mesh.q),
              "row_level": st.row_level, "depth": int(st.tree.depth)}
     tri = PlanarTriangulation(P, T, n, st.tree, variant=variant, stats=stats, domain=domain, copy=False,
-                              edges_fn=lambda: _edges(tri))
+                              edges_fn=lambda: _edges(T, len(P), cycle))
     tri.boundary_cycle = cycle                # the row's boundary vertices, counter-clockwise
     tri.frame = st.frame                      # the tree lives in this frame (Section 3's rotation)
     tri.square_leaves = st.leaves             # the tree's leaves that were triangulated (the row)
@@ -214,12 +214,13 @@ def _row_boundary(st, work):
     return ids[np.lexsort((along, side))]
 
 
-def _edges(tri):
+def _edges(T, n_vertices, cycle):
     """The edges without a sort (:func:`ndtree.triangulation.disk_edges`: the row is a
-    disk with boundary ``tri.boundary_cycle``), else by the generic sort."""
+    disk with boundary ``cycle``), else by the generic sort.  (Takes the arrays, not the
+    result, so the result's lazy extractor holds no reference back to it.)"""
     from ndtree.triangulation import disk_edges, unique_edges
-    e = disk_edges(tri.simplices, len(tri.points), tri.boundary_cycle)
-    return unique_edges(tri.simplices) if e is None else e
+    e = disk_edges(T, n_vertices, cycle)
+    return unique_edges(T) if e is None else e
 
 
 def _compress(P, T, n):

@@ -26,6 +26,11 @@ def test_bad_settings(monkeypatch, restore_threads):
     _threads.set_threads(None)
     with pytest.raises(ValueError, match="MWST_THREADS"):
         _threads.threads()
+    for bad in ("0", "-2"):
+        monkeypatch.setenv("MWST_THREADS", bad)
+        _threads.set_threads(None)
+        with pytest.raises(ValueError, match="MWST_THREADS"):
+            _threads.threads()
     monkeypatch.setenv("MWST_THREADS", "1")
     _threads.set_threads(None)
     assert _threads.threads() == 1
