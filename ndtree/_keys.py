@@ -26,7 +26,10 @@ def argsort(a, kind=None):
     packed as ``(a - min) << b | index`` and sorted *by value*: numpy's
     vectorised value sort is ~7x faster than its argsort here (0.17 s against
     1.24 s for 1.5e7 int64), and the index in the low bits makes it stable.
-    Other arrays (floats, wide keys) fall back to ``np.argsort`` (stable).
+    Wider integer keys (up to 62 bits of span, e.g. 2-D Morton codes of 31 levels)
+    are sorted by their top ``63 - b`` bits that way, and only the runs left tied
+    there (points closer than the dropped bits resolve: rare) by the full key.
+    Other arrays (floats, wider keys) fall back to ``np.argsort`` (stable).
     """
     a = np.asarray(a).ravel()
     if a.dtype.kind in "iub" and len(a) > 1024:
@@ -36,7 +39,36 @@ def argsort(a, kind=None):
             packed = ((a.astype(np.int64) - lo) << ib) | np.arange(len(a), dtype=np.int64)
             packed.sort()
             return packed & ((1 << ib) - 1)
+        if bits <= 62 and ib < 48:
+            drop = bits + ib - 63
+            packed = ((a.astype(np.int64) - lo) >> drop) << ib
+            packed |= np.arange(len(a), dtype=np.int64)
+            packed.sort()
+            order = packed & ((1 << ib) - 1)
+            packed >>= ib                       # the sorted top bits
+            tie = packed[1:] == packed[:-1]
+            if tie.any():
+                # runs of equal top bits, each in index order: stable by the full key
+                start = np.flatnonzero(tie & ~np.concatenate([[False], tie[:-1]]))
+                end = np.flatnonzero(tie & ~np.concatenate([tie[1:], [False]])) + 2
+                pos = _ranges(start, end - start)
+                run = np.repeat(np.arange(len(start)), end - start)
+                sub = order[pos]
+                order[pos] = sub[np.lexsort((a[sub], run))]
+            return order
     return np.argsort(a, kind="stable")
+
+
+def _ranges(start, count):
+    """``concatenate([arange(s, s + c) for s, c in zip(start, count)])``."""
+    total = int(np.sum(count))
+    step = np.ones(total, dtype=np.int64)
+    if not total:
+        return step
+    first = np.cumsum(count) - count
+    step[0] = start[0]
+    step[first[1:]] = start[1:] - (start[:-1] + count[:-1] - 1)
+    return np.cumsum(step)
 
 
 def lexsort2(secondary, primary):

@@ -397,12 +397,17 @@ def triangulate_tree(tree, pts) -> Triangulation:
         # from the lowest corners' keys (the build's, at level depth), each other corner by
         # one dilated add on an axis to a corner already known (Morton carries ride the gaps)
         dA = np.empty((m, 1 << d), dtype=np.int64)
-        np.left_shift(leaf_key, d * (G - tree.depth), out=dA[:, 0])
-        step = [np.left_shift(1, d * (G - L) + (d - 1 - i)) for i in range(d)]
-        for c in range(1, 1 << d):
-            b = (c & -c).bit_length() - 1             # the corner's lowest set bit: axis d-1-b
-            dA[:, c] = morton_add(dA[:, c ^ (1 << b)], step[d - 1 - b], d, d - 1 - b)
-        del step
+
+        def corner_chunk(ab):     # on threads: own rows of dA
+            a, b = ab
+            out = dA[a:b]
+            np.left_shift(leaf_key[a:b], d * (G - tree.depth), out=out[:, 0])
+            shift = d * (G - L[a:b])
+            for c in range(1, 1 << d):
+                bit = (c & -c).bit_length() - 1       # the corner's lowest set bit: axis d-1-bit
+                out[:, c] = morton_add(out[:, c ^ (1 << bit)], np.left_shift(1, shift + bit), d, d - 1 - bit)
+
+        _threads.run(corner_chunk, _leaf_chunks(m))
     elif morton_fits(d, G + 1):
         # per axis the dilated lower and upper coordinate, then every corner by ORs
         side = [[dilate((A[:, i] + up) << (G - L), d) << (d - 1 - i) for up in (0, 1)] for i in range(d)]
@@ -533,19 +538,23 @@ def triangulate_tree(tree, pts) -> Triangulation:
     points_out = np.empty((n + len(steiner), d), dtype=np.float64)
     points_out[:n] = pts
     xyz = points_out[n:]
-    if packed:
-        skeys = np.take(uniq, steiner)
-        for i in range(d):
-            xyz[:, i] = undilate(skeys >> (d - 1 - i), d)
-        del skeys
-    else:
+    if not packed:
         rep = np.empty(len(uniq), dtype=np.int64)
         rep[rank] = np.arange(len(rank))
         xyz[:] = fine[rep[steiner]]
         del rank, fine, rep
-    np.ldexp(xyz, -G, out=xyz)
-    xyz *= tree.root_size
-    xyz += tree.root_lo
+
+    def coordinate_chunk(s0):     # on threads: own rows of xyz
+        out = xyz[s0:s0 + (1 << 18)]
+        if packed:
+            skeys = np.take(uniq, steiner[s0:s0 + (1 << 18)])
+            for i in range(d):
+                out[:, i] = undilate(skeys >> (d - 1 - i), d)
+        np.ldexp(out, -G, out=out)
+        out *= tree.root_size
+        out += tree.root_lo
+
+    _threads.run(coordinate_chunk, range(0, len(steiner), 1 << 18))
 
     # simplices, by chunks of leaves into the preallocated result
     simp_start = _starts(tab.n_simplices[conf_inv])
@@ -571,7 +580,9 @@ def triangulate_tree(tree, pts) -> Triangulation:
     touched[leaf[extra_rows]] = True
     tri = Triangulation(points_out, simplices, n, tree=tree, variant="ndtree", copy=False,
                         edges_fn=lambda: _owned_edges(tab, conf_inv, lab_start, vid, touched, simplices,
-                                                      simplex_leaf, points_out, tree))
+                                                      simplex_leaf, points_out, tree),
+                        length_fn=lambda: _owned_length(tab, conf_inv, lab_start, vid, touched, simplices,
+                                                        simplex_leaf, points_out, tree, R))
     tri.simplex_leaf = simplex_leaf
     tri.simplex_leaf.setflags(write=False)
     return tri
@@ -661,21 +672,27 @@ class _TemplateTables:
             grid = np.where(is_pt[:, None], 0, pos2[l0:l1] // 2)
             tu, tv, tin = u[e0:e1] - l0, v[e0:e1] - l0, inner[e0:e1]
             point_faces = [(j, lab[1]) for j, lab in enumerate(labels) if lab[0] == "p"]
-            out.append((is_pt, grid, simp[s0:s1] - l0, tu[tin], tv[tin], tu[~tin], tv[~tin],
-                        lower[e0:e1][~tin], point_faces))
+            # owned edges between grid labels have a length fixed by the template (in
+            # units of the leaf side over 2^R); those with a point label are measured
+            gu, gv = tu[tin], tv[tin]
+            at_pt = is_pt[gu] | is_pt[gv]
+            dg = (grid[gu[~at_pt]] - grid[gv[~at_pt]]).astype(np.float64)
+            glen = float(np.sqrt(np.einsum("ij,ij->i", dg, dg)).sum())
+            out.append((is_pt, grid, simp[s0:s1] - l0, gu, gv, tu[~tin], tv[~tin],
+                        lower[e0:e1][~tin], point_faces, glen, gu[at_pt], gv[at_pt]))
         return out
 
     def add(self, prepared, point_col):
-        is_pt, grid, simp, u, v, lu, lv, lower, point_faces = prepared
+        is_pt, grid, simp, u, v, lu, lv, lower, point_faces, glen, pu, pv = prepared
         pcol = np.full(len(is_pt), -1, dtype=np.int64)
         for j, face in point_faces:
             pcol[j] = point_col[face]
-        self._parts.append((is_pt, grid, pcol, simp, u, v, lu, lv, lower))
+        self._parts.append((is_pt, grid, pcol, simp, u, v, lu, lv, lower, glen, pu, pv))
 
     def finish(self):
         d = self.d
-        cols = list(zip(*self._parts)) if self._parts else [[]] * 9
-        is_pt, grid, pcol, simp, u, v, lu, lv, lower = cols
+        cols = list(zip(*self._parts)) if self._parts else [[]] * 12
+        is_pt, grid, pcol, simp, u, v, lu, lv, lower, glen, pu, pv = cols
 
         def cat(a, shape, dtype):
             return np.concatenate(a) if len(a) else np.zeros(shape, dtype=dtype)
@@ -696,6 +713,12 @@ class _TemplateTables:
         self.edge_u, self.edge_v = cat(u, (0,), np.int64), cat(v, (0,), np.int64)
         self.lower_u, self.lower_v = cat(lu, (0,), np.int64), cat(lv, (0,), np.int64)
         self.lower = cat(lower, (0, d), bool)
+        # for the total length: each template's owned grid-edge length (units of the
+        # leaf side / 2^R) and its owned edges with a point label
+        self.grid_length = np.array(glen, dtype=np.float64)
+        self.n_point_edges = np.array([len(x) for x in pu], dtype=np.int64)
+        self.point_edge_offset = offsets(self.n_point_edges)
+        self.point_u, self.point_v = cat(pu, (0,), np.int64), cat(pv, (0,), np.int64)
         del self._parts
 
 
@@ -715,16 +738,7 @@ def _owned_edges(tab, conf, lab_start, vid, touched, simplices, simplex_leaf, po
     # the leaves' own edges, by chunks of leaves into the preallocated result
     cnt = np.where(ok, tab.n_edges[conf], 0)
     e_start = _starts(cnt)
-    parts = []
-    at_root = ok & np.any(tree.leaf_anchor == 0, axis=1)
-    if at_root.any():
-        _, eleaf, erow = _instances(np.where(at_root, tab.n_lower_edges[conf], 0),
-                                    tab.lower_edge_offset[conf])
-        keep = ~np.any(np.take(tab.lower, erow, axis=0) & (np.take(tree.leaf_anchor, eleaf, axis=0) != 0), axis=1)
-        parts.append(_edge_ends(lab_start, vid, eleaf[keep], erow[keep], tab.lower_u, tab.lower_v))
-    if touched.any():
-        g = _owned_edges_geometric(simplices, simplex_leaf, touched, points, tree)
-        parts.append((g[:, 0], g[:, 1]))
+    parts = _root_and_inserted_edges(tab, conf, lab_start, vid, touched, simplices, simplex_leaf, points, tree)
     start = int(e_start[-1])
     out = np.empty((start + sum(len(p[0]) for p in parts), 2), dtype=np.intp)
     def edge_chunk(ab):           # on threads: own rows of out
@@ -742,6 +756,66 @@ def _owned_edges(tab, conf, lab_start, vid, touched, simplices, simplex_leaf, po
         np.maximum(a, b, out=out[start:start + len(a), 1])
         start += len(a)
     return out
+
+
+def _root_and_inserted_edges(tab, conf, lab_start, vid, touched, simplices, simplex_leaf, points, tree):
+    """The owned edges that are not a leaf template's inner edges, as ``[(a, b), ...]``:
+    those on the root's lower faces, and every owned edge of the leaves whose simplices
+    came from stellar insertion (``touched``)."""
+    parts = []
+    at_root = ~touched & np.any(tree.leaf_anchor == 0, axis=1)
+    if at_root.any():
+        _, eleaf, erow = _instances(np.where(at_root, tab.n_lower_edges[conf], 0),
+                                    tab.lower_edge_offset[conf])
+        keep = ~np.any(np.take(tab.lower, erow, axis=0) & (np.take(tree.leaf_anchor, eleaf, axis=0) != 0), axis=1)
+        parts.append(_edge_ends(lab_start, vid, eleaf[keep], erow[keep], tab.lower_u, tab.lower_v))
+    if touched.any():
+        g = _owned_edges_geometric(simplices, simplex_leaf, touched, points, tree)
+        parts.append((g[:, 0], g[:, 1]))
+    return parts
+
+
+def _owned_length(tab, conf, lab_start, vid, touched, simplices, simplex_leaf, points, tree, R):
+    """The total edge length without listing the edges, by the ownership rule of
+    :func:`_owned_edges`.  An owned inner edge between two grid labels has the length
+    its template gives it (in units of the leaf side over 2^R), so those sum per leaf
+    as ``template length x leaf side``; only edges at a point label, on the root's
+    lower faces or in stellar-inserted leaves are measured from coordinates (in 2-D
+    about 40% of them).  Equal to ``edge_lengths.sum()`` up to rounding (the
+    template lengths are the exact lengths of the grid positions), and independent
+    of chunking and threads (one ``np.sum`` over an array in leaf order)."""
+    ok = ~touched
+    unit = np.ldexp(1.0, -(tree.leaf_level.astype(np.int64) + R))        # root units
+    grid = float(np.dot(np.where(ok, tab.grid_length[conf], 0.0), unit)) * tree.root_size
+    cnt = np.where(ok, tab.n_point_edges[conf], 0)
+    e_start = _starts(cnt)
+    parts = _root_and_inserted_edges(tab, conf, lab_start, vid, touched, simplices, simplex_leaf, points, tree)
+    start = int(e_start[-1])
+    lengths = np.empty(start + sum(len(p[0]) for p in parts), dtype=np.float64)
+    scale = tree.root_size
+
+    def length_chunk(ab):         # on threads: own slice of lengths
+        a, b = ab
+        _, eleaf, erow = _instances(cnt[a:b], tab.point_edge_offset[conf[a:b]])
+        eleaf += a
+        u, v = _edge_ends(lab_start, vid, eleaf, erow, tab.point_u, tab.point_v)
+        _lengths_into(points, u, v, scale, lengths[e_start[a]:e_start[b]])
+
+    _threads.run(length_chunk, _leaf_chunks(len(cnt)))
+    for a, b in parts:
+        _lengths_into(points, a, b, scale, lengths[start:start + len(a)])
+        start += len(a)
+    return grid + float(lengths.sum())
+
+
+def _lengths_into(points, a, b, scale, out):
+    """``out[k] = |points[b[k]] - points[a[k]]|``, computed in units of ``scale`` (no
+    overflow near 1e200, no underflow near 1e-200)."""
+    diff = np.take(points, b, axis=0)
+    diff -= np.take(points, a, axis=0)
+    diff /= scale
+    np.sqrt(np.einsum("ij,ij->i", diff, diff), out=out)
+    out *= scale
 
 
 def _edge_ends(lab_start, vid, eleaf, erow, tab_u, tab_v):

@@ -228,8 +228,9 @@ class Triangulation:
     plane = None
 
     def __init__(self, points, simplices, n_input, tree=None, *, variant="ndtree", stats=None,
-                 edges_fn=None, copy=True):
+                 edges_fn=None, length_fn=None, copy=True):
         self._edges_fn = edges_fn   # a faster exact edge extractor: edges or (edges, lengths)
+        self._length_fn = length_fn     # the total edge length without listing the edges
         self._lengths = None
         # copy=False: the builder hands over arrays nobody else holds (they are frozen in place)
         self.points = _frozen(points, np.float64, copy)
@@ -271,6 +272,11 @@ class Triangulation:
 
     @cached_property
     def total_edge_length(self) -> float:
+        if self._length_fn is not None:
+            # the builder's own sum (equal to edge_lengths.sum() up to rounding)
+            fn, self._length_fn = self._length_fn, None
+            with plain_pages():
+                return float(fn())
         return float(self.edge_lengths.sum())
 
     @cached_property

@@ -21,6 +21,18 @@ def test_argsort_is_numpys_stable_argsort():
                               np.argsort(a, kind="stable"))
 
 
+def test_argsort_of_wide_keys_resolves_ties_below_the_kept_bits():
+    """62-bit keys (2-D Morton codes) are sorted by their top bits packed with the
+    index; keys equal there but not below are ordered by a second, full-key pass."""
+    rng = np.random.default_rng(1)
+    for n in (1025, 3000, 70000):
+        wide = rng.integers(0, 2 ** 62, n)
+        near = (rng.integers(0, 40, n) << 56) + rng.integers(0, 5, n)      # ties above bit 56
+        runs = np.repeat(rng.integers(0, 2 ** 62, n // 7 + 1), 7)[:n] + rng.integers(0, 3, n)
+        for a in (wide, near, runs, rng.integers(-2 ** 61, 2 ** 61, n)):
+            assert np.array_equal(argsort(a), np.argsort(a, kind="stable"))
+
+
 def test_lexsort2_is_numpys_lexsort():
     rng = np.random.default_rng(1)
     for a in _arrays(rng):

@@ -97,6 +97,23 @@ def test_edges_and_lengths():
     assert math.isclose(tri.total_edge_length, tri.edge_lengths.sum())
 
 
+@pytest.mark.parametrize("d", [1, 2, 3, 4])
+@pytest.mark.parametrize("name", ["uniform", "clustered", "grid_corners", "root_faces", "offset_far"])
+@pytest.mark.parametrize("truncate", [False, True])
+def test_total_length_from_templates_is_the_sum_of_edge_lengths(d, name, truncate):
+    """total_edge_length sums grid edges by their template lengths (no edge list);
+    it must agree with the measured edges: to rounding, and to the coordinates'
+    rounding for points far from the origin (offset_far: the Steiner coordinates
+    there are rounded to ~1e-11 of a cell)."""
+    pts = datasets.make(name, 400 if d < 4 else 80, d, seed=d)
+    for balance in ("face", "full"):
+        a = ndtree.triangulate(pts, truncate=truncate, balance=balance)
+        b = ndtree.triangulate(pts, truncate=truncate, balance=balance)
+        measured = float(b.edge_lengths.sum())
+        assert math.isclose(a.total_edge_length, measured, rel_tol=1e-9 if name == "offset_far" else 1e-12)
+        assert b.total_edge_length == a.total_edge_length        # one formula, however reached
+
+
 @pytest.mark.parametrize("scale", [1e-200, 1e200])
 def test_extreme_scales_lengths_scale(scale):
     pts = datasets.make("uniform", 30, 2, seed=4)
