@@ -300,7 +300,10 @@ class _Sorted:
 
 def _balance(split, d, mode):
     """Close the split sets under the balance rule, from the deepest level up."""
-    split = [np.asarray(s, dtype=np.int64) for s in split]
+    split = [np.asarray(s, dtype=np.int64).reshape(-1, d) for s in split]
+    W = max(len(split) - 1, 1)
+    if d * W <= 62:
+        return _balance_packed(split, d, mode, W)
     if mode == "face":
         patterns = [np.eye(d, dtype=bool)[i] for i in range(d)]
     else:
@@ -329,6 +332,51 @@ def _balance(split, d, mode):
             np.not_equal(keys[1:], keys[:-1], out=keep[1:])
             split[level - 1] = unpack_rows(keys[keep], bits, d)
     return split
+
+
+def _balance_packed(split, d, mode, W):
+    """:func:`_balance` on keys of ``W`` bits per axis, ``sum x_i << W (d - 1 - i)``, kept
+    packed from level to level: a parent's key is the child's shifted right by one with
+    the bit that crossed into the next axis' field cleared, a neighbour's is a key plus
+    a signed field unit.  The same sets as the row version, far fewer passes."""
+    shift = [W * (d - 1 - i) for i in range(d)]
+    crossed = sum(1 << (sh - 1) for sh in shift if sh)       # low bits moved into a lower field
+    fmask = (1 << W) - 1
+    if mode == "face":
+        patterns = [(i,) for i in range(d)]
+    else:
+        patterns = [tuple(i for i in range(d) if (m >> i) & 1) for m in range(1, 1 << d)]
+    keys = pack_rows(split[-1], W) if len(split) > 1 else None
+    out = list(split)
+    for level in range(len(split) - 1, 0, -1):
+        if keys is None or not len(keys):
+            keys = pack_rows(split[level - 1], W)
+            continue
+        pk = keys >> 1
+        pk &= ~crossed
+        cand = [pk]
+        top = (1 << (level - 1)) - 1
+        # per axis: the step towards the neighbouring parent and whether it stays inside
+        up = [(keys >> sh) & 1 for sh in shift]
+        ok = [np.where(u == 1, ((pk >> sh) & fmask) < top, ((pk >> sh) & fmask) > 0) for u, sh in zip(up, shift)]
+        for pat in patterns:
+            inside = ok[pat[0]].copy()
+            off = np.where(up[pat[0]] == 1, 1 << shift[pat[0]], -(1 << shift[pat[0]]))
+            for i in pat[1:]:
+                inside &= ok[i]
+                off += np.where(up[i] == 1, 1 << shift[i], -(1 << shift[i]))
+            cand.append((pk + off)[inside])
+        cand.append(pack_rows(split[level - 1], W))
+        keys = np.concatenate(cand)
+        del cand
+        # the set is all that matters: distinct keys by a value sort
+        keys.sort()
+        keep = np.empty(len(keys), dtype=bool)
+        keep[:1] = True
+        np.not_equal(keys[1:], keys[:-1], out=keep[1:])
+        keys = keys[keep]
+        out[level - 1] = unpack_rows(keys, W, d)
+    return out
 
 
 def _leaves(split, d, sets=None):

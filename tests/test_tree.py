@@ -172,3 +172,32 @@ def test_general_position_path_equals_general_path(d, truncate, balance):
             for a, b in zip(_incidences(tree), _incidences(general)):
                 assert np.array_equal(a, b), name
     assert used >= 10          # the fast path is taken on most of the catalogue
+
+
+@pytest.mark.parametrize("d", [1, 2, 3, 4])
+@pytest.mark.parametrize("mode", ["face", "full"])
+def test_packed_balance_closes_like_the_rule(d, mode):
+    """_balance works on packed keys (parent = key >> 1 with the crossed bits
+    cleared, neighbour = key +- a field unit); against the rule written out on rows."""
+    from ndtree.tree import _balance
+    rng = np.random.default_rng(d * 7 + len(mode))
+    pats = ([np.eye(d, dtype=np.int64)[i] for i in range(d)] if mode == "face" else
+            [np.array([(m >> i) & 1 for i in range(d)]) for m in range(1, 1 << d)])
+    for _ in range(40):
+        depth = int(rng.integers(2, 9))
+        split = [np.zeros((1, d), np.int64)] + [
+            np.unique(rng.integers(0, 1 << lv, (int(rng.integers(0, 7)), d)), axis=0).reshape(-1, d)
+            for lv in range(1, depth)]
+        ref = [s.copy() for s in split]
+        for lv in range(depth - 1, 0, -1):
+            if not len(ref[lv]):
+                continue
+            par = ref[lv] >> 1
+            step = np.where(ref[lv] & 1, 1, -1)
+            cand = np.concatenate([par] + [par + step * p for p in pats])
+            cand = cand[np.all((cand >= 0) & (cand < (1 << (lv - 1))), axis=1)]
+            ref[lv - 1] = np.unique(np.concatenate([ref[lv - 1], cand]), axis=0)
+        got = _balance(split, d, mode)
+        assert len(got) == depth
+        for a, b in zip(got, ref):
+            np.testing.assert_array_equal(np.asarray(a).reshape(-1, d), b.reshape(-1, d))
