@@ -348,7 +348,7 @@ def morton_keys(rows: np.ndarray, bits: int):
     if not morton_fits(d, bits):
         return None
     from . import _threads                  # the axes on threads (ndtree._threads)
-    parts = _threads.run(lambda i: dilate(rows[:, i], d) << (d - 1 - i), range(d))
+    parts = _threads.run(lambda i: dilate(rows[:, i], d) << (d - 1 - i), range(d), work=rows.size)
     key = parts[0]
     for p in parts[1:]:
         key |= p

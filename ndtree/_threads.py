@@ -63,14 +63,21 @@ def _mark_worker():
     _WORKER.inside = True
 
 
-def run(fn, tasks) -> list:
+#: below this many elements of work in all (``run(..., work=)``) the tasks run in the
+#: calling thread: handing them to the pool costs more than the second core saves
+MIN_WORK = 1 << 16
+
+
+def run(fn, tasks, work=None) -> list:
     """``[fn(t) for t in tasks]``, on :func:`threads` threads when there are several tasks.
-    Called from inside a task it runs serially (a task waiting on the pool it occupies
-    could deadlock it)."""
+    ``work`` (optional): the elements the tasks touch in all; below :data:`MIN_WORK`
+    they run serially.  Called from inside a task it runs serially (a task waiting on
+    the pool it occupies could deadlock it)."""
     global _POOL
     tasks = list(tasks)
     k = threads()
-    if k <= 1 or len(tasks) <= 1 or getattr(_WORKER, "inside", False):
+    if (k <= 1 or len(tasks) <= 1 or getattr(_WORKER, "inside", False)
+            or (work is not None and work < MIN_WORK)):
         return [fn(t) for t in tasks]
     with _POOL_LOCK:
         if _POOL is None:

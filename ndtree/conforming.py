@@ -135,7 +135,7 @@ def _depth0_split_bits(tree, faces, R):
             for oi, o in enumerate(offs):
                 nb[oi, rows] = cs.contains(A[rows] + o)
 
-    _threads.run(one_level, [int(lv) for lv in unique(L) if lv < len(sets) and len(sets[int(lv)])])
+    _threads.run(one_level, [int(lv) for lv in unique(L) if lv < len(sets) and len(sets[int(lv)])], work=m)
     # a face is split when any neighbour touching it is: ORs of contiguous rows
     out = np.empty((m, inc.shape[1]), dtype=bool)
     for f in range(inc.shape[1]):
@@ -495,7 +495,7 @@ def triangulate_tree(tree, pts) -> Triangulation:
             seg[:] = inv
             return lu
 
-        local = _threads.run(rank_segment, range(0, len(keys), 1 << _SEG_BITS))
+        local = _threads.run(rank_segment, range(0, len(keys), 1 << _SEG_BITS), work=len(keys))
         uniq = np.sort(np.concatenate(local)) if local else keys[:0].copy()
     else:
         uniq = np.sort(keys)
@@ -521,7 +521,7 @@ def triangulate_tree(tree, pts) -> Triangulation:
             g = np.take(vert_of_grid, np.searchsorted(uniq, lu))     # sorted queries: fast
             np.take(g, seg, out=seg, mode="clip")
 
-        _threads.run(name_segment, zip(range(0, len(keys), 1 << _SEG_BITS), local))
+        _threads.run(name_segment, zip(range(0, len(keys), 1 << _SEG_BITS), local), work=len(keys))
         del local
     elif packed:
         vid = keys          # keys become vertex ids in place, segment by segment

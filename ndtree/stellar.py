@@ -99,7 +99,7 @@ def _kept_then(simplices, simplex_leaf, keep, ws, wl, chunk=1 << 20):
         np.compress(keep[a:a + chunk], simplices[a:a + chunk], axis=0, out=out_s[at[j]:at[j + 1]])
         np.compress(keep[a:a + chunk], simplex_leaf[a:a + chunk], out=out_l[at[j]:at[j + 1]])
 
-    _threads.run(part, range(len(starts)))
+    _threads.run(part, range(len(starts)), work=len(keep))
     out_s[n_keep:] = ws
     out_l[n_keep:] = wl
     return out_s, out_l

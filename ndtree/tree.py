@@ -392,7 +392,7 @@ def _leaves(split, d, sets=None):
         return child
 
     todo = [level for level, a in enumerate(split) if len(a)]
-    anchors = _threads.run(children, todo)
+    anchors = _threads.run(children, todo, work=sum(len(split[lv]) for lv in todo) << d)
     levels = [np.full(len(c), level + 1, dtype=np.int64) for c, level in zip(anchors, todo)]
     return np.concatenate(anchors), np.concatenate(levels)
 

@@ -153,7 +153,7 @@ def disk_edges(triangles: np.ndarray, n_vertices: int, boundary: np.ndarray):
     if T.ndim != 2 or T.shape[1] != 3:
         return None
     # side j of every triangle is T[:, j] -> T[:, j + 1] (column views, no gathers)
-    fwd = _threads.run(lambda j: T[:, j] < T[:, (j + 1) % 3], range(3))
+    fwd = _threads.run(lambda j: T[:, j] < T[:, (j + 1) % 3], range(3), work=T.size)
     u = np.asarray(boundary, dtype=np.intp)
     V, B = int(n_vertices), len(u)
     if B < 3 or B != 2 * V - len(T) - 2 or len(np.unique(u)) != B:
@@ -171,7 +171,7 @@ def disk_edges(triangles: np.ndarray, n_vertices: int, boundary: np.ndarray):
         out[starts[j]:starts[j + 1], 0] = T[:, j][fwd[j]]
         out[starts[j]:starts[j + 1], 1] = T[:, (j + 1) % 3][fwd[j]]
 
-    _threads.run(side, range(3))
+    _threads.run(side, range(3), work=T.size)
     out[nf:, 0] = v[back]
     out[nf:, 1] = u[back]
     return out

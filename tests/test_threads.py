@@ -65,3 +65,17 @@ def test_nested_runs_do_not_deadlock(restore_threads):
     t.join(timeout=20)
     assert not t.is_alive(), "nested run() deadlocked"
     assert out == [[10 * i for i in range(8)]]
+
+
+def test_small_work_stays_in_the_calling_thread(restore_threads):
+    """run(..., work=) below MIN_WORK skips the pool (its hand-off costs more than the
+    second core saves on small inputs); above it the tasks may go to workers."""
+    import threading
+    from ndtree import _threads
+    _threads.set_threads(2)
+    me = threading.get_ident()
+    small = _threads.run(lambda t: threading.get_ident(), range(4), work=_threads.MIN_WORK - 1)
+    assert small == [me] * 4
+    big = _threads.run(lambda t: (t, threading.get_ident()), range(4), work=_threads.MIN_WORK)
+    assert [t for t, _ in big] == [0, 1, 2, 3]
+    assert any(ident != me for _, ident in big)
