@@ -217,6 +217,9 @@ class Triangulation:
     edges : (E, 2) intp, lazy
     edge_lengths : (E,) float64, lazy
     total_edge_length : float, lazy
+        The sum of ``edge_lengths``; builders may compute it without listing the
+        edges (:func:`ndtree.conforming.triangulate` sums grid edges by their
+        template lengths), equal to ``edge_lengths.sum()`` up to rounding.
     metadata : dict
         Headline figures (variant, n, Steiner points, lengths, MST length).
     plane : (origin (3,), basis (2, 3)), optional
