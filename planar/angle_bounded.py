@@ -98,6 +98,7 @@ import time
 
 import numpy as np
 
+from ndtree import _threads
 from ndtree._input import as_points
 from ndtree._keys import argsort as _argsort, dilate, undilate, unique as _unique
 from ndtree.check import _RowIndex, _group_rows
@@ -797,7 +798,14 @@ def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
             continue
         other = other[np.argsort(zq(q[other]))]
         k = keys(rows, q[other])
-        ids = np.searchsorted(okeys, k)
+        # by column: each is nearly sorted along the leaves' Z order (cache-friendly
+        # searches), the columns on threads
+        ids = np.empty(k.shape, dtype=np.int64)
+
+        def search(j, k=k, ids=ids):
+            ids[:, j] = np.searchsorted(okeys, k[:, j])
+
+        _threads.run(search, range(k.shape[1]), work=k.size)
         on = ((q[other][None, :, 1] == 4) & top_leaf[rows][:, None]) | ((q[other][None, :, 0] == 4) & right_leaf[rows][:, None])
         if on.any():
             ids[on] = N1 + np.searchsorted(ekeys, k[on])
@@ -883,16 +891,21 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
         # ``np.take(ids, t.tris, axis=1)`` over the whole group)
         B = min(len(rows), 4096)
         pattern = (np.arange(0, B * (g + k), g + k, dtype=np.int64)[:, None] + t.tris.ravel()[None]).ravel()
-        ids = np.empty((B, g + k), dtype=np.int64)
         local = np.arange(B * k, dtype=np.int64).reshape(-1, k)
         tg = tris[t0:t0 + len(rows) * nt].reshape(-1)
         ug = uid[g0:g0 + len(rows) * g]
-        for r0 in range(0, len(rows), B):
-            b = min(B, len(rows) - r0)
-            ids[:b, :g] = ug[r0 * g:(r0 + b) * g].reshape(-1, g)
-            np.add(local[:b], i0 + r0 * k, out=ids[:b, g:])        # interior ids of the block
-            np.take(ids.reshape(-1), pattern[:b * nt * 3], out=tg[r0 * nt * 3:(r0 + b) * nt * 3])
-        del ids, tg, ug
+
+        def write_blocks(span, g=g, k=k, nt=nt, i0=i0, pattern=pattern, local=local, tg=tg, ug=ug, n=len(rows)):
+            # on threads (ndtree._threads): each span of blocks writes its own triangles
+            ids = np.empty((B, g + k), dtype=np.int64)
+            for r0 in range(span[0], span[1], B):
+                b = min(B, n - r0)
+                ids[:b, :g] = ug[r0 * g:(r0 + b) * g].reshape(-1, g)
+                np.add(local[:b], i0 + r0 * k, out=ids[:b, g:])        # interior ids of the block
+                np.take(ids.reshape(-1), pattern[:b * nt * 3], out=tg[r0 * nt * 3:(r0 + b) * nt * 3])
+
+        write_blocks((0, len(rows)))
+        del tg, ug
         leaf_int[rows] = i0 + np.arange(len(rows)) * k
         leaf_nint[rows] = k
         leaf_grid[rows] = g0 + np.arange(len(rows)) * g
@@ -1109,41 +1122,48 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
     X = coords if inplace else coords.copy()
     rng = np.random.default_rng(seed)
     look = np.arange(len(tris)) if look is None else np.asarray(look)
-    T2 = _rows(tris, look)
+    chunk = 1 << 16
 
-    def touches(mask, T=T2):
+    def touches(mask, T):
         """Rows of T with a vertex in ``mask``."""
         B = np.take(mask, T)
         return B[:, 0] | B[:, 1] | B[:, 2]
 
+    def look_rows(mask):
+        """The triangles of ``look`` with a vertex in ``mask``: (ids, rows), by chunks
+        of ``look`` (cache-sized gathers, no copy of all its rows)."""
+        ids, rows = [], []
+        for i in range(0, len(look), chunk):
+            Tc = _rows(tris, look[i:i + chunk])
+            r = np.flatnonzero(touches(mask, Tc))
+            ids.append(look[i + r])
+            rows.append(Tc[r])
+        if not ids:
+            return np.zeros(0, dtype=np.int64), np.zeros((0, 3), dtype=tris.dtype)
+        return np.concatenate(ids), np.concatenate(rows)
+
     if check is None and changed is None:
-        bad = look[_tri_violation_idx(X, T2, lo, hi) > 0]
+        bad = look[_tri_violation_idx(X, _rows(tris, look), lo, hi) > 0]
     elif changed is None:
         check = np.asarray(check)
         bad = check[_tri_violation_idx(X, _rows(tris, check), lo, hi) > 0]
     else:
-        # chunk by chunk of T2: the rows with a changed vertex, their violations
-        chunk = 1 << 16
-        bad = []
-        for i in range(0, len(T2), chunk):
-            Tc = T2[i:i + chunk]
-            r = np.flatnonzero(touches(changed, Tc))
-            v = _tri_violation(_rows(X, Tc[r]), lo, hi)
-            bad.append(look[i + r[v > 0]])
-        bad = np.concatenate(bad) if bad else np.zeros(0, dtype=np.int64)
+        # the rows of ``look`` with a changed vertex, their violations
+        ids, rows = look_rows(changed)
+        bad = ids[_tri_violation_idx(X, rows, lo, hi) > 0]
+        del ids, rows
     report["unrepaired"] = int(len(bad))
     if not len(bad):
         return X
     cand = np.zeros(len(X), dtype=bool)
     cand[_rows(tris, bad).ravel()] = True
-    cand[T2[touches(cand)].ravel()] = True        # grow by one ring: neighbours make room
+    cand[look_rows(cand)[1].ravel()] = True       # grow by one ring: neighbours make room
     cand &= movable                     # (``look`` holds the whole star of each)
     if not cand.any():
         return X
     stuck = int((~cand[_rows(tris, bad)].any(axis=1)).sum())     # no movable vertex at all
     # compact: local vertex numbering of the stars' vertices
-    used, Tl = _unique(T2[touches(cand)].ravel(), return_inverse=True)
-    del T2
+    used, Tl = _unique(look_rows(cand)[1].ravel(), return_inverse=True)
     Tl = Tl.reshape(-1, 3)
     xl, yl = X[used, 0], X[used, 1]          # contiguous coordinates of the sub-mesh
     cl = cand[used]
