@@ -606,9 +606,10 @@ def corner_bits(tree: SeparatedTree):
     a, lv = tree.leaf_anchor, tree.leaf_level
     out = np.zeros((len(a), 4), dtype=bool)
     corners = [(0, 0), (1, 0), (1, 1), (0, 1)]
-    for level in np.unique(lv):
+
+    def one_level(level):         # on threads (ndtree._threads): levels write disjoint rows
         if level >= len(tree.index) or not len(tree.index[level]):
-            continue
+            return
         rows = np.flatnonzero(lv == level)
         if _packable(int(level), tree.m):
             # queries in the split index's key order (x-major): each offset's
@@ -626,6 +627,8 @@ def corner_bits(tree: SeparatedTree):
                 if dx in ((-1, 0) if cx == 0 else (0, 1)) and dy in ((-1, 0) if cy == 0 else (0, 1)):
                     o[k] |= hit
         out[rows] = o.T
+
+    _threads.run(one_level, [int(x) for x in np.unique(lv)], work=len(a))
     return out
 
 
@@ -1021,8 +1024,20 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
 
 
 def _ranges(start, cnt):
-    """Concatenated ``arange(start[i], start[i] + cnt[i])``."""
-    return np.arange(int(cnt.sum()), dtype=np.int64) - np.repeat(np.cumsum(cnt) - cnt - start, cnt)
+    """Concatenated ``arange(start[i], start[i] + cnt[i])``: a running sum of steps
+    (1 inside a range, a jump at each start), ~2x faster than ``np.repeat``."""
+    cnt = np.asarray(cnt, dtype=np.int64)
+    start = np.asarray(start, dtype=np.int64)
+    total = int(cnt.sum())
+    step = np.ones(total, dtype=np.int64)
+    if not total:
+        return step
+    nz = np.flatnonzero(cnt)
+    s, c = start[nz], cnt[nz]
+    first = np.cumsum(c) - c
+    step[0] = s[0]
+    step[first[1:]] = s[1:] - (s[:-1] + c[:-1] - 1)
+    return np.cumsum(step, out=step)
 
 
 def _leaf_vertex_pairs(mesh, leaf):
@@ -1048,8 +1063,7 @@ def _leaf_vertex_pairs(mesh, leaf):
 
 def _leaf_tris(mesh, leaf):
     """Ids of the triangles of leaves ``leaf`` (each leaf's triangles are contiguous)."""
-    start, cnt = mesh.leaf_tri[leaf], mesh.leaf_ntri[leaf]
-    return np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt - start, cnt)
+    return _ranges(mesh.leaf_tri[leaf], mesh.leaf_ntri[leaf])
 
 
 def _tri_violation(V, lo, hi):
