@@ -51,7 +51,7 @@ def argsort(a, kind=None):
                 # runs of equal top bits, each in index order: stable by the full key
                 start = np.flatnonzero(tie & ~np.concatenate([[False], tie[:-1]]))
                 end = np.flatnonzero(tie & ~np.concatenate([tie[1:], [False]])) + 2
-                pos = _ranges(start, end - start)
+                pos = ranges(start, end - start)
                 run = np.repeat(np.arange(len(start)), end - start)
                 sub = order[pos]
                 order[pos] = sub[np.lexsort((a[sub], run))]
@@ -59,16 +59,22 @@ def argsort(a, kind=None):
     return np.argsort(a, kind="stable")
 
 
-def _ranges(start, count):
-    """``concatenate([arange(s, s + c) for s, c in zip(start, count)])``."""
-    total = int(np.sum(count))
+def ranges(start, count):
+    """``concatenate([arange(s, s + c) for s, c in zip(start, count)])`` (int64), as a
+    running sum of steps (1 inside a range, a jump at each start): ~2x faster than
+    the ``np.repeat`` formulation.  Zero counts are allowed."""
+    count = np.asarray(count, dtype=np.int64)
+    start = np.asarray(start, dtype=np.int64)
+    total = int(count.sum())
     step = np.ones(total, dtype=np.int64)
     if not total:
         return step
-    first = np.cumsum(count) - count
-    step[0] = start[0]
-    step[first[1:]] = start[1:] - (start[:-1] + count[:-1] - 1)
-    return np.cumsum(step)
+    nz = np.flatnonzero(count)
+    s, c = start[nz], count[nz]
+    first = np.cumsum(c) - c
+    step[0] = s[0]
+    step[first[1:]] = s[1:] - (s[:-1] + c[:-1] - 1)
+    return np.cumsum(step, out=step)
 
 
 def lexsort2(secondary, primary):

@@ -100,7 +100,7 @@ import numpy as np
 
 from ndtree import _threads
 from ndtree._input import as_points
-from ndtree._keys import argsort as _argsort, dilate, undilate, unique as _unique
+from ndtree._keys import argsort as _argsort, dilate, ranges as _ranges, undilate, unique as _unique
 from ndtree.check import _RowIndex, _group_rows
 
 from . import _tiles
@@ -1021,23 +1021,6 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
     v0_in = np.empty_like(v0)
     v0_in[zo] = v0                                      # back to input order
     return v0_in, coords, movable, inner, self_tris
-
-
-def _ranges(start, cnt):
-    """Concatenated ``arange(start[i], start[i] + cnt[i])``: a running sum of steps
-    (1 inside a range, a jump at each start), ~2x faster than ``np.repeat``."""
-    cnt = np.asarray(cnt, dtype=np.int64)
-    start = np.asarray(start, dtype=np.int64)
-    total = int(cnt.sum())
-    step = np.ones(total, dtype=np.int64)
-    if not total:
-        return step
-    nz = np.flatnonzero(cnt)
-    s, c = start[nz], cnt[nz]
-    first = np.cumsum(c) - c
-    step[0] = s[0]
-    step[first[1:]] = s[1:] - (s[:-1] + c[:-1] - 1)
-    return np.cumsum(step, out=step)
 
 
 def _leaf_vertex_pairs(mesh, leaf):

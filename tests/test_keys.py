@@ -126,3 +126,14 @@ def test_padded_cellset_answers_like_contains(d):
             inside = np.all((grid >= 0) & (grid < side), axis=1)
             member = {tuple(r) for r in cells.tolist()}
             assert cs.contains(grid).tolist() == [inside[i] and tuple(g) in member for i, g in enumerate(grid.tolist())]
+
+
+def test_ranges_is_concatenated_aranges():
+    from ndtree._keys import ranges
+    rng = np.random.default_rng(4)
+    for _ in range(300):
+        k = int(rng.integers(0, 9))
+        start = rng.integers(-20, 50, k)
+        count = rng.integers(0, 5, k) * (rng.random(k) < 0.7)
+        ref = np.concatenate([np.arange(s, s + c) for s, c in zip(start, count)] + [np.zeros(0, np.int64)])
+        np.testing.assert_array_equal(ranges(start, count), ref.astype(np.int64))
