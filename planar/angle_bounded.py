@@ -782,13 +782,29 @@ def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
     okeys = allkeys[:N1]
     uid = np.empty(nkey, dtype=np.int64)
     for (cfg, rows), g0 in zip(groups, g0s):
-        q = tiles[cfg].grid
         pos = own_pos[cfg]
-        dst = ostart[rows][:, None] + np.arange(len(pos))
-        okeys[dst] = keys(rows, q[pos])
-        _set_rows(coords, dst.ravel(), ((a[rows][:, None, :] + q[pos][None] / 4.0)
-                                        * scale[rows][:, None, None]).reshape(-1, 2))
-        uid[g0:g0 + len(rows) * len(q)].reshape(len(rows), -1)[:, pos] = dst
+        uid[g0:g0 + len(rows) * len(tiles[cfg].grid)].reshape(len(rows), -1)[:, pos] = \
+            ostart[rows][:, None] + np.arange(len(pos))
+    # the owned vertices' keys and coordinates, by chunks of leaves in Z order: each
+    # chunk's writes stay in one small window of the id range (cache-local scatters)
+    cfg_of = np.empty(len(a), dtype=np.int64)
+    for cfg, rows in groups:
+        cfg_of[rows] = cfg
+    xy = coords[:N1].reshape(-1)
+
+    def own_chunk(l0, l1):
+        c = cfg_of[l0:l1]
+        for cfg in np.unique(c):
+            rows = l0 + np.flatnonzero(c == cfg)
+            q = tiles[int(cfg)].grid[own_pos[int(cfg)]]
+            dst = (ostart[rows][:, None] + np.arange(len(q))).ravel()
+            okeys[dst] = keys(rows, q).ravel()
+            sc = scale[rows][:, None]
+            xy[2 * dst] = ((a[rows, 0][:, None] + q[None, :, 0] / 4.0) * sc).ravel()
+            xy[2 * dst + 1] = ((a[rows, 1][:, None] + q[None, :, 1] / 4.0) * sc).ravel()
+
+    for l0 in range(0, len(a), 1 << 14):
+        own_chunk(l0, min(len(a), l0 + (1 << 14)))
     if N1 > 1 and np.any(okeys[1:] <= okeys[:-1]):  # pragma: no cover - see the docstring
         raise RuntimeError("internal error: owned grid vertices are not in Z order")
     coords[N1:nb] = np.ldexp(codec.decode(ekeys).astype(np.float64), -D)
@@ -995,16 +1011,19 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
         cnt, aff = _leaf_vertex_pairs(mesh, blk[p0:p1])     # shared ids repeat
         Ca = _rows(mesh.coords, aff)
         ax, ay = Ca[:, 0], Ca[:, 1]
-        pid = np.repeat(np.arange(p0, p1), cnt)
-        r = np.maximum(np.abs(ax - ref0[pid, 0]), np.abs(ay - ref0[pid, 1])) * inv[pid]
+        # per (point, vertex) pair, the point's figures repeated (no gathers)
+        rx, ry = np.repeat(ref0[p0:p1, 0], cnt), np.repeat(ref0[p0:p1, 1], cnt)
+        r = np.maximum(np.abs(ax - rx), np.abs(ay - ry)) * np.repeat(inv[p0:p1], cnt)
         # supports of distinct points are disjoint (the gap rule), so each moved
         # vertex gets one displacement; blocks may overlap, so only the support moves
         mv = np.flatnonzero(r < 1.0)
-        moves.append((aff[mv], Ca[mv] + disp[pid[mv]] * (1.0 - r[mv])[:, None]))
+        pm = np.repeat(np.arange(p0, p1), cnt)[mv]
+        moves.append((aff[mv], Ca[mv] + np.take(disp, pm, axis=0) * (1.0 - r[mv])[:, None]))
         # for the local optimisation: the Steiner vertices strictly inside a
         # block (their whole star is in the block)
-        lx = ax * sc[pid] - c[pid, 0]
-        ly = ay * sc[pid] - c[pid, 1]
+        scp = np.repeat(sc[p0:p1], cnt)
+        lx = ax * scp - np.repeat(c[p0:p1, 0], cnt)
+        ly = ay * scp - np.repeat(c[p0:p1, 1], cnt)
         inner[aff[(lx > -1) & (lx < 2) & (ly > -1) & (ly < 2)]] = True
     coords = mesh.coords if inplace else mesh.coords.copy()
     movable = np.zeros(len(coords), dtype=bool)
@@ -1186,6 +1205,7 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
         """(vertex, triangle) slot ids of the stars of candidate vertices ``vs``."""
         return _ranges(sstart[vs], nslot[vs])
 
+    take = np.take
     rounds = 0
     for it in range(iters):
         badt = np.flatnonzero(tv_all > 0)
@@ -1194,36 +1214,39 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
         rounds = it + 1
         # active: candidates in the star of a bad triangle's candidate vertex (one ring)
         a = _unique(_rows(Tl, badt).ravel())
-        a = a[cl[a]]
+        a = a[np.take(cl, a)]
         if not len(a):
             break
-        a = _unique(_rows(Tl, ft[stars(a)]).ravel())
-        a = a[cl[a]]
+        a = _unique(_rows(Tl, np.take(ft, stars(a))).ravel())
+        a = a[np.take(cl, a)]
         # an independent set: a vertex moves if it has the top priority in every
         # triangle of its star among the active vertices there
         pr[a] = rng.random(len(a))                   # -1 for the inactive
         sl = stars(a)
-        Pt = np.maximum(np.maximum(pr[fv[sl]], pr[o1[sl]]), pr[o2[sl]])
-        na = nslot[a]
-        win = np.logical_and.reduceat(np.repeat(pr[a], na) >= Pt, np.cumsum(na) - na)
+        # (np.take: 1-D gathers ~1.5x faster than fancy indexing in numpy 2.4)
+        Pt = np.maximum(np.maximum(take(pr, take(fv, sl)), take(pr, take(o1, sl))), take(pr, take(o2, sl)))
+        na = take(nslot, a)
+        win = np.logical_and.reduceat(np.repeat(take(pr, a), na) >= Pt, np.cumsum(na) - na)
         pr[a] = -1.0
         sv = a[win]
         rows = stars(sv)
-        tt = ft[rows]
-        x1, y1 = xl[o1[rows]], yl[o1[rows]]
-        x2, y2 = xl[o2[rows]], yl[o2[rows]]
-        nrow = nslot[sv]
+        tt = take(ft, rows)
+        r1, r2 = take(o1, rows), take(o2, rows)
+        x1, y1 = take(xl, r1), take(yl, r1)
+        x2, y2 = take(xl, r2), take(yl, r2)
+        nrow = take(nslot, sv)
         first = np.cumsum(nrow) - nrow
-        x0, y0 = np.repeat(xl[sv], nrow), np.repeat(yl[sv], nrow)
-        best_v = np.maximum.reduceat(tv_all[tt], first)
+        xs, ys = take(xl, sv), take(yl, sv)
+        x0, y0 = np.repeat(xs, nrow), np.repeat(ys, nrow)
+        best_v = np.maximum.reduceat(take(tv_all, tt), first)
         best_x = np.zeros(len(sv))
         best_y = np.zeros(len(sv))
         # the centroid of the link (each link vertex is in two star triangles)
-        cen_x = np.add.reduceat(x1 + x2, first) / (2 * nrow) - xl[sv]
-        cen_y = np.add.reduceat(y1 + y2, first) / (2 * nrow) - yl[sv]
+        cen_x = np.add.reduceat(x1 + x2, first) / (2 * nrow) - xs
+        cen_y = np.add.reduceat(y1 + y2, first) / (2 * nrow) - ys
         # step unit: the mean edge length of the star
         el = (np.hypot(x1 - x0, y1 - y0) + np.hypot(x2 - x1, y2 - y1) + np.hypot(x0 - x2, y0 - y2)) / 3
-        hs = np.add.reduceat(el, first) / nrow * step[sv]
+        hs = np.add.reduceat(el, first) / nrow * take(step, sv)
         # the centroid of the link and four of the eight directions (alternating
         # diagonal and axis-parallel rounds)
         for dx, dy in [(cen_x, cen_y)] + [(ux * hs, uy * hs) for ux, uy in dirs[(it % 2)::2]]:
@@ -1239,7 +1262,7 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
         # refresh the violations of the triangles around moved vertices
         mt = tt[np.repeat(moved, nrow)]
         Tm = _rows(Tl, mt)
-        tv_all[mt] = _violation_xy(*(c[Tm[:, k]] for k in range(3) for c in (xl, yl)), lo, hi)
+        tv_all[mt] = _violation_xy(*(take(c, Tm[:, k]) for k in range(3) for c in (xl, yl)), lo, hi)
         step[sv[moved]] = np.minimum(step[sv[moved]] * 1.5, 0.25)
         step[sv[~moved]] *= 0.5
     X[used, 0] = xl

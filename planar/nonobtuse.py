@@ -62,6 +62,7 @@ import time
 
 import numpy as np
 
+from ndtree import _threads
 from ndtree._input import as_points
 
 from . import angle_bounded as _ab
@@ -84,8 +85,8 @@ def max_angle(points, tris, chunk=1 << 16):
     span = np.ptp(P, axis=0).max() if len(P) else 1.0
     scale = span if np.isfinite(span) and span > 0 else 1.0
     px, py = P[:, 0] / scale, P[:, 1] / scale
-    cmin = 1.0
-    for i in range(0, len(T), chunk):
+
+    def smallest_cosine(i):       # on threads (ndtree._threads): a minimum, order-free
         t = T[i:i + chunk]
         x = [np.take(px, t[:, k]) for k in range(3)]
         y = [np.take(py, t[:, k]) for k in range(3)]
@@ -93,11 +94,17 @@ def max_angle(points, tris, chunk=1 << 16):
         ex = [x[(k + 1) % 3] - x[k] for k in range(3)]
         ey = [y[(k + 1) % 3] - y[k] for k in range(3)]
         ll = [ex[k] * ex[k] + ey[k] * ey[k] for k in range(3)]
+        cmin = 1.0
         for k in range(3):
             kp = (k + 2) % 3                       # the edge into corner k, reversed
             c = -(ex[k] * ex[kp] + ey[k] * ey[kp]) / np.sqrt(ll[k] * ll[kp])
             cmin = min(cmin, float(c.min()))
-    return float(np.degrees(np.arccos(max(-1.0, cmin))))
+        return cmin
+
+    step = chunk * 16                 # a task: 16 cache-sized chunks
+    parts = _threads.run(lambda s0: min(smallest_cosine(i) for i in range(s0, min(len(T), s0 + step), chunk)),
+                         range(0, len(T), step), work=len(T))
+    return float(np.degrees(np.arccos(max(-1.0, min(parts)))))
 
 
 def nonobtuse(points, *, separation: int = _ab.SEPARATION):
