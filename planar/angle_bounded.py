@@ -76,7 +76,9 @@ squares away.  Triangle's ``q30`` uses 1.8 per point (with angles up to 120).
 CPU time (``time.process_time``) on this 2-core machine, shared with other
 jobs (so +-15%): 1.9 s and 0.53 GB peak for 10^4 uniform points, 28 to 31 s
 and 4.6 GB for 10^5 (3.1e7 Steiner points: tree 2.1 to 2.9 s, tiles 11 to
-13 s, warp 3.2 to 4.1 s, local optimisation 9.7 s).  The code before the
+13 s, warp 3.2 to 4.1 s, local optimisation 9.7 s); wall time best of 3
+(benchmarks/bench_planar.py) 26.3 s and 4.1 GB since the setup of
+:func:`improve_angles` scans the blocks in chunks.  The code before the
 owner rule of :func:`_grid_ids_z`, the blocked triangle writes, the chunked
 warp, the incremental balance and the leaner local optimisation took 2.8 s /
 0.67 GB and 48.1 s / 6.0 GB (tree 3.5, tiles 16.4, warp 11.0, local
