@@ -28,7 +28,7 @@ from .stellar import insert_points
 from . import _threads
 from ._memory import plain_pages
 from .tree import BALANCE_MODES, _build
-from .triangulation import Triangulation
+from .triangulation import Triangulation, lengths_into
 
 __all__ = ["triangulate", "triangulate_tree"]
 
@@ -799,23 +799,13 @@ def _owned_length(tab, conf, lab_start, vid, touched, simplices, simplex_leaf, p
         _, eleaf, erow = _instances(cnt[a:b], tab.point_edge_offset[conf[a:b]])
         eleaf += a
         u, v = _edge_ends(lab_start, vid, eleaf, erow, tab.point_u, tab.point_v)
-        _lengths_into(points, u, v, scale, lengths[e_start[a]:e_start[b]])
+        lengths_into(points, u, v, scale, lengths[e_start[a]:e_start[b]])
 
     _threads.run(length_chunk, _leaf_chunks(len(cnt)))
     for a, b in parts:
-        _lengths_into(points, a, b, scale, lengths[start:start + len(a)])
+        lengths_into(points, a, b, scale, lengths[start:start + len(a)])
         start += len(a)
     return grid + float(lengths.sum())
-
-
-def _lengths_into(points, a, b, scale, out):
-    """``out[k] = |points[b[k]] - points[a[k]]|``, computed in units of ``scale`` (no
-    overflow near 1e200, no underflow near 1e-200)."""
-    diff = np.take(points, b, axis=0)
-    diff -= np.take(points, a, axis=0)
-    diff /= scale
-    np.sqrt(np.einsum("ij,ij->i", diff, diff), out=out)
-    out *= scale
 
 
 def _edge_ends(lab_start, vid, eleaf, erow, tab_u, tab_v):

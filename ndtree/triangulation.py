@@ -190,15 +190,21 @@ def edge_lengths(points: np.ndarray, edges: np.ndarray, scale: float | None = No
 
     def chunk(s):           # on threads (ndtree._threads): each writes its own slice
         e = edges[s:s + step]
-        # np.take gathers rows ~3x faster than fancy indexing (numpy 2.4)
-        diff = np.take(points, e[:, 1], axis=0)
-        diff -= np.take(points, e[:, 0], axis=0)
-        diff /= scale
-        np.sqrt(np.einsum("ij,ij->i", diff, diff), out=out[s:s + step])
-        out[s:s + step] *= scale
+        lengths_into(points, e[:, 0], e[:, 1], scale, out[s:s + step])
 
     _threads.run(chunk, range(0, len(edges), step))
     return out
+
+
+def lengths_into(points, a, b, scale, out):
+    """``out[k] = |points[b[k]] - points[a[k]]|``, computed in units of ``scale`` (no
+    overflow near 1e200, no underflow near 1e-200)."""
+    # np.take gathers rows ~3x faster than fancy indexing (numpy 2.4)
+    diff = np.take(points, b, axis=0)
+    diff -= np.take(points, a, axis=0)
+    diff /= scale
+    np.sqrt(np.einsum("ij,ij->i", diff, diff), out=out)
+    out *= scale
 
 
 class Triangulation:

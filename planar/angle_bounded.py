@@ -912,21 +912,17 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
         # ``np.take(ids, t.tris, axis=1)`` over the whole group)
         B = min(len(rows), 4096)
         pattern = (np.arange(0, B * (g + k), g + k, dtype=np.int64)[:, None] + t.tris.ravel()[None]).ravel()
+        ids = np.empty((B, g + k), dtype=np.int64)
         local = np.arange(B * k, dtype=np.int64).reshape(-1, k)
         tg = tris[t0:t0 + len(rows) * nt].reshape(-1)
         ug = uid[g0:g0 + len(rows) * g]
-
-        def write_blocks(span, g=g, k=k, nt=nt, i0=i0, pattern=pattern, local=local, tg=tg, ug=ug, n=len(rows)):
-            # on threads (ndtree._threads): each span of blocks writes its own triangles
-            ids = np.empty((B, g + k), dtype=np.int64)
-            for r0 in range(span[0], span[1], B):
-                b = min(B, n - r0)
-                ids[:b, :g] = ug[r0 * g:(r0 + b) * g].reshape(-1, g)
-                np.add(local[:b], i0 + r0 * k, out=ids[:b, g:])        # interior ids of the block
-                np.take(ids.reshape(-1), pattern[:b * nt * 3], out=tg[r0 * nt * 3:(r0 + b) * nt * 3])
-
-        write_blocks((0, len(rows)))
-        del tg, ug
+        # (one thread: these writes are page faults, which two threads only contend on)
+        for r0 in range(0, len(rows), B):
+            b = min(B, len(rows) - r0)
+            ids[:b, :g] = ug[r0 * g:(r0 + b) * g].reshape(-1, g)
+            np.add(local[:b], i0 + r0 * k, out=ids[:b, g:])        # interior ids of the block
+            np.take(ids.reshape(-1), pattern[:b * nt * 3], out=tg[r0 * nt * 3:(r0 + b) * nt * 3])
+        del ids, tg, ug
         leaf_int[rows] = i0 + np.arange(len(rows)) * k
         leaf_nint[rows] = k
         leaf_grid[rows] = g0 + np.arange(len(rows)) * g
@@ -1216,11 +1212,11 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
         rounds = it + 1
         # active: candidates in the star of a bad triangle's candidate vertex (one ring)
         a = _unique(_rows(Tl, badt).ravel())
-        a = a[np.take(cl, a)]
+        a = a[take(cl, a)]
         if not len(a):
             break
-        a = _unique(_rows(Tl, np.take(ft, stars(a))).ravel())
-        a = a[np.take(cl, a)]
+        a = _unique(_rows(Tl, take(ft, stars(a))).ravel())
+        a = a[take(cl, a)]
         # an independent set: a vertex moves if it has the top priority in every
         # triangle of its star among the active vertices there
         pr[a] = rng.random(len(a))                   # -1 for the inactive
