@@ -210,7 +210,9 @@ class SparseBits:
 
     def __init__(self, rows, cols, n_cols):
         self.n_cols = max(int(n_cols), 1)
-        key = unique(np.asarray(rows, dtype=np.int64) * self.n_cols + np.asarray(cols, dtype=np.int64))
+        key = np.asarray(rows, dtype=np.int64) * self.n_cols + np.asarray(cols, dtype=np.int64)
+        if len(key) > 1 and not np.all(key[1:] > key[:-1]):     # (np.nonzero's pairs come sorted)
+            key = unique(key)
         self.key = key
         self.rows, self.cols = key // self.n_cols, key % self.n_cols
 
@@ -239,7 +241,7 @@ def _split_configuration(tree, R):
     all_rows, all_cols = [rows], [cols]
     while len(rows):
         # subdivision faces of the split faces found in the last round
-        order = np.argsort(cols, kind="stable")
+        order = argsort(cols)                   # stable (ndtree._keys)
         rows, cols = rows[order], cols[order]
         bounds = np.flatnonzero(np.diff(cols)) + 1
         need = {}
@@ -266,8 +268,9 @@ def _split_configuration(tree, R):
 
 
 def _row_signatures(rows, cols, m):
-    """Exact ids of the per-row sets of True columns: ``(ids (m,), first row of each id)``.
-    The ``(row, col)`` pairs are distinct (they come from :class:`SparseBits`)."""
+    """Exact ids of the per-row sets of True columns: ``(ids (m,), a row of each id)``
+    (any row with that id represents it: its set is the id's).  The ``(row, col)``
+    pairs are distinct (they come from :class:`SparseBits`)."""
     rows = np.asarray(rows, dtype=np.int64)
     cols = np.asarray(cols, dtype=np.int64)
     distinct = unique(cols)
@@ -283,8 +286,9 @@ def _row_signatures(rows, cols, m):
         # few distinct codes: rank them by a search in their sorted set, then the first row
         # of each rank by a packed (fast) stable sort of the small ranks
         inv = np.searchsorted(unique(code), code)
-        _, first = unique(inv, return_index=True)
-        return inv, first
+        rep = np.empty(int(inv.max()) + 1 if len(inv) else 0, dtype=np.int64)
+        rep[inv] = np.arange(len(inv))              # some row of each id (no sort)
+        return inv, rep
     order = np.lexsort((cols, rows))
     rows, cols = rows[order], cols[order]
     count = np.bincount(rows, minlength=m)

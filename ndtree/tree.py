@@ -379,9 +379,11 @@ def _balance_packed(split, d, mode, W):
     return out
 
 
-def _leaves(split, d, sets=None):
+def _leaves(split, d, sets=None, key_depth=None):
     """Leaves: children of split cells that are not split themselves (``sets``: the split
-    sets as :class:`CellSet` per level, when already built)."""
+    sets as :class:`CellSet` per level, when already built).  Returns ``(anchors,
+    levels, keys)``; ``keys`` are the leaves' Morton keys at level ``key_depth`` (their
+    lowest corners), computed level by level on the same threads, or None."""
     offsets = np.array([[(m >> (d - 1 - i)) & 1 for i in range(d)] for m in range(1 << d)], dtype=np.int64)
 
     def children(level):     # levels are independent: on threads (ndtree._threads)
@@ -389,12 +391,14 @@ def _leaves(split, d, sets=None):
         if level + 1 < len(split) and len(split[level + 1]):
             inner = sets[level + 1] if sets is not None else CellSet(split[level + 1], level + 1)
             child = child[~inner.contains_near(child)]       # children lie in the level's grid
-        return child
+        key = None if key_depth is None else morton_keys(child << (key_depth - level - 1), key_depth)
+        return child, key
 
     todo = [level for level, a in enumerate(split) if len(a)]
-    anchors = _threads.run(children, todo, work=sum(len(split[lv]) for lv in todo) << d)
-    levels = [np.full(len(c), level + 1, dtype=np.int64) for c, level in zip(anchors, todo)]
-    return np.concatenate(anchors), np.concatenate(levels)
+    parts = _threads.run(children, todo, work=sum(len(split[lv]) for lv in todo) << d)
+    levels = [np.full(len(c), level + 1, dtype=np.int64) for (c, _), level in zip(parts, todo)]
+    keys = None if key_depth is None else np.concatenate([k for _, k in parts])
+    return np.concatenate([c for c, _ in parts]), np.concatenate(levels), keys
 
 
 def morton_order(anchors: np.ndarray, levels: np.ndarray, depth: int, distinct: bool = False) -> np.ndarray:
@@ -591,13 +595,12 @@ def _build(pts, truncate, balance, resolution=None, *, root=None, forced=None, g
                                                            np.asarray(cells, dtype=np.int64)]), max(level, 1))
     split = _balance(split, d, balance)
     split_sets = [CellSet(s, level) for level, s in enumerate(split)]
-    anchors, levels = _leaves(split, d, split_sets)
-    depth = int(levels.max())
-    leaf_key = None
-    if morton_fits(d, depth):
+    # the leaves' depth: one below the deepest split level
+    depth = max(level for level, a in enumerate(split) if len(a)) + 1
+    anchors, levels, leaf_key = _leaves(split, d, split_sets, depth if morton_fits(d, depth) else None)
+    if leaf_key is not None:
         # morton_order(distinct=True), keeping the sorted keys (the fast path's locate and
         # the triangulation's corner keys reuse them)
-        leaf_key = morton_keys(anchors << (depth - levels)[:, None], depth)
         order = argsort(leaf_key)
         leaf_key = leaf_key[order]
     else:
