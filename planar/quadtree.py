@@ -386,7 +386,7 @@ def square_vertices(st: SquareTree, offset: int = 0) -> GridVertices:
     KR = _add_x(K, one << (2 * sh + 1))                         # (x + s, y): beyond the right side
     KU = _add_y(K, one << (2 * sh))                             # (x, y + s): beyond the top
     KD = (KR & _XBITS) | (KU & _YBITS)                          # (x + s, y + s)
-    R, D = _threads.run(locate, [KR, KD], work=2 * len(KR))                       # garbage where not ok (masked)
+    R, D = _threads.run(locate, [KR, KD], work=2 * len(KR))     # garbage where not ok (masked)
     # Morton order visits the children (x, y) of a cell as (0, 0), (0, 1), (1, 0), (1, 1)
     # and the first leaf below a cell holds its lowest corner: a bottom child's upper
     # sibling starts right after it, so its first leaf holds (x, y + s)
