@@ -1099,6 +1099,20 @@ def _violation_xy(x0, y0, x1, y1, x2, y2, lo, hi):
     return np.where(cr > 0, v, np.inf)
 
 
+def _distinct(T, V, inverse=True):
+    """The distinct values of ``T`` (ints in ``[0, V)``), ascending, by a mask of
+    ``V`` flags (no sort); with ``inverse``, also ``T`` renumbered by their rank
+    (what ``np.unique(T, return_inverse=True)`` gives, reshaped like ``T``)."""
+    mark = np.zeros(V, dtype=bool)
+    mark[T.ravel()] = True
+    used = np.flatnonzero(mark)
+    if not inverse:
+        return used
+    rank = np.empty(V, dtype=np.int64)        # only the used entries are written or read
+    rank[used] = np.arange(len(used))
+    return used, np.take(rank, T)
+
+
 def _tri_violation_idx(X, T, lo, hi, chunk=1 << 16):
     """:func:`_tri_violation` of triangles ``X[T]``, in cache-sized chunks."""
     out = np.empty(len(T))
@@ -1143,18 +1157,28 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
         B = np.take(mask, T)
         return B[:, 0] | B[:, 1] | B[:, 2]
 
-    def look_rows(mask):
+    def look_rows(mask, violating=False):
         """The triangles of ``look`` with a vertex in ``mask``: (ids, rows), by chunks
-        of ``look`` (cache-sized gathers, no copy of all its rows)."""
-        ids, rows = [], []
-        for i in range(0, len(look), chunk):
-            Tc = _rows(tris, look[i:i + chunk])
-            r = np.flatnonzero(touches(mask, Tc))
-            ids.append(look[i + r])
-            rows.append(Tc[r])
+        of ``look`` (cache-sized gathers, no copy of all its rows; 16 chunks a task on
+        threads, results in order).  ``violating=True``: only the ids of those outside
+        ``[lo, hi]``."""
+        def task(i0):
+            ids, rows = [], []
+            for i in range(i0, min(len(look), i0 + 16 * chunk), chunk):
+                Tc = _rows(tris, look[i:i + chunk])
+                r = np.flatnonzero(touches(mask, Tc))
+                if violating:
+                    r = r[_tri_violation(_rows(X, Tc[r]), lo, hi) > 0]
+                ids.append(look[i + r])
+                rows.append(Tc[r])
+            return ids, rows
+        parts = _threads.run(task, range(0, len(look), 16 * chunk), work=len(look))
+        ids = [a for p in parts for a in p[0]]
+        if violating:
+            return np.concatenate(ids) if ids else np.zeros(0, dtype=np.int64)
         if not ids:
             return np.zeros(0, dtype=np.int64), np.zeros((0, 3), dtype=tris.dtype)
-        return np.concatenate(ids), np.concatenate(rows)
+        return np.concatenate(ids), np.concatenate([a for p in parts for a in p[1]])
 
     if check is None and changed is None:
         bad = look[_tri_violation_idx(X, _rows(tris, look), lo, hi) > 0]
@@ -1162,10 +1186,8 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
         check = np.asarray(check)
         bad = check[_tri_violation_idx(X, _rows(tris, check), lo, hi) > 0]
     else:
-        # the rows of ``look`` with a changed vertex, their violations
-        ids, rows = look_rows(changed)
-        bad = ids[_tri_violation_idx(X, rows, lo, hi) > 0]
-        del ids, rows
+        # the rows of ``look`` with a changed vertex that violate the bounds
+        bad = look_rows(changed, violating=True)
     report["unrepaired"] = int(len(bad))
     if not len(bad):
         return X
@@ -1177,8 +1199,7 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
         return X
     stuck = int((~cand[_rows(tris, bad)].any(axis=1)).sum())     # no movable vertex at all
     # compact: local vertex numbering of the stars' vertices
-    used, Tl = _unique(look_rows(cand)[1].ravel(), return_inverse=True)
-    Tl = Tl.reshape(-1, 3)
+    used, Tl = _distinct(look_rows(cand)[1], len(X))
     xl, yl = X[used, 0], X[used, 1]          # contiguous coordinates of the sub-mesh
     cl = cand[used]
     # star of each candidate vertex: CSR over (vertex, triangle) slots, sorted by
@@ -1190,13 +1211,20 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
     o1 = Tl[:, [1, 2, 0]].ravel()[keep]
     o2 = Tl[:, [2, 0, 1]].ravel()[keep]
     order = _argsort(fv)
-    fv, ft, o1, o2 = fv[order], ft[order], o1[order], o2[order]
+    fv, ft, o1, o2 = _threads.run(lambda v: np.take(v, order), (fv, ft, o1, o2), work=4 * len(order))
     nslot = np.bincount(fv, minlength=len(xl))
     sstart = np.cumsum(nslot) - nslot                    # slots of vertex v: sstart[v] + (0 .. nslot[v])
     ang = np.linspace(0, 2 * np.pi, 8, endpoint=False)
     dirs = np.stack([np.cos(ang), np.sin(ang)], 1)
     step = np.full(len(xl), 0.06)          # per vertex, in units of its star's mean edge
-    tv_all = _violation_xy(*(c[Tl[:, k]] for k in range(3) for c in (xl, yl)), lo, hi)
+    tv_all = np.empty(len(Tl))
+
+    def tv_task(i0):              # on threads: disjoint slices of tv_all
+        Tc = Tl[i0:i0 + 16 * chunk]
+        tv_all[i0:i0 + len(Tc)] = _violation_xy(*(np.take(c, Tc[:, k]) for k in range(3) for c in (xl, yl)),
+                                                 lo, hi)
+
+    _threads.run(tv_task, range(0, len(Tl), 16 * chunk), work=len(Tl))
     pr = np.full(len(xl), -1.0)
 
     def stars(vs):
@@ -1211,11 +1239,11 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
             break
         rounds = it + 1
         # active: candidates in the star of a bad triangle's candidate vertex (one ring)
-        a = _unique(_rows(Tl, badt).ravel())
+        a = _distinct(_rows(Tl, badt), len(xl), inverse=False)
         a = a[take(cl, a)]
         if not len(a):
             break
-        a = _unique(_rows(Tl, take(ft, stars(a))).ravel())
+        a = _distinct(_rows(Tl, take(ft, stars(a))), len(xl), inverse=False)
         a = a[take(cl, a)]
         # an independent set: a vertex moves if it has the top priority in every
         # triangle of its star among the active vertices there
@@ -1247,9 +1275,14 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
         hs = np.add.reduceat(el, first) / nrow * take(step, sv)
         # the centroid of the link and four of the eight directions (alternating
         # diagonal and axis-parallel rounds)
-        for dx, dy in [(cen_x, cen_y)] + [(ux * hs, uy * hs) for ux, uy in dirs[(it % 2)::2]]:
-            ww = np.maximum.reduceat(
+        moves = [(cen_x, cen_y)] + [(ux * hs, uy * hs) for ux, uy in dirs[(it % 2)::2]]
+
+        def worst(move):          # on threads: each move's star worst violations
+            dx, dy = move
+            return np.maximum.reduceat(
                 _violation_xy(x0 + np.repeat(dx, nrow), y0 + np.repeat(dy, nrow), x1, y1, x2, y2, lo, hi), first)
+
+        for (dx, dy), ww in zip(moves, _threads.run(worst, moves, work=5 * len(x0))):
             better = ww < best_v - 1e-9
             best_v = np.where(better, ww, best_v)
             best_x = np.where(better, dx, best_x)
