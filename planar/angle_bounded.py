@@ -811,7 +811,13 @@ def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
         raise RuntimeError("internal error: owned grid vertices are not in Z order")
     coords[N1:nb] = np.ldexp(codec.decode(ekeys).astype(np.float64), -D)
     allkeys[N1:] = ekeys
-    # the other references, by Z key of the offset (nearly sorted queries)
+    # the other references: the owner is the leaf whose Z range holds the key (one
+    # search among the leaves' keys, a table ten times smaller than the vertices'),
+    # and the id is the owner's first id plus the rank of the offset among its own
+    leaf_key = ((zx[0] | zy[0]) << 4) << shift2          # ascending: the leaves are in Z order
+    rank_tab = np.full((16, 16), -1, dtype=np.int64)       # (config, Z of an owned offset) -> rank
+    for cfg, rows in groups:
+        rank_tab[cfg, zq(tiles[cfg].grid[own_pos[cfg]])] = np.arange(len(own_pos[cfg]))
     for (cfg, rows), g0 in zip(groups, g0s):
         q = tiles[cfg].grid
         other = np.setdiff1d(np.arange(len(q)), own_pos[cfg])
@@ -824,7 +830,10 @@ def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
         ids = np.empty(k.shape, dtype=np.int64)
 
         def search(j, k=k, ids=ids):
-            ids[:, j] = np.searchsorted(okeys, k[:, j])
+            kc = k[:, j]
+            o = np.searchsorted(leaf_key, kc, side="right") - 1
+            zr = np.minimum((kc - np.take(leaf_key, o)) >> np.take(shift2, o), 15)   # (row-edge keys: any)
+            ids[:, j] = np.take(ostart, o) + rank_tab[np.take(cfg_of, o), zr]
 
         _threads.run(search, range(k.shape[1]), work=k.size)
         on = ((q[other][None, :, 1] == 4) & top_leaf[rows][:, None]) | ((q[other][None, :, 0] == 4) & right_leaf[rows][:, None])
@@ -965,10 +974,12 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
     :func:`gap_for`, built with the same ``radius``), so displacements never add
     up.  The block's vertices come from its leaves' tiles (no searches).
 
-    Returns ``(v0, coords, movable, inner, block_tris)``: the vertex each point
-    takes, the displaced grid coordinates of all vertices, which Steiner vertices
-    the warp moved, which lie strictly inside some point's 3 x 3 block, and the
-    triangles of those blocks.  ``inplace=True`` displaces ``mesh.coords`` itself.
+    Returns ``(v0, coords, movable, inner, block_tris, v0_tris)``: the vertex each
+    point takes, the displaced grid coordinates of all vertices, which Steiner
+    vertices the warp moved, which lie strictly inside some point's 3 x 3 block,
+    the triangles of those blocks, and the triangles of the leaves whose tiles
+    have a point's vertex (every triangle at a ``v0``).  ``inplace=True``
+    displaces ``mesh.coords`` itself.  Chunks of points run on threads.
     """
     n = len(G)
     # points in Z order of their squares: the vertex lookups below then walk the
@@ -1002,11 +1013,13 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
     blk = np.concatenate([nleaf, cleaf], axis=1)
     inv = np.ldexp(1.0, lv) / radius                          # 1 / (radius s)
     sc = np.ldexp(1.0, lv)
-    inner = np.zeros(len(mesh.coords), dtype=bool)
-    moves = []
-    for p0 in range(0, n, 2048):
+    v0_zo = v0
+
+    def chunk(p0):                # on threads: reads only; the moves are written after
         p1 = min(n, p0 + 2048)
-        cnt, aff = _leaf_vertex_pairs(mesh, blk[p0:p1])     # shared ids repeat
+        cnt, aff, slot_leaf = _leaf_vertex_pairs(mesh, blk[p0:p1], slot_leaf=True)     # shared ids repeat
+        # the leaves whose tiles have the point's vertex: their triangles are its star
+        v0_leaves = slot_leaf[aff == np.repeat(v0_zo[p0:p1], cnt)]
         Ca = _rows(mesh.coords, aff)
         ax, ay = Ca[:, 0], Ca[:, 1]
         # per (point, vertex) pair, the point's figures repeated (no gathers)
@@ -1016,18 +1029,23 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
         # vertex gets one displacement; blocks may overlap, so only the support moves
         mv = np.flatnonzero(r < 1.0)
         pm = np.repeat(np.arange(p0, p1), cnt)[mv]
-        moves.append((aff[mv], Ca[mv] + np.take(disp, pm, axis=0) * (1.0 - r[mv])[:, None]))
+        xy = Ca[mv] + np.take(disp, pm, axis=0) * (1.0 - r[mv])[:, None]
         # for the local optimisation: the Steiner vertices strictly inside a
         # block (their whole star is in the block)
         scp = np.repeat(sc[p0:p1], cnt)
         lx = ax * scp - np.repeat(c[p0:p1, 0], cnt)
         ly = ay * scp - np.repeat(c[p0:p1, 1], cnt)
-        inner[aff[(lx > -1) & (lx < 2) & (ly > -1) & (ly < 2)]] = True
+        return aff[mv], xy, aff[(lx > -1) & (lx < 2) & (ly > -1) & (ly < 2)], v0_leaves
+
+    moves = _threads.run(chunk, range(0, n, 2048), work=12 * n)
     coords = mesh.coords if inplace else mesh.coords.copy()
     movable = np.zeros(len(coords), dtype=bool)
-    for amv, xy in moves:
+    inner = np.zeros(len(coords), dtype=bool)
+    for amv, xy, ins, _ in moves:
         _set_rows(coords, amv, xy)
         movable[amv] = True
+        inner[ins] = True
+    v0_tris = _leaf_tris(mesh, _unique(np.concatenate([m[3] for m in moves])))
     del moves
     coords[v0] = G
     movable[v0] = False
@@ -1037,13 +1055,14 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
     self_tris = _leaf_tris(mesh, _unique(blk_leaves[blk_leaves >= 0]))     # blocks may overlap
     v0_in = np.empty_like(v0)
     v0_in[zo] = v0                                      # back to input order
-    return v0_in, coords, movable, inner, self_tris
+    return v0_in, coords, movable, inner, self_tris, v0_tris
 
 
-def _leaf_vertex_pairs(mesh, leaf):
+def _leaf_vertex_pairs(mesh, leaf, slot_leaf=False):
     """Vertex ids of the tiles of leaves ``leaf (n, L)`` (-1: none), grouped by row:
     ``(count (n,), ids)``; a row's tiles' grid vertices (shared ones repeated) and
-    interior vertices, ``ids[sum(count[:i]):][:count[i]]`` for row i."""
+    interior vertices, ``ids[sum(count[:i]):][:count[i]]`` for row i.  With
+    ``slot_leaf=True`` also the leaf of each id."""
     n, L = leaf.shape
     lf = leaf.ravel()
     ok = lf >= 0
@@ -1058,6 +1077,8 @@ def _leaf_vertex_pairs(mesh, leaf):
     ids[gs] = np.take(mesh.grid_ids, _ranges(mesh.leaf_grid[lf], ng))
     del gs
     ids[_ranges(start + ng, ni)] = _ranges(mesh.leaf_interior[lf], ni)
+    if slot_leaf:
+        return tot.reshape(n, L).sum(axis=1), ids, np.repeat(lf, tot)
     return tot.reshape(n, L).sum(axis=1), ids
 
 
@@ -1078,8 +1099,29 @@ def _tri_violation(V, lo, hi):
                          lo, hi)
 
 
-def _violation_xy(x0, y0, x1, y1, x2, y2, lo, hi):
-    """:func:`_tri_violation` of the triangles with corners ``(x_k, y_k)`` (arrays)."""
+#: elements per piece of the elementwise kernels: their temporaries (64 KB) stay in
+#: cache and below glibc's mmap threshold, so they are reused instead of being
+#: fresh pages (page clearing is most of this machine's system time)
+_PIECE = 1 << 13
+
+#: rows of ``look`` per gather in :func:`improve_angles`
+_LOOK_CHUNK = 1 << 14
+
+
+def _violation_xy(x0, y0, x1, y1, x2, y2, lo, hi, out=None):
+    """:func:`_tri_violation` of the triangles with corners ``(x_k, y_k)`` (arrays),
+    in pieces of :data:`_PIECE` elements."""
+    k = len(x0)
+    if k <= _PIECE and out is None:
+        return _violation_piece(x0, y0, x1, y1, x2, y2, lo, hi)
+    out = np.empty(k) if out is None else out
+    for i in range(0, k, _PIECE):
+        j = min(k, i + _PIECE)
+        out[i:j] = _violation_piece(x0[i:j], y0[i:j], x1[i:j], y1[i:j], x2[i:j], y2[i:j], lo, hi)
+    return out
+
+
+def _violation_piece(x0, y0, x1, y1, x2, y2, lo, hi):
     ax, ay = x1 - x0, y1 - y0      # edge 0 -> 1
     bx, by = x2 - x1, y2 - y1      # edge 1 -> 2
     cx, cy = x0 - x2, y0 - y2      # edge 2 -> 0
@@ -1150,7 +1192,7 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
     X = coords if inplace else coords.copy()
     rng = np.random.default_rng(seed)
     look = np.arange(len(tris)) if look is None else np.asarray(look)
-    chunk = 1 << 16
+    chunk = _LOOK_CHUNK
 
     def touches(mask, T):
         """Rows of T with a vertex in ``mask``."""
@@ -1220,9 +1262,10 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
     tv_all = np.empty(len(Tl))
 
     def tv_task(i0):              # on threads: disjoint slices of tv_all
-        Tc = Tl[i0:i0 + 16 * chunk]
-        tv_all[i0:i0 + len(Tc)] = _violation_xy(*(np.take(c, Tc[:, k]) for k in range(3) for c in (xl, yl)),
-                                                 lo, hi)
+        for i in range(i0, min(len(Tl), i0 + 16 * chunk), _PIECE):
+            Tc = Tl[i:i + _PIECE]
+            tv_all[i:i + len(Tc)] = _violation_piece(*(np.take(c, Tc[:, k]) for k in range(3) for c in (xl, yl)),
+                                                     lo, hi)
 
     _threads.run(tv_task, range(0, len(Tl), 16 * chunk), work=len(Tl))
     pr = np.full(len(xl), -1.0)
@@ -1277,10 +1320,17 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
         # diagonal and axis-parallel rounds)
         moves = [(cen_x, cen_y)] + [(ux * hs, uy * hs) for ux, uy in dirs[(it % 2)::2]]
 
-        def worst(move):          # on threads: each move's star worst violations
+        own = np.repeat(np.arange(len(sv)), nrow)
+
+        def worst(move):          # on threads: each move's star worst violations, by pieces
             dx, dy = move
-            return np.maximum.reduceat(
-                _violation_xy(x0 + np.repeat(dx, nrow), y0 + np.repeat(dy, nrow), x1, y1, x2, y2, lo, hi), first)
+            v = np.empty(len(x0))
+            for i in range(0, len(x0), _PIECE):
+                sl = slice(i, i + _PIECE)
+                o = own[sl]
+                v[sl] = _violation_piece(x0[sl] + take(dx, o), y0[sl] + take(dy, o), x1[sl], y1[sl], x2[sl], y2[sl],
+                                         lo, hi)
+            return np.maximum.reduceat(v, first)
 
         for (dx, dy), ww in zip(moves, _threads.run(worst, moves, work=5 * len(x0))):
             better = ww < best_v - 1e-9
@@ -1366,7 +1416,7 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
     t1 = time.perf_counter()
     mesh = tile_mesh(tree)
     t2 = time.perf_counter()
-    v0, coords, movable, inner, block_tris = warp(mesh, tree, G, warp_radius, inplace=True)
+    v0, coords, movable, inner, block_tris, v0_tris = warp(mesh, tree, G, warp_radius, inplace=True)
     t3 = time.perf_counter()
     if improve:
         # only the warp distorts tiles, so violations are in the points' blocks; every
@@ -1384,8 +1434,9 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
              # triangles the local optimisation left outside [36, 80] (grid units)
              "unrepaired": rep_["unrepaired"] if improve else None,
              "improve_rounds": rep_.get("rounds", 0) if improve else None}
+    del block_tris
     tri = assemble(P, frame, mesh, v0, coords, tree, variant=variant, stats=stats, domain=frame.domain(),
-                   v0_tris=block_tris)
+                   v0_tris=v0_tris)
     tri.stats["steiner"] = tri.n_steiner
     return tri
 

@@ -145,7 +145,14 @@ def test_warp_supports_are_disjoint(name):
     G = fr.to_grid(P)
     tree = separated_tree(G, fr.m, gap=gap_for(1.0))
     mesh = tile_mesh(tree)
-    v0, coords, movable, inner, _ = warp(mesh, tree, G, 1.0)
+    v0, coords, movable, inner, block_tris, v0_tris = warp(mesh, tree, G, 1.0)
+    # v0_tris: every triangle at a point's vertex, once (assemble relies on it); inside the blocks
+    at_v0 = np.flatnonzero(np.isin(mesh.tris, v0).any(axis=1))
+    np.testing.assert_array_equal(np.intersect1d(v0_tris, at_v0), at_v0)
+    assert len(np.unique(v0_tris)) == len(v0_tris) and np.isin(v0_tris, block_tris).all()
+    # every vertex that moved, and every inner one, has its whole star in the blocks
+    star = np.isin(mesh.tris, np.flatnonzero(movable | inner)).any(axis=1)
+    assert np.isin(np.flatnonzero(star), block_tris).all()
     s = np.ldexp(1.0, -tree.point_level)
     ref = mesh.coords[v0]
     assert np.all(np.abs(ref - G).max(axis=1) <= REACH * s)
