@@ -722,6 +722,29 @@ class Mesh:
         rows, codec, D = self._keys
         return _VertexIndex(rows() if callable(rows) else rows, codec), D
 
+    def star_leaves(self, v):
+        """The leaves whose closed squares hold vertices ``v`` (distinct, ascending):
+        an interior vertex's own leaf; for a grid vertex the leaves holding the four
+        finest cells around it, found among the leaves' Z keys.  None unless the
+        mesh has Z-order keys (:func:`_grid_ids_z`)."""
+        rows, codec, D = self._keys
+        if codec.mode != "z" or not hasattr(rows, "leaf_key"):
+            return None
+        v = np.asarray(v, dtype=np.int64)
+        if not hasattr(self, "_int_order"):
+            self._int_order = _argsort(self.leaf_interior)
+            self._int_sorted = self.leaf_interior[self._int_order]
+        inner = v >= self.nb
+        vi = v[inner]
+        parts = [self._int_order[np.searchsorted(self._int_sorted, vi, side="right") - 1]]
+        XY = codec.decode(rows.allkeys[v[~inner]])
+        W, H = codec.m << D, 1 << D
+        for dx, dy in ((0, 0), (-1, 0), (0, -1), (-1, -1)):
+            X, Y = XY[:, 0] + dx, XY[:, 1] + dy
+            ok = (X >= 0) & (Y >= 0) & (X < W) & (Y < H)
+            parts.append(np.searchsorted(rows.leaf_key, codec.encode(X[ok], Y[ok]), side="right") - 1)
+        return _unique(np.concatenate(parts))
+
 
 def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
     """Grid-vertex ids for Z-order keys without sorting them: each vertex belongs
@@ -842,7 +865,9 @@ def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
         if not np.array_equal(np.take(allkeys, np.minimum(ids, len(allkeys) - 1)), k):  # pragma: no cover
             raise RuntimeError("internal error: a tile's grid vertex has no owner")
         uid[g0:g0 + len(rows) * len(q)].reshape(len(rows), -1)[:, other] = ids
-    return nb, uid, coords, lambda: codec.decode(allkeys)
+    rows_fn = lambda: codec.decode(allkeys)       # noqa: E731
+    rows_fn.allkeys, rows_fn.leaf_key = allkeys, leaf_key
+    return nb, uid, coords, rows_fn
 
 
 def tile_mesh(tree: SeparatedTree, tiles=None):
@@ -939,6 +964,7 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
         leaf_tri[rows] = t0 + np.arange(len(rows)) * nt
         leaf_ntri[rows] = nt
     mesh = Mesh(coords, tris, (rows_fn, codec, D), leaf_int, leaf_nint)
+    mesh.nb = nb
     mesh.leaf_tri, mesh.leaf_ntri = leaf_tri, leaf_ntri
     mesh.grid_ids, mesh.leaf_grid, mesh.leaf_ngrid = uid, leaf_grid, leaf_ngrid
     return mesh
@@ -974,11 +1000,12 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
     :func:`gap_for`, built with the same ``radius``), so displacements never add
     up.  The block's vertices come from its leaves' tiles (no searches).
 
-    Returns ``(v0, coords, movable, inner, block_tris, v0_tris)``: the vertex each
-    point takes, the displaced grid coordinates of all vertices, which Steiner
-    vertices the warp moved, which lie strictly inside some point's 3 x 3 block,
-    the triangles of those blocks, and the triangles of the leaves whose tiles
-    have a point's vertex (every triangle at a ``v0``).  ``inplace=True``
+    Returns ``(v0, coords, movable, inner, block_tris, v0_tris, block_leaves)``:
+    the vertex each point takes, the displaced grid coordinates of all vertices,
+    which Steiner vertices the warp moved, which lie strictly inside some point's
+    3 x 3 block, the triangles of those blocks (in the order of their leaves), the
+    triangles of the leaves whose tiles have a point's vertex (every triangle at
+    a ``v0``), and the blocks' leaves (ascending).  ``inplace=True``
     displaces ``mesh.coords`` itself.  Chunks of points run on threads.
     """
     n = len(G)
@@ -1052,10 +1079,11 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
     inner[v0] = False
     # the triangles of each block's leaves
     blk_leaves = blk.ravel()
-    self_tris = _leaf_tris(mesh, _unique(blk_leaves[blk_leaves >= 0]))     # blocks may overlap
+    block_leaves = _unique(blk_leaves[blk_leaves >= 0])           # blocks may overlap
+    self_tris = _leaf_tris(mesh, block_leaves)
     v0_in = np.empty_like(v0)
     v0_in[zo] = v0                                      # back to input order
-    return v0_in, coords, movable, inner, self_tris, v0_tris
+    return v0_in, coords, movable, inner, self_tris, v0_tris, block_leaves
 
 
 def _leaf_vertex_pairs(mesh, leaf, slot_leaf=False):
@@ -1164,7 +1192,7 @@ def _tri_violation_idx(X, T, lo, hi, chunk=1 << 16):
 
 
 def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0, look=None, check=None,
-                   changed=None, report=None, inplace=False):
+                   changed=None, report=None, inplace=False, star_tris=None):
     """Local optimisation after the warp (a vectorised pattern search).
 
     Vertices in ``movable`` that belong to a triangle with an angle outside
@@ -1185,7 +1213,10 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
     with a changed vertex.  ``report`` (a dict, optional) receives
     ``"unrepaired"``: the number of triangles still outside ``[lo, hi]`` at the
     end, and ``"rounds"``: the rounds that moved vertices.  ``inplace=True``
-    moves the vertices of ``coords`` itself.
+    moves the vertices of ``coords`` itself.  ``star_tris`` (optional): a function
+    of vertex ids giving triangle ids of ``look`` that hold every triangle of
+    ``look`` at those vertices, in ``look``'s order; the stars of the few
+    candidate vertices are then read from there instead of scanning ``look``.
     """
     report = {} if report is None else report
     report["unrepaired"] = 0
@@ -1214,7 +1245,12 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
                 ids.append(look[i + r])
                 rows.append(Tc[r])
             return ids, rows
+        nonlocal look
+        full = look
+        if star_tris is not None and not violating:
+            look = star_tris(np.flatnonzero(mask))       # a superset of the rows wanted, in order
         parts = _threads.run(task, range(0, len(look), 16 * chunk), work=len(look))
+        look = full
         ids = [a for p in parts for a in p[0]]
         if violating:
             return np.concatenate(ids) if ids else np.zeros(0, dtype=np.int64)
@@ -1416,7 +1452,7 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
     t1 = time.perf_counter()
     mesh = tile_mesh(tree)
     t2 = time.perf_counter()
-    v0, coords, movable, inner, block_tris, v0_tris = warp(mesh, tree, G, warp_radius, inplace=True)
+    v0, coords, movable, inner, block_tris, v0_tris, block_leaves = warp(mesh, tree, G, warp_radius, inplace=True)
     t3 = time.perf_counter()
     if improve:
         # only the warp distorts tiles, so violations are in the points' blocks; every
@@ -1425,8 +1461,15 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
         changed = movable
         changed[v0] = True
         rep_ = {}
+        in_block = np.zeros(len(tree.leaf_level), dtype=bool)
+        in_block[block_leaves] = True
+
+        def star_tris(v):
+            lf = mesh.star_leaves(v)
+            return _leaf_tris(mesh, lf[in_block[lf]])
+
         coords = improve_angles(coords, mesh.tris, inner, look=block_tris, changed=changed, report=rep_,
-                                inplace=True)
+                                inplace=True, star_tris=star_tris if mesh.star_leaves([]) is not None else None)
     t4 = time.perf_counter()
     stats = {"m": frame.m, "depth": tree.depth, "leaves": int(len(tree.leaf_level)),
              "root_size": frame.S, "n": len(P),

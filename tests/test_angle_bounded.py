@@ -145,7 +145,7 @@ def test_warp_supports_are_disjoint(name):
     G = fr.to_grid(P)
     tree = separated_tree(G, fr.m, gap=gap_for(1.0))
     mesh = tile_mesh(tree)
-    v0, coords, movable, inner, block_tris, v0_tris = warp(mesh, tree, G, 1.0)
+    v0, coords, movable, inner, block_tris, v0_tris, _ = warp(mesh, tree, G, 1.0)
     # v0_tris: every triangle at a point's vertex, once (assemble relies on it); inside the blocks
     at_v0 = np.flatnonzero(np.isin(mesh.tris, v0).any(axis=1))
     np.testing.assert_array_equal(np.intersect1d(v0_tris, at_v0), at_v0)
@@ -160,6 +160,29 @@ def test_warp_supports_are_disjoint(name):
     np.fill_diagonal(d, np.inf)
     assert np.all(d >= s[:, None] + s[None, :] - 1e-12)
     np.testing.assert_array_equal(coords[v0], G)
+
+
+@pytest.mark.parametrize("name", ["uniform", "clustered", "root_faces"])
+def test_star_leaves_are_the_leaves_whose_tiles_hold_a_vertex(name):
+    """Mesh.star_leaves (the local optimisation's shortcut to a vertex's star) gives
+    exactly the leaves whose tiles have the vertex, for every vertex of the mesh."""
+    from planar.angle_bounded import _leaf_vertices, tile_mesh
+    P = _catalogue(name, 200, seed=2)
+    fr = Frame(P)
+    tree = separated_tree(fr.to_grid(P), fr.m, gap=gap_for(1.0))
+    mesh = tile_mesh(tree)
+    ids = _leaf_vertices(mesh, np.arange(len(tree.leaf_level))[:, None])
+    leaf, col = np.nonzero(ids >= 0)
+    vert = ids[leaf, col]
+    want = {}
+    for v, lf in zip(vert.tolist(), leaf.tolist()):
+        want.setdefault(v, set()).add(lf)
+    assert set(want) == set(range(len(mesh.coords)))
+    rng = np.random.default_rng(0)
+    for v in rng.choice(len(mesh.coords), 400, replace=False).tolist() + [0, mesh.nb - 1, mesh.nb, len(mesh.coords) - 1]:
+        assert set(mesh.star_leaves([v]).tolist()) == want[v], v
+    many = rng.choice(len(mesh.coords), 300, replace=False)
+    assert set(mesh.star_leaves(many).tolist()) == set().union(*(want[v] for v in many.tolist()))
 
 
 @pytest.mark.parametrize("D,m", [(10, 3), (25, 7), (28, 7), (60, 1)])   # z, z, xy, rows
