@@ -617,18 +617,21 @@ def corner_bits(tree: SeparatedTree):
             # queries in the split index's key order (x-major): each offset's
             # queries then come sorted, and searchsorted is fast on sorted queries
             rows = rows[_argsort((a[rows, 0] << (int(level) + 1)) | a[rows, 1])]
-        ar = a[rows]
-        o = np.zeros((4, len(rows)), dtype=bool)
-        for dx, dy in _NEIGH:
-            hit = tree.is_split(ar + np.array([dx, dy]), int(level))
-            if not hit.any():
-                continue
-            # corner (cx, cy) is touched by the neighbours with dx in {-1, 0} (cx = 0)
-            # or {0, 1} (cx = 1), and likewise dy
-            for k, (cx, cy) in enumerate(corners):
-                if dx in ((-1, 0) if cx == 0 else (0, 1)) and dy in ((-1, 0) if cy == 0 else (0, 1)):
-                    o[k] |= hit
-        out[rows] = o.T
+        # by pieces of the level's leaves: small temporaries, reused rather than fresh
+        for r0 in range(0, len(rows), 1 << 15):
+            rr = rows[r0:r0 + (1 << 15)]
+            ar = a[rr]
+            o = np.zeros((4, len(rr)), dtype=bool)
+            for dx, dy in _NEIGH:
+                hit = tree.is_split(ar + np.array([dx, dy]), int(level))
+                if not hit.any():
+                    continue
+                # corner (cx, cy) is touched by the neighbours with dx in {-1, 0} (cx = 0)
+                # or {0, 1} (cx = 1), and likewise dy
+                for k, (cx, cy) in enumerate(corners):
+                    if dx in ((-1, 0) if cx == 0 else (0, 1)) and dy in ((-1, 0) if cy == 0 else (0, 1)):
+                        o[k] |= hit
+            out[rr] = o.T
 
     _threads.run(one_level, [int(x) for x in np.unique(lv)], work=len(a))
     return out
@@ -955,7 +958,8 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
             b = min(B, len(rows) - r0)
             ids[:b, :g] = ug[r0 * g:(r0 + b) * g].reshape(-1, g)
             np.add(local[:b], i0 + r0 * k, out=ids[:b, g:])        # interior ids of the block
-            np.take(ids.reshape(-1), pattern[:b * nt * 3], out=tg[r0 * nt * 3:(r0 + b) * nt * 3])
+            # (mode="clip": with the default mode numpy writes through a fresh buffer)
+            np.take(ids.reshape(-1), pattern[:b * nt * 3], out=tg[r0 * nt * 3:(r0 + b) * nt * 3], mode="clip")
         del ids, tg, ug
         leaf_int[rows] = i0 + np.arange(len(rows)) * k
         leaf_nint[rows] = k
