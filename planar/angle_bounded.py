@@ -145,6 +145,120 @@ def gap_for(warp_radius=1.0):
     return 2.0 * (warp_radius + REACH)
 
 
+#: Largest slope of the warp (step 5): a point's support radius is its vertex's
+#: Chebyshev distance over this (at most ``warp_radius`` squares), so every warp
+#: moves neighbouring vertices apart by at most ``GRADIENT`` times their distance
+#: -- the worst case of the fixed radius of one square, where the vertex may be
+#: ``REACH`` away -- while a point near a tile vertex needs only a small support.
+GRADIENT = REACH
+
+
+def warp_candidates(G, level, cell, radius=1.0):
+    """The tile vertex the warp moves onto each point, and its support radius.
+
+    The point's square (``cell`` at ``level``) is split into four all-coarse
+    tiles (the block around it is uniform, step 3); the candidates are the twelve
+    vertices of the child tile holding the point (half-open), placed exactly as
+    :func:`tile_mesh` places them, and the one nearest in Chebyshev distance ``d``
+    is taken (first on ties; ``d <= REACH s``: a tile's vertices cover it within a
+    quarter of its side).  Returns ``(index, vertex (n, 2), radius (n,))``: the
+    vertex's column among :func:`_leaf_vertices` of the four children (grid
+    vertices of children 0-3, then their interior ones), its grid coordinates,
+    and the support radius ``min(d / GRADIENT, radius s)``."""
+    t = _tiles.TILES[0]
+    n = len(G)
+    sc = np.ldexp(1.0, -(level + 1))
+    a = np.floor(G / sc[:, None]).astype(np.int64)
+    a = np.clip(a, 2 * cell, 2 * cell + 1)                   # the child (level + 1) holding the point
+    kid = (a[:, 0] - 2 * cell[:, 0]) + 2 * (a[:, 1] - 2 * cell[:, 1])
+    pos = np.concatenate([t.grid / 4.0, t.interior])          # (12, 2) in child units
+    # as tile_mesh: (anchor + q / 4) * scale for grid vertices, (anchor + interior) * scale
+    cand = (a[:, None, :] + pos[None]) * sc[:, None, None]
+    d = np.abs(cand - G[:, None, :]).max(axis=2)
+    j = np.argmin(d, axis=1)
+    rows = np.arange(n)
+    v = cand[rows, j]
+    ng, ni = len(t.grid), len(t.interior)
+    col = np.where(j < ng, ng * kid + j, 4 * ng + ni * kid + (j - ng))
+    return col, v, np.minimum(d[rows, j] / GRADIENT, radius * np.ldexp(1.0, -level))
+
+
+def _support_conflicts_of(v, R, rows):
+    """:func:`_support_conflicts` restricted to the pairs with a point in ``rows``
+    (the others are known disjoint): all pairs within ``max R[rows] + max R`` of
+    those points, from one sparse distance query, tested exactly."""
+    bad = np.zeros(len(v), dtype=bool)
+    if not len(rows) or len(v) < 2:
+        return bad
+    from scipy.spatial import cKDTree
+    reach = float(R[rows].max() + R.max())
+    pairs = cKDTree(v[rows]).sparse_distance_matrix(cKDTree(v), reach * (1 + 1e-9), p=np.inf,
+                                                     output_type="ndarray")
+    p, q = rows[pairs["i"]], pairs["j"]
+    keep = p != q
+    p, q = p[keep], q[keep]
+    hit = np.abs(v[p] - v[q]).max(axis=1) < (R[p] + R[q]) * (1 + 1e-9)
+    p, q = p[hit], q[hit]
+    bad[p[R[p] >= R[q]]] = True
+    bad[q[R[q] >= R[p]]] = True
+    return bad
+
+
+def _expand_supports(v, R, cap):
+    """Grow the disjoint supports ``R`` towards ``cap`` (a point's square times the
+    warp radius) where there is room: a smaller slope distorts the tiles less.
+    Every pair that could meet at full size splits the slack ``|v_p - v_q| - R_p -
+    R_q >= 0`` in proportion to the room each has (``cap - R``), so the grown radii
+    still sum to at most the distance; each point keeps the smallest share."""
+    out = cap.copy()
+    if len(v) < 2:
+        return out
+    from scipy.spatial import cKDTree
+    kd = cKDTree(v)
+    pairs = kd.sparse_distance_matrix(kd, 2 * float(cap.max()) * (1 + 1e-9), p=np.inf, output_type="ndarray")
+    p, q = pairs["i"], pairs["j"]
+    d = np.abs(v[p] - v[q]).max(axis=1)
+    near = (p != q) & (d < (cap[p] + cap[q]) * (1 + 1e-9))
+    p, q, d = p[near], q[near], d[near]
+    room_p, room_q = cap[p] - R[p], cap[q] - R[q]
+    slack = np.maximum(d - R[p] - R[q], 0.0)
+    tot = room_p + room_q
+    with np.errstate(invalid="ignore", divide="ignore"):
+        share = np.where(tot > 0, slack * room_p / tot, 0.0)
+    # (1 - 1e-12): the shares' rounding may not push a pair's sum past its distance
+    np.minimum.at(out, p, np.minimum(R[p] + share * (1 - 1e-12), cap[p]))
+    return np.maximum(np.minimum(out, cap), np.minimum(R, cap))
+
+
+def _update_support(support, rows, G, level, cell, radius):
+    """Recompute :func:`warp_candidates` in place for the points ``rows``."""
+    if len(rows):
+        for out, val in zip(support, warp_candidates(G[rows], level[rows], cell[rows], radius)):
+            out[rows] = val
+
+
+def _support_conflicts(v, R, k=8):
+    """Points whose warp support (open Chebyshev ball of radius ``R`` around ``v``)
+    meets another's: of each overlapping pair (``|v_p - v_q| < R_p + R_q``), the one
+    with the larger radius (both on a tie).  Such a pair lies within ``2 R`` of the
+    larger radius's vertex, so each point checks its ``k`` nearest vertices; a point
+    with ``k`` others that close is flagged without looking further (conservative;
+    other points are outside its 3 x 3 block, so that is rare)."""
+    n = len(v)
+    bad = np.zeros(n, dtype=bool)
+    if n < 2:
+        return bad
+    from scipy.spatial import cKDTree
+    k = min(k, n - 1)
+    d, q = cKDTree(v).query(v, k=k + 1, p=np.inf, workers=_threads.threads())
+    d, q = d[:, 1:], q[:, 1:]                  # the nearest is the point itself (vertices are distinct)
+    tol = 1 + 1e-9
+    Rq = R[q]
+    hit = (d < (R[:, None] + Rq) * tol) & (R[:, None] >= Rq)
+    bad = hit.any(axis=1) | (d[:, -1] < 2 * R * tol)
+    return bad
+
+
 #: Radius of the uniform block (step 3): the 3 x 3 squares around a point's square
 #: are leaves of its size, so the warp's support holds only leaves of known
 #: position (and step 5 finds their vertices by grid keys).
@@ -496,11 +610,16 @@ def _balance_full(split, m, new=None):
     return split
 
 
-def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max_level=None):
+def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max_level=None, radius=None):
     """The well-separated, fully balanced quadtree of BEG on grid points ``G (n, 2)``.
 
     Steps 2 and 3 of the module docstring.  ``max_level`` bounds the depth
-    (float64 resolution); points still crowded there raise ValueError.
+    (float64 resolution); points still crowded there raise ValueError.  With
+    ``radius`` (the warp's largest support, in squares) the supports are the
+    adaptive ones of :func:`warp_candidates` and a point whose support meets
+    another's is split further (:func:`_support_conflicts`), instead of the fixed
+    ``gap`` rule; the tree then records each point's support (``warp_index``,
+    ``warp_vertex``, ``warp_radius``).
     """
     n = len(G)
     if max_level is None:
@@ -550,9 +669,32 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
         level += 1
     split.append(np.zeros((0, 2), dtype=np.int64))
     _add_block_parents(split, point_level, point_cell, blocks, m)
+    if radius is not None:
+        # disjoint supports first, on the points alone (cheap rounds, no balancing):
+        # a point whose support meets another's moves one level down
+        support = warp_candidates(G, point_level, point_cell, radius)
+        rows = np.flatnonzero(_support_conflicts(support[1], support[2]))
+        for _ in range(4 * (max_level + 2)):
+            if not len(rows):
+                break
+            for lv in np.unique(point_level[rows]):
+                sel = rows[point_level[rows] == lv]
+                split[lv] = _cells_union(lv, m, split[lv], point_cell[sel])     # its square splits
+            point_level[rows] += 1
+            if int(point_level.max()) > max_level:
+                deep = np.flatnonzero(point_level > max_level)[:2].tolist()
+                raise ValueError(f"points {deep} are too close to separate within float64 resolution "
+                                 f"({max_level} levels below the root squares)")
+            point_cell[rows] = np.floor(G[rows] * np.ldexp(1.0, point_level[rows])[:, None]).astype(np.int64)
+            while len(split) <= int(point_level.max()) + 1:
+                split.append(np.zeros((0, 2), dtype=np.int64))
+            _add_block_parents(split, point_level[rows], point_cell[rows], blocks, m)
+            _update_support(support, rows, G, point_level, point_cell, radius)
+            rows = np.flatnonzero(_support_conflicts_of(support[1], support[2], rows))
     # Step 3: balance, then keep each point's 3 x 3 block uniform, to a fixpoint.
     new = None                      # after the first round only new split cells propagate
-    for _ in range(64):
+    moved = None                    # the points moved down in the round before
+    for _ in range(256):
         split = _balance_full(split, m, new)
         idx = [_CellIndex(s, lv, m) for lv, s in enumerate(split)]
         bad = np.zeros(n, dtype=bool)
@@ -561,9 +703,13 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
             if len(idx[lv]):
                 q = (point_cell[rows][:, None, :] + blocks[None]).reshape(-1, 2)
                 bad[rows] = (idx[lv].find(q) >= 0).reshape(len(rows), -1).any(axis=1)
+        if radius is not None and moved is not None:
+            # supports must stay disjoint as points move down (only those moved change)
+            _update_support(support, moved, G, point_level, point_cell, radius)
+            bad |= _support_conflicts_of(support[1], support[2], moved)
         if not bad.any():
             break
-        rows = np.flatnonzero(bad)
+        rows = moved = np.flatnonzero(bad)
         new = [np.zeros((0, 2), dtype=np.int64) for _ in split]
         for lv in np.unique(point_level[rows]):
             sel = rows[point_level[rows] == lv]
@@ -587,7 +733,11 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
         split[lv] = _cells_union(lv, m, split[lv], point_cell[rows])
     while len(split) > 1 and not len(split[-1]):
         split.pop()
-    return SeparatedTree(m, split, point_level, point_cell)
+    tree = SeparatedTree(m, split, point_level, point_cell)
+    if radius is not None:
+        tree.warp_index, tree.warp_vertex, R = support
+        tree.warp_radius = _expand_supports(tree.warp_vertex, R, radius * np.ldexp(1.0, -point_level))
+    return tree
 
 
 def _add_block_parents(split, point_level, point_cell, blocks, m):
@@ -1027,9 +1177,16 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
         raise RuntimeError("internal error: a point's square was not split for the warp")
     # candidates: vertices of C's four child tiles
     cand = _leaf_vertices(mesh, cleaf)
-    d2 = ((_rows(mesh.coords, np.maximum(cand, 0)) - G[:, None, :]) ** 2).sum(-1)
-    d2[cand < 0] = np.inf
-    v0 = cand[np.arange(n), np.argmin(d2, axis=1)]
+    adaptive = getattr(tree, "warp_radius", None) is not None
+    if adaptive:
+        # the vertex and support separated_tree chose (and made disjoint)
+        v0 = cand[np.arange(n), tree.warp_index[zo]]
+        if not np.array_equal(mesh.coords[v0], tree.warp_vertex[zo]):  # pragma: no cover
+            raise RuntimeError("internal error: the warp's vertex is not where separated_tree put it")
+    else:
+        d2 = ((_rows(mesh.coords, np.maximum(cand, 0)) - G[:, None, :]) ** 2).sum(-1)
+        d2[cand < 0] = np.inf
+        v0 = cand[np.arange(n), np.argmin(d2, axis=1)]
     ref0 = mesh.coords[v0]
     disp = G - ref0
     if np.any(np.abs(disp).max(axis=1) > REACH * s):  # pragma: no cover - see REACH
@@ -1042,7 +1199,8 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
     offs = offs[np.any(offs != 0, axis=1)]
     nleaf = tree.leaf_of(np.repeat(lv, 8), (c[:, None, :] + offs[None]).reshape(-1, 2)).reshape(n, 8)
     blk = np.concatenate([nleaf, cleaf], axis=1)
-    inv = np.ldexp(1.0, lv) / radius                          # 1 / (radius s)
+    with np.errstate(divide="ignore"):                        # 1 / support radius (inf: no support)
+        inv = 1.0 / tree.warp_radius[zo] if adaptive else np.ldexp(1.0, lv) / radius
     sc = np.ldexp(1.0, lv)
     v0_zo = v0
 
@@ -1055,7 +1213,8 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
         ax, ay = Ca[:, 0], Ca[:, 1]
         # per (point, vertex) pair, the point's figures repeated (no gathers)
         rx, ry = np.repeat(ref0[p0:p1, 0], cnt), np.repeat(ref0[p0:p1, 1], cnt)
-        r = np.maximum(np.abs(ax - rx), np.abs(ay - ry)) * np.repeat(inv[p0:p1], cnt)
+        with np.errstate(invalid="ignore"):             # 0 * inf at a vertex without support: no move
+            r = np.maximum(np.abs(ax - rx), np.abs(ay - ry)) * np.repeat(inv[p0:p1], cnt)
         # supports of distinct points are disjoint (the gap rule), so each moved
         # vertex gets one displacement; blocks may overlap, so only the support moves
         mv = np.flatnonzero(r < 1.0)
@@ -1452,7 +1611,7 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
     warped vertices; shared by :func:`angle_bounded` and :func:`planar.nonobtuse.nonobtuse`."""
     t0 = time.perf_counter()
     G = frame.to_grid(P)
-    tree = separated_tree(G, frame.m, separation=separation, gap=gap_for(warp_radius))
+    tree = separated_tree(G, frame.m, separation=separation, radius=warp_radius)
     t1 = time.perf_counter()
     mesh = tile_mesh(tree)
     t2 = time.perf_counter()

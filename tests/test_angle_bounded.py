@@ -135,6 +135,37 @@ def test_reach_covers_the_split_square():
     assert cheb.max() <= REACH - 0.004, cheb.max()
 
 
+@pytest.mark.parametrize("name", ["uniform", "clustered", "mixed_scales", "root_faces"])
+def test_adaptive_warp_supports_are_disjoint_and_gentle(name):
+    """The default tree (adaptive supports): each point's support radius is at most
+    its square and at least its vertex's distance over GRADIENT, supports of
+    different points never overlap, and the warp moves the two ends of every mesh
+    edge apart by at most GRADIENT times the edge's (Chebyshev) length."""
+    from planar.angle_bounded import GRADIENT, tile_mesh, warp, warp_candidates
+    P = _catalogue(name, 300, seed=1)
+    fr = Frame(P)
+    G = fr.to_grid(P)
+    tree = separated_tree(G, fr.m, radius=1.0)
+    s = np.ldexp(1.0, -tree.point_level)
+    R, vx = tree.warp_radius, tree.warp_vertex
+    d = np.abs(vx - G).max(axis=1)
+    assert np.all(d <= REACH * s) and np.all(R <= s) and np.all(d <= GRADIENT * R * (1 + 1e-12))
+    idx, v_again, _ = warp_candidates(G, tree.point_level, tree.point_cell, 1.0)
+    np.testing.assert_array_equal(v_again, vx)
+    dd = np.abs(vx[:, None, :] - vx[None, :, :]).max(axis=2)
+    np.fill_diagonal(dd, np.inf)
+    assert np.all(dd >= R[:, None] + R[None, :])
+    mesh = tile_mesh(tree)
+    v0, coords, movable, inner, _, _, _ = warp(mesh, tree, G, 1.0)
+    np.testing.assert_array_equal(mesh.coords[v0], vx)
+    np.testing.assert_array_equal(coords[v0], G)
+    disp = coords - mesh.coords
+    E = np.concatenate([mesh.tris[:, [0, 1]], mesh.tris[:, [1, 2]], mesh.tris[:, [2, 0]]])
+    rel = np.abs(disp[E[:, 0]] - disp[E[:, 1]]).max(axis=1)
+    length = np.abs(mesh.coords[E[:, 0]] - mesh.coords[E[:, 1]]).max(axis=1)
+    assert np.all(rel <= GRADIENT * length * (1 + 1e-9) + 1e-15)
+
+
 @pytest.mark.parametrize("name", ["uniform", "clustered", "mixed_scales"])
 def test_warp_supports_are_disjoint(name):
     """The gap rule: support squares (radius 1 square around each point's vertex)
