@@ -11,14 +11,20 @@ Construction, step by step (each step is vectorised over points, cells or tiles)
    most ``n`` squares), and with a margin of ``S / 4`` around the points (the
    hull is well separated from the outside of the initial squares).
 2. *Well separation* (BEG): a cell holding a point is split while any other point
-   lies in the ``3 x 3`` block of same-size cells around it (``R = 1``), while
-   its ``3 x 3`` block leaves the row, or while the point's nearest other point
-   is closer (Chebyshev) than the *gap* ``2 (r + REACH) s`` for cell side ``s``
-   (:func:`gap_for`; ``r = 1`` is the warp radius of step 5 and ``REACH = 0.13``
-   bounds how far the warp's vertex is from its point).  The gap rule is what
-   makes warp supports of different points disjoint at any levels; it replaced
-   the 5 x 5 rule (``R = 2``), which costs 7% more Steiner points and only
-   guaranteed supports 1.75 squares apart where 2 are needed.
+   lies in the ``3 x 3`` block of same-size cells around it (``R = 1``), or while
+   its ``3 x 3`` block leaves the row; then while the point's *warp support*
+   (step 5) meets another point's.  A point's support is the Chebyshev ball
+   around its vertex of radius ``d / GRADIENT`` (``d`` the vertex's distance to
+   the point, ``GRADIENT = REACH = 0.13``, at most one square;
+   :func:`warp_candidates`), so a point close to a tile vertex needs little room;
+   of two overlapping supports the larger one's point moves down a level
+   (:func:`_support_conflicts`), and once all are disjoint they grow into the
+   room left, up to a square (:func:`_expand_supports`).  This replaced the fixed
+   *gap* (every other point ``2 (1 + REACH) = 2.26`` squares away,
+   :func:`gap_for`, still available as ``separated_tree(gap=...)``): 23.4 instead
+   of 29.0 leaves and 253 instead of 311.5 Steiner points per point on uniform
+   points, with the same worst slope.  (The gap rule had replaced the 5 x 5 rule,
+   ``R = 2``, 7% more Steiner points again.)
 3. *Strengthened balance* (Section 3.2, first bullet): leaves touching at a side
    or a corner differ by at most one level; the split sets are closed under this
    rule by the bottom-up ripple of :mod:`ndtree.tree` (rebuilt here for a row of
@@ -35,21 +41,21 @@ Construction, step by step (each step is vectorised over points, cells or tiles)
    angles in [36, 80]).  Sides are shared consistently because the subdivision of
    a segment depends only on its end points.
 5. *Warping* (Section 3.2, last bullet): each point's square is split once more,
-   the tile vertex of those four half-size tiles nearest the point (within
-   ``REACH`` squares, Chebyshev) is moved onto it, and the tile vertices around
-   it follow a tent-shaped displacement of radius one square, so the distortion
-   is spread over the ``3 x 3`` block.  Supports of different points are
-   disjoint (step 2), so every vertex moves for at most one point.
-6. *Local optimisation* (not in the paper): the warp alone leaves angles in about
-   [34, 85.5] (about one triangle per point outside [36, 80]); a vectorised
+   the vertex of the half-size tile holding the point that is nearest in
+   Chebyshev distance (within ``REACH`` squares) is moved onto it, and the tile
+   vertices around it follow a tent-shaped displacement over the point's support
+   (step 2), so no two vertices move apart by more than ``GRADIENT`` times their
+   distance.  Supports of different points are disjoint (step 2), so every
+   vertex moves for at most one point.
+6. *Local optimisation* (not in the paper): the warp alone leaves angles up to
+   ~7 degrees outside [36, 80] (1.10 triangles per point outside); a vectorised
    pattern search (:func:`improve_angles`) moves the Steiner vertices inside the
-   points' 3 x 3 blocks until every angle is back in [36, 80] (violations fall
-   by a factor ~0.63 a round: 44 rounds at 10^4 points, 36 at 10^5,
-   ``stats["improve_rounds"]``; the cap is
-   200).  It only ever improves the worst angle of a star, so it cannot invert a
-   triangle; where it cannot reach the bounds it stops and ``stats["unrepaired"]``
-   counts the triangles left outside (0 on the whole test catalogue and on
-   10^4 / 10^5 uniform points).
+   points' 3 x 3 blocks until every angle is back in [36, 80] (most violations
+   go in the first ~30 rounds, a few stubborn ones take up to ~90 at 10^5,
+   ``stats["improve_rounds"]``; the cap is 200).  It only ever improves the
+   worst angle of a star, so it cannot invert a triangle; where it cannot reach
+   the bounds it stops and ``stats["unrepaired"]`` counts the triangles left
+   outside (0 on the whole test catalogue and on 10^4 / 10^5 uniform points).
 
 Leaves, mesh keys and the points of step 5 are processed in Z order (leaves by
 their lowest corner, tile boundary vertices by interleaved-bit keys), so sorts
@@ -58,37 +64,25 @@ vertices (those of its half-open square) leaf by leaf even gives them sorted,
 so the tile mesh needs no sort of its vertex keys (:func:`tile_mesh`).
 
 Measured (tests/datasets catalogue, n = 1000): every angle in [36.0, 80.0] on
-every dataset except ``tiny_separation`` (pairs 1e-12 apart: [35.96, 80.69];
-35.93 to 36.04 at the minimum over seeds 0 to 2),
+every dataset except ``tiny_separation`` (pairs 1e-12 apart: [35.96, 80.69]),
 where float64 rounding of the rotated Steiner coordinates -- triangles there
 are only ~100 ulps across -- moves angles by up to a degree; pairs 1e-9 apart
 stay within [36, 80]; pairs needing more than ``MAX_LEVEL_BITS - ceil(log2 m)``
 levels raise ValueError (for (0, 0), (0, 1e-14), (0, 1) rounding alone had
 given [37.5, 82.9]).  Steiner points: O(n + k) as in Theorem 4 but with a large
-constant, 264 to 632 per input point (323 on the catalogue's uniform set; 5100
+constant, 135 to 549 per input point (264 on the catalogue's uniform set; 5094
 with pairs 1e-12 apart, which need ~30 extra levels each).  On 10^4 / 10^5
-uniform points: 312.4 / 311.5 per point (the R = 2 rule before: 337.4 / 335.8),
-about 29 leaves per point times 10.7 vertices per leaf; a config-0 tile cannot
-have fewer than its 4 interior vertices (each square corner needs its own apex,
-:mod:`planar._tiles`), so the constant is set by the leaves: point squares are
-about 1/7 of the typical spacing, because the warp needs the nearest point 2.26
-squares away.  Triangle's ``q30`` uses 1.8 per point (with angles up to 120).
-CPU time (``time.process_time``) on this 2-core machine, shared with other
-jobs (so +-15%): 1.9 s and 0.53 GB peak for 10^4 uniform points, 28 to 31 s
-and 4.6 GB for 10^5 (3.1e7 Steiner points: tree 2.1 to 2.9 s, tiles 11 to
-13 s, warp 3.2 to 4.1 s, local optimisation 9.7 s); wall time best of 3
-(benchmarks/bench_planar.py) 26.3 s and 4.1 GB since the setup of
-:func:`improve_angles` scans the blocks in chunks.  The code before the
-owner rule of :func:`_grid_ids_z`, the blocked triangle writes, the chunked
-warp, the incremental balance and the leaner local optimisation took 2.8 s /
-0.67 GB and 48.1 s / 6.0 GB (tree 3.5, tiles 16.4, warp 11.0, local
-optimisation 15.4 s); the R = 2 code before that 6.2 s and 89.7 s / 9.2 GB
-(wall); Triangle ``q30`` takes 0.6 s on the 10^5 points.  The cost follows the
-output size: writing the 6.2e7 triangles alone (1.5 GB of fresh int64 memory)
-costs ~3 s here, mostly page faults; then come the search for the grid
-vertices shared with neighbours (~1.7 s) and the violation check over the
-~1.9e7 triangles of the warp supports (~1.5 s).
-
+uniform points: 253.9 / 253.3 per point (the fixed gap before: 312.4 / 311.5),
+about 23.4 leaves per point times 10.8 vertices per leaf; a config-0 tile
+cannot have fewer than its 4 interior vertices (each square corner needs its
+own apex, :mod:`planar._tiles`), so the constant is set by the leaves: a
+point's vertex must be within ``GRADIENT`` of its support's radius, and the
+tiles around it graded from there.  Triangle's ``q30`` uses 1.8 per point (with
+angles up to 120).  Times: see the README (``benchmarks/bench_planar.py``).
+The cost follows the output size (5.1e7 triangles at 10^5) and, on the
+machines measured, fresh memory: a page touched for the first time costs ~10
+microseconds there, so the pipeline reuses cache-sized pieces and avoids
+numpy's buffered ``np.take(..., out=)`` (``mode="clip"``).
 
 Output: ``points[:n]`` are the input (bitwise), Steiner points follow; the domain
 is the row of root squares (a rectangle in the rotated frame, a
@@ -136,7 +130,8 @@ MAX_LEVEL_BITS = 45
 
 
 def gap_for(warp_radius=1.0):
-    """The gap rule of step 2: a point's square of side ``s`` needs every other
+    """The fixed gap rule (step 2 before the adaptive supports; ``separated_tree(gap=...)``
+    with :func:`warp`'s fixed ``radius``): a point's square of side ``s`` needs every other
     point at Chebyshev distance ``>= 2 (warp_radius + REACH) s``; then the warp
     supports (radius ``warp_radius`` squares around vertices within ``REACH``
     squares of their points) of any two points are disjoint, whatever their
@@ -1147,12 +1142,15 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
     The point's separated square C (level ``point_level``) was split once more
     (``separated_tree``), so the candidates are the vertices of four half-size
     tiles: the nearest is within ``REACH`` (Chebyshev, 0.125 measured) of C's
-    side.  Vertices within Chebyshev distance ``radius`` (in units of C's side)
-    of the moved vertex follow the tent displacement ``(p - v0) * (1 - dist /
-    radius)``, so the distortion is spread over the 3 x 3 block around C.  Warp
-    supports of different points are disjoint (the gap rule of
-    :func:`gap_for`, built with the same ``radius``), so displacements never add
-    up.  The block's vertices come from its leaves' tiles (no searches).
+    side.  Vertices within Chebyshev distance ``R`` of the moved vertex follow
+    the tent displacement ``(p - v0) * (1 - dist / R)``.  With a tree built with
+    ``radius`` (the default) the vertex and ``R`` are the ones
+    :func:`separated_tree` chose and made disjoint (:func:`warp_candidates`);
+    with a ``gap`` tree the vertex is the Euclidean-nearest and ``R = radius``
+    squares (:func:`gap_for`, built with the same ``radius``).  Either way the
+    supports of different points are disjoint, so displacements never add up,
+    and lie in the 3 x 3 block around C.  The block's vertices come from its
+    leaves' tiles (no searches).
 
     Returns ``(v0, coords, movable, inner, block_tris, v0_tris, block_leaves)``:
     the vertex each point takes, the displaced grid coordinates of all vertices,
