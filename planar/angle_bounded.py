@@ -1213,7 +1213,7 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
         rx, ry = np.repeat(ref0[p0:p1, 0], cnt), np.repeat(ref0[p0:p1, 1], cnt)
         with np.errstate(invalid="ignore"):             # 0 * inf at a vertex without support: no move
             r = np.maximum(np.abs(ax - rx), np.abs(ay - ry)) * np.repeat(inv[p0:p1], cnt)
-        # supports of distinct points are disjoint (the gap rule), so each moved
+        # supports of distinct points are disjoint (step 2), so each moved
         # vertex gets one displacement; blocks may overlap, so only the support moves
         mv = np.flatnonzero(r < 1.0)
         pm = np.repeat(np.arange(p0, p1), cnt)[mv]

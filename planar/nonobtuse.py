@@ -22,13 +22,12 @@ Measured
 --------
 Over the tests/datasets catalogue at n = 1000: max angle <= 80.0 degrees (min
 >= 36.0) on every dataset except ``tiny_separation`` (pairs 1e-12 apart, float64
-rounding: max 80.50); 212 to 625 Steiner points per input point (5250 with
-pairs 1e-12 apart).  Uniform points: 311.4 per point at 10^4 (2.4 s CPU,
-before the vectorisation pass of :mod:`planar.angle_bounded` 3.7 s), 311.1 at
-10^5 (33 to 37 s CPU and 4.6 GB peak, before 49.1 s and 6.0 GB; wall time
-best of 3 now 29.6 s and 4.1 GB; see :mod:`planar.angle_bounded`, the same
-pipeline; ``stats["max_angle"]`` adds one pass over the 6.2e7 triangles, ~5 s
-of CPU, on both cores).
+rounding: [36.01, 80.19]); 212 to 550 Steiner points per input point (5049 with
+pairs 1e-12 apart).  Uniform points: 254.9 per point at 10^4 and 252.0 at 10^5
+(with the fixed warp gap before: 311.4 and 311.1), 5.0e7 triangles; wall time
+best of 3 at 10^5 20.1 s and 3.4 GB (before 29.6 s and 4.1 GB; see
+:mod:`planar.angle_bounded`, the same pipeline; ``stats["max_angle"]`` adds
+one pass over all triangles, ~4 s of CPU, on both cores).
 
 Differences from the paper (stated plainly)
 -------------------------------------------
