@@ -178,20 +178,59 @@ def warp_candidates(G, level, cell, radius=1.0):
     return col, v, np.minimum(d[rows, j] / GRADIENT, radius * np.ldexp(1.0, -level))
 
 
-def _support_conflicts_of(v, R, rows):
-    """:func:`_support_conflicts` restricted to the pairs with a point in ``rows``
-    (the others are known disjoint): all pairs within ``max R[rows] + max R`` of
-    those points, from one sparse distance query, tested exactly."""
-    bad = np.zeros(len(v), dtype=bool)
-    if not len(rows) or len(v) < 2:
-        return bad
+def _near_pairs(v, level, cap, rows=None):
+    """Pairs ``(p, q)``, ``p != q``, that may have ``|v_p - v_q| < cap_p + cap_q``
+    (Chebyshev; ``cap`` a function of the level, non-increasing), each from the
+    side of the coarser point (``level[p] <= level[q]``; pairs of one level come
+    both ways), found within ``2 cap_p`` of ``v_p``, level by level.  Other points
+    are outside a point's empty 3 x 3 block, so the pairs are O(n) in all (a
+    single search radius for all levels would pair a coarse point's radius with
+    every point of a dense cluster).  With ``rows``: only pairs with an end in
+    ``rows``."""
     from scipy.spatial import cKDTree
-    reach = float(R[rows].max() + R.max())
-    pairs = cKDTree(v[rows]).sparse_distance_matrix(cKDTree(v), reach * (1 + 1e-9), p=np.inf,
-                                                     output_type="ndarray")
-    p, q = rows[pairs["i"]], pairs["j"]
-    keep = p != q
-    p, q = p[keep], q[keep]
+    empty = (np.zeros(0, dtype=np.int64),) * 2
+    if len(v) < 2:
+        return empty
+    ps, qs = [], []
+    levels = np.unique(level)
+    if rows is None:
+        kd_all = cKDTree(v)
+        for L in levels.tolist():
+            A = np.flatnonzero(level == L)
+            pr = cKDTree(v[A]).sparse_distance_matrix(kd_all, 2 * cap(L) * (1 + 1e-9), p=np.inf,
+                                                       output_type="ndarray")
+            ps.append(A[pr["i"]])
+            qs.append(pr["j"].astype(np.int64))
+    else:
+        rows = np.asarray(rows, dtype=np.int64)
+        if not len(rows):
+            return empty
+        kd_all = cKDTree(v)
+        top = int(level[rows].max())
+        for L in levels[levels <= top].tolist():
+            r = 2 * cap(L) * (1 + 1e-9)
+            mine = rows[level[rows] == L]          # a row as the coarser end
+            if len(mine):
+                pr = cKDTree(v[mine]).sparse_distance_matrix(kd_all, r, p=np.inf, output_type="ndarray")
+                ps.append(mine[pr["i"]])
+                qs.append(pr["j"].astype(np.int64))
+            finer = rows[level[rows] >= L]         # a row as the finer end
+            A = np.flatnonzero(level == L)
+            pr = cKDTree(v[A]).sparse_distance_matrix(cKDTree(v[finer]), r, p=np.inf, output_type="ndarray")
+            ps.append(A[pr["i"]])
+            qs.append(finer[pr["j"]])
+    p, q = np.concatenate(ps), np.concatenate(qs)
+    keep = (p != q) & (level[q] >= level[p])
+    return p[keep], q[keep]
+
+
+def _support_conflicts(v, R, level, cap, rows=None):
+    """Points whose warp support (open Chebyshev ball of radius ``R <= cap`` around
+    ``v``) meets another's: of each overlapping pair (``|v_p - v_q| < R_p + R_q``),
+    the one with the larger radius (both on a tie).  With ``rows``: among the pairs
+    with an end in ``rows`` (the others are known disjoint)."""
+    bad = np.zeros(len(v), dtype=bool)
+    p, q = _near_pairs(v, level, cap, rows)
     hit = np.abs(v[p] - v[q]).max(axis=1) < (R[p] + R[q]) * (1 + 1e-9)
     p, q = p[hit], q[hit]
     bad[p[R[p] >= R[q]]] = True
@@ -199,30 +238,29 @@ def _support_conflicts_of(v, R, rows):
     return bad
 
 
-def _expand_supports(v, R, cap):
-    """Grow the disjoint supports ``R`` towards ``cap`` (a point's square times the
-    warp radius) where there is room: a smaller slope distorts the tiles less.
-    Every pair that could meet at full size splits the slack ``|v_p - v_q| - R_p -
-    R_q >= 0`` in proportion to the room each has (``cap - R``), so the grown radii
-    still sum to at most the distance; each point keeps the smallest share."""
-    out = cap.copy()
-    if len(v) < 2:
-        return out
-    from scipy.spatial import cKDTree
-    kd = cKDTree(v)
-    pairs = kd.sparse_distance_matrix(kd, 2 * float(cap.max()) * (1 + 1e-9), p=np.inf, output_type="ndarray")
-    p, q = pairs["i"], pairs["j"]
+def _expand_supports(v, R, level, cap):
+    """Grow the disjoint supports ``R`` towards ``cap(level)`` (a point's square
+    times the warp radius) where there is room: a smaller slope distorts the tiles
+    less.  Every pair that could meet at full size splits the slack
+    ``|v_p - v_q| - R_p - R_q >= 0`` in proportion to the room each has
+    (``cap - R``), so the grown radii still sum to at most the distance; each
+    point keeps its smallest share."""
+    c = cap(level)
+    out = c.copy()
+    p, q = _near_pairs(v, level, cap)
     d = np.abs(v[p] - v[q]).max(axis=1)
-    near = (p != q) & (d < (cap[p] + cap[q]) * (1 + 1e-9))
+    near = d < (c[p] + c[q]) * (1 + 1e-9)
     p, q, d = p[near], q[near], d[near]
-    room_p, room_q = cap[p] - R[p], cap[q] - R[q]
+    room_p, room_q = c[p] - R[p], c[q] - R[q]
     slack = np.maximum(d - R[p] - R[q], 0.0)
     tot = room_p + room_q
     with np.errstate(invalid="ignore", divide="ignore"):
-        share = np.where(tot > 0, slack * room_p / tot, 0.0)
+        share_p = np.where(tot > 0, slack * room_p / tot, 0.0)
+        share_q = np.where(tot > 0, slack * room_q / tot, 0.0)
     # (1 - 1e-12): the shares' rounding may not push a pair's sum past its distance
-    np.minimum.at(out, p, np.minimum(R[p] + share * (1 - 1e-12), cap[p]))
-    return np.maximum(np.minimum(out, cap), np.minimum(R, cap))
+    np.minimum.at(out, p, R[p] + share_p * (1 - 1e-12))
+    np.minimum.at(out, q, R[q] + share_q * (1 - 1e-12))
+    return np.maximum(np.minimum(out, c), np.minimum(R, c))
 
 
 def _update_support(support, rows, G, level, cell, radius):
@@ -230,28 +268,6 @@ def _update_support(support, rows, G, level, cell, radius):
     if len(rows):
         for out, val in zip(support, warp_candidates(G[rows], level[rows], cell[rows], radius)):
             out[rows] = val
-
-
-def _support_conflicts(v, R, k=8):
-    """Points whose warp support (open Chebyshev ball of radius ``R`` around ``v``)
-    meets another's: of each overlapping pair (``|v_p - v_q| < R_p + R_q``), the one
-    with the larger radius (both on a tie).  Such a pair lies within ``2 R`` of the
-    larger radius's vertex, so each point checks its ``k`` nearest vertices; a point
-    with ``k`` others that close is flagged without looking further (conservative;
-    other points are outside its 3 x 3 block, so that is rare)."""
-    n = len(v)
-    bad = np.zeros(n, dtype=bool)
-    if n < 2:
-        return bad
-    from scipy.spatial import cKDTree
-    k = min(k, n - 1)
-    d, q = cKDTree(v).query(v, k=k + 1, p=np.inf, workers=_threads.threads())
-    d, q = d[:, 1:], q[:, 1:]                  # the nearest is the point itself (vertices are distinct)
-    tol = 1 + 1e-9
-    Rq = R[q]
-    hit = (d < (R[:, None] + Rq) * tol) & (R[:, None] >= Rq)
-    bad = hit.any(axis=1) | (d[:, -1] < 2 * R * tol)
-    return bad
 
 
 #: Radius of the uniform block (step 3): the 3 x 3 squares around a point's square
@@ -667,8 +683,11 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
     if radius is not None:
         # disjoint supports first, on the points alone (cheap rounds, no balancing):
         # a point whose support meets another's moves one level down
+        def cap(level):                            # the largest support: radius x the square
+            return radius * np.ldexp(1.0, -np.asarray(level))
+
         support = warp_candidates(G, point_level, point_cell, radius)
-        rows = np.flatnonzero(_support_conflicts(support[1], support[2]))
+        rows = np.flatnonzero(_support_conflicts(support[1], support[2], point_level, cap))
         for _ in range(4 * (max_level + 2)):
             if not len(rows):
                 break
@@ -685,7 +704,7 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
                 split.append(np.zeros((0, 2), dtype=np.int64))
             _add_block_parents(split, point_level[rows], point_cell[rows], blocks, m)
             _update_support(support, rows, G, point_level, point_cell, radius)
-            rows = np.flatnonzero(_support_conflicts_of(support[1], support[2], rows))
+            rows = np.flatnonzero(_support_conflicts(support[1], support[2], point_level, cap, rows))
     # Step 3: balance, then keep each point's 3 x 3 block uniform, to a fixpoint.
     new = None                      # after the first round only new split cells propagate
     moved = None                    # the points moved down in the round before
@@ -701,7 +720,7 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
         if radius is not None and moved is not None:
             # supports must stay disjoint as points move down (only those moved change)
             _update_support(support, moved, G, point_level, point_cell, radius)
-            bad |= _support_conflicts_of(support[1], support[2], moved)
+            bad |= _support_conflicts(support[1], support[2], point_level, cap, moved)
         if not bad.any():
             break
         rows = moved = np.flatnonzero(bad)
@@ -731,7 +750,7 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
     tree = SeparatedTree(m, split, point_level, point_cell)
     if radius is not None:
         tree.warp_index, tree.warp_vertex, R = support
-        tree.warp_radius = _expand_supports(tree.warp_vertex, R, radius * np.ldexp(1.0, -point_level))
+        tree.warp_radius = _expand_supports(tree.warp_vertex, R, point_level, cap)
     return tree
 
 

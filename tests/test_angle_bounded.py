@@ -135,6 +135,38 @@ def test_reach_covers_the_split_square():
     assert cheb.max() <= REACH - 0.004, cheb.max()
 
 
+def test_near_pairs_are_complete_and_linear_beside_a_dense_cluster():
+    """_near_pairs finds every pair that could overlap at full size (brute force), and
+    beside a dense cluster its output stays O(n): one search radius for all levels
+    paired a coarse point's radius with every cluster point (148 s at 2e4 points)."""
+    from planar.angle_bounded import _near_pairs
+    rng = np.random.default_rng(3)
+    P = np.concatenate([rng.random((3000, 2)) * 1e-4 + 0.5, rng.random((10, 2))])
+    fr = Frame(P)
+    G = fr.to_grid(P)
+    tree = separated_tree(G, fr.m, radius=1.0)
+    lv, v = tree.point_level, tree.warp_vertex
+
+    def cap(level):
+        return np.ldexp(1.0, -np.asarray(level))
+
+    p, q = _near_pairs(v, lv, cap)
+    assert len(p) <= 40 * len(P)
+    c = cap(lv)
+    d = np.abs(v[:, None, :] - v[None, :, :]).max(axis=2)
+    want = (d < c[:, None] + c[None, :]) & ~np.eye(len(P), dtype=bool)
+    got = np.zeros_like(want)
+    got[p, q] = got[q, p] = True
+    assert not (want & ~got).any()
+    rows = rng.choice(len(P), 50, replace=False)
+    pr, qr = _near_pairs(v, lv, cap, rows)
+    got = np.zeros_like(want)
+    got[pr, qr] = got[qr, pr] = True
+    touch = np.zeros(len(P), dtype=bool)
+    touch[rows] = True
+    assert not (want & (touch[:, None] | touch[None, :]) & ~got).any()
+
+
 @pytest.mark.parametrize("name", ["uniform", "clustered", "mixed_scales", "root_faces"])
 def test_adaptive_warp_supports_are_disjoint_and_gentle(name):
     """The default tree (adaptive supports): each point's support radius is at most
