@@ -688,9 +688,7 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
 
         support = warp_candidates(G, point_level, point_cell, radius)
         rows = np.flatnonzero(_support_conflicts(support[1], support[2], point_level, cap))
-        for _ in range(4 * (max_level + 2)):
-            if not len(rows):
-                break
+        while len(rows):            # ends: every round moves a point down, and depth is bounded
             for lv in np.unique(point_level[rows]):
                 sel = rows[point_level[rows] == lv]
                 split[lv] = _cells_union(lv, m, split[lv], point_cell[sel])     # its square splits
