@@ -1314,13 +1314,13 @@ _PIECE = 1 << 13
 _LOOK_CHUNK = 1 << 14
 
 
-def _violation_xy(x0, y0, x1, y1, x2, y2, lo, hi, out=None):
+def _violation_xy(x0, y0, x1, y1, x2, y2, lo, hi):
     """:func:`_tri_violation` of the triangles with corners ``(x_k, y_k)`` (arrays),
     in pieces of :data:`_PIECE` elements."""
     k = len(x0)
-    if k <= _PIECE and out is None:
+    if k <= _PIECE:
         return _violation_piece(x0, y0, x1, y1, x2, y2, lo, hi)
-    out = np.empty(k) if out is None else out
+    out = np.empty(k)
     for i in range(0, k, _PIECE):
         j = min(k, i + _PIECE)
         out[i:j] = _violation_piece(x0[i:j], y0[i:j], x1[i:j], y1[i:j], x2[i:j], y2[i:j], lo, hi)
