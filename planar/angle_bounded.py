@@ -294,10 +294,14 @@ class Frame:
         there are at most ``n`` squares, and at least twice the height, with a
         quarter-square margin all round.  "height" (Section 3.3): the side is
         4/3 of the height (an eighth of a square of margin above and below), and
-        at most ``4 n`` squares.
+        at most ``4 n`` squares (or ``row_cap``, when runs of empty squares are
+        merged into rectangles, :mod:`planar.rectangles`; collinear input keeps
+        ``4 n``).
+    row_cap : int, optional
+        "height" only: the largest number of squares.
     """
 
-    def __init__(self, points: np.ndarray, mode: str = "count"):
+    def __init__(self, points: np.ndarray, mode: str = "count", *, row_cap=None):
         P = np.asarray(points, dtype=np.float64)
         n = len(P)
         hull = convex_hull_ccw(P)
@@ -331,8 +335,9 @@ class Frame:
             # (the tree refines a few levels more near the row's edges instead)
             mu = 0.125
             S0 = height / (1 - 2 * mu)
-            m = max(1, int(np.ceil(width / S0 + 2 * mu - 1e-12)) if S0 > 0 else 4 * n)
-            m = min(m, 4 * n)
+            cap = 4 * n if row_cap is None or not S0 > 0 else max(4 * n, int(row_cap))
+            m = max(1, int(np.ceil(min(width / S0, cap) + 2 * mu - 1e-12)) if S0 > 0 else 4 * n)
+            m = min(m, cap)
             # one square fewer, slightly larger, may cover less area
             unit = max(S0, width)            # compare areas in units of unit**2 (no overflow)
             cands = [(k * (max(S0, width / (k - 2 * mu)) / unit) ** 2, k) for k in {max(1, m - 1), m}]
@@ -1621,12 +1626,31 @@ def assemble(P, frame, mesh, v0, coords, tree, *, variant, stats, domain, v0_tri
 
 
 def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius=1.0,
-                                 variant="angle-bounded", improve=True):
+                                 variant="angle-bounded", improve=True, merge=False):
     """Steps 2-5 on the rotated frame ``frame``, then the local optimisation of the
-    warped vertices; shared by :func:`angle_bounded` and :func:`planar.nonobtuse.nonobtuse`."""
+    warped vertices; shared by :func:`angle_bounded` and :func:`planar.nonobtuse.nonobtuse`.
+    ``merge=True``: runs of empty root squares become acute rectangles
+    (Section 3.3, Fig. 8(b); :mod:`planar.rectangles`)."""
+    from . import rectangles
     t0 = time.perf_counter()
     G = frame.to_grid(P)
-    tree = separated_tree(G, frame.m, separation=separation, radius=warp_radius)
+    # float64 resolution is set by the real row, whatever the tree is built on
+    max_level = MAX_LEVEL_BITS - int(np.ceil(np.log2(max(frame.m, 1))))
+    row = None
+    keep = rectangles.KEEP
+    while merge:
+        row = rectangles.MergedRow.from_points(G, frame.m, keep=keep)
+        if not row.merges:
+            row = None
+            break
+        Gc = row.compress(G)
+        tree = separated_tree(Gc, row.m_c, separation=separation, radius=warp_radius, max_level=max_level)
+        if row.spacers_ok(tree):
+            G = Gc
+            break
+        keep += 1                      # balance reached a spacer: keep more squares
+    if row is None:
+        tree = separated_tree(G, frame.m, separation=separation, radius=warp_radius, max_level=max_level)
     t1 = time.perf_counter()
     mesh = tile_mesh(tree)
     t2 = time.perf_counter()
@@ -1656,6 +1680,10 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
              "unrepaired": rep_["unrepaired"] if improve else None,
              "improve_rounds": rep_.get("rounds", 0) if improve else None}
     del block_tris
+    if row is not None:
+        coords, mesh.tris = row.substitute(mesh, row.to_real(coords), tree)
+        stats.update({"rectangles": int(len(row.spacers)), "merged_squares": int(row.width[row.spacers].sum()),
+                      "kept_squares": int(row.m_c - len(row.spacers))})
     tri = assemble(P, frame, mesh, v0, coords, tree, variant=variant, stats=stats, domain=frame.domain(),
                    v0_tris=v0_tris)
     tri.stats["steiner"] = tri.n_steiner

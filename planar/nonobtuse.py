@@ -9,25 +9,39 @@ What is built
   below (the tree refines a few levels more near the row's edges) -- not
   expanded to at most n squares as in Section 3.2, so the covered area is a
   constant times ``diameter x height`` (measured: 2.3 to 3.6 times the hull's
-  area on fat inputs).  At most ``4 n`` squares, so their tiles add O(n) Steiner
-  points.
+  area on fat inputs).
+* *Merged rectangles* (Fig. 8(b), :mod:`planar.rectangles`; ``merge=True``, the
+  default): each square holding a point and two empty squares on either side are
+  kept, longer runs of empty squares become rectangles with 16 acute triangles
+  and 7 Steiner points each, so thin input keeps the side proportional to its
+  height with O(n) Steiner points.  Measured: 300 points of height 1e-5 cover
+  1.4 times the hull's area (86 times with ``merge=False``, whose ``4 n`` equal
+  squares are ``diameter / (4 n)`` high); the row is capped at ``ROW_CAP = 2^20``
+  squares for float64 (height 1e-12 of the length: ratio ~10^3).  The
+  rectangles' triangles are acute with small angles (largest ``90 - 14.3 / w``
+  degrees for a rectangle ``w`` squares long, at most 89.9965), so with
+  rectangles the angle range is (0, 90); input whose row needs no merging (fat
+  input) is unchanged, bit for bit.
 * The well-separated, fully balanced quadtree, the acute tiles and the warp of
   :mod:`planar.angle_bounded` (every tile triangle has all angles in [40.5, 75.5]
   degrees), followed by the same local optimisation of the warped vertices, so
-  every triangle keeps its angles in [36, 80] (up to float64 rounding where
-  triangles are ~100 ulps across) and is strictly acute; ``stats["max_angle"]``
-  records the largest angle and tests assert it is below 90.
+  every triangle of the squares keeps its angles in [36, 80] (up to float64
+  rounding where triangles are ~100 ulps across) and is strictly acute;
+  ``stats["max_angle"]`` records the largest angle and tests assert it is below
+  90.
 
 Measured
 --------
 Over the tests/datasets catalogue at n = 1000: max angle <= 80.0 degrees (min
 >= 36.0) on every dataset except ``tiny_separation`` (pairs 1e-12 apart, float64
-rounding: [36.01, 80.19]); 212 to 550 Steiner points per input point (5049 with
-pairs 1e-12 apart).  Uniform points: 254.9 per point at 10^4 and 252.0 at 10^5
-(with the fixed warp gap before: 311.4 and 311.1), 5.0e7 triangles; wall time
-best of 3 at 10^5 20.1 s and 3.4 GB (before 29.6 s and 4.1 GB; see
-:mod:`planar.angle_bounded`, the same pipeline; ``stats["max_angle"]`` adds
-one pass over all triangles, ~4 s of CPU, on both cores).
+rounding: [36.01, 80.19]) and ``collinear`` (nearly collinear: 1012 rectangles,
+angles in [0.007, 89.9968], area ratio 8.6e9 instead of 2.2e12); 212 to 550
+Steiner points per input point (5049 with pairs 1e-12 apart).  Uniform points:
+254.9 per point at 10^4 and 252.0 at 10^5 (with the fixed warp gap before: 311.4
+and 311.1), 5.0e7 triangles; wall time best of 3 at 10^5 20.1 s and 3.4 GB
+(before 29.6 s and 4.1 GB; see :mod:`planar.angle_bounded`, the same pipeline;
+``stats["max_angle"]`` adds one pass over all triangles, ~4 s of CPU, on both
+cores).
 
 Differences from the paper (stated plainly)
 -------------------------------------------
@@ -45,16 +59,12 @@ Differences from the paper (stated plainly)
   quadtree around a cluster always has more than two segments per side (its
   four children all touch the cluster), and the mirroring of Fig. 7 that the
   paper uses to line them up is not reconstructed here from the text alone.
-* **No merging of empty squares into rectangles** (Fig. 8b): the cap of ``4 n``
-  squares bounds their number instead, so for nearly collinear input (height
-  below about ``diameter / (3 n)``) the covered area exceeds
-  ``4/3 x diameter x height``; ``stats["area_ratio"]`` reports covered area over
-  hull area (``inf`` for collinear input, whose hull has no area).  Note also
-  that a long thin rectangle with only its side midpoints as boundary points
-  has no acute triangulation (the triangle on a long boundary segment must
-  have its apex inside the strip, so its apex angle exceeds 90 degrees once
-  the segment is longer than about twice the strip's height), so Fig. 8b's
-  rectangles need points along their long sides in any case.
+* **Two strips, not three** (Fig. 8(b)): our tiles carry one point (the
+  midpoint) on a side, the paper's two, so a rectangle splits into two narrow
+  rectangles; each gets its long sides' midpoints and two interior points, as
+  in the paper.  (An earlier version of this docstring claimed such a strip has
+  no acute triangulation; it has -- the interior points sit almost above the
+  long side's midpoint, :mod:`planar.rectangles`.)
 """
 from __future__ import annotations
 
@@ -66,6 +76,7 @@ from ndtree import _threads
 from ndtree._input import as_points
 
 from . import angle_bounded as _ab
+from . import rectangles as _rect
 
 __all__ = ["nonobtuse", "max_angle"]
 
@@ -107,7 +118,7 @@ def max_angle(points, tris, chunk=1 << 16):
     return float(np.degrees(np.arccos(max(-1.0, min(parts)))))
 
 
-def nonobtuse(points, *, separation: int = _ab.SEPARATION):
+def nonobtuse(points, *, separation: int = _ab.SEPARATION, merge: bool = True):
     """The nonobtuse quadtree triangulation (Section 3.3; see the module docstring
     for what differs from Theorem 5).
 
@@ -117,6 +128,12 @@ def nonobtuse(points, *, separation: int = _ab.SEPARATION):
         Distinct finite points, n >= 2.
     separation : int
         Crowding radius of the well-separated tree (>= 1).
+    merge : bool
+        Merge runs of empty root squares into acute rectangles (Fig. 8(b),
+        :mod:`planar.rectangles`): on thin input the row then keeps the side
+        proportional to the height (up to ``ROW_CAP`` squares), so the covered
+        area stays O(1) times the hull's.  ``False``: at most ``4 n`` equal
+        squares and every angle in [36, 80].
 
     Returns
     -------
@@ -139,8 +156,9 @@ def nonobtuse(points, *, separation: int = _ab.SEPARATION):
     P = as_points(points, dim=2)
     if int(separation) != separation or separation < 1:
         raise ValueError(f"separation must be an integer >= 1, got {separation!r}")
-    frame = _ab.Frame(P, "height")
-    tri = _ab.build_quadtree_triangulation(P, frame, separation=int(separation), variant="nonobtuse")
+    frame = _ab.Frame(P, "height", row_cap=_rect.ROW_CAP if merge else None)
+    tri = _ab.build_quadtree_triangulation(P, frame, separation=int(separation), variant="nonobtuse",
+                                           merge=bool(merge))
     with np.errstate(over="ignore"):
         area = frame.m * frame.S * frame.S
     hull = frame.hull_area(P)

@@ -481,7 +481,7 @@ def test_property_valid_and_bounded(P):
     if len(P) < 2:
         return
     from planar.nonobtuse import nonobtuse
-    for fn in (angle_bounded, nonobtuse):
+    for fn in (angle_bounded, nonobtuse, lambda P: nonobtuse(P, merge=False)):
         try:
             tri = fn(P)
         except ValueError as e:               # only for pairs float64 cannot separate
@@ -489,6 +489,9 @@ def test_property_valid_and_bounded(P):
             continue
         assert check(tri, P) == []
         a = tri.angles()
+        if "rectangles" in tri.stats:         # nonobtuse with merged rectangles (Fig. 8(b)): acute only
+            assert a.max() < 90.0, a.max()
+            continue
         # float64 rounding of Steiner coordinates only matters for pairs closer
         # than ~1e-10 of the extent (as for the catalogue's tiny_separation)
         d = np.abs(P[:, None, :] - P[None, :, :]).max(axis=2)

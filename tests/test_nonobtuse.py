@@ -77,3 +77,121 @@ def test_bad_input_raises_value_error(bad):
 def test_bad_option_raises():
     with pytest.raises(ValueError):
         nonobtuse(datasets.make("uniform", 10, 2), separation=0)
+
+
+# ----------------------------------------------------------------------------- Fig. 8(b): merged rectangles
+
+from planar import rectangles  # noqa: E402
+from planar.result import triangle_angles  # noqa: E402
+
+
+@pytest.mark.parametrize("w", [1.0, 2.0, 3.0, 7.5, 100.0, 4096.0])
+def test_rectangle_triangulation_is_acute_and_tiles_the_rectangle(w):
+    P, T = rectangles.rectangle_triangulation(w)
+    V = P[T]
+    cross = ((V[:, 1, 0] - V[:, 0, 0]) * (V[:, 2, 1] - V[:, 0, 1])
+             - (V[:, 1, 1] - V[:, 0, 1]) * (V[:, 2, 0] - V[:, 0, 0]))
+    assert np.all(cross > 0)                                   # counter-clockwise
+    np.testing.assert_allclose(cross.sum() / 2, w, rtol=1e-12)   # areas add up to the rectangle's
+    # every edge is shared by two triangles in opposite directions, except the
+    # boundary, which is the rectangle's outline through its side points only
+    E = np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]])
+    fwd = {tuple(e) for e in E}
+    assert len(fwd) == len(E)
+    bnd = [e for e in E if (e[1], e[0]) not in fwd]
+    B = P[np.array(bnd)]
+    on_side = (np.isclose(B[..., 0], 0) | np.isclose(B[..., 0], w)).all(1) | \
+              (np.isclose(B[..., 1], 0) | np.isclose(B[..., 1], 1)).all(1)
+    assert on_side.all()
+    np.testing.assert_allclose(np.hypot(*(B[:, 1] - B[:, 0]).T).sum(), 2 * w + 2, rtol=1e-12)
+    np.testing.assert_array_equal(P[:6], [[0, 0], [w, 0], [w, 1], [0, 1], [0, 0.5], [w, 0.5]])
+    a = triangle_angles(P, T)
+    # every angle acute, with the margin the module docstring derives (~1 / (4 w) rad)
+    assert a.max() < 90.0 - 0.5 * np.degrees(1 / (4 * w)), a.max()
+
+
+def test_rectangle_width_must_be_positive():
+    with pytest.raises(ValueError, match="positive"):
+        rectangles.rectangle_triangulation(0.0)
+
+
+def test_merged_row_partitions_the_row_and_shifts_points_exactly():
+    rng = np.random.default_rng(3)
+    m = 100000
+    G = np.stack([np.sort(rng.random(40)) * (m - 0.25) + 0.125, rng.random(40) * 0.75 + 0.125], 1)
+    G[:5, 0] = G[0, 0] + rng.random(5) * 1e-3                    # several points in one square
+    row = rectangles.MergedRow.from_points(G, m)
+    assert row.merges
+    # the compressed squares cover the real row in order, without gaps or overlaps
+    assert row.start[0] == 0 and np.array_equal(row.start[1:], (row.start + row.width)[:-1])
+    assert row.start[-1] + row.width[-1] == m
+    w = row.width[row.spacers]
+    assert w.min() >= 2 and w.max() <= rectangles.WIDTH_MAX
+    # every square within KEEP of a point's square is kept
+    q = np.floor(G[:, 0]).astype(int)
+    near = np.unique((q[:, None] + np.arange(-rectangles.KEEP, rectangles.KEEP + 1)).ravel().clip(0, m - 1))
+    c = np.searchsorted(row.start, near, side="right") - 1
+    assert np.all(row.width[c] == 1)
+    Gc = row.compress(G)
+    assert Gc[:, 0].max() < row.m_c and np.array_equal(Gc[:, 1], G[:, 1])
+    back = row.to_real(Gc.copy())
+    assert back.tobytes() == G.tobytes()                        # whole-square shifts: exact
+
+
+def test_thin_input_area_follows_the_hull_with_rectangles():
+    """Section 3.3: runs of empty squares merged into rectangles (Fig. 8(b)) keep the
+    side proportional to the height, so the covered area is O(1) times the hull's
+    where ``4 n`` equal squares cover ~d / (4 n h) times it."""
+    rng = np.random.default_rng(5)
+    n = 300
+    P = np.stack([rng.random(n), rng.random(n) * 1e-5], axis=1)
+    tri = nonobtuse(P)
+    old = nonobtuse(P, merge=False)
+    for t in (tri, old):
+        assert check(t, P) == []
+        assert t.points[:n].tobytes() == P.tobytes()
+    st = tri.stats
+    assert st["rectangles"] > 0
+    assert st["area_ratio"] < 2.5 < 50 < old.stats["area_ratio"]      # measured 1.4 and 86
+    a = tri.angles()
+    assert a.max() < 90.0 and abs(st["max_angle"] - a.max()) < 1e-6
+    # O(n): at most n + 1 runs (+ one rectangle per WIDTH_MAX squares), and the
+    # kept squares are those within KEEP of a point's square (or single gaps)
+    assert st["rectangles"] <= n + 1 + st["m"] // rectangles.WIDTH_MAX
+    assert st["kept_squares"] <= (2 * rectangles.KEEP + 2) * n
+    assert tri.n_steiner < 400 * n
+    oa = old.angles()
+    assert oa.min() >= 36.0 and oa.max() <= 80.0                    # merge=False: [36, 80] kept
+
+
+def test_fat_input_does_not_merge():
+    P = datasets.make("uniform", 200, 2)
+    a, b = nonobtuse(P), nonobtuse(P, merge=False)
+    assert "rectangles" not in a.stats
+    assert a.points.tobytes() == b.points.tobytes() and np.array_equal(a.simplices, b.simplices)
+
+
+def test_rows_of_many_squares_are_capped_for_float64():
+    # height 1e-12 of the length: the row would need ~10^12 squares; ROW_CAP of them
+    rng = np.random.default_rng(6)
+    P = np.stack([rng.random(50), rng.random(50) * 1e-12], axis=1)
+    tri = nonobtuse(P)
+    assert tri.stats["m"] <= rectangles.ROW_CAP
+    assert check(tri, P) == [] and tri.angles().max() < 90.0
+
+
+def test_spacers_next_to_split_squares_are_refused_and_more_squares_kept(monkeypatch):
+    from planar import angle_bounded as ab
+    rng = np.random.default_rng(7)
+    P = np.stack([rng.random(40), rng.random(40) * 1e-4], axis=1)
+    fr = Frame(P, "height", row_cap=rectangles.ROW_CAP)
+    G = fr.to_grid(P)
+    row = rectangles.MergedRow.from_points(G, fr.m, keep=0)     # spacers touch the points' squares
+    tree = ab.separated_tree(row.compress(G), row.m_c, radius=1.0)
+    assert not row.spacers_ok(tree)
+    row = rectangles.MergedRow.from_points(G, fr.m)
+    assert row.spacers_ok(ab.separated_tree(row.compress(G), row.m_c, radius=1.0))
+    # the builder then keeps more squares until the spacers are clear
+    monkeypatch.setattr(rectangles, "KEEP", 0)
+    tri = nonobtuse(P)
+    assert check(tri, P) == [] and tri.angles().max() < 90.0 and tri.stats["rectangles"] > 0
