@@ -28,7 +28,18 @@ __all__ = ["run_angles", "ANGLE_SIZES", "QUICK_ANGLE_SIZES"]
 ANGLE_SIZES = (1000, 10000)
 QUICK_ANGLE_SIZES = (200, 1000)
 COLUMNS = ("method", "n", "status", "steiner", "steiner_per_n", "triangles", "min_angle", "max_angle",
-           "length", "length/basic", "length/delaunay", "length/mst", "seconds", "note")
+           "length", "length/basic", "length/delaunay", "length/mst", "area/hull", "seconds", "note")
+
+
+def covered_area(tri, chunk=1 << 16):
+    """Total area of the triangles of ``tri`` (in cache-sized chunks)."""
+    P, T = tri.points, tri.simplices
+    tot = 0.0
+    for i in range(0, len(T), chunk):
+        V = P[T[i:i + chunk]]
+        tot += 0.5 * float(np.abs((V[:, 1, 0] - V[:, 0, 0]) * (V[:, 2, 1] - V[:, 0, 1])
+                                  - (V[:, 1, 1] - V[:, 0, 1]) * (V[:, 2, 0] - V[:, 0, 0])).sum())
+    return tot
 
 
 def _triangle_quality(pts, switch):
@@ -64,8 +75,11 @@ def run_angles(points_by_n: dict, out: str, *, plot: bool = True, quiet: bool = 
     os.makedirs(out, exist_ok=True)
     rows, hist = [], {}
     methods = _methods()
+    from .domain import convex_hull_ccw
     for n, P in points_by_n.items():
         mst = ndtree.mst_length(P)
+        h = P[convex_hull_ccw(P)]
+        hull = 0.5 * abs(float(np.sum(h[:, 0] * np.roll(h[:, 1], -1) - np.roll(h[:, 0], -1) * h[:, 1])))
         base = {}
         for name, fn in methods:
             row = dict(method=name, n=len(P), status="ok", note="")
@@ -80,7 +94,9 @@ def run_angles(points_by_n: dict, out: str, *, plot: bool = True, quiet: bool = 
             ang = tri.angles()
             row.update(steiner=tri.n_steiner, steiner_per_n=tri.n_steiner / len(P),
                        triangles=len(tri.simplices), min_angle=float(ang.min()), max_angle=float(ang.max()),
-                       length=tri.total_edge_length, seconds=dt)
+                       length=tri.total_edge_length, seconds=dt,
+                       # covered area over the hull's (Theorem 5: O(1) for nonobtuse)
+                       **{"area/hull": covered_area(tri) / hull if hull > 0 else float("inf")})
             base[name] = tri.total_edge_length
             hist.setdefault(name, {})[len(P)] = np.histogram(ang.ravel(), bins=90, range=(0, 180))[0]
             rows.append(row)
@@ -106,7 +122,7 @@ def run_angles(points_by_n: dict, out: str, *, plot: bool = True, quiet: bool = 
 
 def format_rows(rows) -> str:
     head = f"{'method':>14} {'n':>7} {'Steiner':>8} {'S/n':>6} {'min°':>7} {'max°':>7} " \
-           f"{'L/basic':>8} {'L/Del':>6} {'L/MST':>6} {'time s':>7}"
+           f"{'L/basic':>8} {'L/Del':>6} {'L/MST':>6} {'A/hull':>7} {'time s':>7}"
     lines = [head]
     for r in rows:
         if r["status"] != "ok":
@@ -114,7 +130,8 @@ def format_rows(rows) -> str:
             continue
         lines.append(f"{r['method']:>14} {r['n']:>7} {r['steiner']:>8} {r['steiner_per_n']:>6.2f} "
                      f"{r['min_angle']:>7.2f} {r['max_angle']:>7.2f} {r.get('length/basic', float('nan')):>8.3f} "
-                     f"{r.get('length/delaunay', float('nan')):>6.3f} {r['length/mst']:>6.2f} {r['seconds']:>7.2f}")
+                     f"{r.get('length/delaunay', float('nan')):>6.3f} {r['length/mst']:>6.2f} "
+                     f"{r['area/hull']:>7.2f} {r['seconds']:>7.2f}")
     return "\n".join(lines)
 
 

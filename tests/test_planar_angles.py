@@ -20,6 +20,9 @@ def test_run_angles_rows_and_files(tmp_path):
         if r["status"] == "ok":
             assert 0 < r["min_angle"] <= 60 <= r["max_angle"] < 180
             assert r["length/mst"] >= 1.0
+            assert r["area/hull"] >= 1.0 - 1e-9            # every method covers the hull
+    assert abs(rows["delaunay"]["area/hull"] - 1.0) < 1e-9
+    assert rows["nonobtuse"]["area/hull"] < 6.0
     if "triangle-q30" in rows:          # Triangle's own guarantee, measured
         assert rows["triangle-q30"]["min_angle"] >= 30 - 1e-9
         assert rows["triangle-q33"]["min_angle"] >= 33 - 1e-9
