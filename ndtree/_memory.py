@@ -25,7 +25,7 @@ except ImportError:  # pragma: no cover - numpy 1.x (Blender's)
     except ImportError:
         _set_madvise_hugepage = None
 
-__all__ = ["plain_pages"]
+__all__ = ["plain_pages", "available_bytes", "ensure_fits"]
 
 _LOCK = threading.Lock()
 _DEPTH = 0
@@ -63,3 +63,26 @@ class plain_pages:
                 if _DEPTH == 0:
                     _set_madvise_hugepage(_SAVED)
         return False
+
+
+def available_bytes():
+    """Memory the kernel can give without swapping (``MemAvailable`` of
+    ``/proc/meminfo``), in bytes; None where it is not known."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):  # pragma: no cover - not Linux
+        return None
+    return None  # pragma: no cover
+
+
+def ensure_fits(need, what):
+    """Raise MemoryError, before allocating, when a job's predicted peak ``need``
+    (bytes) exceeds the memory available: a clear message instead of the kernel's
+    out-of-memory killer halfway through."""
+    avail = available_bytes()
+    if avail is not None and need > avail:
+        raise MemoryError(f"{what} needs about {need / 2**30:.1f} GiB of memory at its peak, "
+                          f"{avail / 2**30:.1f} GiB are available")

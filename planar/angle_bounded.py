@@ -94,7 +94,7 @@ import time
 
 import numpy as np
 
-from ndtree import _threads
+from ndtree import _memory, _threads
 from ndtree._input import as_points
 from ndtree._keys import argsort as _argsort, dilate, ranges as _ranges, undilate, unique as _unique
 from ndtree.check import _RowIndex, _group_rows
@@ -1067,6 +1067,10 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
     sizes = np.array([[len(rows) * len(tiles[cfg].grid), len(rows) * len(tiles[cfg].interior),
                        len(rows) * len(tiles[cfg].tris)] for cfg, rows in groups]).reshape(-1, 3)
     gstart = np.cumsum(sizes, axis=0) - sizes
+    n_tri = int(sizes[:, 2].sum())
+    # measured peak: ~67 bytes per triangle (the triangles, the vertices -- about
+    # half as many -- and the warp's and the local optimisation's work arrays)
+    _memory.ensure_fits(67 * n_tri, f"the tile mesh ({n_tri:.3g} triangles, {len(a):.3g} leaves)")
     # pass 1: grid-vertex keys of every tile, deduplicated exactly
     nkey = int(sizes[:, 0].sum())
     n_int = int(sizes[:, 1].sum())
@@ -1707,6 +1711,15 @@ def angle_bounded(points, *, separation: int = SEPARATION, warp_radius: float = 
     PlanarTriangulation
         ``variant="angle-bounded"``; ``domain`` is the row of root squares;
         ``stats`` holds ``m`` (root squares), ``depth``, ``leaves``, ``time``.
+
+    Raises
+    ------
+    ValueError
+        Bad input (fewer than two distinct finite points), or pairs of points
+        closer than float64 can separate.
+    MemoryError
+        Before the tile mesh is built, when its predicted peak (about 67 bytes
+        per triangle, ~34 KB per uniform input point) exceeds the memory available.
 
     Examples
     --------

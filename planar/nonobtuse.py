@@ -140,7 +140,13 @@ def nonobtuse(points, *, separation: int = _ab.SEPARATION, merge: bool = True):
     PlanarTriangulation
         ``variant="nonobtuse"``; ``domain`` is the row of root squares;
         ``stats`` holds ``max_angle``, ``area``, ``hull_area``, ``area_ratio``,
-        ``m``, ``depth``, ``time``.
+        ``m``, ``depth``, ``time``; with merged rectangles also ``rectangles``,
+        ``merged_squares`` and ``kept_squares``.
+
+    Raises
+    ------
+    ValueError, MemoryError
+        As :func:`planar.angle_bounded.angle_bounded`.
 
     Examples
     --------

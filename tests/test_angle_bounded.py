@@ -498,3 +498,17 @@ def test_property_valid_and_bounded(P):
         np.fill_diagonal(d, np.inf)
         slack = 1.0 if d.min() < 1e-10 * max(np.ptp(P, axis=0).max(), 1e-300) else 1e-9
         assert a.min() >= OUT_LO - slack and a.max() <= OUT_HI + slack, (a.min(), a.max())
+
+
+def test_a_mesh_too_large_for_memory_is_refused_before_it_is_built(monkeypatch):
+    from ndtree import _memory
+    from planar.nonobtuse import nonobtuse
+    avail = _memory.available_bytes()
+    assert avail is None or avail > 0
+    monkeypatch.setattr(_memory, "available_bytes", lambda: 1 << 20)       # 1 MiB left
+    P = np.random.default_rng(0).random((50, 2))
+    for fn in (angle_bounded, nonobtuse):
+        with pytest.raises(MemoryError, match=r"needs about .* GiB .* available"):
+            fn(P)
+    monkeypatch.setattr(_memory, "available_bytes", lambda: None)         # unknown: no check
+    assert check(angle_bounded(P), P) == []
