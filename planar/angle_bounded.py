@@ -69,8 +69,11 @@ where float64 rounding of the rotated Steiner coordinates -- triangles there
 are only ~100 ulps across -- moves angles by up to a degree; pairs 1e-9 apart
 stay within [36, 80]; pairs needing more than ``MAX_LEVEL_BITS - ceil(log2 m)``
 levels raise ValueError (for (0, 0), (0, 1e-14), (0, 1) rounding alone had
-given [37.5, 82.9]).  Steiner points: O(n + k) as in Theorem 4 but with a large
-constant, 135 to 549 per input point (264 on the catalogue's uniform set; 5094
+given [37.5, 82.9]) -- ``log2 (M / S)`` instead of ``log2 m`` when the largest
+coordinate ``M`` is more squares than the row is long (input far from the
+origin: the output's rounding is relative to ``M``; a pair 1e-11 apart next to
+1e4 used to come out with angles up to 83 degrees).  Steiner points: O(n + k)
+as in Theorem 4 but with a large constant, 135 to 549 per input point (264 on the catalogue's uniform set; 5094
 with pairs 1e-12 apart, which need ~30 extra levels each).  On 10^4 / 10^5
 uniform points: 253.9 / 253.3 per point (the fixed gap before: 312.4 / 311.5),
 about 23.4 leaves per point times 10.8 vertices per leaf; a config-0 tile
@@ -335,7 +338,11 @@ class Frame:
             # (the tree refines a few levels more near the row's edges instead)
             mu = 0.125
             S0 = height / (1 - 2 * mu)
-            cap = 4 * n if row_cap is None or not S0 > 0 else max(4 * n, int(row_cap))
+            cap = 4 * n
+            if row_cap is not None and S0 > 0:
+                # rectangles' near-right angles need the side above 2^-22 of the
+                # coordinates' magnitude (planar.rectangles: float64 margin)
+                cap = max(cap, int(min(row_cap, width / (2.0 ** -22 * float(np.abs(P).max())))))
             m = max(1, int(np.ceil(min(width / S0, cap) + 2 * mu - 1e-12)) if S0 > 0 else 4 * n)
             m = min(m, cap)
             # one square fewer, slightly larger, may cover less area
@@ -353,6 +360,10 @@ class Frame:
         self.v0 = 0.5 * (v1 + v2) - 0.5 * self.S
         self.width, self.height = float(width), float(height)
         self.hull = hull
+        # float64 resolution of the output, in bits above the root square: the row's
+        # length or the coordinates' magnitude (far from the origin), in squares
+        self.magnitude = float(np.abs(P).max())
+        self.level_bits = int(np.ceil(np.log2(max(self.m, self.magnitude / self.S, 1.0))))
 
     def _rotate(self, X):
         Y = np.asarray(X, dtype=np.float64) - self.c
@@ -1638,12 +1649,15 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
     from . import rectangles
     t0 = time.perf_counter()
     G = frame.to_grid(P)
-    # float64 resolution is set by the real row, whatever the tree is built on
-    max_level = MAX_LEVEL_BITS - int(np.ceil(np.log2(max(frame.m, 1))))
+    # float64 resolution is set by the real row (and the coordinates' magnitude),
+    # whatever the tree is built on
+    max_level = MAX_LEVEL_BITS - frame.level_bits
     row = None
     keep = rectangles.KEEP
-    while merge:
-        row = rectangles.MergedRow.from_points(G, frame.m, keep=keep)
+    # the widest rectangle whose near-right angles survive the output's rounding
+    width_max = rectangles.width_limit(2.0 ** -52 * frame.magnitude / frame.S)
+    while merge and width_max >= 2:
+        row = rectangles.MergedRow.from_points(G, frame.m, keep=keep, width_max=width_max)
         if not row.merges:
             row = None
             break

@@ -36,15 +36,19 @@ per rectangle; every angle is below 90 degrees, but angles near ``h / w`` radian
 are small -- Theorem 5 bounds the largest angle only.
 
 Precision: the near-right angles have a margin of ``~1 / (4 w)`` radians, and
-vertex coordinates carry absolute rounding of ``~m 2^-52`` grid units after the
-rotation to input coordinates, so ``w <= WIDTH_MAX = 2^12`` and ``m <=``
-:data:`ROW_CAP` ``= 2^20`` keep that rounding ~2^16 times below the margin.
+vertex coordinates carry absolute rounding of ``~M 2^-52`` (``M`` the largest
+coordinate) after the rotation to input coordinates, ``M 2^-52 / S`` grid units.
+``w <= WIDTH_MAX = 2^12``, at most :data:`ROW_CAP` ``= 2^20`` squares and a side
+``S >= 2^-22 M`` (:class:`planar.angle_bounded.Frame`; or the ``4 n`` squares of
+the unmerged row, if more) keep that rounding ~2^14 times below the margin;
+far from the origin with many squares the rectangles are narrowed to keep it
+(:func:`width_limit`), and below two squares nothing is merged.
 """
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["MergedRow", "rectangle_triangulation", "KEEP", "WIDTH_MAX", "ROW_CAP"]
+__all__ = ["MergedRow", "rectangle_triangulation", "width_limit", "KEEP", "WIDTH_MAX", "ROW_CAP"]
 
 #: empty squares kept on either side of a square holding a point (Section 3.3: two;
 #: the outer one stays undivided -- checked, see :meth:`MergedRow.spacers_ok`)
@@ -106,6 +110,13 @@ def _points(w):
     Y[:, [_PL, _QL]] = 0.25
     Y[:, [_PU, _QU]] = 0.75
     return np.stack([X, Y], axis=-1)
+
+
+def width_limit(ulp):
+    """The widest rectangle (in squares, at most :data:`WIDTH_MAX`) whose
+    near-right angles keep a margin 2^14 times the rounding ``ulp`` of the output
+    coordinates in grid units (the margin is ~``1 / (16 w)`` there)."""
+    return int(min(WIDTH_MAX, 2.0 ** -14 / (16.0 * ulp))) if ulp > 0 else WIDTH_MAX
 
 
 class MergedRow:

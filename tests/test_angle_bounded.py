@@ -512,3 +512,23 @@ def test_a_mesh_too_large_for_memory_is_refused_before_it_is_built(monkeypatch):
             fn(P)
     monkeypatch.setattr(_memory, "available_bytes", lambda: None)         # unknown: no check
     assert check(angle_bounded(P), P) == []
+
+
+def test_far_from_the_origin_float64_resolution_follows_the_coordinates():
+    """The output lives at the input's magnitude: a pair 1e-11 apart is separable
+    near the origin but only ~5 ulps wide at 1e4, so it is refused there (it
+    used to come out with angles off by degrees)."""
+    from planar.nonobtuse import nonobtuse
+    P = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 0.5], [0.5 + 1e-11, 0.5]])
+    for fn in (angle_bounded, nonobtuse):
+        tri = fn(P)
+        a = tri.angles()
+        assert check(tri, P) == [] and a.min() >= OUT_LO - 1e-6 and a.max() <= OUT_HI + 1e-6
+        with pytest.raises(ValueError, match="too close"):
+            fn(P + 1e4)
+    # a pair the magnitude leaves room for still works far out
+    Q = P.copy()
+    Q[3, 0] = 0.5 + 1e-6
+    tri = angle_bounded(Q + 1e4)
+    a = tri.angles()
+    assert check(tri, Q + 1e4) == [] and a.min() >= OUT_LO - 1e-6 and a.max() <= OUT_HI + 1e-6

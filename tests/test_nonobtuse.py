@@ -195,3 +195,31 @@ def test_spacers_next_to_split_squares_are_refused_and_more_squares_kept(monkeyp
     monkeypatch.setattr(rectangles, "KEEP", 0)
     tri = nonobtuse(P)
     assert check(tri, P) == [] and tri.angles().max() < 90.0 and tri.stats["rectangles"] > 0
+
+
+def test_thin_input_far_from_the_origin_keeps_rectangles_acute():
+    # the row's side stays above 2^-22 of the coordinates' magnitude, so the
+    # rectangles' near-right angles survive the rounding of the output
+    rng = np.random.default_rng(8)
+    P = np.stack([rng.random(200), rng.random(200) * 1e-7], axis=1) + [1e4, -3e3]
+    tri = nonobtuse(P)
+    assert check(tri, P) == []
+    assert tri.angles().max() < 90.0
+    assert tri.stats["rectangles"] > 0
+    # (at least 4 n squares, or as many as 2^-22 of the magnitude allows)
+    assert tri.stats["m"] == 4 * len(P) or tri.stats["root_size"] >= 2.0 ** -22 * np.abs(P).max()
+
+
+def test_rectangles_narrow_as_rounding_grows():
+    assert rectangles.width_limit(0.0) == rectangles.width_limit(2.0 ** -40) == rectangles.WIDTH_MAX
+    assert rectangles.width_limit(2.0 ** -24) == 64
+    assert rectangles.width_limit(2.0 ** -17) < 2                       # no merging at all
+    # many points on a thin line far from the origin: 4 n squares, narrower rectangles
+    rng = np.random.default_rng(9)
+    n = 3000
+    P = np.stack([rng.random(n), rng.random(n) * 1e-9], axis=1) + [1e5, 0.0]
+    tri = nonobtuse(P)
+    assert check(tri, P) == [] and tri.angles().max() < 90.0
+    if "rectangles" in tri.stats:
+        assert tri.stats["merged_squares"] / tri.stats["rectangles"] <= \
+            rectangles.width_limit(2.0 ** -52 * np.abs(P).max() / tri.stats["root_size"])
