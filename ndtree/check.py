@@ -32,7 +32,7 @@ from .predicates import simplex_orientation
 
 __all__ = [
     "check", "check_tree", "assert_valid", "assert_valid_tree", "defect_codes",
-    "Domain", "Box", "DEFECT_CODES", "MEASURE_RTOL", "MAX_REPORTED",
+    "Domain", "Box", "DEFECT_CODES", "MEASURE_RTOL", "ROUNDING_ULPS", "MAX_REPORTED",
 ]
 
 #: Orientation is decided exactly (:func:`ndtree.predicates.simplex_orientation`: a
@@ -45,6 +45,13 @@ __all__ = [
 #: pairwise loses at most ~1e-14, so 1e-9 leaves room while still catching one
 #: missing or extra simplex out of ~1e8 of equal size.
 MEASURE_RTOL = 1e-9
+
+#: Rounding floor of the covered volume: output coordinates carry a few ulps of their
+#: magnitude (boundary vertices computed on a rotated or interpolated boundary), so a
+#: domain small against its distance from the origin may be covered up to its
+#: boundary measure times that rounding off (e.g. a row of squares 6e-8 high near
+#: 1e3: 1e-9 of its area).  This many ulps of the largest coordinate, times sqrt(d).
+ROUNDING_ULPS = 16
 
 #: At most this many offending indices are listed in a defect message.
 MAX_REPORTED = 5
@@ -310,7 +317,8 @@ def check(tri, points=None, *, domain=None) -> list[str]:
     more than two simplices, duplicate simplices, interior facets whose opposite
     vertices are not strictly on opposite sides; vertices outside the domain, boundary
     facets not on the domain boundary or facing inward; covered volume and boundary
-    measure against the domain's (:data:`MEASURE_RTOL`); and, when ``tri.tree`` is
+    measure against the domain's (:data:`MEASURE_RTOL`, and for the volume the
+    rounding of the coordinates along the boundary, :data:`ROUNDING_ULPS`); and, when ``tri.tree`` is
     set, everything :func:`check_tree` checks.
     """
     out: list[str] = []
@@ -477,7 +485,8 @@ def check(tri, points=None, *, domain=None) -> list[str]:
 
     vol_det, vol_s = _scaled_det(X[S[:, 1:]] - X[S[:, :1]]) if M else (np.zeros(0), np.zeros(0))
     volume = float(np.sum(vol_det * vol_s ** d)) / math.factorial(d)
-    if not abs(volume - domain.volume) <= MEASURE_RTOL * domain.volume:
+    rounding = ROUNDING_ULPS * math.sqrt(d) * float(np.spacing(np.abs(P).max())) / domain.scale if N else 0.0
+    if not abs(volume - domain.volume) <= MEASURE_RTOL * domain.volume + rounding * domain.boundary_measure:
         _defect(out, "volume", f"covered volume {volume!r} != domain volume {domain.volume!r} "
                                f"(units of scale^d, scale = {domain.scale!r})")
     if d == 1:

@@ -597,3 +597,21 @@ def test_big_trees_are_fast():
         leaves = children(d, a, l0) + leaves
     tree = tree_from(d, leaves, "full")
     assert check_tree(tree) == []
+
+
+def test_volume_allows_the_rounding_of_coordinates_far_from_the_origin():
+    """A square 1e-7 wide near 1e3 whose bottom midpoint is rounded 2 ulps off the
+    edge: its covered area is ~1e-6 off (relative) -- rounding, accepted -- while a
+    missing triangle is still found."""
+    from planar import ConvexPolygon, PlanarTriangulation
+    c, L = 1000.0, 1e-7
+    corners = np.array([[c, c], [c + L, c], [c + L, c + L], [c, c + L]])
+    mid = np.array([c + L / 2, np.nextafter(np.nextafter(c, 0.0), 0.0)])     # 2 ulps below the edge
+    centre = np.array([c + L / 2, c + L / 2])
+    P = np.concatenate([corners, [mid, centre]])
+    T = np.array([[0, 4, 5], [4, 1, 5], [1, 2, 5], [2, 3, 5], [3, 0, 5]])
+    dom = ConvexPolygon(corners)
+    tri = PlanarTriangulation(P, T, 4, domain=dom)
+    assert check(tri) == []
+    holed = PlanarTriangulation(P, T[1:], 4, domain=dom)
+    assert check(holed) != []
