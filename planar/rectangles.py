@@ -160,7 +160,8 @@ class MergedRow:
         inside[gs] += 1
         inside[gs + gl] -= 1
         kept = np.flatnonzero(np.cumsum(inside[:m]) == 0)
-        # spacers: each run split into ``pieces`` near-equal integer widths (>= 2)
+        # spacers: each run split into ``pieces`` near-equal integer widths (>= 2 when
+        # width_max >= 4; a piece of one square stays an ordinary square)
         run = np.repeat(np.arange(len(gs)), pieces[merged])
         j = np.arange(len(run)) - np.repeat(np.cumsum(pieces[merged]) - pieces[merged], pieces[merged])
         p = pieces[merged][run]
