@@ -102,7 +102,7 @@ from ndtree._input import as_points
 from ndtree._keys import argsort as _argsort, dilate, ranges as _ranges, undilate, unique as _unique
 from ndtree.check import _RowIndex, _group_rows
 
-from . import _tiles
+from . import _tiles, rectangles
 from .quadtree import diameter_pair
 from .domain import ConvexPolygon, convex_hull_ccw
 from .result import PlanarTriangulation
@@ -1646,7 +1646,6 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
     warped vertices; shared by :func:`angle_bounded` and :func:`planar.nonobtuse.nonobtuse`.
     ``merge=True``: runs of empty root squares become acute rectangles
     (Section 3.3, Fig. 8(b); :mod:`planar.rectangles`)."""
-    from . import rectangles
     t0 = time.perf_counter()
     G = frame.to_grid(P)
     # float64 resolution is set by the real row (and the coordinates' magnitude),

@@ -220,6 +220,7 @@ def test_rectangles_narrow_as_rounding_grows():
     P = np.stack([rng.random(n), rng.random(n) * 1e-9], axis=1) + [1e5, 0.0]
     tri = nonobtuse(P)
     assert check(tri, P) == [] and tri.angles().max() < 90.0
-    if "rectangles" in tri.stats:
-        assert tri.stats["merged_squares"] / tri.stats["rectangles"] <= \
-            rectangles.width_limit(2.0 ** -52 * np.abs(P).max() / tri.stats["root_size"])
+    # measured: 607 rectangles of at most 14 squares (the limit without rounding: 4096)
+    limit = rectangles.width_limit(2.0 ** -52 * np.abs(P).max() / tri.stats["root_size"])
+    assert 2 <= limit < rectangles.WIDTH_MAX and tri.stats["rectangles"] > 0
+    assert tri.stats["merged_squares"] <= limit * tri.stats["rectangles"]
