@@ -139,6 +139,9 @@ class OBJECT_OT_mwst_triangulate(MWSTOptions, bpy.types.Operator):
             return self._fail(f"'{src.name}' ({what}): {exc}{hint}")
         except ImportError as exc:
             return self._fail(f"A dependency is missing ({exc}); install the extension with its wheels")
+        except MemoryError as exc:  # refused before allocating (the angle-bounded meshes: ~34 KB a point)
+            return self._fail(f"'{src.name}' ({what}): {exc or 'out of memory'}; "
+                              "use fewer points or a lighter variant")
         except Exception as exc:    # a failure inside the library: report it, traceback to the console
             traceback.print_exc()
             return self._fail(f"'{src.name}': the triangulation failed ({type(exc).__name__}: {exc}); "

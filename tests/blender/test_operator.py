@@ -368,3 +368,13 @@ def test_library_failure_is_reported_not_raised(addon, monkeypatch, capfd):
     msg = assert_error("simulated failure inside the library", mode="SPATIAL")
     assert "RuntimeError" in msg and "system console" in msg
     assert "Traceback" in capfd.readouterr().err
+
+
+def test_a_mesh_too_large_for_memory_is_reported(addon, monkeypatch):
+    """The library's MemoryError (raised before allocating) becomes an ERROR report
+    naming the object and what to do, not a traceback."""
+    def too_big(*args, **kwargs):
+        raise MemoryError("the tile mesh needs about 31.6 GiB of memory at its peak, 20.7 GiB are available")
+    monkeypatch.setattr(ndtree, "triangulate", too_big)
+    msg = assert_error("31.6 GiB", mode="SPATIAL")
+    assert "fewer points" in msg and "system console" not in msg
