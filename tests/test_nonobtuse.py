@@ -105,6 +105,9 @@ def test_rectangle_triangulation_is_acute_and_tiles_the_rectangle(w):
     assert on_side.all()
     np.testing.assert_allclose(np.hypot(*(B[:, 1] - B[:, 0]).T).sum(), 2 * w + 2, rtol=1e-12)
     np.testing.assert_array_equal(P[:6], [[0, 0], [w, 0], [w, 1], [0, 1], [0, 0.5], [w, 0.5]])
+    # and the validator agrees: a conforming triangulation of exactly the rectangle
+    from planar import ConvexPolygon, PlanarTriangulation
+    assert check(PlanarTriangulation(P, T, 4, domain=ConvexPolygon(P[:4]))) == []
     a = triangle_angles(P, T)
     # every angle acute, with the margin the module docstring derives (~1 / (4 w) rad)
     assert a.max() < 90.0 - 0.5 * np.degrees(1 / (4 * w)), a.max()
