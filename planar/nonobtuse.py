@@ -50,15 +50,16 @@ Differences from the paper (stated plainly)
   O(n + sum over close pairs of log(size / separation)) -- the bound of the
   angle-bounded construction -- not O(n).  Two points 1e-9 apart cost about
   thirty levels of rings.  Why the shortcut was left out: a constant-size
-  nonobtuse connection between a cluster's square (side sigma) and its outer
-  square (side s >> sigma) must give every boundary segment of the inner square
-  an apex whose projection falls on that segment; seen from the outer square
-  all inner vertices lie in a window of width sigma, so only segments that line
-  up with an outer vertex along an axis (the side midpoints of concentric
-  squares) can be served, with exactly right angles.  The inner square of a
-  quadtree around a cluster always has more than two segments per side (its
-  four children all touch the cluster), and the mirroring of Fig. 7 that the
-  paper uses to line them up is not reconstructed here from the text alone.
+  acute connection between a cluster's square (side sigma) and its outer square
+  (side s >> sigma) must give every boundary segment of the inner square an
+  apex whose foot falls inside that segment.  Thin acute triangles can reach
+  far (as in the rectangles below), but a vertex at distance ~s sees the inner
+  square as a window of width sigma, so it can be the far apex of only one thin
+  triangle towards it; the wedges at the inner square's corners (towards the
+  outer corners) then close only with more vertices at intermediate scales,
+  and a construction that does this with O(1) of them -- the paper's mirrored
+  copies of Fig. 7 and the connecting tile of Fig. 8(a) -- is not pinned down
+  by the text alone.
 * **Two strips, not three** (Fig. 8(b)): our tiles carry one point (the
   midpoint) on a side, the paper's two, so a rectangle splits into two narrow
   rectangles; each gets its long sides' midpoints and two interior points, as
