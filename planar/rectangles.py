@@ -127,11 +127,10 @@ class MergedRow:
     spacers, which become rectangles); ``m_c = c`` compressed squares in all.
     """
 
-    def __init__(self, m, start, width, keep):
+    def __init__(self, m, start, width):
         self.m = int(m)
         self.start = start
         self.width = width
-        self.keep = keep
         self.m_c = len(start)
         self.spacers = np.flatnonzero(width > 1)
 
@@ -155,7 +154,7 @@ class MergedRow:
         pieces = np.where(merged, -(-g_len // width_max), 0)
         gs, gl = g_start[merged], g_len[merged]
         if not len(gs):
-            return cls(m, np.arange(m, dtype=np.int64), np.ones(m, dtype=np.int64), keep)
+            return cls(m, np.arange(m, dtype=np.int64), np.ones(m, dtype=np.int64))
         inside = np.zeros(m + 1, dtype=np.int64)      # difference array of the merged runs (disjoint)
         inside[gs] += 1
         inside[gs + gl] -= 1
@@ -170,7 +169,7 @@ class MergedRow:
         start = np.concatenate([kept, s_start])
         width = np.concatenate([np.ones(len(kept), dtype=np.int64), s_end - s_start])
         order = np.argsort(start, kind="stable")
-        return cls(m, start[order], width[order], keep)
+        return cls(m, start[order], width[order])
 
     @property
     def merges(self):
