@@ -73,8 +73,8 @@ given [37.5, 82.9]) -- ``log2 (M / S)`` instead of ``log2 m`` when the largest
 coordinate ``M`` is more squares than the row is long (input far from the
 origin: the output's rounding is relative to ``M``; a pair 1e-11 apart next to
 1e4 used to come out with angles up to 83 degrees).  Steiner points: O(n + k)
-as in Theorem 4 but with a large constant, 135 to 549 per input point (264 on the catalogue's uniform set; 5094
-with pairs 1e-12 apart, which need ~30 extra levels each).  On 10^4 / 10^5
+as in Theorem 4 but with a large constant, 135 to 549 per input point (264 on
+the catalogue's uniform set; 5094 with pairs 1e-12 apart, which need ~30 extra levels each).  On 10^4 / 10^5
 uniform points: 253.9 / 253.3 per point (the fixed gap before: 312.4 / 311.5),
 about 23.4 leaves per point times 10.8 vertices per leaf; a config-0 tile
 cannot have fewer than its 4 interior vertices (each square corner needs its
@@ -307,6 +307,7 @@ class Frame:
     def __init__(self, points: np.ndarray, mode: str = "count", *, row_cap=None):
         P = np.asarray(points, dtype=np.float64)
         n = len(P)
+        self.magnitude = float(np.abs(P).max())         # the largest coordinate
         hull = convex_hull_ccw(P)
         i, j = _diameter_pair(P, hull)
         c = P.mean(axis=0)
@@ -342,7 +343,7 @@ class Frame:
             if row_cap is not None and S0 > 0:
                 # rectangles' near-right angles need the side above 2^-22 of the
                 # coordinates' magnitude (planar.rectangles: float64 margin)
-                cap = max(cap, int(min(row_cap, width / (2.0 ** -22 * float(np.abs(P).max())))))
+                cap = max(cap, int(min(row_cap, width / (2.0 ** -22 * self.magnitude))))
             m = max(1, int(np.ceil(min(width / S0, cap) + 2 * mu - 1e-12)) if S0 > 0 else 4 * n)
             m = min(m, cap)
             # one square fewer, slightly larger, may cover less area
@@ -362,7 +363,6 @@ class Frame:
         self.hull = hull
         # float64 resolution of the output, in bits above the root square: the row's
         # length or the coordinates' magnitude (far from the origin), in squares
-        self.magnitude = float(np.abs(P).max())
         self.level_bits = int(np.ceil(np.log2(max(self.m, self.magnitude / self.S, 1.0))))
 
     def _rotate(self, X):
@@ -709,10 +709,7 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
                 sel = rows[point_level[rows] == lv]
                 split[lv] = _cells_union(lv, m, split[lv], point_cell[sel])     # its square splits
             point_level[rows] += 1
-            if int(point_level.max()) > max_level:
-                deep = np.flatnonzero(point_level > max_level)[:2].tolist()
-                raise ValueError(f"points {deep} are too close to separate within float64 resolution "
-                                 f"({max_level} levels below the root squares)")
+            _refuse_too_deep(point_level, max_level)
             point_cell[rows] = np.floor(G[rows] * np.ldexp(1.0, point_level[rows])[:, None]).astype(np.int64)
             while len(split) <= int(point_level.max()) + 1:
                 split.append(np.zeros((0, 2), dtype=np.int64))
@@ -747,10 +744,7 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
         while len(split) <= int(point_level.max()) + 1:
             split.append(np.zeros((0, 2), dtype=np.int64))
             new.append(np.zeros((0, 2), dtype=np.int64))
-        if int(point_level.max()) > max_level:
-            deep = np.flatnonzero(point_level > max_level)[:2].tolist()
-            raise ValueError(f"points {deep} are too close to separate within float64 resolution "
-                             f"({max_level} levels below the root squares)")
+        _refuse_too_deep(point_level, max_level)
         _add_block_parents(new, point_level[rows], point_cell[rows], blocks, m)
     else:  # pragma: no cover - the fixpoint is reached in a few rounds
         raise RuntimeError("internal error: well-separation did not converge")
@@ -766,6 +760,14 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
         tree.warp_index, tree.warp_vertex, R = support
         tree.warp_radius = _expand_supports(tree.warp_vertex, R, point_level, cap)
     return tree
+
+
+def _refuse_too_deep(point_level, max_level):
+    """ValueError naming two points moved below ``max_level`` (float64 resolution)."""
+    if int(point_level.max()) > max_level:
+        deep = np.flatnonzero(point_level > max_level)[:2].tolist()
+        raise ValueError(f"points {deep} are too close to separate within float64 resolution "
+                         f"({max_level} levels below the root squares)")
 
 
 def _add_block_parents(split, point_level, point_cell, blocks, m):

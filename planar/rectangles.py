@@ -31,8 +31,8 @@ inside it, so the apex must sit almost above the half side's end -- any ``w``
 works.  ``eps = h^2 / (4 w)`` balances the two near-right angles (the apex angle
 of that triangle and the angles at the interior points in the middle pair), so
 the largest angle is about ``90 - (180 / pi) * h / (2 w)`` degrees (measured:
-76.0 for ``w = 1``, 89.857 for ``w = 100``, 89.9965 for ``w = 4096``).  Eight acute triangles per strip, seven Steiner points
-per rectangle; every angle is below 90 degrees, but angles near ``h / w`` radians
+76.0 for ``w = 1``, 89.857 for ``w = 100``, 89.9965 for ``w = 4096``).  Eight
+acute triangles per strip, seven Steiner points per rectangle; every angle is below 90 degrees, but angles near ``h / w`` radians
 are small -- Theorem 5 bounds the largest angle only.
 
 Precision: the near-right angles have a margin of ``~1 / (4 w)`` radians, and
