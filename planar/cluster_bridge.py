@@ -1,0 +1,319 @@
+"""Acute connections across any scale gap: the building blocks of the cluster
+shortcut of Theorem 5 (Section 3.3, Figs. 7 and 8(a)) -- our construction, not
+the paper's mirrored copies.
+
+The shortcut replaces the rings of squares that separate a tight cluster level by
+level by a constant number of triangles.  Any such connection from a square of
+side ``sigma`` to one of side ``s >> sigma`` has a triangle with a side ~``sigma``
+and the others ~``s``: its apex angle is ~``sigma / s`` and, for it to be acute,
+its two base angles lie within that of 90 degrees -- a *thin* triangle, acute
+only if the far apex projects into the short side.  What is built here:
+
+1. **The polar octagon** (:func:`bridge`).  Take a vertex ``v`` whose star is
+   the canonical *corner star*: the eight triangles that four all-coarse tiles
+   of :mod:`planar._tiles` (side ``h``) have at their common corner.  Its link
+   vertices lie exactly on the eight rays at multiples of 45 degrees (the side
+   midpoints at ``h / 2`` on the axes, each tile's corner apex on a diagonal).
+   Replace ``v`` by the regular octagon ``Pi`` of apothem ``eps`` whose edges
+   are perpendicular to those rays: each edge and the link vertex it faces make
+   a thin isosceles triangle (base angles ``90 - O(eps / h)`` degrees, acute),
+   and each octagon vertex with the two link vertices beside it makes a triangle
+   within ``O(eps / h)`` of the star triangle it replaces (angles 45, 63, 72 for
+   ``eps -> 0``).  So one octagon bridges any ratio ``eps / h`` with 16
+   triangles and 8 vertices.  (A *square* cannot take this role: the triangles
+   standing inside it on its four sides would need base angles summing to more
+   than 4 x 90 degrees at its four corners; an octagon has 8 x 135.)
+2. **The annulus** (:func:`annulus`): an acute triangulation between the
+   octagon (apothem :data:`ANNULUS_APOTHEM` for a unit square) and a centred
+   square ``q`` whose sides carry 8 equal segments -- the boundary of a 4 x 4
+   block of all-coarse tiles, or of a quadtree whose root's ring of sixteenths
+   is unsplit.  72 Steiner points with four-fold rotational symmetry, found
+   offline by a derivative-free search on the largest angle of the Delaunay
+   triangulation (mirror symmetry is impossible: two mirrored pairs facing each
+   other across a mirror line form an isosceles trapezoid, which is cyclic, so
+   one of its two triangles has an angle of 90 degrees or more); largest angle
+   :func:`annulus_margins`.
+3. **The chain** (:func:`cluster_tile`): a square of four all-coarse tiles whose
+   centre star is bridged to a 4 x 4 block ``ratio`` times smaller, whose centre
+   star is bridged again, ``depth`` times: an acute triangulation of the square
+   spanning a scale factor of ``(ratio / (4 ANNULUS_APOTHEM))^depth`` with
+   ``O(depth)`` vertices, independent of ``ratio``, where the quadtree's rings
+   need ``O(log(1 / ratio))`` per step.
+
+float64 sets the limit: the thin triangles' margin below 90 degrees is
+``~0.83 ratio`` radians, while rounding the vertices moves their angles by about
+``ulp(coordinate) / (eps tan 22.5)``; :func:`cluster_tile` refuses chains whose
+innermost octagon is too small for the margin (ValueError), so every triangle it
+returns is acute in the stored coordinates.
+
+The pipeline does not use these blocks yet: placing a cluster's centre exactly
+on a corner star needs a warp that translates the four tiles of the cluster's
+square rigidly, and so a larger empty block around the cluster than the tree of
+:mod:`planar.angle_bounded` keeps (see :mod:`planar.nonobtuse`).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import _tiles
+from .domain import ConvexPolygon
+from .result import PlanarTriangulation
+
+__all__ = ["ANNULUS_APOTHEM", "annulus", "annulus_margins", "corner_star", "bridge", "cluster_tile",
+           "max_ratio_error"]
+
+#: Apothem of the annulus's octagon for the unit square ``q = [-1/2, 1/2]^2``.
+ANNULUS_APOTHEM = 2.6143958
+
+# A quarter of the annulus's Steiner points (the right-hand quarter); the others
+# are these turned by 90, 180 and 270 degrees.
+_QUARTER = np.array([
+    [0.5954506, -0.4828232], [0.5635844, -0.3476849], [0.6442291, -0.2252379], [0.6389751, -0.0456179],
+    [0.5742228, 0.0636794], [0.5734465, 0.1395638], [0.5555479, 0.2675834], [0.5985234, 0.3915389],
+    [0.5363495, -0.5972232], [0.7189366, -0.4158721], [0.8338234, -0.1863726], [0.7923262, 0.1032135],
+    [0.6457117, 0.2524254], [0.7344475, -0.6610576], [1.3506803, -0.0163848], [0.9676131, -0.9400106],
+    [1.0860160, -0.4530396], [1.0528058, 0.4678307]])
+
+_T225 = math.tan(math.pi / 8)
+
+
+def _turns(P):
+    """``P`` and its images under the rotations by 90, 180 and 270 degrees (exact)."""
+    x, y = P[:, 0], P[:, 1]
+    return np.concatenate([P, np.stack([-y, x], 1), np.stack([-x, -y], 1), np.stack([y, -x], 1)])
+
+
+def octagon(apothem):
+    """Vertices of the regular octagon with edges perpendicular to the rays at
+    multiples of 45 degrees, counter-clockwise from the one at 22.5 degrees."""
+    a = math.pi / 8 + np.arange(8) * math.pi / 4
+    r = apothem / math.cos(math.pi / 8)
+    return np.stack([r * np.cos(a), r * np.sin(a)], axis=1)
+
+
+def square_boundary(k=8):
+    """The ``4 k`` boundary points of ``[-1/2, 1/2]^2`` with ``k`` equal segments a
+    side, counter-clockwise from ``(-1/2, -1/2)``."""
+    t = np.arange(k) / k - 0.5
+    o = np.full(k, -0.5)
+    return np.concatenate([np.stack([t, o], 1), np.stack([-o, t], 1), np.stack([-t, -o], 1), np.stack([o, -t], 1)])
+
+
+def _ccw(P, T):
+    V = P[T]
+    cr = (V[:, 1, 0] - V[:, 0, 0]) * (V[:, 2, 1] - V[:, 0, 1]) - (V[:, 1, 1] - V[:, 0, 1]) * (V[:, 2, 0] - V[:, 0, 0])
+    T = T.copy()
+    T[cr < 0] = T[cr < 0][:, [0, 2, 1]]
+    return T
+
+
+def _build_annulus():
+    from scipy.spatial import Delaunay
+    P = np.concatenate([square_boundary(8), octagon(ANNULUS_APOTHEM), _turns(_QUARTER)])
+    T = Delaunay(P).simplices.astype(np.int64)
+    c = P[T].mean(axis=1)
+    normals = np.stack([np.cos(np.arange(8) * math.pi / 4), np.sin(np.arange(8) * math.pi / 4)], 1)
+    keep = (np.abs(c).max(axis=1) > 0.5) & np.all(c @ normals.T < ANNULUS_APOTHEM, axis=1)
+    T = _ccw(P, T[keep])
+    V = P[T]
+    area = 0.5 * ((V[:, 1, 0] - V[:, 0, 0]) * (V[:, 2, 1] - V[:, 0, 1])
+                  - (V[:, 1, 1] - V[:, 0, 1]) * (V[:, 2, 0] - V[:, 0, 0])).sum()
+    want = 8 * ANNULUS_APOTHEM ** 2 * _T225 - 1.0
+    if abs(area - want) > 1e-9 * want:  # pragma: no cover - checked at import
+        raise RuntimeError("internal error: the annulus template does not tile its region")
+    return P, T
+
+
+_ANNULUS = _build_annulus()
+
+
+def annulus():
+    """The annulus template: ``(points, tris)``; ``points[:32]`` are the square's
+    boundary (:func:`square_boundary`), ``points[32:40]`` the octagon's vertices
+    (:func:`octagon` of :data:`ANNULUS_APOTHEM`), the rest its 72 Steiner points;
+    ``tris`` counter-clockwise.
+
+    >>> P, T = annulus()
+    >>> P.shape, T.shape
+    ((112, 2), (184, 3))
+    """
+    P, T = _ANNULUS
+    return P.copy(), T.copy()
+
+
+def annulus_margins():
+    """``(min angle, max angle)`` of the annulus template, degrees.
+
+    >>> lo, hi = annulus_margins()
+    >>> bool(hi < 82.0)
+    True
+    """
+    from .result import triangle_angles
+    A = triangle_angles(*_ANNULUS)
+    return float(A.min()), float(A.max())
+
+
+def corner_star():
+    """The corner star of four all-coarse tiles of side 1 around the origin:
+    ``(points, tris, link)`` with ``points[0]`` the centre, the tiles' points and
+    counter-clockwise triangles, and ``link`` the eight link vertices of the
+    centre in counter-clockwise order from the ray at 0 degrees (at 0, 45, ...,
+    315 degrees exactly; an internal check)."""
+    P, T = _tile_block(2)
+    P = P - 1.0
+    c = int(np.flatnonzero(np.all(P == 0.0, axis=1))[0])
+    star = np.flatnonzero(np.any(T == c, axis=1))
+    link = np.unique(T[star][T[star] != c])
+    ang = np.degrees(np.arctan2(P[link, 1], P[link, 0])) % 360
+    link = link[np.argsort(ang)]
+    if len(star) != 8 or not np.allclose(np.sort(ang), np.arange(8) * 45.0, atol=1e-12):  # pragma: no cover
+        raise RuntimeError("internal error: the all-coarse tiles' corner star is not the canonical one")
+    order = np.concatenate([[c], np.setdiff1d(np.arange(len(P)), [c])])
+    inv = np.empty(len(P), dtype=np.int64)
+    inv[order] = np.arange(len(P))
+    return P[order], inv[T], inv[link]
+
+
+def _tile_block(k):
+    """A ``k x k`` block of all-coarse tiles of side 1 on ``[0, k]^2``: ``(points,
+    tris)``, shared grid vertices merged by their exact quarter-grid keys."""
+    t = _tiles.TILES[0]
+    ij = np.stack(np.meshgrid(np.arange(k), np.arange(k), indexing="xy"), -1).reshape(-1, 2)
+    g = (4 * ij[:, None, :] + t.grid[None]).reshape(-1, 2)                 # quarter units
+    keys, ginv = np.unique(g, axis=0, return_inverse=True)
+    ginv = ginv.reshape(len(ij), -1)
+    inner = (ij[:, None, :] + t.interior[None]).reshape(-1, 2)
+    ng, ni = len(t.grid), len(t.interior)
+    iid = len(keys) + np.arange(len(ij) * ni).reshape(len(ij), ni)
+    local = np.concatenate([ginv, iid], axis=1)                            # (tiles, ng + ni)
+    T = np.take_along_axis(local[:, None, :], t.tris[None], axis=2).reshape(-1, 3)
+    return np.concatenate([keys / 4.0, inner]), T
+
+
+def bridge(link, octagon_ids):
+    """Triangles that join a corner star's link to the octagon replacing its centre.
+
+    ``link`` (8,) : the link vertices, counter-clockwise from the ray at 0 degrees
+    (:func:`corner_star`); ``octagon_ids`` (8,) : the octagon's vertices in
+    :func:`octagon`'s order (vertex ``k`` at ``22.5 + 45 k`` degrees).  Returns
+    (16, 3) counter-clockwise triangles: the thin one on edge ``k`` (facing link
+    vertex ``k``) and the one at octagon vertex ``k`` with link vertices ``k``
+    and ``k + 1``."""
+    link = np.asarray(link)
+    o = np.asarray(octagon_ids)
+    k = np.arange(8)
+    thin = np.stack([o[k], o[(k - 1) % 8], link[k]], axis=1)
+    fat = np.stack([o[k], link[k], link[(k + 1) % 8]], axis=1)
+    return np.concatenate([thin, fat])
+
+
+def max_ratio_error(ratio, scale, magnitude):
+    """How far float64 rounding may move the thin triangles' base angles
+    (radians) for an octagon of apothem ``ratio * scale`` in coordinates of size
+    ``magnitude``, relative to their margin below 90 degrees (about ``0.83
+    ratio`` radians): the rounding of a vertex (half an ulp of ``magnitude``,
+    twice for the three vertices involved) over the octagon's edge.  Below 1/64
+    every triangle stays acute with room to spare."""
+    edge = 2 * _T225 * ratio * scale
+    err = 2.0 * np.spacing(float(magnitude)) / edge
+    return err / (0.83 * ratio)
+
+
+def cluster_tile(ratio: float = 2.0 ** -12, depth: int = 1) -> PlanarTriangulation:
+    """An acute triangulation of the unit square spanning a scale gap of
+    ``(ratio / (4 ANNULUS_APOTHEM))^depth`` with ``O(depth)`` vertices.
+
+    The square is four all-coarse tiles (side 1/2; its boundary: corners and
+    the midpoints of the half sides, as a split quadtree leaf); the centre
+    star is replaced by an octagon of apothem ``ratio / 2`` (:func:`bridge`),
+    the annulus (:func:`annulus`) and a 4 x 4 block of all-coarse tiles, whose
+    centre star is bridged again with the same ratio, ``depth`` times; the
+    innermost block stays whole.
+
+    Parameters
+    ----------
+    ratio : float
+        Octagon apothem over the side of the tiles around it, in (0, 1/16].
+    depth : int
+        Number of bridges, >= 1.
+
+    Raises
+    ------
+    ValueError
+        For a ratio outside (0, 1/16], a depth below 1, or a chain whose
+        innermost octagon is too small for float64 to keep its thin triangles
+        acute (:func:`max_ratio_error` above 1/64).
+
+    Examples
+    --------
+    >>> import planar
+    >>> from planar.cluster_bridge import cluster_tile
+    >>> tri = cluster_tile(2.0 ** -12, depth=2)
+    >>> planar.check(tri)
+    []
+    >>> bool(tri.angles().max() < 90), tri.stats["scale_gap"] < 1e-8
+    (True, True)
+    """
+    r = float(ratio)
+    if not (math.isfinite(r) and 0 < r <= 1 / 16):
+        raise ValueError(f"cluster_tile: ratio must be in (0, 1/16], got {ratio!r}")
+    if isinstance(depth, bool) or not isinstance(depth, (int, np.integer)) or depth < 1:
+        raise ValueError(f"cluster_tile: depth must be an integer >= 1, got {depth!r}")
+    depth = int(depth)
+    AP, AT = _ANNULUS
+    BP, BT = _tile_block(4)                       # the 4 x 4 block, on [0, 4]^2
+    b_c = int(np.flatnonzero(np.all(BP == 2.0, axis=1))[0])
+    b_bnd = [int(np.flatnonzero(np.all(BP == 4 * (s + 0.5), axis=1))[0]) for s in square_boundary(8)]
+    SP, ST, slink = corner_star()                 # the outer square's four tiles, side 1
+    pts = [0.5 + 0.5 * SP]                        # on [0, 1]^2, tiles of side 1/2
+    tris = [ST[~np.any(ST == 0, axis=1)]]
+    centre_id, link, h = 0, slink, 0.5           # the star to bridge: its centre, link, tile side
+    base = len(pts[0])
+    centre = pts[0][0].copy()
+    for level in range(depth):
+        eps = r * h
+        err = max_ratio_error(r, h, 1.0)
+        if err > 1 / 64:
+            raise ValueError(f"cluster_tile: bridge {level + 1} of {depth} needs an octagon of apothem "
+                             f"{eps:.3g}, too small for float64 to keep its thin triangles acute "
+                             f"(rounding {err:.2g} of the margin; use a larger ratio or fewer levels)")
+        sigma = eps / ANNULUS_APOTHEM              # the inner square's side
+        # the annulus, scaled about the centre: its octagon is the bridge's
+        a_ids = base + np.arange(len(AP))
+        pts.append(centre + sigma * AP)
+        base += len(AP)
+        tris.append(bridge(link, a_ids[32:40]))
+        # the inner block (tiles of side sigma / 4): its boundary is the annulus's square
+        inner = np.arange(len(BP))
+        fresh = np.setdiff1d(inner, b_bnd)
+        ids = np.empty(len(BP), dtype=np.int64)
+        ids[b_bnd] = a_ids[:32]
+        ids[fresh] = base + np.arange(len(fresh))
+        pts.append(centre + sigma * (BP[fresh] / 4.0 - 0.5))
+        base += len(fresh)
+        Ti = ids[BT]
+        tris.append(AT + a_ids[0])
+        if level + 1 < depth:
+            # the block's centre star is bridged next: drop it, keep its link
+            star = np.any(BT == b_c, axis=1)
+            tris.append(Ti[~star])
+            lk = np.unique(BT[star][BT[star] != b_c])
+            ang = np.degrees(np.arctan2(BP[lk, 1] - 2.0, BP[lk, 0] - 2.0)) % 360
+            link = ids[lk[np.argsort(ang)]]
+            h = sigma / 4
+        else:
+            tris.append(Ti)
+    P = np.concatenate(pts)
+    T = np.concatenate(tris)
+    # the dropped centres (of the outer star and of the bridged blocks) are unused: compact
+    used = np.zeros(len(P), dtype=bool)
+    used[T.ravel()] = True
+    remap = np.cumsum(used) - 1
+    P, T = P[used], remap[T]
+    # tiles of side h_k around bridge k: h_1 = 1/2, h_(k+1) = sigma_k / 4 = ratio h_k / (4 a)
+    gap = (r / (4 * ANNULUS_APOTHEM)) ** depth
+    square = ConvexPolygon(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]))
+    return PlanarTriangulation(P, T, 0, variant="cluster_tile", domain=square,
+                               stats={"ratio": r, "depth": depth, "scale_gap": gap, "innermost_tile": 0.5 * gap})
