@@ -185,9 +185,9 @@ def _tile_block(k):
     keys, ginv = np.unique(g, axis=0, return_inverse=True)
     ginv = ginv.reshape(len(ij), -1)
     inner = (ij[:, None, :] + t.interior[None]).reshape(-1, 2)
-    ng, ni = len(t.grid), len(t.interior)
+    ni = len(t.interior)
     iid = len(keys) + np.arange(len(ij) * ni).reshape(len(ij), ni)
-    local = np.concatenate([ginv, iid], axis=1)                            # (tiles, ng + ni)
+    local = np.concatenate([ginv, iid], axis=1)                            # (tiles, grid + interior)
     T = np.take_along_axis(local[:, None, :], t.tris[None], axis=2).reshape(-1, 3)
     return np.concatenate([keys / 4.0, inner]), T
 
@@ -269,7 +269,7 @@ def cluster_tile(ratio: float = 2.0 ** -12, depth: int = 1) -> PlanarTriangulati
     SP, ST, slink = corner_star()                 # the outer square's four tiles, side 1
     pts = [0.5 + 0.5 * SP]                        # on [0, 1]^2, tiles of side 1/2
     tris = [ST[~np.any(ST == 0, axis=1)]]
-    centre_id, link, h = 0, slink, 0.5           # the star to bridge: its centre, link, tile side
+    link, h = slink, 0.5                          # the star to bridge: its link, its tiles' side
     base = len(pts[0])
     centre = pts[0][0].copy()
     for level in range(depth):
