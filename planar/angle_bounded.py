@@ -241,14 +241,15 @@ def _support_conflicts(v, R, level, cap, rows=None):
     return bad
 
 
-def _expand_supports(v, R, level, cap):
+def _expand_supports(v, R, level, cap, grow=None):
     """Grow the disjoint supports ``R`` towards ``cap(level)`` (a point's square
     times the warp radius) where there is room: a smaller slope distorts the tiles
     less.  Every pair that could meet at full size splits the slack
     ``|v_p - v_q| - R_p - R_q >= 0`` in proportion to the room each has
     (``cap - R``), so the grown radii still sum to at most the distance; each
-    point keeps its smallest share."""
-    c = cap(level)
+    point keeps its smallest share.  ``grow`` (optional, per point): the caps to grow
+    to, when they are not ``cap(level)`` (proxies keep their radius)."""
+    c = cap(level) if grow is None else grow
     out = c.copy()
     p, q = _near_pairs(v, level, cap)
     d = np.abs(v[p] - v[q]).max(axis=1)
@@ -266,10 +267,45 @@ def _expand_supports(v, R, level, cap):
     return np.maximum(np.minimum(out, c), np.minimum(R, c))
 
 
-def _update_support(support, rows, G, level, cell, radius):
-    """Recompute :func:`warp_candidates` in place for the points ``rows``."""
+def _proxy_offset(G, level, cell):
+    """A proxy's Chebyshev distance to the centre of its square, in squares."""
+    sc = np.ldexp(1.0, np.asarray(level))
+    return np.abs(G * sc[:, None] - (cell + 0.5)).max(axis=1)
+
+
+def _proxy_block(G, level, cell):
+    """Block radius (squares) of proxies: the support ``(1/2 + d / GRADIENT) s``
+    (:func:`_supports`) fits in the block's ``b + 1/2`` squares."""
+    return np.maximum(np.ceil(_proxy_offset(G, level, cell) / GRADIENT), 1).astype(np.int64)
+
+
+def _supports(G, level, cell, radius, proxy=None):
+    """:func:`warp_candidates`, except for proxies (``proxy``, a mask, optional):
+    their vertex is the centre of their square (the common corner of its four
+    tiles) and their support radius ``s / 2 + d / GRADIENT`` (the square moves
+    rigidly by ``d <= s / 2``, the taper beyond has slope ``GRADIENT``)."""
+    col, v, R = warp_candidates(G, level, cell, radius)
+    if proxy is not None and proxy.any():
+        i = np.flatnonzero(proxy)
+        s = np.ldexp(1.0, -level[i])
+        centre = (2 * cell[i] + 1) * np.ldexp(1.0, -(level[i] + 1))[:, None]
+        col[i] = _CENTRE_COL
+        v[i] = centre
+        # (1/2 + d / GRADIENT) squares: within the block of _proxy_block squares
+        R[i] = (0.5 + _proxy_offset(G[i], level[i], cell[i]) / GRADIENT) * s
+    return col, v, R
+
+
+#: Column of a square's centre among :func:`_leaf_vertices` of its four children:
+#: corner (1, 1) of child 0.
+_CENTRE_COL = int(np.flatnonzero(np.all(_tiles.TILES[0].grid == 4, axis=1))[0])
+
+
+def _update_support(support, rows, G, level, cell, radius, proxy=None):
+    """Recompute :func:`_supports` in place for the points ``rows``."""
     if len(rows):
-        for out, val in zip(support, warp_candidates(G[rows], level[rows], cell[rows], radius)):
+        for out, val in zip(support, _supports(G[rows], level[rows], cell[rows], radius,
+                                               None if proxy is None else proxy[rows])):
             out[rows] = val
 
 
@@ -277,6 +313,14 @@ def _update_support(support, rows, G, level, cell, radius):
 #: are leaves of its size, so the warp's support holds only leaves of known
 #: position (and step 5 finds their vertices by grid keys).
 UNIFORM = 1
+
+#: Largest block radius of a cluster's proxy point (:mod:`planar.clusters`): the
+#: block of same-size leaves around its square holds the warp that translates the
+#: square's four tiles rigidly onto the cluster's centre (a displacement ``d`` of up
+#: to half a square, tapering at slope ``GRADIENT`` over ``d / GRADIENT <= 3.85``
+#: squares beyond it); a proxy's block radius is ``ceil(d / GRADIENT)`` squares
+#: (:func:`_proxy_block`), at least 1.
+PROXY_BLOCK = 4
 
 #: Grid resolution needed by the vertices: leaf corners and quarter points live two
 #: levels below a leaf; float64 must resolve them in the rotated frame.
@@ -537,6 +581,7 @@ class SeparatedTree:
         self.split = split
         self.point_level = point_level
         self.point_cell = point_cell
+        self.proxy = None                   # mask of cluster proxies (separated_tree)
         self.index = [_CellIndex(s, lv, m) for lv, s in enumerate(split)]
         anchors, levels = [], []
         roots = np.stack([np.arange(m, dtype=np.int64), np.zeros(m, dtype=np.int64)], axis=1)
@@ -637,7 +682,8 @@ def _balance_full(split, m, new=None):
     return split
 
 
-def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max_level=None, radius=None):
+def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max_level=None, radius=None,
+                   proxy=None, min_level=0):
     """The well-separated, fully balanced quadtree of BEG on grid points ``G (n, 2)``.
 
     Steps 2 and 3 of the module docstring.  ``max_level`` bounds the depth
@@ -646,9 +692,19 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
     adaptive ones of :func:`warp_candidates` and a point whose support meets
     another's is split further (:func:`_support_conflicts`), instead of the fixed
     ``gap`` rule; the tree then records each point's support (``warp_index``,
-    ``warp_vertex``, ``warp_radius``).
+    ``warp_vertex``, ``warp_radius``).  ``proxy`` (a mask, optional, with
+    ``radius``): points standing for clusters (:mod:`planar.clusters`), whose block
+    of :data:`PROXY_BLOCK` squares around their square is empty of other points and
+    uniform, and whose support is :func:`_supports`'.  ``min_level``: every leaf is
+    at least this deep (a cluster's own tree, :mod:`planar.clusters`).
     """
     n = len(G)
+    if proxy is not None:
+        proxy = np.asarray(proxy, dtype=bool)
+        if not proxy.any():
+            proxy = None
+        elif radius is None:
+            raise ValueError("separated_tree: proxies need the adaptive supports (radius)")
     if max_level is None:
         # grid coordinates lie in [0, m]: below this level the tiles' triangles
         # (1/8 of a leaf) are under ~16 ulps across and rounding alone moves
@@ -678,8 +734,12 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
                 f"within float64 resolution ({max_level} levels below the root squares)")
         c = np.floor(G[active] * 2.0 ** level).astype(np.int64)
         W, H = m << level, 1 << level
-        inside = ((c[:, 0] - uniform >= 0) & (c[:, 0] + uniform < W)
-                  & (c[:, 1] - uniform >= 0) & (c[:, 1] + uniform < H))
+        u = uniform
+        if proxy is not None:
+            u = np.full(len(c), uniform, dtype=np.int64)
+            pa = np.flatnonzero(proxy[active])
+            u[pa] = _proxy_block(G[active[pa]], np.full(len(pa), level), c[pa])
+        inside = ((c[:, 0] - u >= 0) & (c[:, 0] + u < W) & (c[:, 1] - u >= 0) & (c[:, 1] + u < H))
         sep = inside & (need[active] <= level)
         if sep.any():
             idx = _CellIndex(c, level, m, counts=True)
@@ -688,6 +748,18 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
                 hit = idx.find(c + off)
                 total += np.where(hit >= 0, idx.counts[np.maximum(hit, 0)], 0)
             sep &= total == 1
+            if proxy is not None and (sep & proxy[active]).any():
+                # a proxy's wide block must be empty of every other point, also of
+                # those separated a level or two above
+                pr = np.flatnonzero(sep & proxy[active])
+                every = _CellIndex(np.floor(G * 2.0 ** level).astype(np.int64), level, m, counts=True)
+                for b in np.unique(u[pr]):
+                    sel = pr[u[pr] == b]
+                    total = np.zeros(len(sel), dtype=np.int64)
+                    for off in _offsets(int(b)):
+                        hit = every.find(c[sel] + off)
+                        total += np.where(hit >= 0, every.counts[np.maximum(hit, 0)], 0)
+                    sep[sel] &= total == 1
         done = active[sep]
         point_level[done] = level
         point_cell[done] = c[sep]
@@ -695,14 +767,36 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
         active = active[~sep]
         level += 1
     split.append(np.zeros((0, 2), dtype=np.int64))
-    _add_block_parents(split, point_level, point_cell, blocks, m)
+    while len(split) < min_level + 1:
+        split.append(np.zeros((0, 2), dtype=np.int64))
+    for lv in range(min_level):
+        every = np.stack(np.meshgrid(np.arange(m << lv), np.arange(1 << lv), indexing="ij"), -1).reshape(-1, 2)
+        split[lv] = _cells_union(lv, m, split[lv], every)
+    def block_groups(rows):
+        """``rows`` grouped by block: (rows, offsets) pairs (proxies by radius)."""
+        if proxy is None:
+            return [(rows, blocks)]
+        out = [(rows[~proxy[rows]], blocks)]
+        pr = rows[proxy[rows]]
+        b = _proxy_block(G[pr], point_level[pr], point_cell[pr])
+        out += [(pr[b == r], _offsets(int(r))) for r in np.unique(b)]
+        return [(sel, off) for sel, off in out if len(sel)]
+
+    def block_parents(split, rows=None):
+        rows = np.arange(n) if rows is None else rows
+        for sel, off in block_groups(rows):
+            _add_block_parents(split, point_level[sel], point_cell[sel], off, m)
+
+    block_parents(split)
     if radius is not None:
         # disjoint supports first, on the points alone (cheap rounds, no balancing):
         # a point whose support meets another's moves one level down
-        def cap(level):                            # the largest support: radius x the square
-            return radius * np.ldexp(1.0, -np.asarray(level))
+        reach = radius if proxy is None else max(radius, PROXY_BLOCK + 0.5)
 
-        support = warp_candidates(G, point_level, point_cell, radius)
+        def cap(level):                            # the largest support: radius x the square
+            return reach * np.ldexp(1.0, -np.asarray(level))
+
+        support = _supports(G, point_level, point_cell, radius, proxy)
         rows = np.flatnonzero(_support_conflicts(support[1], support[2], point_level, cap))
         while len(rows):            # ends: every round moves a point down, and depth is bounded
             for lv in np.unique(point_level[rows]):
@@ -713,8 +807,8 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
             point_cell[rows] = np.floor(G[rows] * np.ldexp(1.0, point_level[rows])[:, None]).astype(np.int64)
             while len(split) <= int(point_level.max()) + 1:
                 split.append(np.zeros((0, 2), dtype=np.int64))
-            _add_block_parents(split, point_level[rows], point_cell[rows], blocks, m)
-            _update_support(support, rows, G, point_level, point_cell, radius)
+            block_parents(split, rows)
+            _update_support(support, rows, G, point_level, point_cell, radius, proxy)
             rows = np.flatnonzero(_support_conflicts(support[1], support[2], point_level, cap, rows))
     # Step 3: balance, then keep each point's 3 x 3 block uniform, to a fixpoint.
     new = None                      # after the first round only new split cells propagate
@@ -726,11 +820,16 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
         for lv in np.unique(point_level):
             rows = np.flatnonzero(point_level == lv)
             if len(idx[lv]):
-                q = (point_cell[rows][:, None, :] + blocks[None]).reshape(-1, 2)
-                bad[rows] = (idx[lv].find(q) >= 0).reshape(len(rows), -1).any(axis=1)
+                if proxy is None:
+                    q = (point_cell[rows][:, None, :] + blocks[None]).reshape(-1, 2)
+                    bad[rows] = (idx[lv].find(q) >= 0).reshape(len(rows), -1).any(axis=1)
+                else:
+                    for sel, off in block_groups(rows):
+                        q = (point_cell[sel][:, None, :] + off[None]).reshape(-1, 2)
+                        bad[sel] = (idx[lv].find(q) >= 0).reshape(len(sel), -1).any(axis=1)
         if radius is not None and moved is not None:
             # supports must stay disjoint as points move down (only those moved change)
-            _update_support(support, moved, G, point_level, point_cell, radius)
+            _update_support(support, moved, G, point_level, point_cell, radius, proxy)
             bad |= _support_conflicts(support[1], support[2], point_level, cap, moved)
         if not bad.any():
             break
@@ -745,7 +844,7 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
             split.append(np.zeros((0, 2), dtype=np.int64))
             new.append(np.zeros((0, 2), dtype=np.int64))
         _refuse_too_deep(point_level, max_level)
-        _add_block_parents(new, point_level[rows], point_cell[rows], blocks, m)
+        block_parents(new, rows)
     else:  # pragma: no cover - the fixpoint is reached in a few rounds
         raise RuntimeError("internal error: well-separation did not converge")
     # one more split of each point's square: the warp picks its vertex among four
@@ -756,9 +855,13 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
     while len(split) > 1 and not len(split[-1]):
         split.pop()
     tree = SeparatedTree(m, split, point_level, point_cell)
+    tree.proxy = proxy
     if radius is not None:
         tree.warp_index, tree.warp_vertex, R = support
-        tree.warp_radius = _expand_supports(tree.warp_vertex, R, point_level, cap)
+        grow = None
+        if proxy is not None:            # proxies keep their radius, the others grow to a square
+            grow = np.where(proxy, R, radius * np.ldexp(1.0, -point_level))
+        tree.warp_radius = _expand_supports(tree.warp_vertex, R, point_level, cap, grow)
     return tree
 
 
@@ -1163,6 +1266,8 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
 def _leaf_vertices(mesh, leaf):
     """Vertex ids (n, k) of the tiles of leaves ``leaf (n, L)``: their grid vertices
     (shared ones repeated) and interior vertices, ``-1`` padding."""
+    if not leaf.size:
+        return np.zeros((len(leaf), 0), dtype=np.int64)
     ok = leaf >= 0
     lf = np.maximum(leaf, 0)
     wg, wi = int(mesh.leaf_ngrid[lf].max()), int(mesh.leaf_nint[lf].max())
@@ -1199,10 +1304,15 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
     a ``v0``), and the blocks' leaves (ascending).  ``inplace=True``
     displaces ``mesh.coords`` itself.  Chunks of points run on threads.
     """
-    n = len(G)
+    n_all = len(G)
+    G_all = G
     # points in Z order of their squares: the vertex lookups below then walk the
     # sorted key table nearly in order (much faster than in input order)
     zo = _z_order(tree.point_cell, tree.point_level, tree.m)
+    proxy = getattr(tree, "proxy", None)
+    if proxy is not None:
+        zo = zo[~proxy[zo]]                 # proxies: _warp_proxies below
+    n = len(zo)
     lv = tree.point_level[zo]
     c = tree.point_cell[zo]
     G = G[zo]
@@ -1272,18 +1382,80 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
         _set_rows(coords, amv, xy)
         movable[amv] = True
         inner[ins] = True
-    v0_tris = _leaf_tris(mesh, _unique(np.concatenate([m[3] for m in moves])))
+    v0_leaves = [m[3] for m in moves]
     del moves
     coords[v0] = G
     movable[v0] = False
     inner[v0] = False
-    # the triangles of each block's leaves
     blk_leaves = blk.ravel()
-    block_leaves = _unique(blk_leaves[blk_leaves >= 0])           # blocks may overlap
-    self_tris = _leaf_tris(mesh, block_leaves)
-    v0_in = np.empty_like(v0)
+    blk_leaves = [blk_leaves[blk_leaves >= 0]]
+    v0_in = np.empty(n_all, dtype=np.int64)
     v0_in[zo] = v0                                      # back to input order
+    if proxy is not None:
+        rows = np.flatnonzero(proxy)
+        pv0, pleaves, pblock = _warp_proxies(mesh, tree, G_all, rows, coords, movable, inner)
+        v0_in[rows] = pv0
+        v0_leaves.append(pleaves)
+        blk_leaves.append(pblock)
+    v0_tris = _leaf_tris(mesh, _unique(np.concatenate(v0_leaves)))
+    # the triangles of each block's leaves
+    block_leaves = _unique(np.concatenate(blk_leaves))           # blocks may overlap
+    self_tris = _leaf_tris(mesh, block_leaves)
     return v0_in, coords, movable, inner, self_tris, v0_tris, block_leaves
+
+
+def _warp_proxies(mesh, tree, G, rows, coords, movable, inner):
+    """The warp of cluster proxies (``rows``; :mod:`planar.clusters`): the four tiles
+    of the proxy's square move rigidly by ``d``, the centre of the square onto the
+    proxy (so its corner star stays the exact canonical one,
+    :func:`planar.cluster_bridge.corner_star`), and the vertices of its
+    block (:func:`_proxy_block`) beyond follow with weight
+    ``(R - r) / (R - s / 2)`` (``r``: Chebyshev distance to the centre; ``R``
+    from :func:`separated_tree`: slope at most ``GRADIENT``).  Updates ``coords``,
+    ``movable`` and ``inner`` (the proxy's closed square is frozen); returns the
+    proxies' vertices, their squares' child leaves and their blocks' leaves."""
+    lv = tree.point_level[rows]
+    c = tree.point_cell[rows]
+    s = np.ldexp(1.0, -lv)
+    kids = np.array([[0, 0], [1, 0], [0, 1], [1, 1]], dtype=np.int64)
+    k = len(rows)
+    cleaf = tree.leaf_of(np.repeat(lv + 1, 4), (2 * c[:, None, :] + kids[None]).reshape(-1, 2)).reshape(k, 4)
+    pb = _proxy_block(G[rows], lv, c)
+    # the block's leaves, padded with -1 to the largest block (no leaf: no vertices)
+    offs = _offsets(int(pb.max()))
+    offs = offs[np.any(offs != 0, axis=1)]
+    want = np.abs(offs).max(axis=1)[None, :] <= pb[:, None]
+    q = (c[:, None, :] + offs[None]).reshape(-1, 2)
+    nleaf = np.where(want.ravel(), tree.leaf_of(np.repeat(lv, len(offs)), q), -1).reshape(k, -1)
+    if np.any(cleaf < 0) or np.any((nleaf < 0) & want):  # pragma: no cover - separated_tree keeps the block uniform
+        raise RuntimeError("internal error: a proxy's block is not uniform")
+    v0 = _leaf_vertices(mesh, cleaf)[np.arange(k), _CENTRE_COL]
+    centre = coords[v0].copy()
+    disp = G[rows] - centre
+    R = tree.warp_radius[rows]
+    blk = np.concatenate([nleaf, cleaf], axis=1)
+    cnt, aff = _leaf_vertex_pairs(mesh, blk)
+    own = np.repeat(np.arange(k), cnt)
+    A = coords[aff]                                      # unwarped: no other support reaches here
+    r = np.abs(A - centre[own]).max(axis=1)
+    half = 0.5 * s[own]
+    w = np.clip((R[own] - r) / (R[own] - half), 0.0, 1.0)
+    mv = w > 0
+    moved_ids = aff[mv]
+    newxy = A[mv] + disp[own[mv]] * w[mv][:, None]
+    # block-relative position, for the local optimisation's movable set
+    lx = A[:, 0] / s[own] - c[own, 0]
+    ly = A[:, 1] / s[own] - c[own, 1]
+    b = pb[own]
+    strictly = (lx > -b) & (lx < b + 1) & (ly > -b) & (ly < b + 1)
+    frozen = aff[r <= half * (1 + 1e-12)]
+    _set_rows(coords, moved_ids, newxy)
+    movable[moved_ids] = True          # (the frozen square too: its neighbours' triangles changed)
+    inner[aff[strictly]] = True
+    inner[frozen] = False
+    coords[v0] = G[rows]
+    blk = blk.ravel()
+    return v0, cleaf.ravel(), np.unique(blk[blk >= 0])
 
 
 def _leaf_vertex_pairs(mesh, leaf, slot_leaf=False):
@@ -1643,11 +1815,15 @@ def assemble(P, frame, mesh, v0, coords, tree, *, variant, stats, domain, v0_tri
 
 
 def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius=1.0,
-                                 variant="angle-bounded", improve=True, merge=False):
+                                 variant="angle-bounded", improve=True, merge=False, proxy=None):
     """Steps 2-5 on the rotated frame ``frame``, then the local optimisation of the
     warped vertices; shared by :func:`angle_bounded` and :func:`planar.nonobtuse.nonobtuse`.
     ``merge=True``: runs of empty root squares become acute rectangles
-    (Section 3.3, Fig. 8(b); :mod:`planar.rectangles`)."""
+    (Section 3.3, Fig. 8(b); :mod:`planar.rectangles`).  ``proxy`` (a mask of the
+    points, optional): cluster proxies (:mod:`planar.clusters`); the result then
+    carries ``proxy_stars`` ((k, 8) ids of the triangles at each proxy, whose
+    vertex is the proxy's output vertex), ``proxy_centre`` (that vertex in grid
+    units) and ``proxy_tile`` (the side of the four tiles around it, grid units)."""
     t0 = time.perf_counter()
     G = frame.to_grid(P)
     # float64 resolution is set by the real row (and the coordinates' magnitude),
@@ -1663,13 +1839,15 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
             row = None
             break
         Gc = row.compress(G)
-        tree = separated_tree(Gc, row.m_c, separation=separation, radius=warp_radius, max_level=max_level)
+        tree = separated_tree(Gc, row.m_c, separation=separation, radius=warp_radius, max_level=max_level,
+                              proxy=proxy)
         if row.spacers_ok(tree):
             G = Gc
             break
         keep += 1                      # balance reached a spacer: keep more squares
     if row is None:
-        tree = separated_tree(G, frame.m, separation=separation, radius=warp_radius, max_level=max_level)
+        tree = separated_tree(G, frame.m, separation=separation, radius=warp_radius, max_level=max_level,
+                              proxy=proxy, min_level=getattr(frame, "min_level", 0))
     t1 = time.perf_counter()
     mesh = tile_mesh(tree)
     t2 = time.perf_counter()
@@ -1703,9 +1881,28 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
         coords, mesh.tris = row.substitute(mesh, row.to_real(coords), tree)
         stats.update({"rectangles": int(len(row.spacers)), "merged_squares": int(row.width[row.spacers].sum()),
                       "kept_squares": int(row.m_c - len(row.spacers))})
+    stars = None
+    if tree.proxy is not None:
+        # the eight triangles at each proxy's vertex (their order survives assemble)
+        rows = np.flatnonzero(tree.proxy)
+        T0 = _rows(mesh.tris, v0_tris)
+        pos = np.full(len(coords), -1, dtype=np.int64)
+        pos[v0[rows]] = np.arange(len(rows))
+        at = np.take(pos, T0)
+        r, c = np.nonzero(at >= 0)
+        owner = at[r, c]
+        order = np.argsort(owner, kind="stable")
+        if not np.array_equal(np.bincount(owner, minlength=len(rows)), np.full(len(rows), 8)):  # pragma: no cover
+            raise RuntimeError("internal error: a proxy's star is not the eight triangles of a corner star")
+        stars = v0_tris[r[order]].reshape(len(rows), 8)
+        centres = coords[v0[rows]].copy()            # grid units of the real row (assemble overwrites coords)
     tri = assemble(P, frame, mesh, v0, coords, tree, variant=variant, stats=stats, domain=frame.domain(),
                    v0_tris=v0_tris)
     tri.stats["steiner"] = tri.n_steiner
+    if stars is not None:
+        tri.proxy_stars = stars
+        tri.proxy_centre = centres
+        tri.proxy_tile = np.ldexp(1.0, -(tree.point_level[tree.proxy] + 1))
     return tri
 
 

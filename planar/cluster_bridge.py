@@ -76,7 +76,26 @@ _QUARTER = np.array([
     [0.6457117, 0.2524254], [0.7344475, -0.6610576], [1.3506803, -0.0163848], [0.9676131, -0.9400106],
     [1.0860160, -0.4530396], [1.0528058, 0.4678307]])
 
+#: Apothem of the octagon of the annulus with 16 segments a side (the square of a
+#: cluster's own tree, whose ring of eighths stays unsplit).
+ANNULUS16_APOTHEM = 3.0545952
+
+# A quarter of its Steiner points (as for _QUARTER).
+_QUARTER16 = np.array([
+    [0.5457977, -0.4686240], [0.5669543, -0.4166028], [0.5375648, -0.3494751], [0.5444035, -0.2989431],
+    [0.5997418, -0.2174354], [0.5616809, -0.1418744], [0.5538941, -0.0834865], [0.5678133, -0.0152615],
+    [0.5395201, 0.0472891], [0.5371493, 0.0999198], [0.5632639, 0.1661298], [0.5721186, 0.2348627],
+    [0.5389399, 0.2884570], [0.5494891, 0.3659122], [0.5362385, 0.4172795], [0.5605575, 0.4893443],
+    [0.5434199, -0.5243775], [0.7057708, -0.5033648], [0.6764023, -0.3424007], [0.7555446, -0.2353788],
+    [0.7347247, -0.0891429], [0.6621591, 0.0763659], [0.6780063, 0.1982540], [0.6044199, 0.2917852],
+    [0.6734634, 0.4274979], [0.6103655, -0.6762884], [0.8746052, -0.4400930], [1.1156168, -0.1010301],
+    [0.8327012, 0.1057213], [0.7272545, 0.2543000], [0.8561846, -0.7629104], [1.5750275, -0.0212974],
+    [1.1288384, -1.0995995], [1.2674576, -0.5289762], [1.2446709, 0.5099826],
+])
+
 _T225 = math.tan(math.pi / 8)
+
+_TEMPLATES = {8: (ANNULUS_APOTHEM, _QUARTER), 16: (ANNULUS16_APOTHEM, _QUARTER16)}
 
 
 def _turns(P):
@@ -109,49 +128,58 @@ def _ccw(P, T):
     return T
 
 
-def _build_annulus():
+def _build_annulus(segments):
     from scipy.spatial import Delaunay
-    P = np.concatenate([square_boundary(8), octagon(ANNULUS_APOTHEM), _turns(_QUARTER)])
+    apothem, quarter = _TEMPLATES[segments]
+    P = np.concatenate([square_boundary(segments), octagon(apothem), _turns(quarter)])
     T = Delaunay(P).simplices.astype(np.int64)
     c = P[T].mean(axis=1)
     normals = np.stack([np.cos(np.arange(8) * math.pi / 4), np.sin(np.arange(8) * math.pi / 4)], 1)
-    keep = (np.abs(c).max(axis=1) > 0.5) & np.all(c @ normals.T < ANNULUS_APOTHEM, axis=1)
+    keep = (np.abs(c).max(axis=1) > 0.5) & np.all(c @ normals.T < apothem, axis=1)
     T = _ccw(P, T[keep])
     V = P[T]
     area = 0.5 * ((V[:, 1, 0] - V[:, 0, 0]) * (V[:, 2, 1] - V[:, 0, 1])
                   - (V[:, 1, 1] - V[:, 0, 1]) * (V[:, 2, 0] - V[:, 0, 0])).sum()
-    want = 8 * ANNULUS_APOTHEM ** 2 * _T225 - 1.0
+    want = 8 * apothem ** 2 * _T225 - 1.0
     if abs(area - want) > 1e-9 * want:  # pragma: no cover - checked at import
         raise RuntimeError("internal error: the annulus template does not tile its region")
     return P, T
 
 
-_ANNULUS = _build_annulus()
+_ANNULI = {k: _build_annulus(k) for k in _TEMPLATES}
 
 
-def annulus():
-    """The annulus template: ``(points, tris)``; ``points[:32]`` are the square's
-    boundary (:func:`square_boundary`), ``points[32:40]`` the octagon's vertices
-    (:func:`octagon` of :data:`ANNULUS_APOTHEM`), the rest its 72 Steiner points;
-    ``tris`` counter-clockwise.
+def annulus_apothem(segments=8):
+    """The octagon's apothem of the annulus with ``segments`` (8 or 16) per side of
+    the unit square."""
+    return _TEMPLATES[segments][0]
+
+
+def annulus(segments=8):
+    """The annulus template between the unit square ``[-1/2, 1/2]^2`` with
+    ``segments`` (8 or 16) equal segments a side and the octagon of apothem
+    :func:`annulus_apothem`: ``(points, tris)``; ``points[:4 segments]`` are the
+    square's boundary (:func:`square_boundary`), the next 8 the octagon's
+    vertices (:func:`octagon`), the rest the Steiner points; ``tris``
+    counter-clockwise.
 
     >>> P, T = annulus()
     >>> P.shape, T.shape
     ((112, 2), (184, 3))
     """
-    P, T = _ANNULUS
+    P, T = _ANNULI[segments]
     return P.copy(), T.copy()
 
 
-def annulus_margins():
-    """``(min angle, max angle)`` of the annulus template, degrees.
+def annulus_margins(segments=8):
+    """``(min angle, max angle)`` of an annulus template, degrees.
 
     >>> lo, hi = annulus_margins()
     >>> bool(hi < 82.0)
     True
     """
     from .result import triangle_angles
-    A = triangle_angles(*_ANNULUS)
+    A = triangle_angles(*_ANNULI[segments])
     return float(A.min()), float(A.max())
 
 
@@ -262,7 +290,7 @@ def cluster_tile(ratio: float = 2.0 ** -12, depth: int = 1) -> PlanarTriangulati
     if isinstance(depth, bool) or not isinstance(depth, (int, np.integer)) or depth < 1:
         raise ValueError(f"cluster_tile: depth must be an integer >= 1, got {depth!r}")
     depth = int(depth)
-    AP, AT = _ANNULUS
+    AP, AT = _ANNULI[8]
     BP, BT = _tile_block(4)                       # the 4 x 4 block, on [0, 4]^2
     b_c = int(np.flatnonzero(np.all(BP == 2.0, axis=1))[0])
     b_bnd = [int(np.flatnonzero(np.all(BP == 4 * (s + 0.5), axis=1))[0]) for s in square_boundary(8)]

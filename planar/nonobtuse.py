@@ -77,6 +77,7 @@ from ndtree import _threads
 from ndtree._input import as_points
 
 from . import angle_bounded as _ab
+from . import clusters as _clusters
 from . import rectangles as _rect
 
 __all__ = ["nonobtuse", "max_angle"]
@@ -119,7 +120,7 @@ def max_angle(points, tris, chunk=1 << 16):
     return float(np.degrees(np.arccos(max(-1.0, min(parts)))))
 
 
-def nonobtuse(points, *, separation: int = _ab.SEPARATION, merge: bool = True):
+def nonobtuse(points, *, separation: int = _ab.SEPARATION, merge: bool = True, clusters: bool = True):
     """The nonobtuse quadtree triangulation (Section 3.3; see the module docstring
     for what differs from Theorem 5).
 
@@ -164,8 +165,14 @@ def nonobtuse(points, *, separation: int = _ab.SEPARATION, merge: bool = True):
     if int(separation) != separation or separation < 1:
         raise ValueError(f"separation must be an integer >= 1, got {separation!r}")
     frame = _ab.Frame(P, "height", row_cap=_rect.ROW_CAP if merge else None)
-    tri = _ab.build_quadtree_triangulation(P, frame, separation=int(separation), variant="nonobtuse",
-                                           merge=bool(merge))
+    def build(Q, fr, proxy):
+        return _ab.build_quadtree_triangulation(Q, fr, separation=int(separation), variant="nonobtuse",
+                                                merge=bool(merge), proxy=proxy)
+
+    if clusters:
+        tri = _clusters.triangulate_with_clusters(P, frame, build)
+    else:
+        tri = build(P, frame, None)
     with np.errstate(over="ignore"):
         area = frame.m * frame.S * frame.S
     hull = frame.hull_area(P)

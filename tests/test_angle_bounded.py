@@ -520,7 +520,8 @@ def test_far_from_the_origin_float64_resolution_follows_the_coordinates():
     used to come out with angles off by degrees)."""
     from planar.nonobtuse import nonobtuse
     P = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 0.5], [0.5 + 1e-11, 0.5]])
-    for fn in (angle_bounded, nonobtuse):
+    # (nonobtuse's cluster shortcut, tests/test_clusters.py, would bridge the pair)
+    for fn in (angle_bounded, lambda X: nonobtuse(X, clusters=False)):
         tri = fn(P)
         a = tri.angles()
         assert check(tri, P) == [] and a.min() >= OUT_LO - 1e-6 and a.max() <= OUT_HI + 1e-6

@@ -1,0 +1,435 @@
+"""The cluster shortcut of the nonobtuse triangulation (Section 3.3, Theorem 5;
+Figs. 7 and 8(a)) -- built with our own connection, :mod:`planar.cluster_bridge`.
+
+A *cluster* is a group of 2 to :data:`MAX_SIZE` points whose extent ``e`` (the
+longer side of its bounding box, Chebyshev) is at most ``1 /`` :data:`ISOLATION`
+of the distance to every other point (:func:`find_clusters`).  Without the
+shortcut the quadtree separates it level by level, a ring of squares per level
+(``O(log(D / e))`` Steiner points); with it:
+
+1. The cluster is replaced by one *proxy* point at its centre.  The tree keeps an
+   empty, uniform block of ``2 PROXY_BLOCK + 1`` squares around the proxy's
+   square, and the warp moves the square's four tiles rigidly so that their
+   common corner lands on the proxy (the "local rearrangement" that places the
+   cluster at the centre of its square): the proxy's star is the exact
+   canonical corner star (:func:`planar.cluster_bridge.corner_star`).
+2. The star is replaced by a chain of bridges (:func:`planar.cluster_bridge.bridge`,
+   :func:`~planar.cluster_bridge.annulus`): octagon, annulus, a 4 x 4 block of
+   tiles whose centre star is bridged again, until the square inside the last
+   annulus has side ``>= INNER_MARGIN e``.  Each bridge shrinks the scale by
+   ``ratio / (4 ANNULUS_APOTHEM)`` with 208 vertices; the ratio is as small as
+   float64 allows (:func:`~planar.cluster_bridge.max_ratio_error`) but not below
+   :data:`RATIO_FLOOR`.
+3. The clusters inside their last squares are triangulated recursively, all of
+   one depth in one run of the pipeline on a row of unit squares (each square a
+   cluster's, scaled; the row's squares' boundaries are the ring of unsplit
+   sixteenths the annulus expects, which is checked).
+
+Every triangle of the bridges is acute (the thin ones by ``~0.83 ratio`` radians
+below 90 degrees), so the result stays nonobtuse.  A cluster whose proxy square
+is too small for one bridge, or whose inner mesh does not have the expected
+boundary, is dissolved and its points are triangulated by the ordinary tree
+(``stats["clusters_dissolved"]``).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import angle_bounded as _ab
+from . import cluster_bridge as _cb
+from .result import PlanarTriangulation
+
+__all__ = ["find_clusters", "ISOLATION", "MAX_SIZE", "INNER_MARGIN", "RATIO_FLOOR", "triangulate_with_clusters"]
+
+#: Smallest ratio of a cluster's distance to the other points over its extent.
+ISOLATION = 2.0 ** 18
+#: Largest cluster looked for (nearest neighbours per point).
+MAX_SIZE = 8
+#: The square inside the last annulus is at least this many extents across: the
+#: cluster's tree then leaves the square's ring of sixteenths unsplit.
+INNER_MARGIN = 8.0
+#: The thinnest bridge (ratio): its thin triangles are ~0.83 * ratio radians acute.
+RATIO_FLOOR = 2.0 ** -16
+
+
+def find_clusters(G, *, isolation=ISOLATION, max_size=MAX_SIZE):
+    """Clusters of the points ``G (n, 2)``: a list of sorted index arrays.
+
+    A point's ``c`` nearest points (itself included, Chebyshev distance) form a
+    candidate when the ``(c + 1)``-th is at least ``2 isolation`` times farther
+    than the ``c``-th; the largest such ``c <= max_size`` is taken, and a group
+    is kept when every member proposes the same group and its bounding box's
+    longer side times ``isolation`` is at most the distance from the group to
+    every other point."""
+    G = np.asarray(G, dtype=np.float64)
+    n = len(G)
+    if n < 3:
+        return []
+    from scipy.spatial import cKDTree
+    k = min(max_size + 1, n)
+    d, j = cKDTree(G).query(G, k=k, p=np.inf)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        jump = d[:, 2:k] >= 2 * isolation * d[:, 1:k - 1]          # column c - 2: size c = 2 .. k - 1
+    if not jump.any():
+        return []
+    size = np.where(jump.any(axis=1), k - 1 - np.argmax(jump[:, ::-1], axis=1), 0)
+    cand = np.flatnonzero(size >= 2)
+    if not len(cand):
+        return []
+    width = int(size[cand].max())
+    mem = np.where(np.arange(width)[None] < size[cand][:, None], j[cand, :width], n)
+    mem = np.sort(mem, axis=1)
+    groups, inv, cnt = np.unique(mem, axis=0, return_inverse=True, return_counts=True)
+    gsize = (groups < n).sum(axis=1)
+    out = []
+    ok = cnt == gsize                        # every member proposed this very group
+    for g in np.flatnonzero(ok):
+        idx = groups[g][:gsize[g]]
+        # every member's proposal had its next-nearest point outside at distance d[., size]
+        who = cand[inv.ravel() == g]
+        far = d[who, size[who]].min()
+        ext = float(np.ptp(G[idx], axis=0).max())
+        if ext > 0 and far >= isolation * ext:
+            out.append(idx)
+    return out
+
+
+class _BatchFrame(_ab.Frame):
+    """The identity frame of a row of ``m`` unit squares (one per cluster), with
+    the float64 depth limit of the real squares they stand for."""
+
+    def __init__(self, m, level_bits, magnitude):
+        self.e, self.f, self.c = np.array([1.0, 0.0]), np.array([0.0, 1.0]), np.zeros(2)
+        self.u0 = self.v0 = 0.0
+        self.S = 1.0
+        self.m = int(m)
+        self.mu = 0.0
+        self.magnitude = float(magnitude)
+        self.width, self.height = float(m), 1.0
+        self.hull = None
+        self.level_bits = int(level_bits)
+        self.min_level = 3        # the ring of eighths: 16 segments a side for the last annulus
+
+
+def _plan(h1, extent, mag):
+    """Ratios of the chain of bridges for a proxy whose tiles have side ``h1``
+    (grid units), a cluster of extent ``extent`` and coordinates of size
+    ``mag``; ``[]`` when not even one bridge fits.  The last bridge lands on a
+    square of side ``>= INNER_MARGIN extent`` (annulus of 16 segments a side);
+    the ones before (annulus of 8, then a 4 x 4 block) shrink as far as float64,
+    :data:`RATIO_FLOOR` and the room the next bridge needs allow, while landing
+    at once would leave the cluster's tree more than 4 extra levels."""
+    a8, a16 = _cb.annulus_apothem(8), _cb.annulus_apothem(16)
+    target = INNER_MARGIN * extent
+    ratios, h = [], h1
+
+    def r_min(h):                 # the float64 floor (max_ratio_error <= 1/64) and the design floor
+        return max(RATIO_FLOOR, math.sqrt(64 * 2.0 * np.spacing(mag) / (2 * math.tan(math.pi / 8) * 0.83 * h)))
+
+    for _ in range(64):
+        r_land = max(r_min(h), target * a16 / h)
+        if r_land > 1 / 16:
+            return []                               # no room for the last bridge
+        # an intermediate bridge, as thin as allowed while the next one lands at a ratio <= 1/32
+        r_int = max(r_min(h), 128 * a8 * a16 * target / h)
+        h_next = r_int * h / a8 / 4
+        if (r_land * h / a16 <= 16 * target or r_int > 1 / 16
+                or max(r_min(h_next), target * a16 / h_next) > 1 / 16):
+            ratios.append(r_land)
+            return ratios
+        ratios.append(r_int)
+        h = h_next
+    return []                                       # pragma: no cover - each step shrinks h by 2^-16
+
+
+def _sigmas(h1, ratios):
+    """Each bridge's inner square side and the next tiles' side, as :func:`_chains`
+    computes them."""
+    a8, a16 = _cb.annulus_apothem(8), _cb.annulus_apothem(16)
+    h = h1
+    for i, r in enumerate(ratios):
+        sg = r * h / (a16 if i == len(ratios) - 1 else a8)
+        h = sg / 4
+    return sg
+
+
+def _chains(centre, h1, plans, link, inner_bnd, base):
+    """Vertices (grid units) and triangles of the chains of bridges.
+
+    ``centre (K, 2)``, ``h1 (K,)``: the proxies' positions and tile sides;
+    ``plans``: each proxy's ratios; ``link (K, 8)``: the final ids of each
+    proxy's link (counter-clockwise from 0 degrees); ``inner_bnd (K, 32)``: the
+    final ids of each last square's boundary (:func:`~planar.cluster_bridge.square_boundary`
+    order); ``base``: the first final id for new vertices.  Returns ``(points,
+    tris, sigma)`` with ``sigma (K,)`` the last squares' sides."""
+    AP, AT = _cb.annulus(8)
+    LP, LT = _cb.annulus(16)                     # the last one, around the cluster's own tree
+    a8, a16 = _cb.annulus_apothem(8), _cb.annulus_apothem(16)
+    ns8, ns16 = len(AP) - 40, len(LP) - 72
+    BP, BT = _cb._tile_block(4)
+    b_c = int(np.flatnonzero(np.all(BP == 2.0, axis=1))[0])
+    b_bnd = np.array([int(np.flatnonzero(np.all(BP == 4 * (s + 0.5), axis=1))[0]) for s in _cb.square_boundary(8)])
+    fresh = np.setdiff1d(np.setdiff1d(np.arange(len(BP)), b_bnd), [b_c])
+    star = np.any(BT == b_c, axis=1)
+    lk = np.unique(BT[star][BT[star] != b_c])
+    lk = lk[np.argsort(np.degrees(np.arctan2(BP[lk, 1] - 2.0, BP[lk, 0] - 2.0)) % 360)]
+    BT = BT[~star]
+    K = len(plans)
+    depth = np.array([len(p) for p in plans])
+    R = np.zeros((K, int(depth.max())))
+    for i, p in enumerate(plans):
+        R[i, :len(p)] = p
+    h = np.asarray(h1, dtype=np.float64).copy()
+    link = np.asarray(link).copy()
+    sigma = np.zeros(K)
+    pts, tris = [], []
+    for lv in range(int(depth.max())):
+        act = np.flatnonzero(depth > lv)
+        last = depth[act] == lv + 1
+        for grp in (act[last], act[~last]):
+            if not len(grp):
+                continue
+            is_last = bool(depth[grp[0]] == lv + 1)
+            k = len(grp)
+            eps = R[grp, lv] * h[grp]
+            sg = eps / (a16 if is_last else a8)
+            c = centre[grp]
+            ns = ns16 if is_last else ns8
+            nnew = 8 + ns + (0 if is_last else 32 + len(fresh))
+            ids0 = base + nnew * np.arange(k)
+            base += nnew * k
+            # local ids: octagon, annulus Steiner, then (not last) block boundary and block inside
+            oct_ids = ids0[:, None] + np.arange(8)
+            st_ids = ids0[:, None] + 8 + np.arange(ns)
+            tpl, tpl_t, nq = (LP, LT, 64) if is_last else (AP, AT, 32)
+            new = [c[:, None, :] + sg[:, None, None] * tpl[None, nq:]]
+            if is_last:
+                q_ids = inner_bnd[grp]
+                sigma[grp] = sg
+            else:
+                q_ids = ids0[:, None] + 8 + ns + np.arange(32)
+                f_ids = ids0[:, None] + 8 + ns + 32 + np.arange(len(fresh))
+                new.append(c[:, None, :] + sg[:, None, None] * AP[None, :32])
+                new.append(c[:, None, :] + sg[:, None, None] * (BP[fresh] / 4.0 - 0.5)[None])
+            pts.append(np.concatenate(new, axis=1).reshape(-1, 2))
+            # the bridge from the link to the octagon
+            o = np.arange(8)
+            thin = np.stack([oct_ids[:, o], oct_ids[:, (o - 1) % 8], link[grp][:, o]], axis=2)
+            fat = np.stack([oct_ids[:, o], link[grp][:, o], link[grp][:, (o + 1) % 8]], axis=2)
+            tris += [thin.reshape(-1, 3), fat.reshape(-1, 3)]
+            amap = np.concatenate([q_ids, oct_ids, st_ids], axis=1)          # annulus template ids
+            tris.append(np.take_along_axis(amap[:, None, :], tpl_t[None], axis=2).reshape(-1, 3))
+            if not is_last:
+                bmap = np.full((k, len(BP)), -1, dtype=np.int64)
+                bmap[:, b_bnd] = q_ids
+                bmap[:, fresh] = f_ids
+                tris.append(np.take_along_axis(bmap[:, None, :], BT[None], axis=2).reshape(-1, 3))
+                link[grp] = bmap[:, lk]
+                h[grp] = sg / 4
+    return np.concatenate(pts), np.concatenate(tris), sigma
+
+
+def triangulate_with_clusters(P, frame, build, *, isolation=ISOLATION):
+    """``build(P, frame, proxy)`` (the pipeline, a PlanarTriangulation with the
+    proxies' stars) with the clusters of ``P`` shortcut; see the module
+    docstring.  Returns the PlanarTriangulation and the number of bridges."""
+    G = frame.to_grid(P)
+    groups = find_clusters(G, isolation=isolation)
+    dissolved = 0
+    for _attempt in range(4):
+        if not groups:
+            tri = build(P, frame, None)
+            tri.stats.update({"clusters": 0, "bridges": 0, "clusters_dissolved": dissolved})
+            return tri
+        out = _attempt_shortcut(P, frame, G, groups, build, isolation)
+        if isinstance(out, PlanarTriangulation):
+            out.stats["clusters_dissolved"] = out.stats.get("clusters_dissolved", 0) + dissolved
+            return out
+        bad = set(out)
+        dissolved += len(bad)
+        groups = [g for i, g in enumerate(groups) if i not in bad]
+    tri = build(P, frame, None)                    # pragma: no cover - dissolving converges
+    tri.stats.update({"clusters": 0, "bridges": 0, "clusters_dissolved": dissolved})
+    return tri
+
+
+def _attempt_shortcut(P, frame, G, groups, build, isolation):
+    """One try: the triangulation, or the indices of the groups that failed."""
+    n = len(P)
+    K = len(groups)
+    member = np.zeros(n, dtype=bool)
+    for g in groups:
+        member[g] = True
+    free = np.flatnonzero(~member)
+    lo = np.array([G[g].min(axis=0) for g in groups])
+    hi = np.array([G[g].max(axis=0) for g in groups])
+    centre_g = 0.5 * (lo + hi)
+    extent = (hi - lo).max(axis=1)
+    P_out = np.concatenate([P[free], frame.to_world(centre_g)])
+    proxy = np.zeros(len(P_out), dtype=bool)
+    proxy[len(free):] = True
+    outer = build(P_out, frame, proxy)
+    centre = outer.proxy_centre
+    h1 = outer.proxy_tile
+    mag = 2.0 ** frame.level_bits
+    plans = [_plan(h1[i], extent[i], mag) for i in range(K)]
+    fail = [i for i, p in enumerate(plans) if not p]
+    if fail:
+        return fail
+    # the inner problems: every cluster in its last square, scaled to a unit square of a row
+    sig = np.array([_sigmas(h1[i], p) for i, p in enumerate(plans)])
+    # float64: a cluster's tree may go MAX_LEVEL_BITS - log2(mag / sigma) levels below its
+    # square and needs about log2(sigma / extent) + 3 (separation, the warp's split)
+    room = _ab.MAX_LEVEL_BITS - np.ceil(np.log2(mag / sig))
+    need = np.ceil(np.log2(sig / extent)) + 3
+    fail = np.flatnonzero(need > room).tolist()
+    if fail:
+        return fail
+    # the clusters' own trees, in batches of equal float64 depth limits (a batch's
+    # tree has one limit, set by its smallest square)
+    bits = np.ceil(np.log2(np.maximum(mag / sig, 1.0))).astype(np.int64)
+    parts, fail, inner_stats = [], [], {"bridges": 0, "clusters_dissolved": 0}
+    for b in np.unique(bits):
+        ids = np.flatnonzero(bits == b)
+        got = _inner_batch(G, groups, ids, centre, sig, int(b), build, isolation, inner_stats)
+        if isinstance(got, list):
+            fail += got
+        else:
+            parts.append(got)
+    if fail:
+        return sorted(fail)
+    off = np.cumsum([0] + [len(p[0]) for p in parts])
+    cl = np.concatenate([p[0] for p in parts])            # per inner vertex: its cluster
+    uv = np.concatenate([p[1] for p in parts])            # ... its position in the unit square
+    orig = np.concatenate([p[2] for p in parts])          # ... its input index (-1: Steiner)
+    tris_i = np.concatenate([p[3] + o for p, o in zip(parts, off)])
+    bnd = np.zeros((K, 64), dtype=np.int64)
+    for p, o in zip(parts, off):
+        bnd[p[5]] = p[4] + o
+    # final numbering: inputs, the outer Steiner points, the chains' points, the inner Steiner points
+    n_out = len(P_out)
+    No = len(outer.points)
+    keep = np.ones(len(outer.triangles), dtype=bool)
+    keep[outer.proxy_stars.ravel()] = False
+    To = outer.triangles[keep]
+    omap = np.concatenate([free, np.full(K, -1), n + np.arange(No - n_out)])
+    pst = outer.triangles[outer.proxy_stars]                              # (K, 8, 3)
+    pid = (len(free) + np.arange(K))[:, None, None]
+    link = _star_link(outer.points, pst, pid[:, 0, 0], frame)
+    base = n + (No - n_out)
+    # inner vertices: members keep their input ids, the others follow the chains
+    is_in = orig >= 0
+    n_chain = sum(_chain_size(len(p)) for p in plans)
+    imap = np.empty(len(cl), dtype=np.int64)
+    imap[is_in] = orig[is_in]
+    imap[~is_in] = base + n_chain + np.arange(int((~is_in).sum()))
+    cpts, ctris, sigma = _chains(centre, h1, plans, omap[link], imap[bnd], base)
+    if not np.allclose(sigma, sig, rtol=1e-12, atol=0):  # pragma: no cover
+        raise RuntimeError("internal error: the chains' last squares differ from the plan")
+    # coordinates: inner points of cluster i: centre_i + sigma_i (u - 1/2), grid units
+    ci = cl[~is_in]
+    ig = centre[ci] + sig[ci][:, None] * (uv[~is_in] - 0.5)
+    points = np.concatenate([np.zeros((n, 2)), outer.points[n_out:], frame.to_world(cpts), frame.to_world(ig)])
+    points[:n] = P
+    T = np.concatenate([omap[To], ctris, imap[tris_i]])
+    if np.any(T < 0):  # pragma: no cover
+        raise RuntimeError("internal error: a proxy vertex survived the shortcut")
+    stats = dict(outer.stats)
+    stats.update({"clusters": K, "bridges": int(sum(len(p) for p in plans)) + inner_stats["bridges"],
+                  "clusters_dissolved": inner_stats["clusters_dissolved"], "steiner": len(points) - n})
+    return PlanarTriangulation(points, T, n, None, variant=outer.variant, stats=stats, domain=outer.domain,
+                               copy=False)
+
+
+def _star_link(points, star_tris, centre_ids, frame):
+    """(K, 8) link vertices of each proxy, counter-clockwise from the ray at 0
+    degrees of the grid frame (the corner star's link is on the eight rays at
+    multiples of 45 degrees)."""
+    K = len(star_tris)
+    V = star_tris.reshape(K, -1)
+    c = centre_ids[:, None]
+    others = np.sort(np.where(V == c, np.iinfo(np.int64).max, V), axis=1)[:, :16]
+    # each link vertex appears twice among the eight triangles
+    link = others[:, ::2]
+    if not np.array_equal(link, others[:, 1::2]):  # pragma: no cover
+        raise RuntimeError("internal error: a proxy's star is not a wheel of eight triangles")
+    d = points[link] - points[centre_ids][:, None, :]
+    ray = np.rint(np.degrees(np.arctan2(d @ frame.f, d @ frame.e)) / 45.0).astype(np.int64) % 8
+    if not np.array_equal(np.sort(ray, axis=1), np.broadcast_to(np.arange(8), ray.shape)):  # pragma: no cover
+        raise RuntimeError("internal error: a proxy's link is not on the eight rays")
+    return np.take_along_axis(link, np.argsort(ray, axis=1), axis=1)
+
+
+def _chain_size(levels):
+    """New vertices of a chain of ``levels`` bridges (:func:`_chains`)."""
+    return (8 + _NS8 + 32 + _BLOCK_FRESH) * (levels - 1) + 8 + _NS16
+
+
+# a 4 x 4 block of tiles: vertices other than its boundary and its (bridged) centre
+_BLOCK_FRESH = len(_cb._tile_block(4)[0]) - 32 - 1
+# Steiner points of the two annuli
+_NS8, _NS16 = len(_cb.annulus(8)[0]) - 40, len(_cb.annulus(16)[0]) - 72
+
+
+def _inner_batch(G, groups, ids, centre, sig, bits, build, isolation, stats):
+    """The trees of clusters ``ids``, each in its last square scaled to a unit square
+    of a row; per inner vertex its cluster, unit-square position and input index
+    (-1: Steiner), the triangles, each cluster's 64 boundary vertices and ``ids``;
+    or the clusters that failed."""
+    K = len(ids)
+    rows_of = np.concatenate([np.full(len(groups[i]), j) for j, i in enumerate(ids)])
+    allm = np.concatenate([groups[i] for i in ids])
+    cid = ids[rows_of]
+    unit = (G[allm] - centre[cid]) / sig[cid][:, None] + 0.5
+    unit[:, 0] += rows_of
+    try:
+        inner = triangulate_with_clusters(unit, _BatchFrame(K, max(bits, int(np.ceil(np.log2(K)))), K), build,
+                                          isolation=isolation)
+    except ValueError as err:
+        if "too close" not in str(err):
+            raise
+        return ids.tolist()          # float64's depth limit below these squares: dissolve them
+    got = _split_batch(inner, K)
+    if isinstance(got, list):
+        return ids[got].tolist()
+    vid, tris, bnd = got
+    stats["bridges"] += inner.stats.get("bridges", 0)
+    stats["clusters_dissolved"] += inner.stats.get("clusters_dissolved", 0)
+    uv = inner.points[vid[:, 1]] - np.stack([vid[:, 0], np.zeros(len(vid))], axis=1)
+    orig = np.where(vid[:, 1] < inner.n_input, allm[np.minimum(vid[:, 1], len(allm) - 1)], -1)
+    return ids[vid[:, 0]], uv, orig, tris, bnd, ids
+
+
+def _split_batch(tri, K):
+    """Per cluster: its vertices ``(cluster, batch vertex)`` pairs, its triangles in
+    their numbering, and its 64 boundary vertices (16 a side: the cluster's tree
+    keeps the ring of eighths of its square unsplit, each leaf side with its
+    midpoint); or the failed clusters."""
+    P, T = tri.points, tri.triangles
+    cl = np.floor(P[T].mean(axis=1)[:, 0]).astype(np.int64)
+    pair = cl[:, None] * len(P) + T
+    key, inv = np.unique(pair.ravel(), return_inverse=True)
+    vid = np.stack([key // len(P), key % len(P)], axis=1)
+    tris = inv.reshape(-1, 3)
+    x = P[vid[:, 1], 0] - vid[:, 0]
+    y = P[vid[:, 1], 1]
+    on = (x == 0) | (x == 1) | (y == 0) | (y == 1)
+    k = 16                                             # segments a side (the ring of eighths, halved)
+    bnd = np.full((K, 4 * k), -1, dtype=np.int64)
+    sq = _cb.square_boundary(k) + 0.5
+    code = np.rint(sq[:, 0] * k).astype(np.int64) * (k + 1) + np.rint(sq[:, 1] * k).astype(np.int64)
+    slot = np.full((k + 1) ** 2, -1, dtype=np.int64)
+    slot[code] = np.arange(4 * k)
+    xi, yi = x[on] * k, y[on] * k
+    exact = (xi == np.rint(xi)) & (yi == np.rint(yi))
+    s_on = np.full(int(on.sum()), -1, dtype=np.int64)
+    s_on[exact] = slot[np.rint(xi[exact]).astype(np.int64) * (k + 1) + np.rint(yi[exact]).astype(np.int64)]
+    cnt = np.bincount(vid[on, 0], minlength=K)
+    ok_on = s_on >= 0
+    bnd[vid[on, 0][ok_on], s_on[ok_on]] = np.flatnonzero(on)[ok_on]
+    bad = np.flatnonzero((cnt != 4 * k) | np.any(bnd < 0, axis=1))
+    if len(bad):
+        return bad.tolist()
+    return vid, tris, bnd
