@@ -26,8 +26,9 @@ only if the far apex projects into the short side.  What is built here:
 2. **The annulus** (:func:`annulus`): an acute triangulation between the
    octagon (apothem :data:`ANNULUS_APOTHEM` for a unit square) and a centred
    square ``q`` whose sides carry 8 equal segments -- the boundary of a 4 x 4
-   block of all-coarse tiles, or of a quadtree whose root's ring of sixteenths
-   is unsplit.  72 Steiner points with four-fold rotational symmetry, found
+   block of all-coarse tiles (72 Steiner points) -- or 16 (a quadtree whose
+   root's ring of eighths is unsplit; 140 Steiner points, apothem
+   :data:`ANNULUS16_APOTHEM`); four-fold rotational symmetry, found
    offline by a derivative-free search on the largest angle of the Delaunay
    triangulation (mirror symmetry is impossible: two mirrored pairs facing each
    other across a mirror line form an isosceles trapezoid, which is cyclic, so
@@ -46,10 +47,10 @@ float64 sets the limit: the thin triangles' margin below 90 degrees is
 innermost octagon is too small for the margin (ValueError), so every triangle it
 returns is acute in the stored coordinates.
 
-The pipeline does not use these blocks yet: placing a cluster's centre exactly
-on a corner star needs a warp that translates the four tiles of the cluster's
-square rigidly, and so a larger empty block around the cluster than the tree of
-:mod:`planar.angle_bounded` keeps (see :mod:`planar.nonobtuse`).
+:mod:`planar.clusters` puts these blocks to work in the nonobtuse
+triangulation: the warp there translates a cluster's square rigidly so that a
+corner star sits exactly on the cluster's centre, and the last annulus (16
+segments a side, :func:`annulus` ``(16)``) meets the cluster's own tree.
 """
 from __future__ import annotations
 
@@ -61,8 +62,8 @@ from . import _tiles
 from .domain import ConvexPolygon
 from .result import PlanarTriangulation
 
-__all__ = ["ANNULUS_APOTHEM", "annulus", "annulus_margins", "corner_star", "bridge", "cluster_tile",
-           "max_ratio_error"]
+__all__ = ["ANNULUS_APOTHEM", "ANNULUS16_APOTHEM", "annulus", "annulus_apothem", "annulus_margins",
+           "corner_star", "bridge", "cluster_tile", "max_ratio_error", "octagon", "square_boundary"]
 
 #: Apothem of the annulus's octagon for the unit square ``q = [-1/2, 1/2]^2``.
 ANNULUS_APOTHEM = 2.6143958

@@ -68,8 +68,9 @@ def find_clusters(G, *, isolation=ISOLATION, max_size=MAX_SIZE):
     if n < 3:
         return []
     from scipy.spatial import cKDTree
+    from ndtree import _threads
     k = min(max_size + 1, n)
-    d, j = cKDTree(G).query(G, k=k, p=np.inf)
+    d, j = cKDTree(G).query(G, k=k, p=np.inf, workers=_threads.threads())
     with np.errstate(divide="ignore", invalid="ignore"):
         jump = d[:, 2:k] >= 2 * isolation * d[:, 1:k - 1]          # column c - 2: size c = 2 .. k - 1
     if not jump.any():

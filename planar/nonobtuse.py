@@ -29,6 +29,9 @@ What is built
   rounding where triangles are ~100 ulps across) and is strictly acute;
   ``stats["max_angle"]`` records the largest angle and tests assert it is below
   90.
+* *The cluster shortcut* (Figs. 7, 8(a); ``clusters=True``, the default; see
+  below): tight, isolated groups of points are bridged to their own small
+  trees with a constant number of acute triangles each.
 
 Measured
 --------
@@ -36,7 +39,11 @@ Over the tests/datasets catalogue at n = 1000: max angle <= 80.0 degrees (min
 >= 36.0) on every dataset except ``tiny_separation`` (pairs 1e-12 apart, float64
 rounding: [36.01, 80.19]) and ``collinear`` (nearly collinear: 1012 rectangles,
 angles in [0.007, 89.9968], area ratio 8.6e9 instead of 2.2e12); 212 to 550
-Steiner points per input point (5049 with pairs 1e-12 apart).  Uniform points:
+Steiner points per input point; with pairs 1e-12 apart 1690 (425 of the 500
+pairs bridged, angles in [0.0014, 89.99933]; 5052 with ``clusters=False``,
+angles [36.01, 80.19]).  Planted pairs among 1000 uniform points cost about
+2000 Steiner points each for gaps of 1e-8 to 1e-11 (6050 to 8951 without the
+shortcut).  Uniform points:
 254.9 per point at 10^4 and 252.0 at 10^5 (with the fixed warp gap before: 311.4
 and 311.1), 5.0e7 triangles; wall time best of 3 at 10^5 20.1 s and 3.4 GB
 (before 29.6 s and 4.1 GB; see :mod:`planar.angle_bounded`, the same pipeline;
@@ -45,21 +52,32 @@ cores).
 
 Differences from the paper (stated plainly)
 -------------------------------------------
-* **No cluster shortcut** (Fig. 7, 8a).  Points that stay unseparated for many
-  levels are separated by ordinary splitting, so the Steiner count is
-  O(n + sum over close pairs of log(size / separation)) -- the bound of the
-  angle-bounded construction -- not O(n).  Two points 1e-9 apart cost about
-  thirty levels of rings.  Why the shortcut was left out: a constant-size
-  acute connection between a cluster's square (side sigma) and its outer square
-  (side s >> sigma) must give every boundary segment of the inner square an
-  apex whose foot falls inside that segment.  Thin acute triangles can reach
-  far (as in the rectangles below), but a vertex at distance ~s sees the inner
-  square as a window of width sigma, so it can be the far apex of only one thin
-  triangle towards it; the wedges at the inner square's corners (towards the
-  outer corners) then close only with more vertices at intermediate scales,
-  and a construction that does this with O(1) of them -- the paper's mirrored
-  copies of Fig. 7 and the connecting tile of Fig. 8(a) -- is not pinned down
-  by the text alone.
+* **Our own connection to clusters** (Figs. 7, 8(a); :mod:`planar.clusters`,
+  :mod:`planar.cluster_bridge`), not the paper's mirrored copies, whose
+  arrangement the text does not pin down.  A cluster (2 to 8 points whose
+  extent is at most 2^-18 of their distance to the rest) is replaced by a proxy
+  point; the proxy's square moves rigidly onto it (the "local rearrangement"),
+  so its star is the exact corner star of four tiles, whose link lies on the
+  eight rays at multiples of 45 degrees.  The star's centre becomes a regular
+  octagon facing those rays: each edge and the vertex it faces make a thin
+  isosceles triangle, acute for any scale gap.  An annulus template, and
+  4 x 4 blocks of tiles bridged again, lead down to a square 8 extents across
+  that holds the cluster's own tree.  So a cluster costs O(1) Steiner points
+  whatever its gap -- about 2000 for a pair, against ~950 more per decade of
+  gap without the shortcut -- and the count is O(n) as in Theorem 5, as far as
+  float64 reaches.  The price: the thin triangles' angles come within
+  ``0.83 ratio`` radians of 90 degrees (ratio >= 2^-16: above 89.9993
+  degrees), so with clusters the angle range is (0, 90).  ``clusters=False``
+  restores the ring-by-ring separation (O(n + sum of log(1 / gap)) Steiner
+  points, angles in [36, 80]).
+* **float64 limits the shortcut.**  A thin triangle's margin must exceed the
+  rounding of its vertices (:func:`planar.cluster_bridge.max_ratio_error`), so
+  the thinnest bridge allowed grows as squares shrink, and a cluster's own tree
+  gets the depth that float64 leaves below its square.  Clusters that do not
+  fit are *dissolved* into the ordinary tree (``stats["clusters_dissolved"]``):
+  on the catalogue's pairs 1e-12 apart, 75 of 500; a cluster inside a cluster
+  (two gaps of 2^18 and the inner tree: more than the 45 bits available) always
+  is.
 * **Two strips, not three** (Fig. 8(b)): our tiles carry one point (the
   midpoint) on a side, the paper's two, so a rectangle splits into two narrow
   rectangles; each gets its long sides' midpoints and two interior points, as
@@ -136,6 +154,11 @@ def nonobtuse(points, *, separation: int = _ab.SEPARATION, merge: bool = True, c
         proportional to the height (up to ``ROW_CAP`` squares), so the covered
         area stays O(1) times the hull's.  ``False``: at most ``4 n`` equal
         squares and every angle in [36, 80].
+    clusters : bool
+        Shortcut tight, isolated groups of points (Figs. 7, 8(a),
+        :mod:`planar.clusters`) with a constant number of triangles each,
+        whose thinnest angles reach within 0.0007 degrees of 90.  ``False``:
+        separate them ring by ring (angles in [36, 80]).
 
     Returns
     -------
@@ -143,7 +166,8 @@ def nonobtuse(points, *, separation: int = _ab.SEPARATION, merge: bool = True, c
         ``variant="nonobtuse"``; ``domain`` is the row of root squares;
         ``stats`` holds ``max_angle``, ``area``, ``hull_area``, ``area_ratio``,
         ``m``, ``depth``, ``time``; with merged rectangles also ``rectangles``,
-        ``merged_squares`` and ``kept_squares``.
+        ``merged_squares`` and ``kept_squares``; with ``clusters=True`` also
+        ``clusters`` (shortcut), ``bridges`` and ``clusters_dissolved``.
 
     Raises
     ------

@@ -8,21 +8,29 @@ from planar import cluster_bridge as cb
 from planar.nonobtuse import max_angle
 
 
-def test_annulus_tiles_its_region_with_acute_triangles():
-    P, T = cb.annulus()
-    lo, hi = cb.annulus_margins()
+@pytest.mark.parametrize("k", [8, 16])
+def test_annulus_tiles_its_region_with_acute_triangles(k):
+    P, T = cb.annulus(k)
+    lo, hi = cb.annulus_margins(k)
     assert hi < 81.5 and lo > 17.0
-    # the square's 32 boundary points and the octagon's 8 vertices lead the list
-    assert np.array_equal(P[:32], cb.square_boundary(8))
-    assert np.allclose(P[32:40], cb.octagon(cb.ANNULUS_APOTHEM))
+    q = 4 * k
+    # the square's boundary points and the octagon's 8 vertices lead the list
+    assert np.array_equal(P[:q], cb.square_boundary(k))
+    assert np.allclose(P[q:q + 8], cb.octagon(cb.annulus_apothem(k)))
     # every square edge and every octagon edge is an edge of exactly one triangle
     E = np.sort(np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]]), axis=1)
     e, cnt = np.unique(E, axis=0, return_counts=True)
-    bnd = {tuple(sorted((k, (k + 1) % 32))) for k in range(32)}
-    bnd |= {tuple(sorted((32 + k, 32 + (k + 1) % 8))) for k in range(8)}
+    bnd = {tuple(sorted((i, (i + 1) % q))) for i in range(q)}
+    bnd |= {tuple(sorted((q + i, q + (i + 1) % 8))) for i in range(8)}
     once = {tuple(x) for x in e[cnt == 1]}
     assert once == bnd
     assert np.all(cnt <= 2)
+    # counter-clockwise, and the region's area exactly
+    V = P[T]
+    cr = (V[:, 1, 0] - V[:, 0, 0]) * (V[:, 2, 1] - V[:, 0, 1]) - (V[:, 1, 1] - V[:, 0, 1]) * (V[:, 2, 0] - V[:, 0, 0])
+    assert np.all(cr > 0)
+    a = cb.annulus_apothem(k)
+    assert 0.5 * cr.sum() == pytest.approx(8 * a * a * np.tan(np.pi / 8) - 1.0, rel=1e-12)
 
 
 def test_corner_star_link_is_on_the_eight_rays():

@@ -1,0 +1,109 @@
+"""The cluster shortcut of the nonobtuse triangulation (planar.clusters; Theorem 5,
+Figs. 7 and 8(a))."""
+import numpy as np
+import pytest
+
+from ndtree.check import check
+from planar.clusters import ISOLATION, find_clusters
+from planar.nonobtuse import max_angle, nonobtuse
+
+
+def planted(n, sep, k=2, frac=0.2, seed=0):
+    """n uniform points plus, for a fraction of them, k - 1 companions within sep."""
+    rng = np.random.default_rng(seed)
+    P = rng.random((n, 2))
+    m = int(n * frac)
+    extra = [P[:m] + sep * rng.uniform(-1, 1, (m, 2)) for _ in range(k - 1)]
+    return np.concatenate([P] + extra), m
+
+
+def test_find_clusters_finds_planted_groups_and_nothing_else():
+    for k in (2, 3, 5, 8):
+        P, m = planted(300, 1e-9, k=k)
+        groups = find_clusters(P)
+        assert len(groups) == m
+        assert all(len(g) == k for g in groups)
+        assert all(np.ptp(P[g], axis=0).max() <= 2e-9 for g in groups)
+    assert find_clusters(np.random.default_rng(1).random((5000, 2))) == []
+    # a pair whose neighbours are only ISOLATION / 4 times farther is not a cluster
+    P = np.array([[0.0, 0.0], [1e-9, 0.0], [1e-9 * ISOLATION / 4, 0.0], [1.0, 1.0]])
+    assert find_clusters(P) == []
+    # nine points together exceed MAX_SIZE: not a cluster (the tree separates them)
+    P, m = planted(100, 1e-9, k=9, frac=0.05)
+    assert find_clusters(P) == []
+
+
+@pytest.mark.parametrize("sep", [1e-8, 1e-10, 1e-11])
+def test_shortcut_is_valid_nonobtuse_and_smaller(sep):
+    P, m = planted(400, sep)
+    tri = nonobtuse(P)
+    assert check(tri, P) == []
+    assert max_angle(tri.points, tri.triangles) < 90.0
+    assert tri.stats["max_angle"] < 90.0
+    assert tri.stats["clusters"] + tri.stats["clusters_dissolved"] == m
+    assert tri.stats["clusters"] >= 0.9 * m
+    assert tri.stats["bridges"] >= tri.stats["clusters"]
+    plain = nonobtuse(P, clusters=False)
+    assert tri.n_steiner < 0.75 * plain.n_steiner
+    # the plain tree keeps [36, 80]; the bridges' thin triangles are the price
+    assert plain.angles().max() <= 80.5
+
+
+def test_cost_per_cluster_does_not_grow_with_the_gap():
+    """O(1) Steiner points per cluster (Theorem 5), where the rings cost one ring
+    of squares per level: compare gaps of 1e-8 and 1e-11."""
+    base = nonobtuse(np.random.default_rng(0).random((400, 2))).n_steiner
+    cost, plain = {}, {}
+    for sep in (1e-8, 1e-11):
+        P, m = planted(400, sep, frac=0.1)
+        tri = nonobtuse(P)
+        assert tri.stats["clusters"] == m
+        cost[sep] = (tri.n_steiner - base) / m
+        plain[sep] = (nonobtuse(P, clusters=False).n_steiner - base) / m
+    assert cost[1e-11] < 1.2 * cost[1e-8]
+    assert plain[1e-11] > 1.3 * plain[1e-8]
+    assert cost[1e-11] < 0.3 * plain[1e-11]
+
+
+def test_nested_clusters():
+    """A pair inside a triple: the triple is bridged; the pair, 5e-13 apart inside
+    a square 3e-6 across, would need more float64 bits than remain below that
+    square, so the recursive call dissolves it into the triple's own tree."""
+    c = np.array([0.5, 0.5])
+    P = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.05], [0.95, 0.5],
+                  c, c + [4e-7, 1e-7], c + [4e-7 + 5e-13, 1e-7 + 2e-13]])
+    tri = nonobtuse(P)
+    assert check(tri, P) == []
+    assert tri.stats["max_angle"] < 90.0
+    assert tri.stats["clusters"] == 1 and tri.stats["bridges"] == 1
+    assert tri.stats["clusters_dissolved"] == 1
+    assert tri.n_steiner < nonobtuse(P, clusters=False).n_steiner
+
+
+def test_clusters_in_thin_input_with_merged_rectangles():
+    rng = np.random.default_rng(4)
+    x = np.sort(rng.random(300))
+    P = np.stack([x, 1e-4 * rng.random(300)], axis=1)
+    P = np.concatenate([P, P[::10] + [3e-12, 2e-12]])
+    tri = nonobtuse(P)
+    assert check(tri, P) == []
+    assert tri.stats["max_angle"] < 90.0
+    assert tri.stats["clusters"] + tri.stats["clusters_dissolved"] == 30
+
+
+def test_only_clusters():
+    """Every point is in a pair (no free points for the outer tree)."""
+    rng = np.random.default_rng(5)
+    P = rng.random((50, 2))
+    P = np.concatenate([P, P + 1e-10])
+    tri = nonobtuse(P)
+    assert check(tri, P) == []
+    assert tri.stats["clusters"] + tri.stats["clusters_dissolved"] == 50
+    assert tri.stats["max_angle"] < 90.0
+
+
+def test_no_clusters_is_unchanged():
+    P = np.random.default_rng(6).random((500, 2))
+    a, b = nonobtuse(P), nonobtuse(P, clusters=False)
+    assert np.array_equal(a.points, b.points) and np.array_equal(a.triangles, b.triangles)
+    assert a.stats["clusters"] == 0
