@@ -739,7 +739,10 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
             u = np.full(len(c), uniform, dtype=np.int64)
             pa = np.flatnonzero(proxy[active])
             u[pa] = _proxy_block(G[active[pa]], np.full(len(pa), level), c[pa])
-        inside = ((c[:, 0] - u >= 0) & (c[:, 0] + u < W) & (c[:, 1] - u >= 0) & (c[:, 1] + u < H))
+        # a proxy's block may widen (in squares) as it moves down later, to at most
+        # PROXY_BLOCK squares of the finer level: inside the row if the widest is now
+        w = u if proxy is None else np.where(proxy[active], PROXY_BLOCK, u)
+        inside = ((c[:, 0] - w >= 0) & (c[:, 0] + w < W) & (c[:, 1] - w >= 0) & (c[:, 1] + w < H))
         sep = inside & (need[active] <= level)
         if sep.any():
             idx = _CellIndex(c, level, m, counts=True)

@@ -83,18 +83,17 @@ def find_clusters(G, *, isolation=ISOLATION, max_size=MAX_SIZE):
     mem = np.where(np.arange(width)[None] < size[cand][:, None], j[cand, :width], n)
     mem = np.sort(mem, axis=1)
     groups, inv, cnt = np.unique(mem, axis=0, return_inverse=True, return_counts=True)
+    inv = inv.ravel()
     gsize = (groups < n).sum(axis=1)
-    out = []
-    ok = cnt == gsize                        # every member proposed this very group
-    for g in np.flatnonzero(ok):
-        idx = groups[g][:gsize[g]]
-        # every member's proposal had its next-nearest point outside at distance d[., size]
-        who = cand[inv.ravel() == g]
-        far = d[who, size[who]].min()
-        ext = float(np.ptp(G[idx], axis=0).max())
-        if ext > 0 and far >= isolation * ext:
-            out.append(idx)
-    return out
+    # each member's proposal had its nearest point outside at distance d[., size]
+    far = np.full(len(groups), np.inf)
+    np.minimum.at(far, inv, d[cand, size[cand]])
+    # the groups' extents (padding: NaN rows)
+    Gp = np.concatenate([G, np.full((1, 2), np.nan)])
+    box = Gp[groups]
+    ext = (np.nanmax(box, axis=1) - np.nanmin(box, axis=1)).max(axis=1)
+    ok = (cnt == gsize) & (ext > 0) & (far >= isolation * ext)      # every member proposed it
+    return [groups[g][:gsize[g]] for g in np.flatnonzero(ok)]
 
 
 class _BatchFrame(_ab.Frame):
@@ -260,12 +259,15 @@ def _attempt_shortcut(P, frame, G, groups, build, isolation):
     """One try: the triangulation, or the indices of the groups that failed."""
     n = len(P)
     K = len(groups)
+    rows_of = np.repeat(np.arange(K), [len(g) for g in groups])
+    allm = np.concatenate(groups)
     member = np.zeros(n, dtype=bool)
-    for g in groups:
-        member[g] = True
+    member[allm] = True
     free = np.flatnonzero(~member)
-    lo = np.array([G[g].min(axis=0) for g in groups])
-    hi = np.array([G[g].max(axis=0) for g in groups])
+    lo = np.full((K, 2), np.inf)
+    hi = np.full((K, 2), -np.inf)
+    np.minimum.at(lo, rows_of, G[allm])
+    np.maximum.at(hi, rows_of, G[allm])
     centre_g = 0.5 * (lo + hi)
     extent = (hi - lo).max(axis=1)
     P_out = np.concatenate([P[free], frame.to_world(centre_g)])
