@@ -752,17 +752,17 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
                 total += np.where(hit >= 0, idx.counts[np.maximum(hit, 0)], 0)
             sep &= total == 1
             if proxy is not None and (sep & proxy[active]).any():
-                # a proxy's wide block must be empty of every other point, also of
-                # those separated a level or two above
+                # a proxy's block must be empty of every other point, also of those
+                # separated a level or two above; checked at the widest radius, which
+                # holds every block the proxy may get further down (its squares then
+                # stay empty, so the final split of the points' squares keeps it uniform)
                 pr = np.flatnonzero(sep & proxy[active])
                 every = _CellIndex(np.floor(G * 2.0 ** level).astype(np.int64), level, m, counts=True)
-                for b in np.unique(u[pr]):
-                    sel = pr[u[pr] == b]
-                    total = np.zeros(len(sel), dtype=np.int64)
-                    for off in _offsets(int(b)):
-                        hit = every.find(c[sel] + off)
-                        total += np.where(hit >= 0, every.counts[np.maximum(hit, 0)], 0)
-                    sep[sel] &= total == 1
+                total = np.zeros(len(pr), dtype=np.int64)
+                for off in _offsets(PROXY_BLOCK):
+                    hit = every.find(c[pr] + off)
+                    total += np.where(hit >= 0, every.counts[np.maximum(hit, 0)], 0)
+                sep[pr] &= total == 1
         done = active[sep]
         point_level[done] = level
         point_cell[done] = c[sep]
