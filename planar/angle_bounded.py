@@ -693,9 +693,10 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
     another's is split further (:func:`_support_conflicts`), instead of the fixed
     ``gap`` rule; the tree then records each point's support (``warp_index``,
     ``warp_vertex``, ``warp_radius``).  ``proxy`` (a mask, optional, with
-    ``radius``): points standing for clusters (:mod:`planar.clusters`), whose block
-    of :data:`PROXY_BLOCK` squares around their square is empty of other points and
-    uniform, and whose support is :func:`_supports`'.  ``min_level``: every leaf is
+    ``radius``): points standing for clusters (:mod:`planar.clusters`): every other
+    point is :data:`PROXY_BLOCK` squares away, the block of :func:`_proxy_block`
+    squares around the proxy's square is uniform, and the support is
+    :func:`_supports`'.  ``min_level``: every leaf is
     at least this deep (a cluster's own tree, :mod:`planar.clusters`).
     """
     n = len(G)
@@ -1843,7 +1844,7 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
             break
         Gc = row.compress(G)
         tree = separated_tree(Gc, row.m_c, separation=separation, radius=warp_radius, max_level=max_level,
-                              proxy=proxy)
+                              proxy=proxy, min_level=getattr(frame, "min_level", 0))
         if row.spacers_ok(tree):
             G = Gc
             break

@@ -36,14 +36,14 @@ What is built
 Measured
 --------
 Over the tests/datasets catalogue at n = 1000: max angle <= 80.0 degrees (min
->= 36.0) on every dataset except ``tiny_separation`` (pairs 1e-12 apart, float64
-rounding: [36.01, 80.19]) and ``collinear`` (nearly collinear: 1012 rectangles,
+>= 36.0) on every dataset except ``tiny_separation`` (pairs 1e-12 apart: the
+cluster shortcut, below; with ``clusters=False`` float64 rounding gives [36.01,
+80.19]) and ``collinear`` (nearly collinear: 1012 rectangles,
 angles in [0.007, 89.9968], area ratio 8.6e9 instead of 2.2e12); 212 to 550
-Steiner points per input point; with pairs 1e-12 apart 1690 (425 of the 500
-pairs bridged, angles in [0.0014, 89.99933]; 5052 with ``clusters=False``,
-angles [36.01, 80.19]).  Planted pairs among 1000 uniform points cost about
-2000 Steiner points each for gaps of 1e-8 to 1e-11 (6050 to 8951 without the
-shortcut).  Uniform points:
+Steiner points per input point; with pairs 1e-12 apart 1509 (448 of the 500
+pairs bridged, angles in [0.0014, 89.99933]; 5052 with ``clusters=False``).
+Planted pairs among 1000 uniform points cost about 2000-2700 Steiner points each for gaps of 1e-8 to 1e-11 (6050 to 8951 without
+the shortcut).  Uniform points:
 254.9 per point at 10^4 and 252.0 at 10^5 (with the fixed warp gap before: 311.4
 and 311.1), 5.0e7 triangles; wall time best of 3 at 10^5 20.1 s and 3.4 GB
 (before 29.6 s and 4.1 GB; see :mod:`planar.angle_bounded`, the same pipeline;
@@ -63,7 +63,7 @@ Differences from the paper (stated plainly)
   isosceles triangle, acute for any scale gap.  An annulus template, and
   4 x 4 blocks of tiles bridged again, lead down to a square 8 extents across
   that holds the cluster's own tree.  So a cluster costs O(1) Steiner points
-  whatever its gap -- about 2000 for a pair, against ~950 more per decade of
+  whatever its gap -- 2000 to 2700 for a pair, against ~950 more per decade of
   gap without the shortcut -- and the count is O(n) as in Theorem 5, as far as
   float64 reaches.  The price: the thin triangles' angles come within
   ``0.83 ratio`` radians of 90 degrees (ratio >= 2^-16: above 89.9993
@@ -75,7 +75,7 @@ Differences from the paper (stated plainly)
   the thinnest bridge allowed grows as squares shrink, and a cluster's own tree
   gets the depth that float64 leaves below its square.  Clusters that do not
   fit are *dissolved* into the ordinary tree (``stats["clusters_dissolved"]``):
-  on the catalogue's pairs 1e-12 apart, 75 of 500; a cluster inside a cluster
+  on the catalogue's pairs 1e-12 apart, 52 of 500; a cluster inside a cluster
   (two gaps of 2^18 and the inner tree: more than the 45 bits available) always
   is.
 * **Two strips, not three** (Fig. 8(b)): our tiles carry one point (the
