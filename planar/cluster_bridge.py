@@ -121,14 +121,6 @@ def square_boundary(k=8):
     return np.concatenate([np.stack([t, o], 1), np.stack([-o, t], 1), np.stack([-t, -o], 1), np.stack([o, -t], 1)])
 
 
-def _ccw(P, T):
-    V = P[T]
-    cr = (V[:, 1, 0] - V[:, 0, 0]) * (V[:, 2, 1] - V[:, 0, 1]) - (V[:, 1, 1] - V[:, 0, 1]) * (V[:, 2, 0] - V[:, 0, 0])
-    T = T.copy()
-    T[cr < 0] = T[cr < 0][:, [0, 2, 1]]
-    return T
-
-
 def _build_annulus(segments):
     from scipy.spatial import Delaunay
     apothem, quarter = _TEMPLATES[segments]
@@ -137,7 +129,7 @@ def _build_annulus(segments):
     c = P[T].mean(axis=1)
     normals = np.stack([np.cos(np.arange(8) * math.pi / 4), np.sin(np.arange(8) * math.pi / 4)], 1)
     keep = (np.abs(c).max(axis=1) > 0.5) & np.all(c @ normals.T < apothem, axis=1)
-    T = _ccw(P, T[keep])
+    T = _tiles._orient(P, T[keep])             # counter-clockwise
     V = P[T]
     area = 0.5 * ((V[:, 1, 0] - V[:, 0, 0]) * (V[:, 2, 1] - V[:, 0, 1])
                   - (V[:, 1, 1] - V[:, 0, 1]) * (V[:, 2, 0] - V[:, 0, 0])).sum()
