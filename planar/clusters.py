@@ -98,7 +98,8 @@ def find_clusters(G, *, isolation=ISOLATION, max_size=MAX_SIZE):
 
 class _BatchFrame(_ab.Frame):
     """The identity frame of a row of ``m`` unit squares (one per cluster), with
-    the float64 depth limit of the real squares they stand for."""
+    the float64 depth limit of the real squares they stand for and every leaf
+    at least three levels deep."""
 
     def __init__(self, m, level_bits, magnitude):
         self.e, self.f, self.c = np.array([1.0, 0.0]), np.array([0.0, 1.0]), np.zeros(2)
@@ -160,7 +161,7 @@ def _chains(centre, h1, plans, link, inner_bnd, base):
 
     ``centre (K, 2)``, ``h1 (K,)``: the proxies' positions and tile sides;
     ``plans``: each proxy's ratios; ``link (K, 8)``: the final ids of each
-    proxy's link (counter-clockwise from 0 degrees); ``inner_bnd (K, 32)``: the
+    proxy's link (counter-clockwise from 0 degrees); ``inner_bnd (K, 64)``: the
     final ids of each last square's boundary (:func:`~planar.cluster_bridge.square_boundary`
     order); ``base``: the first final id for new vertices.  Returns ``(points,
     tris, sigma)`` with ``sigma (K,)`` the last squares' sides."""
@@ -232,9 +233,10 @@ def _chains(centre, h1, plans, link, inner_bnd, base):
 
 
 def triangulate_with_clusters(P, frame, build, *, isolation=ISOLATION):
-    """``build(P, frame, proxy)`` (the pipeline, a PlanarTriangulation with the
-    proxies' stars) with the clusters of ``P`` shortcut; see the module
-    docstring.  Returns the PlanarTriangulation and the number of bridges."""
+    """``build(P, frame, proxy)`` (the pipeline: a PlanarTriangulation, with the
+    proxies' stars when ``proxy`` is given) with the clusters of ``P`` shortcut;
+    see the module docstring.  ``stats`` gains ``clusters``, ``bridges`` and
+    ``clusters_dissolved``."""
     G = frame.to_grid(P)
     groups = find_clusters(G, isolation=isolation)
     dissolved = 0
