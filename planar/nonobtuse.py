@@ -42,10 +42,10 @@ cluster shortcut, below; with ``clusters=False`` float64 rounding gives [36.01,
 angles in [0.007, 89.9968], area ratio 8.6e9 instead of 2.2e12); 212 to 550
 Steiner points per input point; with pairs 1e-12 apart 1509 (448 of the 500
 pairs bridged, angles in [0.0014, 89.99933]; 5052 with ``clusters=False``).
-Planted pairs among 1000 uniform points cost about 2000-2700 Steiner points each for gaps of 1e-8 to 1e-11 (6050 to 8951 without
-the shortcut).  Uniform points:
-254.9 per point at 10^4 and 252.0 at 10^5 (with the fixed warp gap before: 311.4
-and 311.1), 5.0e7 triangles; wall time best of 3 at 10^5 20.1 s and 3.4 GB
+Planted pairs among 1000 uniform points cost about 2000-2700 Steiner points
+each for gaps of 1e-8 to 1e-11 (6050 to 8951 without the shortcut).  Uniform
+points: 254.9 per point at 10^4 and 252.0 at 10^5 (with the fixed warp gap
+before: 311.4 and 311.1), 5.0e7 triangles; wall time best of 3 at 10^5 20.1 s and 3.4 GB
 (before 29.6 s and 4.1 GB; see :mod:`planar.angle_bounded`, the same pipeline;
 ``stats["max_angle"]`` adds one pass over all triangles, ~4 s of CPU, on both
 cores).
