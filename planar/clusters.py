@@ -44,7 +44,7 @@ from .result import PlanarTriangulation
 __all__ = ["find_clusters", "ISOLATION", "MAX_SIZE", "INNER_MARGIN", "RATIO_FLOOR", "triangulate_with_clusters"]
 
 #: Smallest ratio of a cluster's distance to the other points over its extent.
-ISOLATION = 2.0 ** 18
+ISOLATION = 2.0 ** 15
 #: Largest cluster looked for (nearest neighbours per point).
 MAX_SIZE = 8
 #: The square inside the last annulus is at least this many extents across: the

@@ -42,9 +42,9 @@ cluster shortcut, below; with ``clusters=False`` float64 rounding gives [36.01,
 angles in [0.007, 89.9968], area ratio 8.6e9 instead of 2.2e12); 212 to 550
 Steiner points per input point; with pairs 1e-12 apart 1509 (448 of the 500
 pairs bridged, angles in [0.0014, 89.99933]; 5052 with ``clusters=False``).
-Planted pairs among 1000 uniform points cost about 2000-2700 Steiner points
-each for gaps of 1e-8 to 1e-11 (6050 to 8951 without the shortcut).  Uniform
-points: 254.9 per point at 10^4 and 252.0 at 10^5 (with the fixed warp gap
+Planted pairs among 1000 uniform points cost 1812 to 2678 Steiner points each
+for gaps of 1e-8 to 1e-11 (6050 to 8951 without the shortcut).  Uniform points:
+254.9 per point at 10^4 and 252.0 at 10^5 (with the fixed warp gap
 before: 311.4 and 311.1), 5.0e7 triangles; wall time best of 3 at 10^5 20.1 s and 3.4 GB
 (before 29.6 s and 4.1 GB; see :mod:`planar.angle_bounded`, the same pipeline;
 ``stats["max_angle"]`` adds one pass over all triangles, ~4 s of CPU, on both
@@ -55,7 +55,7 @@ Differences from the paper (stated plainly)
 * **Our own connection to clusters** (Figs. 7, 8(a); :mod:`planar.clusters`,
   :mod:`planar.cluster_bridge`), not the paper's mirrored copies, whose
   arrangement the text does not pin down.  A cluster (2 to 8 points whose
-  extent is at most 2^-18 of their distance to the rest) is replaced by a proxy
+  extent is at most 2^-15 of their distance to the rest) is replaced by a proxy
   point; the proxy's square moves rigidly onto it (the "local rearrangement"),
   so its star is the exact corner star of four tiles, whose link lies on the
   eight rays at multiples of 45 degrees.  The star's centre becomes a regular
@@ -63,7 +63,7 @@ Differences from the paper (stated plainly)
   isosceles triangle, acute for any scale gap.  An annulus template, and
   4 x 4 blocks of tiles bridged again, lead down to a square 8 extents across
   that holds the cluster's own tree.  So a cluster costs O(1) Steiner points
-  whatever its gap -- 2000 to 2700 for a pair, against ~950 more per decade of
+  whatever its gap -- 1800 to 2700 for a pair, against ~950 more per decade of
   gap without the shortcut -- and the count is O(n) as in Theorem 5, as far as
   float64 reaches.  The price: the thin triangles' angles come within
   ``0.83 ratio`` radians of 90 degrees (ratio >= 2^-16: above 89.9993
@@ -76,7 +76,7 @@ Differences from the paper (stated plainly)
   gets the depth that float64 leaves below its square.  Clusters that do not
   fit are *dissolved* into the ordinary tree (``stats["clusters_dissolved"]``):
   on the catalogue's pairs 1e-12 apart, 52 of 500; a cluster inside a cluster
-  (two gaps of 2^18 and the inner tree: more than the 45 bits available) always
+  (two gaps of 2^15 or more and the inner tree: more than the 45 bits left) always
   is.
 * **Two strips, not three** (Fig. 8(b)): our tiles carry one point (the
   midpoint) on a side, the paper's two, so a rectangle splits into two narrow

@@ -26,8 +26,9 @@ def test_find_clusters_finds_planted_groups_and_nothing_else():
         assert all(np.ptp(P[g], axis=0).max() <= 2e-9 for g in groups)
     assert find_clusters(np.random.default_rng(1).random((5000, 2))) == []
     # a pair whose neighbours are only ISOLATION / 4 times farther is not a cluster
+    # (the three together, isolated from (1, 1), are one)
     P = np.array([[0.0, 0.0], [1e-9, 0.0], [1e-9 * ISOLATION / 4, 0.0], [1.0, 1.0]])
-    assert find_clusters(P) == []
+    assert [g.tolist() for g in find_clusters(P)] == [[0, 1, 2]]
     # nine points together exceed MAX_SIZE: not a cluster (the tree separates them)
     P, m = planted(100, 1e-9, k=9, frac=0.05)
     assert find_clusters(P) == []
