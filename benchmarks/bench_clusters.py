@@ -76,7 +76,7 @@ def plot(rows, path):
     import matplotlib.pyplot as plt
     from matplotlib.collections import PolyCollection
 
-    from planar.cluster_bridge import cluster_tile
+    from planar.cluster_bridge import annulus_apothem, cluster_tile
 
     fig, axes = plt.subplots(1, 4, figsize=(16, 4.2))
     ok = [r for r in rows if "error" not in r["shortcut"] and "error" not in r["plain"]]
@@ -91,9 +91,10 @@ def plot(rows, path):
     tri = cluster_tile(2.0 ** -4, depth=2)
     P, T = tri.points, tri.triangles
     c = np.array([0.5, 0.5])
-    for ax, half, title in zip(axes[1:], (0.5, 0.5 * 2 ** -4 / 2, 0.5 * (2 ** -4 / 10.46) * 1.2),
+    s1 = 2 ** -4 * 0.5 / annulus_apothem(8)          # the first inner square's side
+    for ax, half, title in zip(axes[1:], (0.5, 1.2 * s1, 0.3 * s1),
                                ("cluster_tile(1/16, depth=2)", "the first octagon and annulus",
-                                "the inner block, bridged again")):
+                                "the 4 x 4 block, its centre bridged again")):
         ax.add_collection(PolyCollection(P[T], facecolors="none", edgecolors="k", linewidths=0.3))
         ax.set_xlim(c[0] - half, c[0] + half)
         ax.set_ylim(c[1] - half, c[1] + half)

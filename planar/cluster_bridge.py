@@ -34,12 +34,13 @@ only if the far apex projects into the short side.  What is built here:
    other across a mirror line form an isosceles trapezoid, which is cyclic, so
    one of its two triangles has an angle of 90 degrees or more); largest angle
    :func:`annulus_margins`.
-3. **The chain** (:func:`cluster_tile`): a square of four all-coarse tiles whose
-   centre star is bridged to a 4 x 4 block ``ratio`` times smaller, whose centre
-   star is bridged again, ``depth`` times: an acute triangulation of the square
-   spanning a scale factor of ``(ratio / (4 ANNULUS_APOTHEM))^depth`` with
-   ``O(depth)`` vertices, independent of ``ratio``, where the quadtree's rings
-   need ``O(log(1 / ratio))`` per step.
+3. **The chain** (:func:`cluster_tile`, on the pipeline's own chain builder
+   :func:`planar.clusters._chains`): a square of four all-coarse tiles whose
+   centre star is bridged to a 4 x 4 block about ``ratio / 10`` times smaller,
+   whose centre star is bridged again, ``depth`` times, the last annulus
+   holding an 8 x 8 block: an acute triangulation of the square with
+   ``457 + 208 depth`` vertices whatever ``ratio``, where the quadtree's rings
+   need ``O(log(1 / ratio))`` per bridge.
 
 float64 sets the limit: the thin triangles' margin below 90 degrees is
 ``~0.83 ratio`` radians, while rounding the vertices moves their angles by about
@@ -243,15 +244,19 @@ def max_ratio_error(ratio, scale, magnitude):
 
 
 def cluster_tile(ratio: float = 2.0 ** -12, depth: int = 1) -> PlanarTriangulation:
-    """An acute triangulation of the unit square spanning a scale gap of
-    ``(ratio / (4 ANNULUS_APOTHEM))^depth`` with ``O(depth)`` vertices.
+    """An acute triangulation of the unit square across ``depth`` bridges of ratio
+    ``ratio``, built by the nonobtuse pipeline's own chain (:func:`planar.clusters._chains`).
 
     The square is four all-coarse tiles (side 1/2; its boundary: corners and
     the midpoints of the half sides, as a split quadtree leaf); the centre
     star is replaced by an octagon of apothem ``ratio / 2`` (:func:`bridge`),
     the annulus (:func:`annulus`) and a 4 x 4 block of all-coarse tiles, whose
-    centre star is bridged again with the same ratio, ``depth`` times; the
-    innermost block stays whole.
+    centre star is bridged again with the same ratio; the last bridge's annulus
+    has 16 segments a side and holds an 8 x 8 block of tiles, where the
+    pipeline puts a cluster's own tree.  ``stats["scale_gap"]``: the innermost
+    tiles' side over the outer ones', ``(ratio / (4 a_8))^(depth - 1) ratio /
+    (8 a_16)`` (``a_k``: :func:`annulus_apothem`); the vertex count does not
+    depend on ``ratio``.
 
     Parameters
     ----------
@@ -277,64 +282,37 @@ def cluster_tile(ratio: float = 2.0 ** -12, depth: int = 1) -> PlanarTriangulati
     >>> bool(tri.angles().max() < 90), tri.stats["scale_gap"] < 1e-8
     (True, True)
     """
+    from .clusters import _chain_size, _chains      # (planar.clusters builds on this module)
     r = float(ratio)
     if not (math.isfinite(r) and 0 < r <= 1 / 16):
         raise ValueError(f"cluster_tile: ratio must be in (0, 1/16], got {ratio!r}")
     if isinstance(depth, bool) or not isinstance(depth, (int, np.integer)) or depth < 1:
         raise ValueError(f"cluster_tile: depth must be an integer >= 1, got {depth!r}")
     depth = int(depth)
-    AP, AT = _ANNULI[8]
-    BP, BT = _tile_block(4)                       # the 4 x 4 block, on [0, 4]^2
-    b_c = int(np.flatnonzero(np.all(BP == 2.0, axis=1))[0])
-    b_bnd = [int(np.flatnonzero(np.all(BP == 4 * (s + 0.5), axis=1))[0]) for s in square_boundary(8)]
-    SP, ST, slink = corner_star()                 # the outer square's four tiles, side 1
-    pts = [0.5 + 0.5 * SP]                        # on [0, 1]^2, tiles of side 1/2
-    tris = [ST[~np.any(ST == 0, axis=1)]]
-    link, h = slink, 0.5                          # the star to bridge: its link, its tiles' side
-    base = len(pts[0])
-    centre = pts[0][0].copy()
+    h = 0.5                                          # the side of the tiles around bridge k
     for level in range(depth):
-        eps = r * h
         err = max_ratio_error(r, h, 1.0)
         if err > 1 / 64:
             raise ValueError(f"cluster_tile: bridge {level + 1} of {depth} needs an octagon of apothem "
-                             f"{eps:.3g}, too small for float64 to keep its thin triangles acute "
+                             f"{r * h:.3g}, too small for float64 to keep its thin triangles acute "
                              f"(rounding {err:.2g} of the margin; use a larger ratio or fewer levels)")
-        sigma = eps / ANNULUS_APOTHEM              # the inner square's side
-        # the annulus, scaled about the centre: its octagon is the bridge's
-        a_ids = base + np.arange(len(AP))
-        pts.append(centre + sigma * AP)
-        base += len(AP)
-        tris.append(bridge(link, a_ids[32:40]))
-        # the inner block (tiles of side sigma / 4): its boundary is the annulus's square
-        inner = np.arange(len(BP))
-        fresh = np.setdiff1d(inner, b_bnd)
-        ids = np.empty(len(BP), dtype=np.int64)
-        ids[b_bnd] = a_ids[:32]
-        ids[fresh] = base + np.arange(len(fresh))
-        pts.append(centre + sigma * (BP[fresh] / 4.0 - 0.5))
-        base += len(fresh)
-        Ti = ids[BT]
-        tris.append(AT + a_ids[0])
-        if level + 1 < depth:
-            # the block's centre star is bridged next: drop it, keep its link
-            star = np.any(BT == b_c, axis=1)
-            tris.append(Ti[~star])
-            lk = np.unique(BT[star][BT[star] != b_c])
-            ang = np.degrees(np.arctan2(BP[lk, 1] - 2.0, BP[lk, 0] - 2.0)) % 360
-            link = ids[lk[np.argsort(ang)]]
-            h = sigma / 4
-        else:
-            tris.append(Ti)
-    P = np.concatenate(pts)
-    T = np.concatenate(tris)
-    # the dropped centres (of the outer star and of the bridged blocks) are unused: compact
+        h = r * h / annulus_apothem(8) / 4
+    SP, ST, slink = corner_star()                    # the outer square's four tiles, side 1
+    outer = 0.5 + 0.5 * SP                            # on [0, 1]^2, tiles of side 1/2
+    n0 = len(outer)
+    BP, BT = _tile_block(8)                           # the innermost block, on [0, 8]^2
+    bnd = [int(np.flatnonzero(np.all(BP == 8 * (q + 0.5), axis=1))[0]) for q in square_boundary(16)]
+    inner_ids = n0 + _chain_size(depth) + np.arange(len(BP))
+    centre = outer[:1]
+    cpts, ctris, sigma = _chains(centre, np.array([0.5]), [[r] * depth], slink[None], inner_ids[bnd][None], n0)
+    P = np.concatenate([outer, cpts, centre + sigma[0] * (BP / 8.0 - 0.5)])
+    T = np.concatenate([ST[~np.any(ST == 0, axis=1)], ctris, inner_ids[BT]])
+    # the outer star's centre is unused: compact
     used = np.zeros(len(P), dtype=bool)
     used[T.ravel()] = True
     remap = np.cumsum(used) - 1
     P, T = P[used], remap[T]
-    # tiles of side h_k around bridge k: h_1 = 1/2, h_(k+1) = sigma_k / 4 = ratio h_k / (4 a)
-    gap = (r / (4 * ANNULUS_APOTHEM)) ** depth
+    gap = float(sigma[0]) / 8 / 0.5
     square = ConvexPolygon(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]))
     return PlanarTriangulation(P, T, 0, variant="cluster_tile", domain=square,
                                stats={"ratio": r, "depth": depth, "scale_gap": gap, "innermost_tile": 0.5 * gap})

@@ -49,8 +49,9 @@ def test_cluster_tile_is_valid_and_acute(ratio, depth):
     assert max_angle(tri.points, tri.triangles) < 90.0
     assert tri.angles().min() > 0
     # a constant number of vertices per bridge, whatever the ratio
-    assert len(tri.points) == 37 + 208 * depth
-    assert tri.stats["scale_gap"] == pytest.approx((ratio / (4 * cb.ANNULUS_APOTHEM)) ** depth)
+    assert len(tri.points) == 457 + 208 * depth
+    a8, a16 = cb.annulus_apothem(8), cb.annulus_apothem(16)
+    assert tri.stats["scale_gap"] == pytest.approx((ratio / (4 * a8)) ** (depth - 1) * ratio / (8 * a16))
 
 
 def test_cluster_tile_spans_the_gap_it_claims():
