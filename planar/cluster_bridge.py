@@ -304,7 +304,8 @@ def cluster_tile(ratio: float = 2.0 ** -12, depth: int = 1) -> PlanarTriangulati
     bnd = [int(np.flatnonzero(np.all(BP == 8 * (q + 0.5), axis=1))[0]) for q in square_boundary(16)]
     inner_ids = n0 + _chain_size(depth) + np.arange(len(BP))
     centre = outer[:1]
-    cpts, ctris, sigma = _chains(centre, np.array([0.5]), [[r] * depth], slink[None], inner_ids[bnd][None], n0)
+    cpts, ctris, sigma = _chains(centre, np.array([0.5]), np.full((1, depth), r), np.array([depth]), slink[None],
+                                 inner_ids[bnd][None], n0)
     P = np.concatenate([outer, cpts, centre + sigma[0] * (BP / 8.0 - 0.5)])
     T = np.concatenate([ST[~np.any(ST == 0, axis=1)], ctris, inner_ids[BT]])
     # the outer star's centre is unused: compact

@@ -115,52 +115,59 @@ class _BatchFrame(_ab.Frame):
 
 
 def _plan(h1, extent, mag):
-    """Ratios of the chain of bridges for a proxy whose tiles have side ``h1``
-    (grid units), a cluster of extent ``extent`` and coordinates of size
-    ``mag``; ``[]`` when not even one bridge fits.  The last bridge lands on a
-    square of side ``>= INNER_MARGIN extent`` (annulus of 16 segments a side);
-    the ones before (annulus of 8, then a 4 x 4 block) shrink as far as float64,
+    """The chains of bridges, for proxies whose tiles have sides ``h1 (K,)`` (grid
+    units), clusters of extents ``extent (K,)`` and coordinates of size ``mag``:
+    ``(ratios (K, L), depth (K,), sigma (K,))``, bridge ``j`` of chain ``k`` at
+    ``ratios[k, j]`` for ``j < depth[k]``, and the side of each last square
+    (``depth 0``: not even one bridge fits).  The last bridge lands on a square
+    of side ``>= INNER_MARGIN extent`` (annulus of 16 segments a side); the ones
+    before (annulus of 8, then a 4 x 4 block) shrink as far as float64,
     :data:`RATIO_FLOOR` and the room the next bridge needs allow, while landing
-    at once would leave the cluster's tree more than 4 extra levels."""
+    at once would leave the cluster's tree more than 4 extra levels.  Vectorised
+    over the chains, a round per bridge."""
     a8, a16 = _cb.annulus_apothem(8), _cb.annulus_apothem(16)
-    target = INNER_MARGIN * extent
-    ratios, h = [], h1
+    h = np.asarray(h1, dtype=np.float64).copy()
+    target = INNER_MARGIN * np.asarray(extent, dtype=np.float64)
+    K = len(h)
+    depth = np.zeros(K, dtype=np.int64)
+    sigma = np.zeros(K)
+    cols = []
 
     def r_min(h):                 # the float64 floor (max_ratio_error <= 1/64) and the design floor
-        return max(RATIO_FLOOR, math.sqrt(64 * 2.0 * np.spacing(mag) / (2 * math.tan(math.pi / 8) * 0.83 * h)))
+        return np.maximum(RATIO_FLOOR, np.sqrt(64 * 2.0 * np.spacing(mag) / (2 * math.tan(math.pi / 8) * 0.83 * h)))
 
+    act = np.arange(K)
     for _ in range(64):
-        r_land = max(r_min(h), target * a16 / h)
-        if r_land > 1 / 16:
-            return []                               # no room for the last bridge
+        if not len(act):
+            break
+        ha, ta = h[act], target[act]
+        r_land = np.maximum(r_min(ha), ta * a16 / ha)
+        room = r_land <= 1 / 16                   # else no room for the last bridge: the chain fails
         # an intermediate bridge, as thin as allowed while the next one lands at a ratio <= 1/32
-        r_int = max(r_min(h), 128 * a8 * a16 * target / h)
-        h_next = r_int * h / a8 / 4
-        if (r_land * h / a16 <= 16 * target or r_int > 1 / 16
-                or max(r_min(h_next), target * a16 / h_next) > 1 / 16):
-            ratios.append(r_land)
-            return ratios
-        ratios.append(r_int)
-        h = h_next
-    return []                                       # pragma: no cover - each step shrinks h by 2^-16
+        r_int = np.maximum(r_min(ha), 128 * a8 * a16 * ta / ha)
+        h_next = r_int * ha / a8 / 4
+        land = ((r_land * ha / a16 <= 16 * ta) | (r_int > 1 / 16)
+                | (np.maximum(r_min(h_next), ta * a16 / h_next) > 1 / 16))
+        col = np.zeros(K)
+        col[act] = np.where(land, r_land, r_int)
+        cols.append(col)
+        depth[act] += 1
+        done = act[land & room]
+        sigma[done] = r_land[land & room] * ha[land & room] / a16
+        depth[act[~room]] = 0                      # (its ratios are ignored)
+        go = ~land & room
+        h[act[go]] = h_next[go]
+        act = act[go]
+    depth[act] = 0                                 # pragma: no cover - each step shrinks h by 2^-16
+    R = np.stack(cols, axis=1) if cols else np.zeros((K, 0))
+    return R, depth, sigma
 
 
-def _sigmas(h1, ratios):
-    """Each bridge's inner square side and the next tiles' side, as :func:`_chains`
-    computes them."""
-    a8, a16 = _cb.annulus_apothem(8), _cb.annulus_apothem(16)
-    h = h1
-    for i, r in enumerate(ratios):
-        sg = r * h / (a16 if i == len(ratios) - 1 else a8)
-        h = sg / 4
-    return sg
-
-
-def _chains(centre, h1, plans, link, inner_bnd, base):
+def _chains(centre, h1, R, depth, link, inner_bnd, base):
     """Vertices (grid units) and triangles of the chains of bridges.
 
     ``centre (K, 2)``, ``h1 (K,)``: the proxies' positions and tile sides;
-    ``plans``: each proxy's ratios; ``link (K, 8)``: the final ids of each
+    ``R, depth``: the chains' ratios (:func:`_plan`); ``link (K, 8)``: the final ids of each
     proxy's link (counter-clockwise from 0 degrees); ``inner_bnd (K, 64)``: the
     final ids of each last square's boundary (:func:`~planar.cluster_bridge.square_boundary`
     order); ``base``: the first final id for new vertices.  Returns ``(points,
@@ -177,11 +184,7 @@ def _chains(centre, h1, plans, link, inner_bnd, base):
     lk = np.unique(BT[star][BT[star] != b_c])
     lk = lk[np.argsort(np.degrees(np.arctan2(BP[lk, 1] - 2.0, BP[lk, 0] - 2.0)) % 360)]
     BT = BT[~star]
-    K = len(plans)
-    depth = np.array([len(p) for p in plans])
-    R = np.zeros((K, int(depth.max())))
-    for i, p in enumerate(plans):
-        R[i, :len(p)] = p
+    K = len(depth)
     h = np.asarray(h1, dtype=np.float64).copy()
     link = np.asarray(link).copy()
     sigma = np.zeros(K)
@@ -279,12 +282,10 @@ def _attempt_shortcut(P, frame, G, groups, build, isolation):
     centre = outer.proxy_centre
     h1 = outer.proxy_tile
     mag = 2.0 ** frame.level_bits
-    plans = [_plan(h1[i], extent[i], mag) for i in range(K)]
-    fail = [i for i, p in enumerate(plans) if not p]
+    R, depth, sig = _plan(h1, extent, mag)
+    fail = np.flatnonzero(depth == 0).tolist()
     if fail:
         return fail
-    # the inner problems: every cluster in its last square, scaled to a unit square of a row
-    sig = np.array([_sigmas(h1[i], p) for i, p in enumerate(plans)])
     # float64: a cluster's tree may go MAX_LEVEL_BITS - log2(mag / sigma) levels below its
     # square and needs about log2(sigma / extent) + 3 (separation, the warp's split)
     room = _ab.MAX_LEVEL_BITS - np.ceil(np.log2(mag / sig))
@@ -326,11 +327,11 @@ def _attempt_shortcut(P, frame, G, groups, build, isolation):
     base = n + (No - n_out)
     # inner vertices: members keep their input ids, the others follow the chains
     is_in = orig >= 0
-    n_chain = sum(_chain_size(len(p)) for p in plans)
+    n_chain = int(_chain_size(depth).sum())
     imap = np.empty(len(cl), dtype=np.int64)
     imap[is_in] = orig[is_in]
     imap[~is_in] = base + n_chain + np.arange(int((~is_in).sum()))
-    cpts, ctris, sigma = _chains(centre, h1, plans, omap[link], imap[bnd], base)
+    cpts, ctris, sigma = _chains(centre, h1, R, depth, omap[link], imap[bnd], base)
     if not np.allclose(sigma, sig, rtol=1e-12, atol=0):  # pragma: no cover
         raise RuntimeError("internal error: the chains' last squares differ from the plan")
     # coordinates: inner points of cluster i: centre_i + sigma_i (u - 1/2), grid units
@@ -342,7 +343,7 @@ def _attempt_shortcut(P, frame, G, groups, build, isolation):
     if np.any(T < 0):  # pragma: no cover
         raise RuntimeError("internal error: a proxy vertex survived the shortcut")
     stats = dict(outer.stats)
-    stats.update({"clusters": K, "bridges": int(sum(len(p) for p in plans)) + inner_stats["bridges"],
+    stats.update({"clusters": K, "bridges": int(depth.sum()) + inner_stats["bridges"],
                   "clusters_dissolved": inner_stats["clusters_dissolved"], "steiner": len(points) - n})
     return PlanarTriangulation(points, T, n, None, variant=outer.variant, stats=stats, domain=outer.domain,
                                copy=False)
