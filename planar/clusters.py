@@ -322,8 +322,7 @@ def _attempt_shortcut(P, frame, G, groups, build, isolation):
     To = outer.triangles[keep]
     omap = np.concatenate([free, np.full(K, -1), n + np.arange(No - n_out)])
     pst = outer.triangles[outer.proxy_stars]                              # (K, 8, 3)
-    pid = (len(free) + np.arange(K))[:, None, None]
-    link = _star_link(outer.points, pst, pid[:, 0, 0], frame)
+    link = _star_link(outer.points, pst, len(free) + np.arange(K), frame)  # the proxies' output ids
     base = n + (No - n_out)
     # inner vertices: members keep their input ids, the others follow the chains
     is_in = orig >= 0
