@@ -75,9 +75,10 @@ Differences from the paper (stated plainly)
   the thinnest bridge allowed grows as squares shrink, and a cluster's own tree
   gets the depth that float64 leaves below its square.  Clusters that do not
   fit are *dissolved* into the ordinary tree (``stats["clusters_dissolved"]``):
-  on the catalogue's pairs 1e-12 apart, 52 of 500; a cluster inside a cluster
-  (two gaps of 2^15 or more and the inner tree: more than the 45 bits left) always
-  is.
+  on the catalogue's pairs 1e-12 apart, 52 of 500.  A cluster inside a cluster
+  needs two gaps of 2^15 or more plus its own tree's levels out of float64's 45
+  bits, so the inner one is usually dissolved (tests/test_clusters.py has such a
+  case).
 * **Two strips, not three** (Fig. 8(b)): our tiles carry one point (the
   midpoint) on a side, the paper's two, so a rectangle splits into two narrow
   rectangles; each gets its long sides' midpoints and two interior points, as
