@@ -7,27 +7,32 @@ of the distance to every other point (:func:`find_clusters`).  Without the
 shortcut the quadtree separates it level by level, a ring of squares per level
 (``O(log(D / e))`` Steiner points); with it:
 
-1. The cluster is replaced by one *proxy* point at its centre.  The tree keeps an
-   empty, uniform block of ``2 PROXY_BLOCK + 1`` squares around the proxy's
-   square, and the warp moves the square's four tiles rigidly so that their
+1. The cluster is replaced by one *proxy* point at its centre.  The tree keeps
+   every other point :data:`~planar.angle_bounded.PROXY_BLOCK` squares away and a
+   uniform block of leaves around the proxy's square wide enough for its warp
+   (:func:`~planar.angle_bounded._proxy_block`), and the warp moves the square's
+   four tiles rigidly so that their
    common corner lands on the proxy (the "local rearrangement" that places the
    cluster at the centre of its square): the proxy's star is the exact
    canonical corner star (:func:`planar.cluster_bridge.corner_star`).
 2. The star is replaced by a chain of bridges (:func:`planar.cluster_bridge.bridge`,
    :func:`~planar.cluster_bridge.annulus`): octagon, annulus, a 4 x 4 block of
    tiles whose centre star is bridged again, until the square inside the last
-   annulus has side ``>= INNER_MARGIN e``.  Each bridge shrinks the scale by
-   ``ratio / (4 ANNULUS_APOTHEM)`` with 208 vertices; the ratio is as small as
-   float64 allows (:func:`~planar.cluster_bridge.max_ratio_error`) but not below
-   :data:`RATIO_FLOOR`.
-3. The clusters inside their last squares are triangulated recursively, all of
-   one depth in one run of the pipeline on a row of unit squares (each square a
-   cluster's, scaled; the row's squares' boundaries are the ring of unsplit
-   sixteenths the annulus expects, which is checked).
+   annulus (16 segments a side) has side ``>= INNER_MARGIN e``.  Each
+   intermediate bridge shrinks the scale by ``ratio / (4 ANNULUS_APOTHEM)`` with
+   208 vertices; the ratios are as small as float64 allows
+   (:func:`~planar.cluster_bridge.max_ratio_error`) but not below
+   :data:`RATIO_FLOOR` (:func:`_plan`).
+3. The clusters inside their last squares are triangulated recursively, in
+   batches of equal float64 depth limit, each batch one run of the pipeline on a
+   row of unit squares (each square a cluster's, scaled; every leaf at least
+   three levels deep, so the squares' boundaries are the ring of unsplit eighths
+   the last annulus expects, which is checked).
 
 Every triangle of the bridges is acute (the thin ones by ``~0.83 ratio`` radians
 below 90 degrees), so the result stays nonobtuse.  A cluster whose proxy square
-is too small for one bridge, or whose inner mesh does not have the expected
+is too small for one bridge, whose own tree would need more depth than float64
+leaves below its square, or whose inner mesh does not have the expected
 boundary, is dissolved and its points are triangulated by the ordinary tree
 (``stats["clusters_dissolved"]``).
 """
@@ -48,7 +53,7 @@ ISOLATION = 2.0 ** 15
 #: Largest cluster looked for (nearest neighbours per point).
 MAX_SIZE = 8
 #: The square inside the last annulus is at least this many extents across: the
-#: cluster's tree then leaves the square's ring of sixteenths unsplit.
+#: cluster's tree then leaves the square's ring of eighths unsplit.
 INNER_MARGIN = 8.0
 #: The thinnest bridge (ratio): its thin triangles are ~0.83 * ratio radians acute.
 RATIO_FLOOR = 2.0 ** -16
