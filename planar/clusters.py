@@ -1,9 +1,11 @@
 """The cluster shortcut of the nonobtuse triangulation (Section 3.3, Theorem 5;
 Figs. 7 and 8(a)) -- built with our own connection, :mod:`planar.cluster_bridge`.
 
-A *cluster* is a group of 2 to :data:`MAX_SIZE` points whose extent ``e`` (the
+A *cluster* is a group of two or more points (not all) whose extent ``e`` (the
 longer side of its bounding box, Chebyshev) is at most ``1 /`` :data:`ISOLATION`
-of the distance to every other point (:func:`find_clusters`).  Without the
+of the distance to every other point; :func:`find_clusters` finds the maximal
+ones, of any size, from the Euclidean minimum spanning tree, and the clusters
+inside a cluster are found again when its own tree is built (step 3).  Without the
 shortcut the quadtree separates it level by level, a ring of squares per level
 (``O(log(D / e))`` Steiner points); with it:
 
@@ -46,12 +48,10 @@ from . import angle_bounded as _ab
 from . import cluster_bridge as _cb
 from .result import PlanarTriangulation
 
-__all__ = ["find_clusters", "ISOLATION", "MAX_SIZE", "INNER_MARGIN", "RATIO_FLOOR", "triangulate_with_clusters"]
+__all__ = ["find_clusters", "ISOLATION", "INNER_MARGIN", "RATIO_FLOOR", "triangulate_with_clusters"]
 
 #: Smallest ratio of a cluster's distance to the other points over its extent.
 ISOLATION = 2.0 ** 15
-#: Largest cluster looked for (nearest neighbours per point).
-MAX_SIZE = 8
 #: The square inside the last annulus is at least this many extents across: the
 #: cluster's tree then leaves the square's ring of eighths unsplit.
 INNER_MARGIN = 8.0
@@ -59,46 +59,97 @@ INNER_MARGIN = 8.0
 RATIO_FLOOR = 2.0 ** -16
 
 
-def find_clusters(G, *, isolation=ISOLATION, max_size=MAX_SIZE):
-    """Clusters of the points ``G (n, 2)``: a list of sorted index arrays.
+def find_clusters(G, *, isolation=ISOLATION):
+    """Clusters of the points ``G (n, 2)``: a list of sorted index arrays, the
+    maximal ones (a cluster inside another is left to the recursion).
 
-    A point's ``c`` nearest points (itself included, Chebyshev distance) form a
-    candidate when the ``(c + 1)``-th is at least ``2 isolation`` times farther
-    than the ``c``-th; the largest such ``c <= max_size`` is taken, and a group
-    is kept when every member proposes the same group and its bounding box's
-    longer side times ``isolation`` is at most the distance from the group to
-    every other point."""
+    A cluster ``C`` (2 to ``n - 1`` points) has extent ``e`` (its bounding box's
+    longer side) with ``isolation * e`` at most the Chebyshev distance from ``C``
+    to every other point.  Such a ``C`` is a connected component of the forest
+    of Euclidean minimum-spanning-tree edges shorter than ``t`` for every ``t``
+    in ``(sqrt(2) e, dist(C, rest)]`` (its own MST edges are at most its
+    diameter, the edges leaving it at least the distance), a range of more than
+    ``isolation / sqrt(2)`` (``2^14.5``); so the components at every 7th power of
+    two between the shortest and the longest MST edge find every cluster (prefix forests of the
+    length-sorted MST, a sparse connected-components pass each).  A component
+    is kept when its shortest leaving MST edge (the Euclidean distance to the
+    rest) is at least ``isolation * e``; the Chebyshev distance, up to sqrt(2)
+    smaller, is then confirmed by counting the points in a ball around it, and
+    computed exactly only where that ball holds other points."""
     G = np.asarray(G, dtype=np.float64)
     n = len(G)
     if n < 3:
         return []
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
-    from ndtree import _threads
-    k = min(max_size + 1, n)
-    d, j = cKDTree(G).query(G, k=k, p=np.inf, workers=_threads.threads())
-    with np.errstate(divide="ignore", invalid="ignore"):
-        jump = d[:, 2:k] >= 2 * isolation * d[:, 1:k - 1]          # column c - 2: size c = 2 .. k - 1
-    if not jump.any():
+    from ndtree.emst import emst
+    kd = None
+    try:
+        E = emst(G)                                        # sorted by length
+    except ValueError:           # coinciding grid points: the tree names them ("too close")
         return []
-    size = np.where(jump.any(axis=1), k - 1 - np.argmax(jump[:, ::-1], axis=1), 0)
-    cand = np.flatnonzero(size >= 2)
-    if not len(cand):
+    L = np.hypot(G[E[:, 0], 0] - G[E[:, 1], 0], G[E[:, 0], 1] - G[E[:, 1], 1])
+    L = np.maximum.accumulate(L)                           # (rounding: keep the prefixes monotone)
+    pos = L[L > 0]
+    if not len(pos):
         return []
-    width = int(size[cand].max())
-    mem = np.where(np.arange(width)[None] < size[cand][:, None], j[cand, :width], n)
-    mem = np.sort(mem, axis=1)
-    groups, inv, cnt = np.unique(mem, axis=0, return_inverse=True, return_counts=True)
-    inv = inv.ravel()
-    gsize = (groups < n).sum(axis=1)
-    # each member's proposal had its nearest point outside at distance d[., size]
-    far = np.full(len(groups), np.inf)
-    np.minimum.at(far, inv, d[cand, size[cand]])
-    # the groups' extents (padding: NaN rows)
-    Gp = np.concatenate([G, np.full((1, 2), np.nan)])
-    box = Gp[groups]
-    ext = (np.nanmax(box, axis=1) - np.nanmin(box, axis=1)).max(axis=1)
-    ok = (cnt == gsize) & (ext > 0) & (far >= isolation * ext)      # every member proposed it
-    return [groups[g][:gsize[g]] for g in np.flatnonzero(ok)]
+    # a cluster is a component for thresholds over log2(isolation) - 1/2 powers of two
+    step = max(1, int((math.log2(isolation) - 0.5) // 2))
+    levels = np.arange(math.floor(math.log2(pos[0])) + 1, math.floor(math.log2(L[-1])) + 1, step)
+    taken = np.zeros(n, dtype=bool)
+    found = []
+    for j in levels[::-1]:                                 # the coarsest first: maximal clusters
+        k = int(np.searchsorted(L, math.ldexp(1.0, int(j))))   # the forest: edges shorter than 2^j
+        if k == 0:
+            continue
+        A = coo_matrix((np.ones(k, dtype=np.int8), (E[:k, 0], E[:k, 1])), shape=(n, n)).tocsr()
+        ncomp, lab = connected_components(A, directed=False)
+        # per component: the longest MST edge inside (a lower bound of sqrt(2) e) and
+        # the shortest leaving (the distance to the rest); the tree has no others
+        inner = np.zeros(ncomp)
+        np.maximum.at(inner, lab[E[:k, 0]], L[:k])
+        leave = np.full(ncomp, np.inf)
+        np.minimum.at(leave, lab[E[k:, 0]], L[k:])
+        np.minimum.at(leave, lab[E[k:, 1]], L[k:])
+        cand = np.flatnonzero((inner > 0) & (leave < np.inf) & (leave * math.sqrt(2) >= isolation * inner))
+        if not len(cand):
+            continue
+        is_cand = np.zeros(ncomp, dtype=bool)
+        is_cand[cand] = True
+        mem = np.flatnonzero(is_cand[lab] & ~taken)
+        if not len(mem):
+            continue
+        mem = mem[np.argsort(lab[mem], kind="stable")]
+        cut = np.flatnonzero(np.diff(lab[mem])) + 1
+        starts = np.concatenate([[0], cut])
+        ext = (np.maximum.reduceat(G[mem], starts) - np.minimum.reduceat(G[mem], starts)).max(axis=1)
+        comp = lab[mem[starts]]
+        sizes = np.diff(np.append(starts, len(mem)))
+        keep = np.flatnonzero((ext > 0) & (leave[comp] >= isolation * ext))
+        if not len(keep):
+            continue
+        # the Chebyshev distance: no other point in the Chebyshev ball of radius
+        # (isolation + 1/2) e around the box's centre, else exactly (the rare
+        # near misses, one by one)
+        if kd is None:
+            kd = cKDTree(G)
+        box_lo = np.minimum.reduceat(G[mem], starts)[keep]
+        box_hi = np.maximum.reduceat(G[mem], starts)[keep]
+        centre, rad = 0.5 * (box_lo + box_hi), (isolation + 0.5) * ext[keep]
+        alone = kd.query_ball_point(centre, rad, p=np.inf, return_length=True) == sizes[keep]
+        for i in np.flatnonzero(~alone):
+            g = mem[starts[keep[i]]:starts[keep[i]] + sizes[keep[i]]]
+            near = np.setdiff1d(kd.query_ball_point(centre[i], rad[i], p=np.inf), g)
+            alone[i] = cKDTree(G[g]).query(G[near], p=np.inf)[0].min() >= isolation * ext[keep[i]]
+        keep = keep[alone]
+        if not len(keep):
+            continue
+        groups = np.split(mem, np.append(starts, len(mem))[1:])
+        found += [np.sort(groups[s]) for s in keep]
+        taken[np.concatenate([groups[s] for s in keep])] = True
+    found.sort(key=lambda g: int(g[0]))
+    return found
 
 
 class _BatchFrame(_ab.Frame):

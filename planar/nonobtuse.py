@@ -54,9 +54,9 @@ Differences from the paper (stated plainly)
 -------------------------------------------
 * **Our own connection to clusters** (Figs. 7, 8(a); :mod:`planar.clusters`,
   :mod:`planar.cluster_bridge`), not the paper's mirrored copies, whose
-  arrangement the text does not pin down.  A cluster (2 to 8 points whose
-  extent is at most 2^-15 of their distance to the rest) is replaced by a proxy
-  point; the proxy's square moves rigidly onto it (the "local rearrangement"),
+  arrangement the text does not pin down.  A cluster (two or more points, of
+  any number, whose extent is at most 2^-15 of their distance to the rest;
+  found from the minimum spanning tree) is replaced by a proxy point; the proxy's square moves rigidly onto it (the "local rearrangement"),
   so its star is the exact corner star of four tiles, whose link lies on the
   eight rays at multiples of 45 degrees.  The star's centre becomes a regular
   octagon facing those rays: each edge and the vertex it faces make a thin

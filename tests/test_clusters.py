@@ -18,8 +18,8 @@ def planted(n, sep, k=2, frac=0.2, seed=0):
 
 
 def test_find_clusters_finds_planted_groups_and_nothing_else():
-    for k in (2, 3, 5, 8):
-        P, m = planted(300, 1e-9, k=k)
+    for k in (2, 3, 5, 8, 9, 40):
+        P, m = planted(300, 1e-9, k=k, frac=0.2 if k < 9 else 0.05)
         groups = find_clusters(P)
         assert len(groups) == m
         assert all(len(g) == k for g in groups)
@@ -29,9 +29,54 @@ def test_find_clusters_finds_planted_groups_and_nothing_else():
     # (the three together, isolated from (1, 1), are one)
     P = np.array([[0.0, 0.0], [1e-9, 0.0], [1e-9 * ISOLATION / 4, 0.0], [1.0, 1.0]])
     assert [g.tolist() for g in find_clusters(P)] == [[0, 1, 2]]
-    # nine points together exceed MAX_SIZE: not a cluster (the tree separates them)
-    P, m = planted(100, 1e-9, k=9, frac=0.05)
-    assert find_clusters(P) == []
+    # all points together are not a cluster; two coinciding points are left to the tree
+    assert find_clusters(np.array([[0.0, 0.0], [1e-9, 0.0], [2e-9, 1e-9]])) == []
+    assert find_clusters(np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 1.0]])) == []
+
+
+def _brute_clusters(P):
+    """The maximal clusters by definition: every single-linkage component (MST
+    forests at every threshold) tested against the Chebyshev distances."""
+    from scipy.sparse import coo_matrix, csr_matrix
+    from scipy.sparse.csgraph import connected_components, minimum_spanning_tree
+    from scipy.spatial.distance import cdist
+    D = cdist(P, P, "chebyshev")
+    M = minimum_spanning_tree(csr_matrix(cdist(P, P))).tocoo()
+    found = set()
+    for t in np.unique(M.data):
+        on = M.data <= t
+        lab = connected_components(coo_matrix((np.ones(on.sum()), (M.row[on], M.col[on])), shape=D.shape),
+                                   directed=False)[1]
+        for c in np.unique(lab):
+            g = np.flatnonzero(lab == c)
+            if 2 <= len(g) < len(P):
+                e = np.ptp(P[g], axis=0).max()
+                if e > 0 and np.delete(D[g], g, axis=1).min() >= ISOLATION * e:
+                    found.add(tuple(g))
+    return {g for g in found if not any(set(g) < set(h) for h in found)}
+
+
+def test_find_clusters_equals_the_definition():
+    """Clusters of 1 to 30 points, some nested, thin or fat, at gaps 1e-12 to 1e-3
+    of the input's size, on inputs scaled by 10^+-5 and offset: exactly the
+    maximal clusters of the definition."""
+    rng = np.random.default_rng(7)
+    total = 0
+    for _ in range(40):
+        n = int(rng.integers(5, 80))
+        P = rng.random((n, 2)) * 10 ** rng.uniform(-5, 5) + rng.uniform(-1e3, 1e3, 2)
+        parts = [P]
+        for c in rng.choice(n, int(rng.integers(0, n // 3 + 1)), replace=False):
+            gap = 10 ** rng.uniform(-12, -3) * np.ptp(P, axis=0).max()
+            g = P[c] + gap * rng.uniform(-1, 1, (int(rng.integers(1, 30)), 2)) * [1, rng.choice([1, 1e-3])]
+            if rng.random() < 0.3:                     # a tight pair inside
+                g = np.concatenate([g, g[:1] + gap * 1e-6 * rng.uniform(-1, 1, (1, 2))])
+            parts.append(g)
+        Q = np.unique(np.concatenate(parts), axis=0)
+        got = {tuple(g) for g in find_clusters(Q)}
+        assert got == _brute_clusters(Q)
+        total += len(got)
+    assert total > 100
 
 
 @pytest.mark.parametrize("sep", [1e-8, 1e-10, 1e-11])
@@ -108,3 +153,15 @@ def test_no_clusters_is_unchanged():
     a, b = nonobtuse(P), nonobtuse(P, clusters=False)
     assert np.array_equal(a.points, b.points) and np.array_equal(a.triangles, b.triangles)
     assert a.stats["clusters"] == 0
+
+
+def test_large_clusters_are_shortcut():
+    """Clusters of 40 points (Theorem 5's clusters have any size): each bridged
+    once, its own tree built recursively."""
+    P, m = planted(300, 1e-9, k=40, frac=0.05)
+    tri = nonobtuse(P)
+    assert check(tri, P) == []
+    assert tri.stats["max_angle"] < 90.0
+    assert tri.stats["clusters"] == m and tri.stats["clusters_dissolved"] == 0
+    # the rings around each cluster, ~4600 Steiner points at this gap, are saved
+    assert tri.n_steiner < nonobtuse(P, clusters=False).n_steiner - 3000 * m
