@@ -1688,18 +1688,24 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
 
     take = np.take
     rounds = 0
+    n_bad = len(tv_all) + 1
     for it in range(iters):
         badt = np.flatnonzero(tv_all > 0)
         if not len(badt):
             break
         rounds = it + 1
-        # active: candidates in the star of a bad triangle's candidate vertex (one ring)
+        # active: the candidates of bad triangles; after a round that did not reduce
+        # the bad triangles, also the candidates around them (one ring: neighbours
+        # make room).  At 10^5 points the ring every round took 88 rounds and 8.1 s,
+        # only when stalled 38 rounds and 5.1 s, with the same result (0 unrepaired).
         a = _distinct(_rows(Tl, badt), len(xl), inverse=False)
         a = a[take(cl, a)]
         if not len(a):
             break
-        a = _distinct(_rows(Tl, take(ft, stars(a))), len(xl), inverse=False)
-        a = a[take(cl, a)]
+        if len(badt) >= n_bad:
+            a = _distinct(_rows(Tl, take(ft, stars(a))), len(xl), inverse=False)
+            a = a[take(cl, a)]
+        n_bad = len(badt)
         # an independent set: a vertex moves if it has the top priority in every
         # triangle of its star among the active vertices there
         pr[a] = rng.random(len(a))                   # -1 for the inactive
