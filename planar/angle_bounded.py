@@ -1118,8 +1118,8 @@ def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
             xy[2 * dst] = ((a[rows, 0][:, None] + q[None, :, 0] / 4.0) * sc).ravel()
             xy[2 * dst + 1] = ((a[rows, 1][:, None] + q[None, :, 1] / 4.0) * sc).ravel()
 
-    for l0 in range(0, len(a), 1 << 14):
-        own_chunk(l0, min(len(a), l0 + (1 << 14)))
+    # (on threads: the chunks write disjoint id ranges)
+    _threads.run(lambda l0: own_chunk(l0, min(len(a), l0 + (1 << 14))), range(0, len(a), 1 << 14), work=N1)
     if N1 > 1 and np.any(okeys[1:] <= okeys[:-1]):  # pragma: no cover - see the docstring
         raise RuntimeError("internal error: owned grid vertices are not in Z order")
     coords[N1:nb] = np.ldexp(codec.decode(ekeys).astype(np.float64), -D)
@@ -1233,25 +1233,35 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
         scale = np.ldexp(1.0, -lv[rows])
         i0 += nb
         ci = coords[i0:i0 + len(rows) * k].reshape(len(rows), k, 2)      # written in place
-        np.add(a[rows][:, None, :], t.interior[None], out=ci)
-        ci *= scale[:, None, None]
+
+        def interior(r0, ci=ci, rows=rows, scale=scale, t=t):
+            r1 = min(len(rows), r0 + (1 << 14))
+            np.add(a[rows[r0:r1]][:, None, :], t.interior[None], out=ci[r0:r1])
+            ci[r0:r1] *= scale[r0:r1, None, None]
+
+        _threads.run(interior, range(0, len(rows), 1 << 14), work=len(rows) * k * 2)
         # per block of leaves: their vertex ids, then the triangles by a 1-D take
         # with a fixed flat pattern (all cache-resident; several times faster than
         # ``np.take(ids, t.tris, axis=1)`` over the whole group)
         B = min(len(rows), 4096)
         pattern = (np.arange(0, B * (g + k), g + k, dtype=np.int64)[:, None] + t.tris.ravel()[None]).ravel()
-        ids = np.empty((B, g + k), dtype=np.int64)
         local = np.arange(B * k, dtype=np.int64).reshape(-1, k)
         tg = tris[t0:t0 + len(rows) * nt].reshape(-1)
         ug = uid[g0:g0 + len(rows) * g]
-        # (one thread: these writes are page faults, which two threads only contend on)
-        for r0 in range(0, len(rows), B):
-            b = min(B, len(rows) - r0)
-            ids[:b, :g] = ug[r0 * g:(r0 + b) * g].reshape(-1, g)
-            np.add(local[:b], i0 + r0 * k, out=ids[:b, g:])        # interior ids of the block
-            # (mode="clip": with the default mode numpy writes through a fresh buffer)
-            np.take(ids.reshape(-1), pattern[:b * nt * 3], out=tg[r0 * nt * 3:(r0 + b) * nt * 3], mode="clip")
-        del ids, tg, ug
+
+        def blocks(r_lo, r_hi, B=B, g=g, k=k, nt=nt, i0=i0, pattern=pattern, local=local, tg=tg, ug=ug):
+            ids = np.empty((B, g + k), dtype=np.int64)
+            for r0 in range(r_lo, r_hi, B):
+                b = min(B, r_hi - r0)
+                ids[:b, :g] = ug[r0 * g:(r0 + b) * g].reshape(-1, g)
+                np.add(local[:b], i0 + r0 * k, out=ids[:b, g:])        # interior ids of the block
+                # (mode="clip": with the default mode numpy writes through a fresh buffer)
+                np.take(ids.reshape(-1), pattern[:b * nt * 3], out=tg[r0 * nt * 3:(r0 + b) * nt * 3], mode="clip")
+
+        # two halves on threads (measured 0.2-0.3 s faster at 10^5 than one thread)
+        half = (len(rows) // (2 * B) + 1) * B
+        _threads.run(lambda r: blocks(r, min(len(rows), r + half)), range(0, len(rows), half), work=len(rows) * nt * 3)
+        del tg, ug
         leaf_int[rows] = i0 + np.arange(len(rows)) * k
         leaf_nint[rows] = k
         leaf_grid[rows] = g0 + np.arange(len(rows)) * g
