@@ -93,6 +93,7 @@ is the row of root squares (a rectangle in the rotated frame, a
 """
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -719,9 +720,12 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
     # the gap rule: a point's square of side s needs its nearest other point at
     # Chebyshev distance >= gap * s (first level where that holds, per point)
     need = np.zeros(n, dtype=np.int64)
-    if gap > 0 and n > 1:
+    # each point's nearest other point (Chebyshev): brackets the crowding test
+    dnn = np.full(n, np.inf)
+    if n > 1:
         from scipy.spatial import cKDTree
-        dnn = cKDTree(G).query(G, k=2, p=np.inf)[0][:, 1]
+        dnn = cKDTree(G).query(G, k=2, p=np.inf, workers=_threads.threads())[0][:, 1]
+    if gap > 0 and n > 1:
         with np.errstate(divide="ignore"):
             need = np.ceil(np.log2(gap / dnn)).clip(0, max_level + 1).astype(np.int64)
     active = np.arange(n)
@@ -746,11 +750,21 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
         inside = ((c[:, 0] - w >= 0) & (c[:, 0] + w < W) & (c[:, 1] - w >= 0) & (c[:, 1] + w < H))
         sep = inside & (need[active] <= level)
         if sep.any():
-            idx = _CellIndex(c, level, m, counts=True)
-            total = np.zeros(len(c), dtype=np.int64)
-            for off in crowd:
-                hit = idx.find(c + off)
-                total += np.where(hit >= 0, idx.counts[np.maximum(hit, 0)], 0)
+            # the (2R+1)^2 block reaches from R to R + 1 squares around the point: a
+            # nearest point closer than R squares is in it, one R + 1 or more away
+            # is not (with a margin for rounding), and only the others are looked up
+            s_l = math.ldexp(1.0, -level)
+            dn = dnn[active]
+            crowded = dn < separation * s_l * (1 - 1e-9)
+            look = np.flatnonzero(sep & ~crowded & (dn < (separation + 1) * s_l * (1 + 1e-9)))
+            total = np.where(crowded, 2, 1)
+            if len(look):
+                idx = _CellIndex(c, level, m, counts=True)
+                tl = np.zeros(len(look), dtype=np.int64)
+                for off in crowd:
+                    hit = idx.find(c[look] + off)
+                    tl += np.where(hit >= 0, idx.counts[np.maximum(hit, 0)], 0)
+                total[look] = tl
             sep &= total == 1
             if proxy is not None and (sep & proxy[active]).any():
                 # a proxy's block must be empty of every other point, also of those
