@@ -1671,39 +1671,56 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
         return X
     cand = np.zeros(len(X), dtype=bool)
     cand[_rows(tris, bad).ravel()] = True
-    cand[look_rows(cand)[1].ravel()] = True       # grow by one ring: neighbours make room
-    cand &= movable                     # (``look`` holds the whole star of each)
-    if not cand.any():
-        return X
-    stuck = int((~cand[_rows(tris, bad)].any(axis=1)).sum())     # no movable vertex at all
-    # compact: local vertex numbering of the stars' vertices
-    used, Tl = _distinct(look_rows(cand)[1], len(X))
-    xl, yl = X[used, 0], X[used, 1]          # contiguous coordinates of the sub-mesh
-    cl = cand[used]
-    # star of each candidate vertex: CSR over (vertex, triangle) slots, sorted by
-    # vertex, with the slot's other two corners in counter-clockwise order
-    flat = Tl.ravel()
-    keep = cl[flat]
-    fv = flat[keep]
-    ft = np.repeat(np.arange(len(Tl)), 3)[keep]
-    o1 = Tl[:, [1, 2, 0]].ravel()[keep]
-    o2 = Tl[:, [2, 0, 1]].ravel()[keep]
-    order = _argsort(fv)
-    fv, ft, o1, o2 = _threads.run(lambda v: np.take(v, order), (fv, ft, o1, o2), work=4 * len(order))
-    nslot = np.bincount(fv, minlength=len(xl))
-    sstart = np.cumsum(nslot) - nslot                    # slots of vertex v: sstart[v] + (0 .. nslot[v])
+    stuck = int((~(cand & movable)[_rows(tris, bad)].any(axis=1)).sum())     # no movable vertex at all
     ang = np.linspace(0, 2 * np.pi, 8, endpoint=False)
     dirs = np.stack([np.cos(ang), np.sin(ang)], 1)
-    step = np.full(len(xl), 0.06)          # per vertex, in units of its star's mean edge
-    tv_all = np.empty(len(Tl))
 
-    def tv_task(i0):              # on threads: disjoint slices of tv_all
-        for i in range(i0, min(len(Tl), i0 + 16 * chunk), _PIECE):
-            Tc = Tl[i:i + _PIECE]
-            tv_all[i:i + len(Tc)] = _violation_piece(*(np.take(c, Tc[:, k]) for k in range(3) for c in (xl, yl)),
+    def submesh(bad, ring):
+        """The compacted stars of the movable vertices of triangles ``bad`` (global
+        ids) and, with ``ring``, of their neighbours: global triangle ids, local
+        triangles, vertex ids and coordinates, candidate flags, and a CSR over
+        (vertex, triangle) slots sorted by vertex, with the slot's other two corners
+        in counter-clockwise order."""
+        cand = np.zeros(len(X), dtype=bool)
+        cand[_rows(tris, bad).ravel()] = True
+        if ring:
+            cand[look_rows(cand)[1].ravel()] = True       # neighbours make room
+        cand &= movable                     # (``look`` holds the whole star of each)
+        ids, rows = look_rows(cand)
+        used, Tl = _distinct(rows, len(X))
+        cl = cand[used]
+        flat = Tl.ravel()
+        keep = cl[flat]
+        fv = flat[keep]
+        ft = np.repeat(np.arange(len(Tl)), 3)[keep]
+        o1 = Tl[:, [1, 2, 0]].ravel()[keep]
+        o2 = Tl[:, [2, 0, 1]].ravel()[keep]
+        order = _argsort(fv)
+        fv, ft, o1, o2 = _threads.run(lambda v: np.take(v, order), (fv, ft, o1, o2), work=4 * len(order))
+        nslot = np.bincount(fv, minlength=len(used))
+        return ids, Tl, used, X[used, 0], X[used, 1], cl, fv, ft, o1, o2, nslot, np.cumsum(nslot) - nslot
+
+    def violations(Tl, xl, yl):
+        tv = np.empty(len(Tl))
+
+        def task(i0):             # on threads: disjoint slices of tv
+            for i in range(i0, min(len(Tl), i0 + 16 * chunk), _PIECE):
+                Tc = Tl[i:i + _PIECE]
+                tv[i:i + len(Tc)] = _violation_piece(*(np.take(c, Tc[:, k]) for k in range(3) for c in (xl, yl)),
                                                      lo, hi)
 
-    _threads.run(tv_task, range(0, len(Tl), 16 * chunk), work=len(Tl))
+        _threads.run(task, range(0, len(Tl), 16 * chunk), work=len(Tl))
+        return tv
+
+    # first the stars of the bad triangles' own vertices; their neighbours join
+    # only where the bad triangles stop decreasing (at 10^5 points: the last one
+    # or two of ~110000)
+    ringed = False
+    if not (cand & movable).any():
+        return X
+    ids, Tl, used, xl, yl, cl, fv, ft, o1, o2, nslot, sstart = submesh(bad, ringed)
+    tv_all = violations(Tl, xl, yl)
+    step = np.full(len(xl), 0.06)          # per vertex, in units of its star's mean edge
     pr = np.full(len(xl), -1.0)
 
     def stars(vs):
@@ -1722,6 +1739,18 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
         # the bad triangles, also the candidates around them (one ring: neighbours
         # make room).  At 10^5 points the ring every round took 88 rounds and 8.1 s,
         # only when stalled 38 rounds and 5.1 s, with the same result (0 unrepaired).
+        # A stall in the first sub-mesh (no neighbours yet) first grows it.
+        if len(badt) >= n_bad and not ringed:
+            # stalled: the sub-mesh grows by the neighbours of the bad triangles' vertices
+            X[used, 0] = xl
+            X[used, 1] = yl
+            ringed = True
+            ids, Tl, used, xl, yl, cl, fv, ft, o1, o2, nslot, sstart = submesh(ids[badt], ringed)
+            tv_all = violations(Tl, xl, yl)
+            step = np.full(len(xl), 0.06)
+            pr = np.full(len(xl), -1.0)
+            badt = np.flatnonzero(tv_all > 0)
+            n_bad = len(badt) + 1
         a = _distinct(_rows(Tl, badt), len(xl), inverse=False)
         a = a[take(cl, a)]
         if not len(a):
