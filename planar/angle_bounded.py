@@ -1872,6 +1872,8 @@ def assemble(P, frame, mesh, v0, coords, tree, *, variant, stats, domain, v0_tri
     points = frame.to_world_inplace(coords)
     points[dst] = frame.to_world(moved)
     points[:n] = P
+    if variant == "angle-bounded":
+        _repair_rounding(points, tris, n, stats, mesh, tree)
     # tiles are counter-clockwise in grid coordinates; the frame is a rotation (det +1)
     return PlanarTriangulation(points, tris, n, None, variant=variant, stats=stats,
                                domain=domain, copy=False)
@@ -2016,3 +2018,60 @@ def angle_bounded(points, *, separation: int = SEPARATION, warp_radius: float = 
     tri = build_quadtree_triangulation(P, frame, separation=int(separation), warp_radius=warp_radius)
     tri.stats["time"] = time.perf_counter() - t0
     return tri
+
+
+#: Output coordinates are checked for rounding when the deepest tiles' edges are
+#: fewer than 2^ROUNDING_BITS ulps of the largest coordinate (rounding then moves
+#: angles by more than ~2^-(ROUNDING_BITS - 2) radians, 2e-7 degrees).
+ROUNDING_BITS = 30
+
+
+def _repair_rounding(X, T, n, stats, mesh, tree, lo=36.0, hi=80.0):
+    """The local optimisation once more, in output coordinates, where float64
+    rounding of the rotated Steiner points can leave angles outside ``[lo, hi]``
+    (tiles a few hundred ulps across: pairs 1e-12 apart, or deep trees far from
+    the origin).  Only the triangles of leaves whose tiles' edges (about 1/16 of
+    the side) are fewer than 2^:data:`ROUNDING_BITS` ulps of the largest
+    coordinate are checked; :func:`improve_angles` then moves the Steiner points
+    around the violating ones, with the input points and the domain's boundary
+    fixed (their stars lie in leaves at most two levels coarser, by the
+    strengthened balance).  ``stats`` gains ``rounding_violations`` (found) and
+    ``rounding_unrepaired`` (left).  Moves points of ``X`` (output coordinates,
+    ``n`` input points first) in place."""
+    lv = tree.leaf_level
+    M = float(np.abs(X).max()) if len(X) else 0.0
+    small = np.ldexp(stats["root_size"], -lv) / 16 < np.ldexp(np.spacing(M), ROUNDING_BITS)
+    if not small.any():
+        return
+    deep = int(lv[small].min())
+    check = _leaf_tris(mesh, np.flatnonzero(lv >= deep))
+    bad = check[_tri_violation_idx(X, _rows(T, check), lo, hi) > 0]
+    stats["rounding_violations"] = int(len(bad))
+    stats["rounding_unrepaired"] = 0
+    if not len(bad):
+        return
+    near = _leaf_tris(mesh, np.flatnonzero(lv >= deep - 2))
+    Tn = _rows(T, near)
+
+    def around(mask):             # the triangles of ``near`` with a vertex in ``mask``
+        return np.flatnonzero(np.take(mask, Tn).any(axis=1))
+
+    # the bad triangles' vertices and their neighbours, and every triangle at them
+    cand = np.zeros(len(X), dtype=bool)
+    cand[_rows(T, bad).ravel()] = True
+    cand[Tn[around(cand)].ravel()] = True
+    at = around(cand)
+    look = near[at]
+    # interior vertices: every link vertex of the star appears in two of its triangles
+    S = Tn[at]
+    v = S.ravel()
+    o = np.stack([S[:, [1, 2, 0]].ravel(), S[:, [2, 0, 1]].ravel()], axis=1)
+    sel = cand[v]
+    pair = np.concatenate([np.stack([v[sel], o[sel, 0]], 1), np.stack([v[sel], o[sel, 1]], 1)])
+    key, cnt = np.unique(pair, axis=0, return_counts=True)
+    movable = cand.copy()
+    movable[:n] = False
+    movable[key[cnt != 2, 0]] = False
+    rep = {}
+    improve_angles(X, T, movable, lo, hi, look=look, check=bad, report=rep, inplace=True)
+    stats["rounding_unrepaired"] = int(rep["unrepaired"])

@@ -98,6 +98,7 @@ from ndtree._input import as_points
 from . import angle_bounded as _ab
 from . import clusters as _clusters
 from . import rectangles as _rect
+from .result import _pow2_scale
 
 __all__ = ["nonobtuse", "max_angle"]
 
@@ -114,8 +115,7 @@ def max_angle(points, tris, chunk=1 << 16):
     T = np.asarray(tris)
     if not len(T):
         return 0.0
-    span = np.ptp(P, axis=0).max() if len(P) else 1.0
-    scale = span if np.isfinite(span) and span > 0 else 1.0
+    scale = _pow2_scale(P)                   # exact (see triangle_angles)
     px, py = P[:, 0] / scale, P[:, 1] / scale
 
     def smallest_cosine(i):       # on threads (ndtree._threads): a minimum, order-free

@@ -16,18 +16,28 @@ from ndtree.triangulation import Triangulation
 __all__ = ["PlanarTriangulation", "orient_triangles", "triangle_angles"]
 
 
+def _pow2_scale(P):
+    """The power of two at or above the points' largest extent (1 if none): a scale
+    that divides coordinates exactly (no overflow in the differences after it)."""
+    span = np.ptp(P, axis=0).max() if len(P) else 1.0
+    if not (np.isfinite(span) and span > 0):
+        return 1.0
+    return float(np.ldexp(1.0, int(np.frexp(span)[1])))
+
+
 def triangle_angles(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """Interior angles in degrees, ``(m, 3)``: column ``i`` is the angle at ``triangles[:, i]``.
 
-    Computed with ``atan2(|cross|, dot)``, accurate also for angles near 0 and 180.
+    Computed with ``atan2(|cross|, dot)``, accurate also for angles near 0 and 180,
+    on coordinates scaled by a power of two (exact: the edge vectors are the
+    rounded differences of the coordinates themselves, also for triangles a few
+    ulps across far from the origin).
     """
     P = np.asarray(points, dtype=np.float64)
     T = np.asarray(triangles)
     if len(T) == 0:
         return np.zeros((0, 3))
-    span = np.ptp(P, axis=0).max() if len(P) else 1.0
-    scale = span if np.isfinite(span) and span > 0 else 1.0
-    V = P[T] / scale                                      # (m, 3, 2)
+    V = P[T] / _pow2_scale(P)                             # (m, 3, 2), exact
     out = np.empty((len(T), 3))
     for i in range(3):
         a = V[:, (i + 1) % 3] - V[:, i]

@@ -19,12 +19,11 @@ import datasets
 TILE_LO, TILE_HI = 36.0, 80.0
 
 #: The whole triangulation, after warping and the local optimisation, keeps every
-#: angle in the paper's [36, 80] -- up to float64 rounding of Steiner coordinates
-#: (the rotated frame), which is negligible unless triangles are only ~100 ulps
-#: across: the catalogue's ``tiny_separation`` puts pairs 1e-12 apart, and there
-#: rounding moves angles by up to about a degree (ROUNDING_SLACK).
+#: angle in the paper's [36, 80], also in output coordinates: where float64
+#: rounding of the rotated Steiner points matters (tiles only ~100 ulps across, as
+#: for the catalogue's ``tiny_separation``, pairs 1e-12 apart) the optimisation
+#: runs once more on the output (``stats["rounding_violations"]``).
 OUT_LO, OUT_HI = 36.0, 80.0
-ROUNDING_SLACK = {"tiny_separation": 1.0}
 
 DATASETS = ["uniform", "clustered", "grid_corners", "root_faces", "collinear", "cocircular",
             "tiny_separation", "huge", "tiny", "mixed_scales", "offset_far"]
@@ -349,10 +348,10 @@ def test_valid_on_catalogue_small(name):
     assert check(tri, P) == []
     assert tri.points[:len(P)].tobytes() == P.tobytes()
     a = tri.angles()
-    slack = ROUNDING_SLACK.get(name, 1e-9)
-    assert a.min() >= OUT_LO - slack and a.max() <= OUT_HI + slack, (name, a.min(), a.max())
+    assert a.min() >= OUT_LO - 1e-9 and a.max() <= OUT_HI + 1e-9, (name, a.min(), a.max())
     assert tri.variant == "angle-bounded"
     assert tri.stats["unrepaired"] == 0
+    assert tri.stats.get("rounding_unrepaired", 0) == 0
 
 
 @pytest.mark.parametrize("name", ["uniform", "clustered", "cocircular"])
@@ -364,6 +363,30 @@ def test_valid_medium_and_linear_steiner(name):
     assert a.min() >= OUT_LO - 1e-9 and a.max() <= OUT_HI + 1e-9
     # O(n + k): without close pairs the Steiner count per point stays bounded
     assert tri.n_steiner < 400 * len(P)          # measured 290-350 (gap rule, R = 1)
+
+
+def test_rounding_in_output_coordinates_is_repaired():
+    """Pairs 1e-12 apart: the tiles there are ~100 ulps across, and rotating them to
+    output coordinates left angles up to ~0.7 degrees outside [36, 80] (exactly
+    measured); the local optimisation on the output brings them back."""
+    P = _catalogue("tiny_separation", 200, seed=0)
+    tri = angle_bounded(P)
+    assert check(tri, P) == []
+    assert tri.stats["rounding_violations"] > 0 and tri.stats["rounding_unrepaired"] == 0
+    a = tri.angles()
+    assert a.min() >= OUT_LO and a.max() <= OUT_HI, (a.min(), a.max())
+    # far from the origin, where the output rounds relative to 1e3: pairs 1e-9 apart
+    rng = np.random.default_rng(2)
+    B = rng.random((100, 2))
+    Q = np.concatenate([B, B[:50] + 1e-9 * rng.uniform(-1, 1, (50, 2))]) + [1000.0, -500.0]
+    tri = angle_bounded(Q)
+    assert check(tri, Q) == []
+    assert tri.stats["rounding_violations"] > 0 and tri.stats["rounding_unrepaired"] == 0
+    a = tri.angles()
+    assert a.min() >= OUT_LO and a.max() <= OUT_HI, (a.min(), a.max())
+    # uniform points: only the few deepest leaves are checked, nothing to repair
+    tri = angle_bounded(np.random.default_rng(0).random((2000, 2)))
+    assert tri.stats.get("rounding_violations", 0) == 0
 
 
 def test_points_on_square_boundaries_and_tiny_separation():
@@ -493,10 +516,12 @@ def test_property_valid_and_bounded(P):
             assert a.max() < 90.0, a.max()
             continue
         # float64 rounding of Steiner coordinates only matters for pairs closer
-        # than ~1e-10 of the extent (as for the catalogue's tiny_separation)
+        # than ~1e-10 of the extent (as for the catalogue's tiny_separation);
+        # angle-bounded repairs it in output coordinates, nonobtuse does not
         d = np.abs(P[:, None, :] - P[None, :, :]).max(axis=2)
         np.fill_diagonal(d, np.inf)
-        slack = 1.0 if d.min() < 1e-10 * max(np.ptp(P, axis=0).max(), 1e-300) else 1e-9
+        close = d.min() < 1e-10 * max(np.ptp(P, axis=0).max(), 1e-300)
+        slack = 1.0 if close and tri.variant != "angle-bounded" else 1e-9
         assert a.min() >= OUT_LO - slack and a.max() <= OUT_HI + slack, (a.min(), a.max())
 
 
