@@ -1826,7 +1826,7 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
 
 # ----------------------------------------------------------------------------- assembly
 
-def assemble(P, frame, mesh, v0, coords, tree, *, variant, stats, domain, v0_tris=None):
+def assemble(P, frame, mesh, v0, coords, tree, *, variant, stats, domain, v0_tris=None, repair=True):
     """Input points first (bitwise), Steiner points after; ccw triangles.
 
     Mesh vertex ``v0[i]`` becomes output vertex ``i``: a permutation that only
@@ -1834,7 +1834,9 @@ def assemble(P, frame, mesh, v0, coords, tree, *, variant, stats, domain, v0_tri
     triangles are renumbered in place where they touch one of those.
     ``v0_tris`` (optional, distinct triangle ids) holds every triangle with a
     vertex in ``v0``; then only ids below ``n`` are searched among all triangles
-    (a comparison, no gather)."""
+    (a comparison, no gather).  ``repair``: every triangle is a tile's (no merged
+    rectangles, no proxies), so :func:`_repair_rounding` may restore [36, 80] in
+    output coordinates."""
     n = len(P)
     V = len(coords)
     tris = mesh.tris
@@ -1872,7 +1874,7 @@ def assemble(P, frame, mesh, v0, coords, tree, *, variant, stats, domain, v0_tri
     points = frame.to_world_inplace(coords)
     points[dst] = frame.to_world(moved)
     points[:n] = P
-    if variant == "angle-bounded":
+    if repair:
         _repair_rounding(points, tris, n, stats, mesh, tree)
     # tiles are counter-clockwise in grid coordinates; the frame is a rotation (det +1)
     return PlanarTriangulation(points, tris, n, None, variant=variant, stats=stats,
@@ -1962,7 +1964,7 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
         stars = v0_tris[r[order]].reshape(len(rows), 8)
         centres = coords[v0[rows]].copy()            # grid units of the real row (assemble overwrites coords)
     tri = assemble(P, frame, mesh, v0, coords, tree, variant=variant, stats=stats, domain=frame.domain(),
-                   v0_tris=v0_tris)
+                   v0_tris=v0_tris, repair=row is None and tree.proxy is None)
     tri.stats["steiner"] = tri.n_steiner
     if stars is not None:
         tri.proxy_stars = stars
