@@ -50,12 +50,21 @@ Construction, step by step (each step is vectorised over points, cells or tiles)
 6. *Local optimisation* (not in the paper): the warp alone leaves angles up to
    ~7 degrees outside [36, 80] (1.10 triangles per point outside); a vectorised
    pattern search (:func:`improve_angles`) moves the Steiner vertices inside the
-   points' 3 x 3 blocks until every angle is back in [36, 80] (most violations
-   go in the first ~30 rounds, a few stubborn ones take up to ~90 at 10^5,
-   ``stats["improve_rounds"]``; the cap is 200).  It only ever improves the
-   worst angle of a star, so it cannot invert a triangle; where it cannot reach
-   the bounds it stops and ``stats["unrepaired"]`` counts the triangles left
-   outside (0 on the whole test catalogue and on 10^4 / 10^5 uniform points).
+   points' 3 x 3 blocks until every angle is back in [36, 80]: first the
+   vertices of the violating triangles alone (110000 at 10^5 points, a third
+   left after one round), their neighbours only where the count stops falling
+   (the last one or two; 50-55 rounds at 10^5, ``stats["improve_rounds"]``; the
+   cap is 200).  It only ever improves the worst angle of a star, so it cannot
+   invert a triangle; where it cannot reach the bounds it stops and
+   ``stats["unrepaired"]`` counts the triangles left outside (0 on the whole
+   test catalogue and on 10^4 / 10^5 uniform points).
+7. *Rounding* (not in the paper): rotating the Steiner points to output
+   coordinates rounds them, which matters where tiles are only a few hundred
+   ulps of the largest coordinate across (pairs 1e-12 apart, deep trees far from
+   the origin): there the triangles of the deepest leaves are checked in output
+   coordinates and the local optimisation runs once more on the violating ones
+   (:func:`_repair_rounding`, ``stats["rounding_violations"]`` and
+   ``stats["rounding_unrepaired"]``).
 
 Leaves, mesh keys and the points of step 5 are processed in Z order (leaves by
 their lowest corner, tile boundary vertices by interleaved-bit keys), so sorts
@@ -64,10 +73,10 @@ vertices (those of its half-open square) leaf by leaf even gives them sorted,
 so the tile mesh needs no sort of its vertex keys (:func:`tile_mesh`).
 
 Measured (tests/datasets catalogue, n = 1000): every angle in [36.0, 80.0] on
-every dataset except ``tiny_separation`` (pairs 1e-12 apart: [35.96, 80.69]),
-where float64 rounding of the rotated Steiner coordinates -- triangles there
-are only ~100 ulps across -- moves angles by up to a degree; pairs 1e-9 apart
-stay within [36, 80]; pairs needing more than ``MAX_LEVEL_BITS - ceil(log2 m)``
+every dataset, ``tiny_separation`` (pairs 1e-12 apart) included: there step 7
+repairs 102 triangles that rounding had moved up to half a degree outside
+(measured on exact coordinate differences; [36.03, 79.999] after it); pairs
+needing more than ``MAX_LEVEL_BITS - ceil(log2 m)``
 levels raise ValueError (for (0, 0), (0, 1e-14), (0, 1) rounding alone had
 given [37.5, 82.9]) -- ``log2 (M / S)`` instead of ``log2 m`` when the largest
 coordinate ``M`` is more squares than the row is long (input far from the
@@ -1737,9 +1746,10 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
         rounds = it + 1
         # active: the candidates of bad triangles; after a round that did not reduce
         # the bad triangles, also the candidates around them (one ring: neighbours
-        # make room).  At 10^5 points the ring every round took 88 rounds and 8.1 s,
-        # only when stalled 38 rounds and 5.1 s, with the same result (0 unrepaired).
-        # A stall in the first sub-mesh (no neighbours yet) first grows it.
+        # make room).  A stall in the first sub-mesh (no neighbours yet) first grows
+        # it.  At 10^5 points: the ring every round took 88 rounds and 8.1 s, only
+        # after a stall 38 rounds and 5.1 s, and with the first sub-mesh without
+        # neighbours 53 rounds and 3.1-3.5 s (0 unrepaired each time).
         if len(badt) >= n_bad and not ringed:
             # stalled: the sub-mesh grows by the neighbours of the bad triangles' vertices
             X[used, 0] = xl

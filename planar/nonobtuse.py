@@ -36,19 +36,21 @@ What is built
 Measured
 --------
 Over the tests/datasets catalogue at n = 1000: max angle <= 80.0 degrees (min
->= 36.0) on every dataset except ``tiny_separation`` (pairs 1e-12 apart: the
-cluster shortcut, below; with ``clusters=False`` float64 rounding gives [36.01,
-80.19]) and ``collinear`` (nearly collinear: 1012 rectangles,
-angles in [0.007, 89.9968], area ratio 8.6e9 instead of 2.2e12); 212 to 550
-Steiner points per input point; with pairs 1e-12 apart 1509 (448 of the 500
-pairs bridged, angles in [0.0014, 89.99933]; 5052 with ``clusters=False``).
+>= 36.0) on every dataset except the clustered ones, ``tiny_separation`` (pairs
+1e-12 apart: the cluster shortcut, below; with ``clusters=False`` [36.02,
+79.999], after the rounding repair of :mod:`planar.angle_bounded`) and
+``mixed_scales`` (one cluster of 500 points 1e-7 across, shortcut once: angles
+in [0.17, 89.92], 266 Steiner points per point against 275), and ``collinear``
+(nearly collinear: 1012 rectangles, angles in [0.007, 89.9968], area ratio
+8.6e9 instead of 2.2e12); 212 to 550
+Steiner points per input point; with pairs 1e-12 apart 1464 (455 of the 500
+pairs bridged, angles in [0.0014, 89.99932]; 5049 with ``clusters=False``).
 Planted pairs among 1000 uniform points cost 1812 to 2678 Steiner points each
 for gaps of 1e-8 to 1e-11 (6050 to 8951 without the shortcut).  Uniform points:
 254.9 per point at 10^4 and 252.0 at 10^5 (with the fixed warp gap
-before: 311.4 and 311.1), 5.0e7 triangles; wall time best of 3 at 10^5 20.1 s and 3.4 GB
-(before 29.6 s and 4.1 GB; see :mod:`planar.angle_bounded`, the same pipeline;
-``stats["max_angle"]`` adds one pass over all triangles, ~4 s of CPU, on both
-cores).
+before: 311.4 and 311.1), 5.0e7 triangles; wall time best of 3 at 10^5 17.0 s and 3.2 GB
+(session 9; see :mod:`planar.angle_bounded`, the same pipeline;
+``stats["max_angle"]`` adds one pass over all triangles, ~3 s, on both cores).
 
 Differences from the paper (stated plainly)
 -------------------------------------------
