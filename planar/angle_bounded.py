@@ -358,6 +358,10 @@ class Frame:
         "height" only: the largest number of squares.
     """
 
+    #: The world coordinates are the output's (a cluster's batch frame maps them
+    #: again, so its rounding is not repaired there; :func:`_repair_rounding`).
+    output = True
+
     def __init__(self, points: np.ndarray, mode: str = "count", *, row_cap=None):
         P = np.asarray(points, dtype=np.float64)
         n = len(P)
@@ -1974,7 +1978,7 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
         stars = v0_tris[r[order]].reshape(len(rows), 8)
         centres = coords[v0[rows]].copy()            # grid units of the real row (assemble overwrites coords)
     tri = assemble(P, frame, mesh, v0, coords, tree, variant=variant, stats=stats, domain=frame.domain(),
-                   v0_tris=v0_tris, repair=row is None and tree.proxy is None)
+                   v0_tris=v0_tris, repair=row is None and tree.proxy is None and frame.output)
     tri.stats["steiner"] = tri.n_steiner
     if stars is not None:
         tri.proxy_stars = stars

@@ -155,7 +155,10 @@ def find_clusters(G, *, isolation=ISOLATION):
 class _BatchFrame(_ab.Frame):
     """The identity frame of a row of ``m`` unit squares (one per cluster), with
     the float64 depth limit of the real squares they stand for and every leaf
-    at least three levels deep."""
+    at least three levels deep.  Its coordinates are mapped again (into the
+    cluster's last square), so the rounding repair does not run on them."""
+
+    output = False
 
     def __init__(self, m, level_bits, magnitude):
         self.e, self.f, self.c = np.array([1.0, 0.0]), np.array([0.0, 1.0]), np.zeros(2)
