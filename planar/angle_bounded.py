@@ -918,34 +918,33 @@ def _add_block_parents(split, point_level, point_cell, blocks, m):
 
 def corner_bits(tree: SeparatedTree):
     """(L, 4) bool: corner k of each leaf (c0=(0,0), c1=(1,0), c2=(1,1), c3=(0,1))
-    touches a smaller leaf, i.e. one of the same-size cells around it is split."""
+    touches a smaller leaf, i.e. one of the same-size cells around it is split.
+
+    Found from the split cells' side: each looks up its eight same-size
+    neighbours among the leaves and marks the corners it touches (a third as
+    many lookups as the leaves asking about their neighbours: a quadtree has
+    about a third as many split cells as leaves)."""
     a, lv = tree.leaf_anchor, tree.leaf_level
     out = np.zeros((len(a), 4), dtype=bool)
     corners = [(0, 0), (1, 0), (1, 1), (0, 1)]
+    # the corners of a leaf that a split neighbour at offset (dx, dy) touches: those
+    # with dx in {-1, 0} (cx = 0) or {0, 1} (cx = 1), and likewise dy
+    touched = [[k for k, (cx, cy) in enumerate(corners)
+                if dx in ((-1, 0) if cx == 0 else (0, 1)) and dy in ((-1, 0) if cy == 0 else (0, 1))]
+               for dx, dy in _NEIGH]
 
-    def one_level(level):         # on threads (ndtree._threads): levels write disjoint rows
-        if level >= len(tree.index) or not len(tree.index[level]):
+    def one_level(level):         # on threads (ndtree._threads): rows set to True only
+        split = tree.split[level] if level < len(tree.split) else np.zeros((0, 2), dtype=np.int64)
+        if not len(split):
             return
-        rows = np.flatnonzero(lv == level)
-        if _packable(int(level), tree.m):
-            # queries in the split index's key order (x-major): each offset's
-            # queries then come sorted, and searchsorted is fast on sorted queries
-            rows = rows[_argsort((a[rows, 0] << (int(level) + 1)) | a[rows, 1])]
-        # by pieces of the level's leaves: small temporaries, reused rather than fresh
-        for r0 in range(0, len(rows), 1 << 15):
-            rr = rows[r0:r0 + (1 << 15)]
-            ar = a[rr]
-            o = np.zeros((4, len(rr)), dtype=bool)
-            for dx, dy in _NEIGH:
-                hit = tree.is_split(ar + np.array([dx, dy]), int(level))
-                if not hit.any():
-                    continue
-                # corner (cx, cy) is touched by the neighbours with dx in {-1, 0} (cx = 0)
-                # or {0, 1} (cx = 1), and likewise dy
-                for k, (cx, cy) in enumerate(corners):
-                    if dx in ((-1, 0) if cx == 0 else (0, 1)) and dy in ((-1, 0) if cy == 0 else (0, 1)):
-                        o[k] |= hit
-            out[rr] = o.T
+        lvl = np.full(min(len(split), 1 << 15), level)
+        for r0 in range(0, len(split), 1 << 15):           # small temporaries, reused
+            sp = split[r0:r0 + (1 << 15)]
+            for (dx, dy), ks in zip(_NEIGH, touched):
+                leaf = tree.leaf_of(lvl[:len(sp)], sp - np.array([dx, dy]))
+                leaf = leaf[leaf >= 0]
+                for k in ks:
+                    out[leaf, k] = True
 
     _threads.run(one_level, [int(x) for x in np.unique(lv)], work=len(a))
     return out
