@@ -512,7 +512,8 @@ def test_property_valid_and_bounded(P):
             continue
         assert check(tri, P) == []
         a = tri.angles()
-        if "rectangles" in tri.stats:         # nonobtuse with merged rectangles (Fig. 8(b)): acute only
+        if "rectangles" in tri.stats or tri.stats.get("clusters"):
+            # nonobtuse with merged rectangles (Fig. 8(b)) or bridged clusters: acute only
             assert a.max() < 90.0, a.max()
             continue
         # float64 rounding of Steiner coordinates only matters for pairs closer
