@@ -67,11 +67,13 @@ def find_clusters(G, *, isolation=ISOLATION):
     longer side) with ``isolation * e`` at most the Chebyshev distance from ``C``
     to every other point.  Such a ``C`` is a connected component of the forest
     of Euclidean minimum-spanning-tree edges shorter than ``t`` for every ``t``
-    in ``(sqrt(2) e, dist(C, rest)]`` (its own MST edges are at most its
-    diameter, the edges leaving it at least the distance), a range of more than
-    ``isolation / sqrt(2)`` (``2^14.5``); so the components at every 7th power of
-    two between the shortest and the longest MST edge find every cluster (prefix forests of the
-    length-sorted MST, a sparse connected-components pass each).  A component
+    in ``(sqrt(2) e, d]``, ``d`` the Euclidean distance from ``C`` to the rest
+    (its own MST edges are at most its diameter, the edges leaving it at least
+    ``d``), a range of at least ``isolation / sqrt(2)`` (``2^14.5``); so the
+    components at every 7th power of two between the shortest and the longest
+    MST edge find every cluster (prefix forests of the length-sorted MST, a
+    sparse connected-components pass each; the step is ``(log2 isolation -
+    1/2) / 2`` for other isolations).  A component
     is kept when its shortest leaving MST edge (the Euclidean distance to the
     rest) is at least ``isolation * e``; the Chebyshev distance, up to sqrt(2)
     smaller, is then confirmed by counting the points in a ball around it, and

@@ -36,13 +36,13 @@ What is built
 Measured
 --------
 Over the tests/datasets catalogue at n = 1000: max angle <= 80.0 degrees (min
->= 36.0) on every dataset except the clustered ones, ``tiny_separation`` (pairs
-1e-12 apart: the cluster shortcut, below; with ``clusters=False`` [36.02,
+>= 36.0) on every dataset except the two with clusters -- ``tiny_separation``
+(pairs 1e-12 apart: the cluster shortcut, below; with ``clusters=False`` [36.02,
 79.999], after the rounding repair of :mod:`planar.angle_bounded`) and
 ``mixed_scales`` (one cluster of 500 points 1e-7 across, shortcut once: angles
-in [0.17, 89.92], 266 Steiner points per point against 275), and ``collinear``
-(nearly collinear: 1012 rectangles, angles in [0.007, 89.9968], area ratio
-8.6e9 instead of 2.2e12); 212 to 550
+in [0.17, 89.92], 266 Steiner points per point against 275) -- and
+``collinear`` (nearly collinear: 1012 rectangles, angles in [0.007, 89.9968],
+area ratio 8.6e9 instead of 2.2e12); 212 to 550
 Steiner points per input point; with pairs 1e-12 apart 1464 (455 of the 500
 pairs bridged, angles in [0.0014, 89.99932]; 5049 with ``clusters=False``).
 Planted pairs among 1000 uniform points cost 1812 to 2678 Steiner points each
@@ -58,9 +58,10 @@ Differences from the paper (stated plainly)
   :mod:`planar.cluster_bridge`), not the paper's mirrored copies, whose
   arrangement the text does not pin down.  A cluster (two or more points, of
   any number, whose extent is at most 2^-15 of their distance to the rest;
-  found from the minimum spanning tree) is replaced by a proxy point; the proxy's square moves rigidly onto it (the "local rearrangement"),
-  so its star is the exact corner star of four tiles, whose link lies on the
-  eight rays at multiples of 45 degrees.  The star's centre becomes a regular
+  found from the minimum spanning tree) is replaced by a proxy point; the
+  proxy's square moves rigidly onto it (the "local rearrangement"), so its star
+  is the exact corner star of four tiles, whose link lies on the eight rays at
+  multiples of 45 degrees.  The star's centre becomes a regular
   octagon facing those rays: each edge and the vertex it faces make a thin
   isosceles triangle, acute for any scale gap.  An annulus template, and
   4 x 4 blocks of tiles bridged again, lead down to a square 8 extents across
