@@ -25,7 +25,7 @@ except ImportError:  # pragma: no cover - numpy 1.x (Blender's)
     except ImportError:
         _set_madvise_hugepage = None
 
-__all__ = ["plain_pages", "available_bytes", "ensure_fits"]
+__all__ = ["plain_pages", "available_bytes", "ensure_fits", "trim"]
 
 _LOCK = threading.Lock()
 _DEPTH = 0
@@ -86,3 +86,31 @@ def ensure_fits(need, what):
     if avail is not None and need > avail:
         raise MemoryError(f"{what} needs about {need / 2**30:.1f} GiB of memory at its peak, "
                           f"{avail / 2**30:.1f} GiB are available")
+
+
+_TRIM = []
+
+
+def trim():
+    """Give the heap's free memory back to the kernel (glibc's ``malloc_trim(0)``;
+    a no-op elsewhere).  Worker threads allocate from their own arenas, whose freed
+    pieces glibc keeps: at 10^5 points the angle-bounded builder held 0.6 GB more
+    than its live arrays before its last big write.  Returned pages are recycled
+    by the kernel at the next allocation, which is cheaper (on the virtual
+    machines measured, five times) than pages the process has never had, and
+    the process's peak stays lower.  Takes ~15 ms at that size."""
+    if not _TRIM:
+        fn = None
+        try:
+            import ctypes
+            import ctypes.util
+            name = ctypes.util.find_library("c")
+            lib = ctypes.CDLL(name) if name else None
+            fn = getattr(lib, "malloc_trim", None)
+            if fn is not None:
+                fn.argtypes, fn.restype = [ctypes.c_size_t], ctypes.c_int
+        except (OSError, AttributeError):  # pragma: no cover - not glibc
+            fn = None
+        _TRIM.append(fn)
+    if _TRIM[0] is not None:
+        _TRIM[0](0)

@@ -1026,12 +1026,37 @@ class Mesh:
     tile's grid vertices in ``grid_ids`` (``leaf_grid``, ``leaf_ngrid``);
     ``key_index``: ``(lookup of grid vertices by integer position, key level)``."""
 
-    def __init__(self, coords, tris, keys, leaf_interior, leaf_nint):
+    def __init__(self, coords, tris, keys, leaf_interior, leaf_nint, tris_buffer=None):
         self.leaf_interior = leaf_interior      # id of each leaf's first interior vertex
         self.leaf_nint = leaf_nint              # number of interior vertices of each leaf
         self.coords = coords
         self.tris = tris
+        self._tris_buffer = tris_buffer         # int64 (T, 3) whose first half holds int32 ``tris``
         self._keys = keys                       # (grid rows by vertex id or a function giving them, codec, key level)
+
+    def tris_intp(self):
+        """``tris`` as ``intp`` (the output's dtype).  The tile mesh keeps int32 ids
+        (fewer than 2^31 vertices) in the first half of an int64 buffer, and this
+        widens them in place, from the end: a piece's int64 rows cover int32
+        entries at least as far on, which are already widened.  The buffer's
+        second half is first touched here, when the work arrays of the warp and
+        the local optimisation are gone (the peak is ~0.6 GB lower at 10^5 points)."""
+        T = self.tris
+        if T.dtype == np.intp:
+            return T
+        buf = self._tris_buffer
+        if buf is None or T.base is None or buf.ctypes.data != T.ctypes.data:
+            self.tris = T.astype(np.intp)
+            return self.tris
+        _memory.trim()          # the work arrays' pages back first: the second half reuses them
+        src, dst = T.reshape(-1), buf.reshape(-1)
+        tmp = np.empty(min(len(src), _WIDEN_PIECE), dtype=T.dtype)
+        for j1 in range(len(src), 0, -_WIDEN_PIECE):
+            j0 = max(0, j1 - _WIDEN_PIECE)
+            np.copyto(tmp[:j1 - j0], src[j0:j1])     # int64 rows j0.. overwrite int32 entries 2 j0.. >= j0
+            dst[j0:j1] = tmp[:j1 - j0]
+        self.tris, self._tris_buffer = buf, None
+        return buf
 
     @property
     def key_index(self):
@@ -1060,6 +1085,16 @@ class Mesh:
             ok = (X >= 0) & (Y >= 0) & (X < W) & (Y < H)
             parts.append(np.searchsorted(rows.leaf_key, codec.encode(X[ok], Y[ok]), side="right") - 1)
         return _unique(np.concatenate(parts))
+
+
+#: entries per piece when :meth:`Mesh.tris_intp` widens the triangles in place
+_WIDEN_PIECE = 1 << 16
+
+
+def _id_dtype(n_ids):
+    """int32 for vertex ids below 2^31 (half the memory of the 5e7-triangle mesh
+    at 10^5 points), else int64."""
+    return np.int32 if n_ids < 2 ** 31 else np.int64
 
 
 def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
@@ -1121,7 +1156,7 @@ def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
     coords = np.empty((nb + n_interior, 2))
     allkeys = np.empty(nb, dtype=np.int64)      # keys by id: the owned ones, then the edge ones
     okeys = allkeys[:N1]
-    uid = np.empty(nkey, dtype=np.int64)
+    uid = np.empty(nkey, dtype=_id_dtype(nkey + n_interior))       # (nb <= nkey)
     for (cfg, rows), g0 in zip(groups, g0s):
         pos = own_pos[cfg]
         uid[g0:g0 + len(rows) * len(tiles[cfg].grid)].reshape(len(rows), -1)[:, pos] = \
@@ -1245,8 +1280,11 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
         rows_fn = ukeys
         coords = np.empty((nb + n_int, 2))
         coords[:nb] = np.ldexp(ukeys.astype(np.float64), -D)          # exact: integers < 2^53
-    # pass 2: interior vertices and triangles
-    tris = np.empty((int(sizes[:, 2].sum()), 3), dtype=np.int64)
+    # pass 2: interior vertices and triangles (int32 ids in the first half of the
+    # int64 output buffer while the vertices allow, see Mesh.tris_intp)
+    idt = _id_dtype(nb + n_int)
+    tris_buf = np.empty((n_tri, 3), dtype=np.int64)
+    tris = tris_buf if idt is np.int64 else tris_buf.reshape(-1).view(idt)[:3 * n_tri].reshape(n_tri, 3)
     leaf_int = np.zeros(len(a), dtype=np.int64)
     leaf_nint = np.zeros(len(a), dtype=np.int64)
     leaf_grid = np.zeros(len(a), dtype=np.int64)
@@ -1271,12 +1309,12 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
         # ``np.take(ids, t.tris, axis=1)`` over the whole group)
         B = min(len(rows), 4096)
         pattern = (np.arange(0, B * (g + k), g + k, dtype=np.int64)[:, None] + t.tris.ravel()[None]).ravel()
-        local = np.arange(B * k, dtype=np.int64).reshape(-1, k)
+        local = np.arange(B * k, dtype=idt).reshape(-1, k)
         tg = tris[t0:t0 + len(rows) * nt].reshape(-1)
         ug = uid[g0:g0 + len(rows) * g]
 
         def blocks(r_lo, r_hi, B=B, g=g, k=k, nt=nt, i0=i0, pattern=pattern, local=local, tg=tg, ug=ug):
-            ids = np.empty((B, g + k), dtype=np.int64)
+            ids = np.empty((B, g + k), dtype=idt)
             for r0 in range(r_lo, r_hi, B):
                 b = min(B, r_hi - r0)
                 ids[:b, :g] = ug[r0 * g:(r0 + b) * g].reshape(-1, g)
@@ -1294,7 +1332,7 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
         leaf_ngrid[rows] = g
         leaf_tri[rows] = t0 + np.arange(len(rows)) * nt
         leaf_ntri[rows] = nt
-    mesh = Mesh(coords, tris, (rows_fn, codec, D), leaf_int, leaf_nint)
+    mesh = Mesh(coords, tris, (rows_fn, codec, D), leaf_int, leaf_nint, tris_buf)
     mesh.nb = nb
     mesh.leaf_tri, mesh.leaf_ntri = leaf_tri, leaf_ntri
     mesh.grid_ids, mesh.leaf_grid, mesh.leaf_ngrid = uid, leaf_grid, leaf_ngrid
@@ -1336,12 +1374,13 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
     and lie in the 3 x 3 block around C.  The block's vertices come from its
     leaves' tiles (no searches).
 
-    Returns ``(v0, coords, movable, inner, block_tris, v0_tris, block_leaves)``:
+    Returns ``(v0, coords, movable, inner, v0_tris, block_leaves)``:
     the vertex each point takes, the displaced grid coordinates of all vertices,
     which Steiner vertices the warp moved, which lie strictly inside some point's
-    3 x 3 block, the triangles of those blocks (in the order of their leaves), the
-    triangles of the leaves whose tiles have a point's vertex (every triangle at
-    a ``v0``), and the blocks' leaves (ascending).  ``inplace=True``
+    3 x 3 block, the triangles of the leaves whose tiles have a point's vertex
+    (every triangle at a ``v0``), and the blocks' leaves (ascending; their
+    triangles, ``_leaf_tris(mesh, block_leaves)``, are half the mesh at 10^5
+    uniform points and are never listed all at once).  ``inplace=True``
     displaces ``mesh.coords`` itself.  Chunks of points run on threads.
     """
     n_all = len(G)
@@ -1438,10 +1477,8 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
         v0_leaves.append(pleaves)
         blk_leaves.append(pblock)
     v0_tris = _leaf_tris(mesh, _unique(np.concatenate(v0_leaves)))
-    # the triangles of each block's leaves
     block_leaves = _unique(np.concatenate(blk_leaves))           # blocks may overlap
-    self_tris = _leaf_tris(mesh, block_leaves)
-    return v0_in, coords, movable, inner, self_tris, v0_tris, block_leaves
+    return v0_in, coords, movable, inner, v0_tris, block_leaves
 
 
 def _warp_proxies(mesh, tree, G, rows, coords, movable, inner):
@@ -1525,6 +1562,28 @@ def _leaf_vertex_pairs(mesh, leaf, slot_leaf=False):
 def _leaf_tris(mesh, leaf):
     """Ids of the triangles of leaves ``leaf`` (each leaf's triangles are contiguous)."""
     return _ranges(mesh.leaf_tri[leaf], mesh.leaf_ntri[leaf])
+
+
+#: leaves per piece of :func:`_violating_tris` (~90000 triangles, cache-sized)
+_LEAF_PIECE = 1 << 12
+
+
+def _violating_tris(mesh, X, leaves, changed, lo, hi):
+    """Ids of the triangles of ``leaves`` with a vertex in ``changed`` and an angle
+    outside ``[lo, hi]`` (coordinates ``X``), in the leaves' order: piece by piece
+    of leaves on threads, so the 2.6e7 triangle ids of the blocks at 10^5 points
+    are never listed at once (0.2 GB and ~0.9 s less than listing them)."""
+    tris = mesh.tris
+
+    def piece(l0):
+        ids = _leaf_tris(mesh, leaves[l0:l0 + _LEAF_PIECE])
+        Tc = _rows(tris, ids)
+        B = np.take(changed, Tc)
+        r = np.flatnonzero(B[:, 0] | B[:, 1] | B[:, 2])
+        return ids[r[_tri_violation(_rows(X, Tc[r]), lo, hi) > 0]]
+
+    parts = _threads.run(piece, range(0, len(leaves), _LEAF_PIECE), work=int(mesh.leaf_ntri[leaves].sum()))
+    return np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64)
 
 
 def _tri_violation(V, lo, hi):
@@ -1634,7 +1693,10 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
     report["unrepaired"] = 0
     X = coords if inplace else coords.copy()
     rng = np.random.default_rng(seed)
-    look = np.arange(len(tris)) if look is None else np.asarray(look)
+    if look is None:
+        # (with star_tris and check, ``look`` is never read: no list of every triangle)
+        look = np.zeros(0, dtype=np.int64) if star_tris is not None and check is not None else np.arange(len(tris))
+    look = np.asarray(look)
     chunk = _LOOK_CHUNK
 
     def touches(mask, T):
@@ -1890,7 +1952,7 @@ def assemble(P, frame, mesh, v0, coords, tree, *, variant, stats, domain, v0_tri
     if repair:
         _repair_rounding(points, tris, n, stats, mesh, tree)
     # tiles are counter-clockwise in grid coordinates; the frame is a rotation (det +1)
-    return PlanarTriangulation(points, tris, n, None, variant=variant, stats=stats,
+    return PlanarTriangulation(points, mesh.tris_intp(), n, None, variant=variant, stats=stats,
                                domain=domain, copy=False)
 
 
@@ -1931,24 +1993,31 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
     t1 = time.perf_counter()
     mesh = tile_mesh(tree)
     t2 = time.perf_counter()
-    v0, coords, movable, inner, block_tris, v0_tris, block_leaves = warp(mesh, tree, G, warp_radius, inplace=True)
+    v0, coords, movable, inner, v0_tris, block_leaves = warp(mesh, tree, G, warp_radius, inplace=True)
     t3 = time.perf_counter()
     if improve:
-        # only the warp distorts tiles, so violations are in the points' blocks; every
-        # Steiner vertex strictly inside a block may move (also beyond the warp's
-        # support: a triangle straddling its edge needs both sides to give)
+        # only the warp distorts tiles, so violations are in the points' blocks, at
+        # the vertices it changed; every Steiner vertex strictly inside a block may
+        # move (also beyond the warp's support: a triangle straddling its edge
+        # needs both sides to give)
         changed = movable
         changed[v0] = True
         rep_ = {}
-        in_block = np.zeros(len(tree.leaf_level), dtype=bool)
-        in_block[block_leaves] = True
+        if mesh.star_leaves([]) is not None:
+            # stars read from the leaves holding the vertices (Z-order keys)
+            in_block = np.zeros(len(tree.leaf_level), dtype=bool)
+            in_block[block_leaves] = True
 
-        def star_tris(v):
-            lf = mesh.star_leaves(v)
-            return _leaf_tris(mesh, lf[in_block[lf]])
+            def star_tris(v):
+                lf = mesh.star_leaves(v)
+                return _leaf_tris(mesh, lf[in_block[lf]])
 
-        coords = improve_angles(coords, mesh.tris, inner, look=block_tris, changed=changed, report=rep_,
-                                inplace=True, star_tris=star_tris if mesh.star_leaves([]) is not None else None)
+            bad0 = _violating_tris(mesh, coords, block_leaves, changed, 36.0, 80.0)
+            coords = improve_angles(coords, mesh.tris, inner, check=bad0, report=rep_, inplace=True,
+                                    star_tris=star_tris)
+        else:
+            coords = improve_angles(coords, mesh.tris, inner, look=_leaf_tris(mesh, block_leaves), changed=changed,
+                                    report=rep_, inplace=True)
     t4 = time.perf_counter()
     stats = {"m": frame.m, "depth": tree.depth, "leaves": int(len(tree.leaf_level)),
              "root_size": frame.S, "n": len(P),
@@ -1956,7 +2025,6 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
              # triangles the local optimisation left outside [36, 80] (grid units)
              "unrepaired": rep_["unrepaired"] if improve else None,
              "improve_rounds": rep_.get("rounds", 0) if improve else None}
-    del block_tris
     if row is not None:
         coords, mesh.tris = row.substitute(mesh, row.to_real(coords), tree)
         stats.update({"rectangles": int(len(row.spacers)), "merged_squares": int(row.width[row.spacers].sum()),
@@ -2054,7 +2122,7 @@ def _repair_rounding(X, T, n, stats, mesh, tree, lo=36.0, hi=80.0):
     ``rounding_unrepaired`` (left).  Moves points of ``X`` (output coordinates,
     ``n`` input points first) in place."""
     lv = tree.leaf_level
-    M = float(np.abs(X).max()) if len(X) else 0.0
+    M = max(float(X.max()), -float(X.min())) if len(X) else 0.0       # (no |X| temporary)
     small = np.ldexp(stats["root_size"], -lv) / 16 < np.ldexp(np.spacing(M), ROUNDING_BITS)
     if not small.any():
         return

@@ -187,7 +187,7 @@ def test_adaptive_warp_supports_are_disjoint_and_gentle(name):
     np.fill_diagonal(dd, np.inf)
     assert np.all(dd >= R[:, None] + R[None, :])
     mesh = tile_mesh(tree)
-    v0, coords, movable, inner, _, _, _ = warp(mesh, tree, G, 1.0)
+    v0, coords, movable, inner, _, _ = warp(mesh, tree, G, 1.0)
     np.testing.assert_array_equal(mesh.coords[v0], vx)
     np.testing.assert_array_equal(coords[v0], G)
     disp = coords - mesh.coords
@@ -201,13 +201,14 @@ def test_adaptive_warp_supports_are_disjoint_and_gentle(name):
 def test_warp_supports_are_disjoint(name):
     """The gap rule: support squares (radius 1 square around each point's vertex)
     of different points never overlap, so no vertex gets two displacements."""
-    from planar.angle_bounded import tile_mesh, warp
+    from planar.angle_bounded import _leaf_tris, tile_mesh, warp
     P = _catalogue(name, 300, seed=1)
     fr = Frame(P)
     G = fr.to_grid(P)
     tree = separated_tree(G, fr.m, gap=gap_for(1.0))
     mesh = tile_mesh(tree)
-    v0, coords, movable, inner, block_tris, v0_tris, _ = warp(mesh, tree, G, 1.0)
+    v0, coords, movable, inner, v0_tris, block_leaves = warp(mesh, tree, G, 1.0)
+    block_tris = _leaf_tris(mesh, block_leaves)
     # v0_tris: every triangle at a point's vertex, once (assemble relies on it); inside the blocks
     at_v0 = np.flatnonzero(np.isin(mesh.tris, v0).any(axis=1))
     np.testing.assert_array_equal(np.intersect1d(v0_tris, at_v0), at_v0)
