@@ -1992,8 +1992,10 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
                               proxy=proxy, min_level=getattr(frame, "min_level", 0))
     t1 = time.perf_counter()
     mesh = tile_mesh(tree)
+    _memory.trim()                # (ndtree._memory.trim: the threads' freed pieces back between stages)
     t2 = time.perf_counter()
     v0, coords, movable, inner, v0_tris, block_leaves = warp(mesh, tree, G, warp_radius, inplace=True)
+    _memory.trim()
     t3 = time.perf_counter()
     if improve:
         # only the warp distorts tiles, so violations are in the points' blocks, at
