@@ -1037,10 +1037,12 @@ class Mesh:
     def tris_intp(self):
         """``tris`` as ``intp`` (the output's dtype).  The tile mesh keeps int32 ids
         (fewer than 2^31 vertices) in the first half of an int64 buffer, and this
-        widens them in place, from the end: a piece's int64 rows cover int32
-        entries at least as far on, which are already widened.  The buffer's
-        second half is first touched here, when the work arrays of the warp and
-        the local optimisation are gone (the peak is ~0.6 GB lower at 10^5 points)."""
+        widens them in place, from the end: int64 entries ``[a, b)`` with
+        ``a = ceil(b / 2)`` cover int32 entries ``[2a, 2b)``, at or past ``b``, so
+        they never overwrite an entry not yet read; each such range is converted
+        in pieces on threads.  The buffer's second half is first touched here,
+        when the work arrays of the warp and the local optimisation are gone (the
+        peak is ~0.6 GB lower at 10^5 points)."""
         T = self.tris
         if T.dtype == np.intp:
             return T
@@ -1050,11 +1052,18 @@ class Mesh:
             return self.tris
         _memory.trim()          # the work arrays' pages back first: the second half reuses them
         src, dst = T.reshape(-1), buf.reshape(-1)
-        tmp = np.empty(min(len(src), _WIDEN_PIECE), dtype=T.dtype)
-        for j1 in range(len(src), 0, -_WIDEN_PIECE):
-            j0 = max(0, j1 - _WIDEN_PIECE)
-            np.copyto(tmp[:j1 - j0], src[j0:j1])     # int64 rows j0.. overwrite int32 entries 2 j0.. >= j0
-            dst[j0:j1] = tmp[:j1 - j0]
+        b = len(src)
+        while b > 1:
+            a = (b + 1) // 2
+
+            def piece(j0, a=a, b=b):
+                j1 = min(b, j0 + _WIDEN_PIECE)
+                np.copyto(dst[j0:j1], src[j0:j1])
+
+            _threads.run(piece, range(a, b, _WIDEN_PIECE), work=b - a)
+            b = a
+        if b:
+            dst[0] = int(src[0])                 # (its int64 covers int32 entries 0 and 1)
         self.tris, self._tris_buffer = buf, None
         return buf
 
@@ -1088,7 +1097,7 @@ class Mesh:
 
 
 #: entries per piece when :meth:`Mesh.tris_intp` widens the triangles in place
-_WIDEN_PIECE = 1 << 16
+_WIDEN_PIECE = 1 << 18
 
 
 def _id_dtype(n_ids):
@@ -1940,10 +1949,14 @@ def assemble(P, frame, mesh, v0, coords, tree, *, variant, stats, domain, v0_tri
         s_hi, d_hi = src[~lo][order], dst[~lo][order]
         vals = d_hi[np.searchsorted(s_hi, Tb[r, c])]
         del Tb
-        for k in range(3):
-            col = tris[:, k]
-            hit = np.flatnonzero(col < n)
-            col[hit] = lo_id[col[hit]]
+        flat = tris.reshape(-1)
+
+        def low(i0):              # on threads: contiguous pieces, renumbered in place
+            f = flat[i0:i0 + _WIDEN_PIECE]
+            hit = np.flatnonzero(f < n)
+            f[hit] = np.take(lo_id, f[hit])
+
+        _threads.run(low, range(0, len(flat), _WIDEN_PIECE), work=len(flat))
         tris[v0_tris[r], c] = vals
     moved = coords[src]
     points = frame.to_world_inplace(coords)
