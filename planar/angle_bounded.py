@@ -191,7 +191,7 @@ def warp_candidates(G, level, cell, radius=1.0):
     return col, v, np.minimum(d[rows, j] / GRADIENT, radius * np.ldexp(1.0, -level))
 
 
-def _near_pairs(v, level, cap, rows=None):
+def _near_pairs(v, level, cap, rows=None, base=None):
     """Pairs ``(p, q)``, ``p != q``, that may have ``|v_p - v_q| < cap_p + cap_q``
     (Chebyshev; ``cap`` a function of the level, non-increasing), each from the
     side of the coarser point (``level[p] <= level[q]``; pairs of one level come
@@ -199,29 +199,42 @@ def _near_pairs(v, level, cap, rows=None):
     are outside a point's empty 3 x 3 block, so the pairs are O(n) in all (a
     single search radius for all levels would pair a coarse point's radius with
     every point of a dense cluster).  With ``rows``: only pairs with an end in
-    ``rows``."""
+    ``rows``.  ``base = (G, kd)`` (optional): the searches run on points ``G``
+    (``kd``, their cKDTree, is built once by the caller and reused) within the
+    radius widened by the points' largest offset ``|v - G|`` in squares of their
+    level: a superset of the pairs (the callers compare ``|v_p - v_q|`` exactly)."""
     from scipy.spatial import cKDTree
     empty = (np.zeros(0, dtype=np.int64),) * 2
     if len(v) < 2:
         return empty
     ps, qs = [], []
     levels = np.unique(level)
+    if base is None:
+        X, kd_all, rho = v, None, 0.0
+    else:
+        X, kd_all = base
+        # |v_p - v_q| <= |G_p - G_q| + (rho_p s_p + rho_q s_q) <= |G_p - G_q| + 2 rho s_p
+        rho = float((np.abs(v - X).max(axis=1) * np.ldexp(1.0, level)).max())
+
+    def radius(L):
+        return (2 * cap(L) + 2 * rho * math.ldexp(1.0, -L)) * (1 + 1e-9)
+
     if rows is None:
-        kd_all = cKDTree(v)
+        kd_all = cKDTree(X) if kd_all is None else kd_all
         for L in levels.tolist():
             A = np.flatnonzero(level == L)
-            pr = cKDTree(v[A]).sparse_distance_matrix(kd_all, 2 * cap(L) * (1 + 1e-9), p=np.inf,
-                                                       output_type="ndarray")
+            pr = cKDTree(X[A]).sparse_distance_matrix(kd_all, radius(L), p=np.inf, output_type="ndarray")
             ps.append(A[pr["i"]])
             qs.append(pr["j"].astype(np.int64))
     else:
         rows = np.asarray(rows, dtype=np.int64)
         if not len(rows):
             return empty
-        kd_all = cKDTree(v)
+        kd_all = cKDTree(X) if kd_all is None else kd_all
+        v = X
         top = int(level[rows].max())
         for L in levels[levels <= top].tolist():
-            r = 2 * cap(L) * (1 + 1e-9)
+            r = radius(L)
             mine = rows[level[rows] == L]          # a row as the coarser end
             if len(mine):
                 pr = cKDTree(v[mine]).sparse_distance_matrix(kd_all, r, p=np.inf, output_type="ndarray")
@@ -237,13 +250,14 @@ def _near_pairs(v, level, cap, rows=None):
     return p[keep], q[keep]
 
 
-def _support_conflicts(v, R, level, cap, rows=None):
+def _support_conflicts(v, R, level, cap, rows=None, base=None):
     """Points whose warp support (open Chebyshev ball of radius ``R <= cap`` around
     ``v``) meets another's: of each overlapping pair (``|v_p - v_q| < R_p + R_q``),
     the one with the larger radius (both on a tie).  With ``rows``: among the pairs
-    with an end in ``rows`` (the others are known disjoint)."""
+    with an end in ``rows`` (the others are known disjoint); ``base``: see
+    :func:`_near_pairs`."""
     bad = np.zeros(len(v), dtype=bool)
-    p, q = _near_pairs(v, level, cap, rows)
+    p, q = _near_pairs(v, level, cap, rows, base)
     hit = np.abs(v[p] - v[q]).max(axis=1) < (R[p] + R[q]) * (1 + 1e-9)
     p, q = p[hit], q[hit]
     bad[p[R[p] >= R[q]]] = True
@@ -251,17 +265,18 @@ def _support_conflicts(v, R, level, cap, rows=None):
     return bad
 
 
-def _expand_supports(v, R, level, cap, grow=None):
+def _expand_supports(v, R, level, cap, grow=None, base=None):
     """Grow the disjoint supports ``R`` towards ``cap(level)`` (a point's square
     times the warp radius) where there is room: a smaller slope distorts the tiles
     less.  Every pair that could meet at full size splits the slack
     ``|v_p - v_q| - R_p - R_q >= 0`` in proportion to the room each has
     (``cap - R``), so the grown radii still sum to at most the distance; each
     point keeps its smallest share.  ``grow`` (optional, per point): the caps to grow
-    to, when they are not ``cap(level)`` (proxies keep their radius)."""
+    to, when they are not ``cap(level)`` (proxies keep their radius); ``base``:
+    see :func:`_near_pairs`."""
     c = cap(level) if grow is None else grow
     out = c.copy()
-    p, q = _near_pairs(v, level, cap)
+    p, q = _near_pairs(v, level, cap, base=base)
     d = np.abs(v[p] - v[q]).max(axis=1)
     near = d < (c[p] + c[q]) * (1 + 1e-9)
     p, q, d = p[near], q[near], d[near]
@@ -735,9 +750,11 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
     need = np.zeros(n, dtype=np.int64)
     # each point's nearest other point (Chebyshev): brackets the crowding test
     dnn = np.full(n, np.inf)
+    base = None                   # (G, its cKDTree): the support searches reuse it
     if n > 1:
         from scipy.spatial import cKDTree
-        dnn = cKDTree(G).query(G, k=2, p=np.inf, workers=_threads.threads())[0][:, 1]
+        base = (G, cKDTree(G))
+        dnn = base[1].query(G, k=2, p=np.inf, workers=_threads.threads())[0][:, 1]
     if gap > 0 and n > 1:
         with np.errstate(divide="ignore"):
             need = np.ceil(np.log2(gap / dnn)).clip(0, max_level + 1).astype(np.int64)
@@ -828,7 +845,7 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
             return reach * np.ldexp(1.0, -np.asarray(level))
 
         support = _supports(G, point_level, point_cell, radius, proxy)
-        rows = np.flatnonzero(_support_conflicts(support[1], support[2], point_level, cap))
+        rows = np.flatnonzero(_support_conflicts(support[1], support[2], point_level, cap, base=base))
         while len(rows):            # ends: every round moves a point down, and depth is bounded
             for lv in np.unique(point_level[rows]):
                 sel = rows[point_level[rows] == lv]
@@ -840,7 +857,7 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
                 split.append(np.zeros((0, 2), dtype=np.int64))
             block_parents(split, rows)
             _update_support(support, rows, G, point_level, point_cell, radius, proxy)
-            rows = np.flatnonzero(_support_conflicts(support[1], support[2], point_level, cap, rows))
+            rows = np.flatnonzero(_support_conflicts(support[1], support[2], point_level, cap, rows, base))
     # Step 3: balance, then keep each point's 3 x 3 block uniform, to a fixpoint.
     new = None                      # after the first round only new split cells propagate
     moved = None                    # the points moved down in the round before
@@ -861,7 +878,7 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
         if radius is not None and moved is not None:
             # supports must stay disjoint as points move down (only those moved change)
             _update_support(support, moved, G, point_level, point_cell, radius, proxy)
-            bad |= _support_conflicts(support[1], support[2], point_level, cap, moved)
+            bad |= _support_conflicts(support[1], support[2], point_level, cap, moved, base)
         if not bad.any():
             break
         rows = moved = np.flatnonzero(bad)
@@ -892,7 +909,7 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
         grow = None
         if proxy is not None:            # proxies keep their radius, the others grow to a square
             grow = np.where(proxy, R, radius * np.ldexp(1.0, -point_level))
-        tree.warp_radius = _expand_supports(tree.warp_vertex, R, point_level, cap, grow)
+        tree.warp_radius = _expand_supports(tree.warp_vertex, R, point_level, cap, grow, base)
     return tree
 
 
