@@ -1118,9 +1118,9 @@ _WIDEN_PIECE = 1 << 18
 
 
 def _id_dtype(n_ids):
-    """int32 for vertex ids below 2^31 (half the memory of the 5e7-triangle mesh
-    at 10^5 points), else int64."""
-    return np.int32 if n_ids < 2 ** 31 else np.int64
+    """int32 for fewer than 2^30 vertices (half the memory of the 5e7-triangle mesh
+    at 10^5 points; flat coordinate indices ``2 id + 1`` fit too), else int64."""
+    return np.int32 if n_ids < 2 ** 30 else np.int64
 
 
 def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
@@ -1456,38 +1456,51 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
     sc = np.ldexp(1.0, lv)
     v0_zo = v0
 
-    def chunk(p0):                # on threads: reads only; the moves are written after
+    flat_xy = mesh.coords.reshape(-1)
+    ref_x, ref_y = np.ascontiguousarray(ref0[:, 0]), np.ascontiguousarray(ref0[:, 1])
+    disp_x, disp_y = np.ascontiguousarray(disp[:, 0]), np.ascontiguousarray(disp[:, 1])
+    cx, cy = np.ascontiguousarray(c[:, 0]), np.ascontiguousarray(c[:, 1])
+
+    coords = mesh.coords if inplace else mesh.coords.copy()
+    movable = np.zeros(len(coords), dtype=bool)
+    inner = np.zeros(len(coords), dtype=bool)
+
+    def chunk(p0):                # on threads: reads unwarped coordinates; the moves are written after
         p1 = min(n, p0 + 2048)
         cnt, aff, slot_leaf = _leaf_vertex_pairs(mesh, blk[p0:p1], slot_leaf=True)     # shared ids repeat
         # the leaves whose tiles have the point's vertex: their triangles are its star
         v0_leaves = slot_leaf[aff == np.repeat(v0_zo[p0:p1], cnt)]
-        Ca = _rows(mesh.coords, aff)
-        ax, ay = Ca[:, 0], Ca[:, 1]
-        # per (point, vertex) pair, the point's figures repeated (no gathers)
-        rx, ry = np.repeat(ref0[p0:p1, 0], cnt), np.repeat(ref0[p0:p1, 1], cnt)
+        # per (point, vertex) pair: the vertex's coordinates (two 1-D gathers, contiguous
+        # results) and the point's figures repeated
+        a2 = 2 * aff
+        ax, ay = np.take(flat_xy, a2), np.take(flat_xy, a2 + 1)
         with np.errstate(invalid="ignore"):             # 0 * inf at a vertex without support: no move
-            r = np.maximum(np.abs(ax - rx), np.abs(ay - ry)) * np.repeat(inv[p0:p1], cnt)
+            r = np.maximum(np.abs(ax - np.repeat(ref_x[p0:p1], cnt)), np.abs(ay - np.repeat(ref_y[p0:p1], cnt)))
+            r *= np.repeat(inv[p0:p1], cnt)
         # supports of distinct points are disjoint (step 2), so each moved
         # vertex gets one displacement; blocks may overlap, so only the support moves
         mv = np.flatnonzero(r < 1.0)
         pm = np.repeat(np.arange(p0, p1), cnt)[mv]
-        xy = Ca[mv] + np.take(disp, pm, axis=0) * (1.0 - r[mv])[:, None]
+        w = 1.0 - np.take(r, mv)
+        xy = np.empty((len(mv), 2))
+        xy[:, 0] = np.take(ax, mv) + np.take(disp_x, pm) * w
+        xy[:, 1] = np.take(ay, mv) + np.take(disp_y, pm) * w
+        amv = np.take(aff, mv)
+        movable[amv] = True       # (flags nobody reads here: concurrent writes of True)
         # for the local optimisation: the Steiner vertices strictly inside a
         # block (their whole star is in the block)
         scp = np.repeat(sc[p0:p1], cnt)
-        lx = ax * scp - np.repeat(c[p0:p1, 0], cnt)
-        ly = ay * scp - np.repeat(c[p0:p1, 1], cnt)
-        return aff[mv], xy, aff[(lx > -1) & (lx < 2) & (ly > -1) & (ly < 2)], v0_leaves
+        lx = ax * scp
+        lx -= np.repeat(cx[p0:p1], cnt)
+        ly = ay * scp
+        ly -= np.repeat(cy[p0:p1], cnt)
+        inner[aff[(lx > -1) & (lx < 2) & (ly > -1) & (ly < 2)]] = True
+        return amv, xy, v0_leaves
 
     moves = _threads.run(chunk, range(0, n, 2048), work=12 * n)
-    coords = mesh.coords if inplace else mesh.coords.copy()
-    movable = np.zeros(len(coords), dtype=bool)
-    inner = np.zeros(len(coords), dtype=bool)
-    for amv, xy, ins, _ in moves:
+    for amv, xy, _ in moves:
         _set_rows(coords, amv, xy)
-        movable[amv] = True
-        inner[ins] = True
-    v0_leaves = [m[3] for m in moves]
+    v0_leaves = [m[2] for m in moves]
     del moves
     coords[v0] = G
     movable[v0] = False
@@ -1574,7 +1587,7 @@ def _leaf_vertex_pairs(mesh, leaf, slot_leaf=False):
     ni = np.where(ok, mesh.leaf_nint[lf], 0)
     tot = ng + ni
     start = np.cumsum(tot) - tot
-    ids = np.empty(int(tot.sum()), dtype=np.int64)
+    ids = np.empty(int(tot.sum()), dtype=mesh.grid_ids.dtype)    # (int32 where the ids allow)
     # slots of leaf j: its grid vertices, then its interior vertices
     gs = _ranges(start, ng)
     ids[gs] = np.take(mesh.grid_ids, _ranges(mesh.leaf_grid[lf], ng))
