@@ -1123,6 +1123,10 @@ def _id_dtype(n_ids):
     return np.int32 if n_ids < 2 ** 30 else np.int64
 
 
+#: leaves per piece of the other references' search in :func:`_grid_ids_z`
+_OTHER_PIECE = 1 << 14
+
+
 def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
     """Grid-vertex ids for Z-order keys without sorting them: each vertex belongs
     to the leaf that holds it as a half-open square (the mesh is conforming, so
@@ -1224,24 +1228,27 @@ def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
         if not len(other):
             continue
         other = other[np.argsort(zq(q[other]))]
-        k = keys(rows, q[other])
-        # by column: each is nearly sorted along the leaves' Z order (cache-friendly
-        # searches), the columns on threads
-        ids = np.empty(k.shape, dtype=np.int64)
+        qo = q[other]
+        top_col, right_col = qo[:, 1] == 4, qo[:, 0] == 4
+        ug = uid[g0:g0 + len(rows) * len(q)].reshape(len(rows), -1)
 
-        def search(j, k=k, ids=ids):
-            kc = k[:, j]
-            o = np.searchsorted(leaf_key, kc, side="right") - 1
-            zr = np.minimum((kc - np.take(leaf_key, o)) >> np.take(shift2, o), 15)   # (row-edge keys: any)
-            ids[:, j] = np.take(ostart, o) + rank_tab[np.take(cfg_of, o), zr]
+        def search(r0, rows=rows, qo=qo, top_col=top_col, right_col=right_col, ug=ug, other=other):
+            """Leaves ``rows[r0:]`` (a cache-sized piece, on threads): the ids of their
+            other references; False if one has no owner."""
+            rr = rows[r0:r0 + _OTHER_PIECE]
+            k = keys(rr, qo)
+            kf = k.reshape(-1)    # row by row: a leaf's neighbours are near in Z order
+            o = np.searchsorted(leaf_key, kf, side="right") - 1
+            zr = np.minimum((kf - np.take(leaf_key, o)) >> np.take(shift2, o), 15)   # (row-edge keys: any)
+            ids = (np.take(ostart, o) + rank_tab[np.take(cfg_of, o), zr]).reshape(k.shape)
+            on = (top_col[None] & top_leaf[rr][:, None]) | (right_col[None] & right_leaf[rr][:, None])
+            if on.any():
+                ids[on] = N1 + np.searchsorted(ekeys, k[on])
+            ug[r0:r0 + len(rr)][:, other] = ids
+            return np.array_equal(np.take(allkeys, np.minimum(ids, len(allkeys) - 1)), k)
 
-        _threads.run(search, range(k.shape[1]), work=k.size)
-        on = ((q[other][None, :, 1] == 4) & top_leaf[rows][:, None]) | ((q[other][None, :, 0] == 4) & right_leaf[rows][:, None])
-        if on.any():
-            ids[on] = N1 + np.searchsorted(ekeys, k[on])
-        if not np.array_equal(np.take(allkeys, np.minimum(ids, len(allkeys) - 1)), k):  # pragma: no cover
-            raise RuntimeError("internal error: a tile's grid vertex has no owner")
-        uid[g0:g0 + len(rows) * len(q)].reshape(len(rows), -1)[:, other] = ids
+        if not all(_threads.run(search, range(0, len(rows), _OTHER_PIECE), work=len(rows) * len(qo))):
+            raise RuntimeError("internal error: a tile's grid vertex has no owner")  # pragma: no cover
     rows_fn = lambda: codec.decode(allkeys)       # noqa: E731
     rows_fn.allkeys, rows_fn.leaf_key = allkeys, leaf_key
     return nb, uid, coords, rows_fn
