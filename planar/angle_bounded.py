@@ -1196,18 +1196,25 @@ def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
     cfg_of = np.empty(len(a), dtype=np.int64)
     for cfg, rows in groups:
         cfg_of[rows] = cfg
-    xy = coords[:N1].reshape(-1)
+    # per (config, rank of an owned offset): the offset and its Z key
+    n_tab = max(len(p) for p in own_pos.values())
+    QX, QY, ZQ = (np.zeros((16, n_tab), dtype=np.int64) for _ in range(3))
+    for cfg, pos in own_pos.items():
+        q = tiles[cfg].grid[pos]
+        QX[cfg, :len(pos)], QY[cfg, :len(pos)], ZQ[cfg, :len(pos)] = q[:, 0], q[:, 1], zq(q)
+    leaf_key = ((zx[0] | zy[0]) << 4) << shift2          # ascending: the leaves are in Z order
 
     def own_chunk(l0, l1):
-        c = cfg_of[l0:l1]
-        for cfg in np.unique(c):
-            rows = l0 + np.flatnonzero(c == cfg)
-            q = tiles[int(cfg)].grid[own_pos[int(cfg)]]
-            dst = (ostart[rows][:, None] + np.arange(len(q))).ravel()
-            okeys[dst] = keys(rows, q).ravel()
-            sc = scale[rows][:, None]
-            xy[2 * dst] = ((a[rows, 0][:, None] + q[None, :, 0] / 4.0) * sc).ravel()
-            xy[2 * dst + 1] = ((a[rows, 1][:, None] + q[None, :, 1] / 4.0) * sc).ravel()
+        """Owned vertices of leaves ``l0 .. l1`` (ids ``ostart[l0] ..``, contiguous):
+        keys and coordinates written as slices, slot by slot."""
+        s0, s1 = int(ostart[l0]), int(ostart[l1 - 1] + n_own[l1 - 1])
+        lf = np.repeat(np.arange(l0, l1), n_own[l0:l1])
+        rank = np.arange(s0, s1) - np.take(ostart, lf)
+        cf = np.take(cfg_of, lf)
+        okeys[s0:s1] = np.take(leaf_key, lf) | (ZQ[cf, rank] << np.take(shift2, lf))
+        sc = np.take(scale, lf)
+        coords[s0:s1, 0] = (np.take(a[:, 0], lf) + QX[cf, rank] / 4.0) * sc
+        coords[s0:s1, 1] = (np.take(a[:, 1], lf) + QY[cf, rank] / 4.0) * sc
 
     # (on threads: the chunks write disjoint id ranges)
     _threads.run(lambda l0: own_chunk(l0, min(len(a), l0 + (1 << 14))), range(0, len(a), 1 << 14), work=N1)
@@ -1218,7 +1225,6 @@ def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
     # the other references: the owner is the leaf whose Z range holds the key (one
     # search among the leaves' keys, a table ten times smaller than the vertices'),
     # and the id is the owner's first id plus the rank of the offset among its own
-    leaf_key = ((zx[0] | zy[0]) << 4) << shift2          # ascending: the leaves are in Z order
     rank_tab = np.full((16, 16), -1, dtype=np.int64)       # (config, Z of an owned offset) -> rank
     for cfg, rows in groups:
         rank_tab[cfg, zq(tiles[cfg].grid[own_pos[cfg]])] = np.arange(len(own_pos[cfg]))
