@@ -106,28 +106,27 @@ from .result import _pow2_scale
 __all__ = ["nonobtuse", "max_angle"]
 
 
-def max_angle(points, tris, chunk=1 << 16):
+def max_angle(points, tris, chunk=1 << 15):
     """The largest angle (degrees) of triangles ``points[tris]``, from the same
-    scaled coordinate differences as :func:`planar.result.triangle_angles`: the
-    smallest cosine ``a . b / (|a| |b|)`` over all corners, one ``arccos`` at the
-    end (no (T, 3) angle table; agrees with ``atan2`` to ~1e-12 degrees).  Each
-    edge's difference and squared length is computed once and shared by its two
-    corners (bitwise the same cosines: ``u - v == -(v - u)`` in IEEE arithmetic),
-    in cache-sized chunks."""
-    P = np.asarray(points, dtype=np.float64)
+    scaled coordinate differences as :func:`planar.result.triangle_angles` (a
+    power of two, exact): the smallest cosine ``a . b / (|a| |b|)`` over all corners, one
+    ``arccos`` at the end (no (T, 3) angle table; agrees with ``atan2`` to ~1e-12
+    degrees).  Each edge's difference and squared length is computed once and
+    shared by its two corners (bitwise the same cosines: ``u - v == -(v - u)`` in
+    IEEE arithmetic), in cache-sized chunks, each corner's coordinates in one
+    gather of rows (no scaled copy of the points)."""
+    P = np.ascontiguousarray(points, dtype=np.float64)
     T = np.asarray(tris)
     if not len(T):
         return 0.0
-    scale = _pow2_scale(P)                   # exact (see triangle_angles)
-    px, py = P[:, 0] / scale, P[:, 1] / scale
+    inv = 1.0 / _pow2_scale(P)               # a power of two: exact
 
     def smallest_cosine(i):       # on threads (ndtree._threads): a minimum, order-free
-        t = T[i:i + chunk]
-        x = [np.take(px, t[:, k]) for k in range(3)]
-        y = [np.take(py, t[:, k]) for k in range(3)]
+        V = np.take(P, T[i:i + chunk], axis=0)          # (c, 3, 2)
+        V *= inv
         # edge k: from corner k to corner k + 1
-        ex = [x[(k + 1) % 3] - x[k] for k in range(3)]
-        ey = [y[(k + 1) % 3] - y[k] for k in range(3)]
+        ex = [V[:, (k + 1) % 3, 0] - V[:, k, 0] for k in range(3)]
+        ey = [V[:, (k + 1) % 3, 1] - V[:, k, 1] for k in range(3)]
         ll = [ex[k] * ex[k] + ey[k] * ey[k] for k in range(3)]
         cmin = 1.0
         for k in range(3):
@@ -136,7 +135,7 @@ def max_angle(points, tris, chunk=1 << 16):
             cmin = min(cmin, float(c.min()))
         return cmin
 
-    step = chunk * 16                 # a task: 16 cache-sized chunks
+    step = chunk * 32                 # a task: 32 cache-sized chunks
     parts = _threads.run(lambda s0: min(smallest_cosine(i) for i in range(s0, min(len(T), s0 + step), chunk)),
                          range(0, len(T), step), work=len(T))
     return float(np.degrees(np.arccos(max(-1.0, min(parts)))))
