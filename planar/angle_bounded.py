@@ -863,18 +863,27 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
     moved = None                    # the points moved down in the round before
     for _ in range(256):
         split = _balance_full(split, m, new)
-        idx = [_CellIndex(s, lv, m) for lv, s in enumerate(split)]
         bad = np.zeros(n, dtype=bool)
-        for lv in np.unique(point_level):
-            rows = np.flatnonzero(point_level == lv)
-            if len(idx[lv]):
+        if new is None or proxy is not None:
+            check = np.ones(n, dtype=bool)          # every point's block, against every split cell
+        else:
+            # the blocks were clear of the split cells of the round before, and split
+            # sets only grow: only the moved points, and the points whose blocks meet
+            # a cell split in this round (``new``, with what balance added), can fail
+            check = np.zeros(n, dtype=bool)
+            check[moved] = True
+            _blocks_meeting(check, new, point_level, point_cell, blocks, m)
+        for lv in np.unique(point_level[check]):
+            rows = np.flatnonzero(check & (point_level == lv))
+            if len(split[lv]):
+                idx = _CellIndex(split[lv], lv, m)
                 if proxy is None:
                     q = (point_cell[rows][:, None, :] + blocks[None]).reshape(-1, 2)
-                    bad[rows] = (idx[lv].find(q) >= 0).reshape(len(rows), -1).any(axis=1)
+                    bad[rows] = (idx.find(q) >= 0).reshape(len(rows), -1).any(axis=1)
                 else:
                     for sel, off in block_groups(rows):
                         q = (point_cell[sel][:, None, :] + off[None]).reshape(-1, 2)
-                        bad[sel] = (idx[lv].find(q) >= 0).reshape(len(sel), -1).any(axis=1)
+                        bad[sel] = (idx.find(q) >= 0).reshape(len(sel), -1).any(axis=1)
         if radius is not None and moved is not None:
             # supports must stay disjoint as points move down (only those moved change)
             _update_support(support, moved, G, point_level, point_cell, radius, proxy)
@@ -911,6 +920,22 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
             grow = np.where(proxy, R, radius * np.ldexp(1.0, -point_level))
         tree.warp_radius = _expand_supports(tree.warp_vertex, R, point_level, cap, grow, base)
     return tree
+
+
+def _blocks_meeting(mark, cells, point_level, point_cell, blocks, m):
+    """Set ``mark`` for the points whose block (``point_cell + blocks`` at their
+    level) holds one of ``cells`` (per level, ``(k, 2)``): the blocks around the
+    cells, looked up among the point cells of that level (distinct: two points of
+    one level never share a cell, each would be in the other's block)."""
+    for lv, c in enumerate(cells):
+        if not len(c):
+            continue
+        rows = np.flatnonzero(point_level == lv)
+        if not len(rows):
+            continue
+        ix = _CellIndex(point_cell[rows], lv, m, first=True)
+        hit = ix.find((c[:, None, :] - blocks[None]).reshape(-1, 2))
+        mark[rows[ix.first[hit[hit >= 0]]]] = True
 
 
 def _refuse_too_deep(point_level, max_level):
