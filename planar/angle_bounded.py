@@ -1726,6 +1726,18 @@ def _distinct(T, V, inverse=True):
     used = np.flatnonzero(mark)
     if not inverse:
         return used
+    if 2 * T.size < V:
+        # fewer values than ids: a search among them (pieces on threads) instead of a
+        # rank table of V entries whose pages would all be touched (at 10^5 points
+        # 0.12 s against 0.5 s)
+        flat = T.reshape(-1)
+        out = np.empty(flat.shape, dtype=np.int64)
+
+        def piece(i):
+            out[i:i + (1 << 18)] = np.searchsorted(used, flat[i:i + (1 << 18)])
+
+        _threads.run(piece, range(0, len(flat), 1 << 18), work=len(flat))
+        return used, out.reshape(T.shape)
     rank = np.empty(V, dtype=np.int64)        # only the used entries are written or read
     rank[used] = np.arange(len(used))
     return used, np.take(rank, T)
