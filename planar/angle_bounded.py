@@ -621,7 +621,16 @@ class SeparatedTree:
             if not len(s):
                 continue
             ch = ((s << 1)[:, None, :] + kids[None]).reshape(-1, 2)
-            ch = ch[~self.is_split(ch, lv + 1)]
+            # the split children, from their side: each split cell of the next level
+            # marks its slot under its parent (a quarter of the lookups of testing
+            # every child)
+            nxt = split[lv + 1] if lv + 1 < len(split) else ch[:0]
+            pos = self.index[lv].find(nxt >> 1)
+            if np.any(pos < 0):  # pragma: no cover - a split cell's parent is split
+                raise RuntimeError("internal error: a split cell's parent is not split")
+            taken = np.zeros(len(ch), dtype=bool)
+            taken[4 * pos + 2 * (nxt[:, 0] & 1) + (nxt[:, 1] & 1)] = True
+            ch = ch[~taken]
             anchors.append(ch)
             levels.append(np.full(len(ch), lv + 1, dtype=np.int64))
         anchor = np.concatenate(anchors)
@@ -629,7 +638,7 @@ class SeparatedTree:
         # leaves in Z order of their lowest corner (locality for the mesh's sorts and
         # lookups); per level, a lookup from anchor to leaf id
         order = _z_order(anchor, level, m)
-        self.leaf_anchor, self.leaf_level = anchor[order], level[order]
+        self.leaf_anchor, self.leaf_level = _rows(anchor, order), np.take(level, order)
         rank = np.empty(len(order), dtype=np.int64)
         rank[order] = np.arange(len(order))
         self._leaf_idx = {}
