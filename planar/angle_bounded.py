@@ -1431,6 +1431,11 @@ def _leaf_vertices(mesh, leaf):
     return np.concatenate([gid.reshape(len(leaf), -1), iid.reshape(len(leaf), -1)], axis=1)
 
 
+#: points per chunk of :func:`warp` (~33000 (point, vertex) pairs: the chunk's
+#: temporaries stay in cache; 2048 points took 1.2-1.8 s at 10^5 points, 256 1.0 s)
+_WARP_CHUNK = 256
+
+
 def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *, inplace=False):
     """Step 5: move, for every point, the nearest tile vertex of its square onto it.
 
@@ -1513,7 +1518,7 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
     inner = np.zeros(len(coords), dtype=bool)
 
     def chunk(p0):                # on threads: reads unwarped coordinates; the moves are written after
-        p1 = min(n, p0 + 2048)
+        p1 = min(n, p0 + _WARP_CHUNK)
         cnt, aff, slot_leaf = _leaf_vertex_pairs(mesh, blk[p0:p1], slot_leaf=True)     # shared ids repeat
         # the leaves whose tiles have the point's vertex: their triangles are its star
         v0_leaves = slot_leaf[aff == np.repeat(v0_zo[p0:p1], cnt)]
@@ -1544,7 +1549,7 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
         inner[aff[(lx > -1) & (lx < 2) & (ly > -1) & (ly < 2)]] = True
         return amv, xy, v0_leaves
 
-    moves = _threads.run(chunk, range(0, n, 2048), work=12 * n)
+    moves = _threads.run(chunk, range(0, n, _WARP_CHUNK), work=12 * n)
     for amv, xy, _ in moves:
         _set_rows(coords, amv, xy)
     v0_leaves = [m[2] for m in moves]
