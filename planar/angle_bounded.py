@@ -53,9 +53,10 @@ Construction, step by step (each step is vectorised over points, cells or tiles)
    points' 3 x 3 blocks until every angle is back in [36, 80]: first the
    vertices of the violating triangles alone (110000 at 10^5 points, a third
    left after one round), their neighbours only where the count stops falling
-   (the last one or two; 50-55 rounds at 10^5, ``stats["improve_rounds"]``; the
-   cap is 200).  It only ever improves the worst angle of a star, so it cannot
-   invert a triangle; where it cannot reach the bounds it stops and
+   or once fewer than 1/64 of them are left (42 rounds at 10^5,
+   ``stats["improve_rounds"]``; the cap is 200).  It only ever improves the
+   worst angle of a star, so it cannot invert a triangle; where it cannot
+   reach the bounds it stops and
    ``stats["unrepaired"]`` counts the triangles left outside (0 on the whole
    test catalogue and on 10^4 / 10^5 uniform points).
 7. *Rounding* (not in the paper): rotating the Steiner points to output
@@ -1897,6 +1898,7 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
         return X
     ids, Tl, used, xl, yl, cl, fv, ft, o1, o2, nslot, sstart = submesh(bad, ringed)
     tv_all = violations(Tl, xl, yl)
+    n_first = int((tv_all > 0).sum())
     step = np.full(len(xl), 0.06)          # per vertex, in units of its star's mean edge
     pr = np.full(len(xl), -1.0)
 
@@ -1914,12 +1916,16 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
         rounds = it + 1
         # active: the candidates of bad triangles; after a round that did not reduce
         # the bad triangles, also the candidates around them (one ring: neighbours
-        # make room).  A stall in the first sub-mesh (no neighbours yet) first grows
-        # it.  At 10^5 points: the ring every round took 88 rounds and 8.1 s, only
-        # after a stall 38 rounds and 5.1 s, and with the first sub-mesh without
-        # neighbours 53 rounds and 3.1-3.5 s (0 unrepaired each time).
-        if len(badt) >= n_bad and not ringed:
-            # stalled: the sub-mesh grows by the neighbours of the bad triangles' vertices
+        # make room).  A stall in the first sub-mesh (no neighbours yet) first
+        # rebuilds it around what is left, with the neighbours; so does falling
+        # below 1/64 of the first count (the first sub-mesh is ~30 times the
+        # second: its per-round passes dominate the long tail).  At 10^5 points:
+        # the ring every round took 88 rounds and 8.1 s, only after a stall 38
+        # rounds and 5.1 s, with the first sub-mesh without neighbours 53 rounds
+        # and 3.1-3.5 s, and rebuilt at 1/64 42 rounds and ~0.2 s less (0
+        # unrepaired each time).
+        if not ringed and (len(badt) >= n_bad or 64 * len(badt) < n_first):
+            # the sub-mesh is rebuilt around the bad triangles, with their vertices' neighbours
             X[used, 0] = xl
             X[used, 1] = yl
             ringed = True
