@@ -1436,6 +1436,9 @@ def _leaf_vertices(mesh, leaf):
 #: temporaries stay in cache; 2048 points took 1.2-1.8 s at 10^5 points, 256 1.0 s)
 _WARP_CHUNK = 256
 
+#: points per wave of chunks in :func:`warp` (the moves held at once)
+_WARP_WAVE = 64 * _WARP_CHUNK
+
 
 def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *, inplace=False):
     """Step 5: move, for every point, the nearest tile vertex of its square onto it.
@@ -1518,7 +1521,7 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
     movable = np.zeros(len(coords), dtype=bool)
     inner = np.zeros(len(coords), dtype=bool)
 
-    def chunk(p0):                # on threads: reads unwarped coordinates; the moves are written after
+    def chunk(p0):                # on threads: reads only coordinates; the moves are written after
         p1 = min(n, p0 + _WARP_CHUNK)
         cnt, aff, slot_leaf = _leaf_vertex_pairs(mesh, blk[p0:p1], slot_leaf=True)     # shared ids repeat
         # the leaves whose tiles have the point's vertex: their triangles are its star
@@ -1550,11 +1553,17 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
         inner[aff[(lx > -1) & (lx < 2) & (ly > -1) & (ly < 2)]] = True
         return amv, xy, v0_leaves
 
-    moves = _threads.run(chunk, range(0, n, _WARP_CHUNK), work=12 * n)
-    for amv, xy, _ in moves:
-        _set_rows(coords, amv, xy)
-    v0_leaves = [m[2] for m in moves]
-    del moves
+    # waves of chunks on threads, each wave's moves written before the next wave reads:
+    # a vertex another point moved stays outside this point's support (the moved
+    # vertex is within R_q of v_q, and separated_tree keeps |v_p - v_q| >=
+    # (R_p + R_q)(1 + 1e-9)) and is inner through its own point, so the result is
+    # that of reading the unwarped mesh throughout (identical on the catalogue),
+    # without holding all moves at once (0.16 GB and 45000 page faults at 10^5)
+    v0_leaves = []
+    for w0 in range(0, n, _WARP_WAVE):
+        for amv, xy, v0l in _threads.run(chunk, range(w0, min(n, w0 + _WARP_WAVE), _WARP_CHUNK), work=12 * n):
+            _set_rows(coords, amv, xy)
+            v0_leaves.append(v0l)
     coords[v0] = G
     movable[v0] = False
     inner[v0] = False
