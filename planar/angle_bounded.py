@@ -2079,7 +2079,8 @@ def assemble(P, frame, mesh, v0, coords, tree, *, variant, stats, domain, v0_tri
 
 
 def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius=1.0,
-                                 variant="angle-bounded", improve=True, merge=False, proxy=None):
+                                 variant="angle-bounded", improve=True, merge=False, proxy=None,
+                                 certify=False):
     """Steps 2-5 on the rotated frame ``frame``, then the local optimisation of the
     warped vertices; shared by :func:`angle_bounded` and :func:`planar.nonobtuse.nonobtuse`.
     ``merge=True``: runs of empty root squares become acute rectangles
@@ -2087,7 +2088,9 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
     points, optional): cluster proxies (:mod:`planar.clusters`); the result then
     carries ``proxy_stars`` ((k, 8) ids of the triangles at each proxy, whose
     vertex is the proxy's output vertex), ``proxy_centre`` (that vertex in grid
-    units) and ``proxy_tile`` (the side of the four tiles around it, grid units)."""
+    units) and ``proxy_tile`` (the side of the four tiles around it, grid units).
+    ``certify=True``: the result also carries ``template_angles``, see
+    :func:`_template_certificate`."""
     t0 = time.perf_counter()
     G = frame.to_grid(P)
     # float64 resolution is set by the real row (and the coordinates' magnitude),
@@ -2171,6 +2174,13 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
     tri = assemble(P, frame, mesh, v0, coords, tree, variant=variant, stats=stats, domain=frame.domain(),
                    v0_tris=v0_tris, repair=row is None and tree.proxy is None and frame.output)
     tri.stats["steiner"] = tri.n_steiner
+    if certify:
+        spacers = np.zeros(0, dtype=np.int64)
+        if row is not None:
+            k = len(row.spacers)
+            spacers = tree.leaf_of(np.zeros(k, dtype=np.int64), np.stack([row.spacers, np.zeros(k, dtype=np.int64)], 1))
+        tri.template_angles = _template_certificate(mesh, tree, block_leaves, spacers, tri.points, frame.S,
+                                                    len(tri.simplices))
     if stars is not None:
         tri.proxy_stars = stars
         tri.proxy_centre = centres
@@ -2225,6 +2235,42 @@ def angle_bounded(points, *, separation: int = SEPARATION, warp_radius: float = 
     tri = build_quadtree_triangulation(P, frame, separation=int(separation), warp_radius=warp_radius)
     tri.stats["time"] = time.perf_counter() - t0
     return tri
+
+
+#: Bits of ulps above which a tile copied from its template keeps its angles in
+#: output coordinates to ~1e-7 degrees (rounding moves a vertex by at most a few
+#: ulps of the largest coordinate, an edge of ``2^-4`` of the leaf is
+#: ``2^CERTIFY_BITS`` ulps or more); three levels above :data:`ROUNDING_BITS`, so
+#: the rounding repair's leaves (two levels around the small ones) are excluded.
+CERTIFY_BITS = 33
+
+#: The largest angle of the stored tiles (:mod:`planar._tiles`, exact in grid units).
+TEMPLATE_MAX_ANGLE = max(float(_tiles.tile_angles(t).max()) for t in _tiles.TILES)
+
+
+def _template_certificate(mesh, tree, block_leaves, exclude, X, S, n_tris):
+    """``(mask (n_tris,) bool, bound)``: the triangles that are exact copies of their
+    leaf's template, and a bound on their angles in the output coordinates ``X``.
+
+    A leaf outside every point's block (:func:`warp`: the supports, the local
+    optimisation's vertices and the points' stars all lie in blocks), not in
+    ``exclude`` (merged rectangles' spacers) and not small (edges of
+    ``2^CERTIFY_BITS`` ulps or more: the rounding repair never reaches it, and
+    rounding moves its angles by less than 1e-6 degrees) is its template scaled
+    and translated in grid units, then rotated; so its angles are at most
+    :data:`TEMPLATE_MAX_ANGLE` + 1e-5.  :func:`planar.nonobtuse.max_angle` then
+    measures only the other triangles (half of them at 10^5 uniform points), and
+    everything where the result does not exceed the bound."""
+    lv = tree.leaf_level
+    M = max(float(X.max()), -float(X.min())) if len(X) else 0.0
+    ok = np.ldexp(S, -lv) / 16 >= np.ldexp(np.spacing(M), CERTIFY_BITS)
+    ok[block_leaves] = False
+    ok[exclude] = False
+    leaves = np.flatnonzero(ok)
+    mask = np.zeros(n_tris, dtype=bool)
+    for l0 in range(0, len(leaves), 1 << 16):     # (no list of all their triangles at once)
+        mask[_leaf_tris(mesh, leaves[l0:l0 + (1 << 16)])] = True
+    return mask, TEMPLATE_MAX_ANGLE + 1e-5
 
 
 #: Output coordinates are checked for rounding when the deepest tiles' edges are

@@ -405,8 +405,15 @@ def _attempt_shortcut(P, frame, G, groups, build, isolation):
     stats = dict(outer.stats)
     stats.update({"clusters": K, "bridges": int(depth.sum()) + inner_stats["bridges"],
                   "clusters_dissolved": inner_stats["clusters_dissolved"], "steiner": len(points) - n})
-    return PlanarTriangulation(points, T, n, None, variant=outer.variant, stats=stats, domain=outer.domain,
-                               copy=False)
+    out = PlanarTriangulation(points, T, n, None, variant=outer.variant, stats=stats, domain=outer.domain,
+                              copy=False)
+    cert = getattr(outer, "template_angles", None)
+    if cert is not None:
+        # the outer triangles keep their coordinates and their order: their template
+        # copies stay certified (planar.angle_bounded._template_certificate)
+        out.template_angles = (np.concatenate([cert[0][keep], np.zeros(len(ctris) + len(tris_i), dtype=bool)]),
+                               cert[1])
+    return out
 
 
 def _star_link(points, star_tris, centre_ids, frame):

@@ -27,8 +27,10 @@ What is built
   degrees), followed by the same local optimisation of the warped vertices, so
   every triangle of the squares keeps its angles in [36, 80] (up to float64
   rounding where triangles are ~100 ulps across) and is strictly acute;
-  ``stats["max_angle"]`` records the largest angle and tests assert it is below
-  90.
+  ``stats["max_angle"]`` records the largest angle, exactly (the tiles that are
+  copies of their templates are bounded by the templates' 75.41 degrees and
+  measured only if the rest stays below that, :func:`max_angle`), and tests
+  assert it is below 90.
 * *The cluster shortcut* (Figs. 7, 8(a); ``clusters=True``, the default; see
   below): tight, isolated groups of points are bridged to their own small
   trees with a constant number of acute triangles each.
@@ -106,7 +108,7 @@ from .result import _pow2_scale
 __all__ = ["nonobtuse", "max_angle"]
 
 
-def max_angle(points, tris, chunk=1 << 15):
+def max_angle(points, tris, chunk=1 << 15, *, certified=None):
     """The largest angle (degrees) of triangles ``points[tris]``, from the same
     scaled coordinate differences as :func:`planar.result.triangle_angles` (a
     power of two, exact): the smallest cosine ``a . b / (|a| |b|)`` over all corners, one
@@ -114,15 +116,38 @@ def max_angle(points, tris, chunk=1 << 15):
     degrees).  Each edge's difference and squared length is computed once and
     shared by its two corners (bitwise the same cosines: ``u - v == -(v - u)`` in
     IEEE arithmetic), in cache-sized chunks, each corner's coordinates in one
-    gather of rows (no scaled copy of the points)."""
+    gather of rows (no scaled copy of the points).
+
+    ``certified = (mask, bound)`` (optional): the triangles of ``mask`` have no
+    angle above ``bound`` (the builder's template copies,
+    :func:`planar.angle_bounded._template_certificate`); only the others are
+    measured, and all of them if their largest angle does not exceed ``bound``,
+    so the result is the exact maximum either way."""
     P = np.ascontiguousarray(points, dtype=np.float64)
     T = np.asarray(tris)
     if not len(T):
         return 0.0
+    if certified is not None:
+        mask, bound = certified
+        if len(mask) != len(T):
+            raise ValueError(f"certified mask has {len(mask)} rows for {len(T)} triangles")
+        # (chunks twice as long: about half their rows are measured)
+        out = _largest(P, T, 2 * chunk, np.asarray(mask, dtype=bool))
+        return out if out > bound else _largest(P, T, chunk, None)
+    return _largest(P, T, chunk, None)
+
+
+def _largest(P, T, chunk, skip):
+    """:func:`max_angle` over the rows of ``T`` not in ``skip`` (None: all)."""
     inv = 1.0 / _pow2_scale(P)               # a power of two: exact
 
     def smallest_cosine(i):       # on threads (ndtree._threads): a minimum, order-free
-        V = np.take(P, T[i:i + chunk], axis=0)          # (c, 3, 2)
+        t = T[i:i + chunk]
+        if skip is not None:
+            t = np.take(t, np.flatnonzero(~skip[i:i + chunk]), axis=0)
+            if not len(t):
+                return 1.0
+        V = np.take(P, t, axis=0)                       # (c, 3, 2)
         V *= inv
         # edge k: from corner k to corner k + 1
         ex = [V[:, (k + 1) % 3, 0] - V[:, k, 0] for k in range(3)]
@@ -194,7 +219,7 @@ def nonobtuse(points, *, separation: int = _ab.SEPARATION, merge: bool = True, c
     frame = _ab.Frame(P, "height", row_cap=_rect.ROW_CAP if merge else None)
     def build(Q, fr, proxy):
         return _ab.build_quadtree_triangulation(Q, fr, separation=int(separation), variant="nonobtuse",
-                                                merge=bool(merge), proxy=proxy)
+                                                merge=bool(merge), proxy=proxy, certify=True)
 
     if clusters:
         tri = _clusters.triangulate_with_clusters(P, frame, build)
@@ -204,8 +229,11 @@ def nonobtuse(points, *, separation: int = _ab.SEPARATION, merge: bool = True, c
         area = frame.m * frame.S * frame.S
     hull = frame.hull_area(P)
     hull_units = frame.hull_area(P, units=True)       # in units of S**2: no overflow
+    certified = getattr(tri, "template_angles", None)
+    if certified is not None:
+        del tri.template_angles
     tri.stats.update({
-        "max_angle": max_angle(tri.points, tri.simplices),
+        "max_angle": max_angle(tri.points, tri.simplices, certified=certified),
         "area": float(area), "hull_area": hull,
         "area_ratio": float(frame.m / hull_units) if hull_units > 0 else float("inf"),
         "time": time.perf_counter() - t0,

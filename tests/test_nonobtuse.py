@@ -227,3 +227,34 @@ def test_rectangles_narrow_as_rounding_grows():
     limit = rectangles.width_limit(2.0 ** -52 * np.abs(P).max() / tri.stats["root_size"])
     assert 2 <= limit < rectangles.WIDTH_MAX and tri.stats["rectangles"] > 0
     assert tri.stats["merged_squares"] <= limit * tri.stats["rectangles"]
+
+
+@pytest.mark.parametrize("name", ["uniform", "clustered", "collinear", "mixed_scales", "offset_far"])
+def test_certified_template_copies(name):
+    """The builder's certificate: the triangles it marks are their templates' copies,
+    below the bound in output coordinates, and ``max_angle`` with it is the exact
+    maximum (with merged rectangles and clusters too)."""
+    import planar.angle_bounded as ab
+    from planar.clusters import triangulate_with_clusters
+    from planar.nonobtuse import max_angle
+    P = datasets.make(name, 400, 2, seed=3)
+    frame = Frame(P, "height", row_cap=None)
+
+    def build(Q, fr, proxy):
+        return ab.build_quadtree_triangulation(Q, fr, variant="nonobtuse", merge=True, proxy=proxy, certify=True)
+
+    tri = triangulate_with_clusters(P, frame, build)
+    mask, bound = tri.template_angles
+    assert len(mask) == len(tri.simplices)
+    # far from the origin the tiles are too few ulps across to be certified: all measured
+    assert mask.any() == (name != "offset_far")
+    a = tri.angles()
+    assert not mask.any() or a[mask].max() <= bound
+    assert bound == ab.TEMPLATE_MAX_ANGLE + 1e-5
+    assert max_angle(tri.points, tri.simplices, certified=(mask, bound)) == max_angle(tri.points, tri.simplices)
+    # a bound above every angle falls back to measuring all triangles: still exact
+    everything = np.ones(len(mask), dtype=bool)
+    assert max_angle(tri.points, tri.simplices, certified=(everything, 90.0)) == max_angle(tri.points, tri.simplices)
+    assert abs(max_angle(tri.points, tri.simplices) - a.max()) < 1e-9
+    with pytest.raises(ValueError, match="rows"):
+        max_angle(tri.points, tri.simplices, certified=(mask[:-1], bound))
