@@ -1755,14 +1755,14 @@ def _distinct(T, V, inverse=True):
         # rank table of V entries whose pages would all be touched (at 10^5 points
         # 0.12 s against 0.5 s)
         flat = T.reshape(-1)
-        out = np.empty(flat.shape, dtype=np.int64)
+        out = np.empty(flat.shape, dtype=_id_dtype(len(used)))       # (int32: half the sub-mesh's memory)
 
         def piece(i):
             out[i:i + (1 << 18)] = np.searchsorted(used, flat[i:i + (1 << 18)])
 
         _threads.run(piece, range(0, len(flat), 1 << 18), work=len(flat))
         return used, out.reshape(T.shape)
-    rank = np.empty(V, dtype=np.int64)        # only the used entries are written or read
+    rank = np.empty(V, dtype=_id_dtype(len(used)))        # only the used entries are written or read
     rank[used] = np.arange(len(used))
     return used, np.take(rank, T)
 
@@ -1879,7 +1879,7 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
         flat = Tl.ravel()
         keep = cl[flat]
         fv = flat[keep]
-        ft = np.repeat(np.arange(len(Tl)), 3)[keep]
+        ft = np.repeat(np.arange(len(Tl), dtype=Tl.dtype), 3)[keep]
         o1 = Tl[:, [1, 2, 0]].ravel()[keep]
         o2 = Tl[:, [2, 0, 1]].ravel()[keep]
         order = _argsort(fv)
