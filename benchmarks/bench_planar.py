@@ -4,8 +4,9 @@ Issue 3, section 6: ``"truncated"`` on 10^6 uniform points (target <= 5 s and
 <= 0.35x Delaunay) and ``"basic"`` on 10^5 (target <= 3 s); issue 4, section 5:
 ``"angle-bounded"`` and ``"nonobtuse"`` on 10^5 (target <= 10 s), next to Triangle's
 ``q30`` quality mesh of the same points.  Every measurement runs
-in a fresh subprocess (its own peak memory); the peers are timed in the same run on
-the same points and the table shows the ratio.  Asserts nothing.
+in a fresh subprocess (its own peak memory), with the modules it needs imported
+before the clock starts; the peers are timed in the same run on the same points
+and the table shows the ratio.  Asserts nothing.
 
 Examples::
 
@@ -31,19 +32,23 @@ import numpy as np
 sys.path.insert(0, {root!r})
 what, n, seed = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
 pts = np.random.default_rng(seed).random((n, 2))
-t0 = time.perf_counter()
+# modules are imported before the clock starts, for every row alike (scipy.spatial
+# alone takes ~0.2 s): the rows time the triangulation, not the import
 if what == "delaunay":
     from scipy.spatial import Delaunay
+elif what.startswith("triangle"):
+    import triangle
+else:
+    import planar, scipy.spatial
+t0 = time.perf_counter()
+if what == "delaunay":
     m = len(Delaunay(pts).simplices); steiner = 0
 elif what == "triangle":
-    import triangle
     m = len(triangle.triangulate(dict(vertices=pts), "Q")["triangles"]); steiner = 0
 elif what.startswith("triangle-q"):
-    import triangle
     r = triangle.triangulate(dict(vertices=pts), "Q" + what.split("-")[1])
     m = len(r["triangles"]); steiner = len(r["vertices"]) - n
 else:
-    import planar
     tri = planar.triangulate(pts, what)
     m = len(tri.simplices); steiner = tri.n_steiner
 out = dict(seconds=time.perf_counter() - t0, triangles=int(m), steiner=int(steiner),
