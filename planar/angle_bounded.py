@@ -1407,6 +1407,8 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
         leaf_tri[rows] = t0 + np.arange(len(rows)) * nt
         leaf_ntri[rows] = nt
     mesh = Mesh(coords, tris, (rows_fn, codec, D), leaf_int, leaf_nint, tris_buf)
+    # the triangles' layout: per configuration, its leaves' triangles in one run
+    mesh.tri_groups = [(rows, int(t0), len(tiles[cfg].tris)) for (cfg, rows), (_, _, t0) in zip(groups, gstart)]
     mesh.nb = nb
     mesh.leaf_tri, mesh.leaf_ntri = leaf_tri, leaf_ntri
     mesh.grid_ids, mesh.leaf_grid, mesh.leaf_ngrid = uid, leaf_grid, leaf_ngrid
@@ -2263,13 +2265,13 @@ def _template_certificate(mesh, tree, block_leaves, exclude, X, S, n_tris):
     everything where the result does not exceed the bound."""
     lv = tree.leaf_level
     M = max(float(X.max()), -float(X.min())) if len(X) else 0.0
-    ok = np.ldexp(S, -lv) / 16 >= np.ldexp(np.spacing(M), CERTIFY_BITS)
+    big = np.ldexp(S, -np.arange(int(lv.max()) + 1)) / 16 >= np.ldexp(np.spacing(M), CERTIFY_BITS)
+    ok = big[lv]                               # (per level: ldexp over all leaves is slow)
     ok[block_leaves] = False
     ok[exclude] = False
-    leaves = np.flatnonzero(ok)
-    mask = np.zeros(n_tris, dtype=bool)
-    for l0 in range(0, len(leaves), 1 << 16):     # (no list of all their triangles at once)
-        mask[_leaf_tris(mesh, leaves[l0:l0 + (1 << 16)])] = True
+    mask = np.zeros(n_tris, dtype=bool)       # (triangles appended after the tiles: never)
+    for rows, t0, nt in mesh.tri_groups:       # each configuration's triangles are one run
+        mask[t0:t0 + len(rows) * nt].reshape(len(rows), nt)[:] = ok[rows][:, None]
     return mask, TEMPLATE_MAX_ANGLE + 1e-5
 
 
