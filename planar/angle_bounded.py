@@ -1323,9 +1323,10 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
                        len(rows) * len(tiles[cfg].tris)] for cfg, rows in groups]).reshape(-1, 3)
     gstart = np.cumsum(sizes, axis=0) - sizes
     n_tri = int(sizes[:, 2].sum())
-    # measured peak: ~67 bytes per triangle (the triangles, the vertices -- about
-    # half as many -- and the warp's and the local optimisation's work arrays)
-    _memory.ensure_fits(67 * n_tri, f"the tile mesh ({n_tri:.3g} triangles, {len(a):.3g} leaves)")
+    # measured peak: 45-46 bytes per triangle at 10^5 points (the triangles, 24 bytes
+    # at the end; the vertices, about half as many; the warp's and the local
+    # optimisation's work arrays while the triangles are int32), 50 with a margin
+    _memory.ensure_fits(50 * n_tri, f"the tile mesh ({n_tri:.3g} triangles, {len(a):.3g} leaves)")
     # pass 1: grid-vertex keys of every tile, deduplicated exactly
     nkey = int(sizes[:, 0].sum())
     n_int = int(sizes[:, 1].sum())
@@ -2214,8 +2215,8 @@ def angle_bounded(points, *, separation: int = SEPARATION, warp_radius: float = 
         Bad input (fewer than two distinct finite points), or pairs of points
         closer than float64 can separate.
     MemoryError
-        Before the tile mesh is built, when its predicted peak (about 67 bytes
-        per triangle, ~34 KB per uniform input point) exceeds the memory available.
+        Before the tile mesh is built, when its predicted peak (about 50 bytes
+        per triangle, ~25 KB per uniform input point) exceeds the memory available.
 
     Examples
     --------
