@@ -13,7 +13,7 @@ Examples::
     python benchmarks/bench_planar.py            # 10^6 truncated, 10^5 basic
     python benchmarks/bench_planar.py --quick    # 10x smaller
     python benchmarks/bench_planar.py --repeat 3 # best of 3, planar and peers interleaved
-    python benchmarks/bench_planar.py --no-angles  # without the ~30 s angle-bounded runs
+    python benchmarks/bench_planar.py --no-angles  # without the ~10-12 s angle-bounded runs
 """
 from __future__ import annotations
 
@@ -72,7 +72,7 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=1,
                     help="runs per measurement, interleaved with the peers'; the fastest counts")
     ap.add_argument("--no-angles", action="store_true",
-                    help="skip angle-bounded and nonobtuse (10^5 points, ~30 s a run)")
+                    help="skip angle-bounded and nonobtuse (10^5 points, ~10-12 s a run)")
     args = ap.parse_args(argv)
     scale = 10 if args.quick else 1
     # (variant, n, Triangle's switches: plain Delaunay, or q30 quality meshing for the

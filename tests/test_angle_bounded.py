@@ -560,3 +560,35 @@ def test_far_from_the_origin_float64_resolution_follows_the_coordinates():
     tri = angle_bounded(Q + 1e4)
     a = tri.angles()
     assert check(tri, Q + 1e4) == [] and a.min() >= OUT_LO - 1e-6 and a.max() <= OUT_HI + 1e-6
+
+
+@pytest.mark.parametrize("T", [1, 2, 3, 5, 7, 1000, 87382, 300001])
+def test_triangles_widened_in_place(T):
+    """Mesh.tris_intp: int32 ids kept in the first half of the int64 buffer come out
+    as the same int64 rows in that buffer (widened from the end, on threads)."""
+    from planar.angle_bounded import Mesh
+    buf = np.empty((T, 3), dtype=np.int64)
+    small = buf.reshape(-1).view(np.int32)[:3 * T].reshape(T, 3)
+    ref = np.random.default_rng(T).integers(0, 2 ** 30, (T, 3))
+    small[:] = ref
+    mesh = Mesh(None, small, None, None, None, buf)
+    out = mesh.tris_intp()
+    assert out is buf and out.dtype == np.intp
+    np.testing.assert_array_equal(out, ref)
+    assert mesh.tris_intp() is out                 # idempotent
+    # a mesh whose triangles are not in its buffer is converted by a copy
+    other = Mesh(None, ref.astype(np.int32), None, None, None, None)
+    np.testing.assert_array_equal(other.tris_intp(), ref)
+
+
+def test_distinct_search_equals_rank_table():
+    """_distinct: the search among the used ids (few values) and the rank table
+    (many) give np.unique's values and inverse."""
+    from planar.angle_bounded import _distinct
+    rng = np.random.default_rng(4)
+    for V, k in ((10 ** 6, 1000), (1000, 5000)):
+        T = rng.integers(0, V, (k, 3))
+        used, inv = _distinct(T, V)
+        u, i = np.unique(T, return_inverse=True)
+        np.testing.assert_array_equal(used, u)
+        np.testing.assert_array_equal(inv, i.reshape(T.shape))
