@@ -1088,7 +1088,7 @@ class Mesh:
 
     def tris_intp(self):
         """``tris`` as ``intp`` (the output's dtype).  The tile mesh keeps int32 ids
-        (fewer than 2^31 vertices) in the first half of an int64 buffer, and this
+        (fewer than 2^30 vertices, :func:`_id_dtype`) in the first half of an int64 buffer, and this
         widens them in place, from the end: int64 entries ``[a, b)`` with
         ``a = ceil(b / 2)`` cover int32 entries ``[2a, 2b)``, at or past ``b``, so
         they never overwrite an entry not yet read; each such range is converted
@@ -1238,6 +1238,8 @@ def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
         q = tiles[cfg].grid[pos]
         QX[cfg, :len(pos)], QY[cfg, :len(pos)], ZQ[cfg, :len(pos)] = q[:, 0], q[:, 1], zq(q)
     leaf_key = ((zx[0] | zy[0]) << 4) << shift2          # ascending: the leaves are in Z order
+    # (contiguous: np.take from a strided column would copy the whole column each call)
+    ax, ay = np.ascontiguousarray(a[:, 0]), np.ascontiguousarray(a[:, 1])
 
     def own_chunk(l0, l1):
         """Owned vertices of leaves ``l0 .. l1`` (ids ``ostart[l0] ..``, contiguous):
@@ -1248,8 +1250,8 @@ def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
         cf = np.take(cfg_of, lf)
         okeys[s0:s1] = np.take(leaf_key, lf) | (ZQ[cf, rank] << np.take(shift2, lf))
         sc = np.take(scale, lf)
-        coords[s0:s1, 0] = (np.take(a[:, 0], lf) + QX[cf, rank] / 4.0) * sc
-        coords[s0:s1, 1] = (np.take(a[:, 1], lf) + QY[cf, rank] / 4.0) * sc
+        coords[s0:s1, 0] = (np.take(ax, lf) + QX[cf, rank] / 4.0) * sc
+        coords[s0:s1, 1] = (np.take(ay, lf) + QY[cf, rank] / 4.0) * sc
 
     # (on threads: the chunks write disjoint id ranges)
     _threads.run(lambda l0: own_chunk(l0, min(len(a), l0 + (1 << 14))), range(0, len(a), 1 << 14), work=N1)
