@@ -95,10 +95,9 @@ def trim():
     """Give the heap's free memory back to the kernel (glibc's ``malloc_trim(0)``;
     a no-op elsewhere).  Worker threads allocate from their own arenas, whose freed
     pieces glibc keeps: at 10^5 points the angle-bounded builder held 0.6 GB more
-    than its live arrays before its last big write.  Returned pages are recycled
-    by the kernel at the next allocation, which is cheaper (on the virtual
-    machines measured, five times) than pages the process has never had, and
-    the process's peak stays lower.  Takes ~15 ms at that size."""
+    than its live arrays before its last big write (resident 2.30 GB, 1.73 GB
+    after trimming), so the process's peak, and what it keeps after the call,
+    stay lower.  Takes ~15 ms at that size."""
     if not _TRIM:
         fn = None
         try:

@@ -51,7 +51,7 @@ Planted pairs among 1000 uniform points cost 1812 to 2678 Steiner points each
 for gaps of 1e-8 to 1e-11 (6050 to 8951 without the shortcut).  Uniform points:
 254.9 per point at 10^4 and 252.0 at 10^5 (with the fixed warp gap
 before: 311.4 and 311.1), 5.0e7 triangles; wall time best of 3 at 10^5 12.1-13.0 s
-and 2.4 GB (session 10; see :mod:`planar.angle_bounded`, the same pipeline;
+and 2.3 GB (session 10; see :mod:`planar.angle_bounded`, the same pipeline;
 ``stats["max_angle"]`` adds 1.7 s, on both cores, over the triangles that are
 not certified copies of their templates).
 
