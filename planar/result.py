@@ -19,7 +19,9 @@ __all__ = ["PlanarTriangulation", "orient_triangles", "triangle_angles"]
 def _pow2_scale(P):
     """The power of two at or above the points' largest extent (1 if none): a scale
     that divides coordinates exactly (no overflow in the differences after it)."""
-    span = np.ptp(P, axis=0).max() if len(P) else 1.0
+    # column by column: numpy reduces a (N, 2) array along axis 0 ten times slower
+    # than a strided column (0.98 s against 0.1 s for the 2.5e7 points at 10^5)
+    span = float(np.max([P[:, k].max() - P[:, k].min() for k in range(P.shape[1])])) if P.size else 1.0
     if not (np.isfinite(span) and span > 0):
         return 1.0
     return float(np.ldexp(1.0, int(np.frexp(span)[1])))
