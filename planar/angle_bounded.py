@@ -1674,18 +1674,23 @@ def _leaf_tris(mesh, leaf):
 _LEAF_PIECE = 1 << 12
 
 
-def _violating_tris(mesh, X, leaves, changed, lo, hi):
+def _violating_tris(mesh, X, leaves, changed, lo, hi, touched=None):
     """Ids of the triangles of ``leaves`` with a vertex in ``changed`` and an angle
     outside ``[lo, hi]`` (coordinates ``X``), in the leaves' order: piece by piece
     of leaves on threads, so the 2.6e7 triangle ids of the blocks at 10^5 points
-    are never listed at once (0.2 GB and ~0.9 s less than listing them)."""
+    are never listed at once (0.2 GB and ~0.9 s less than listing them).
+    ``touched`` (optional, a mask over the mesh's triangles) is set where a
+    triangle of ``leaves`` has a vertex in ``changed``."""
     tris = mesh.tris
 
-    def piece(l0):
+    def piece(l0):                # on threads: the pieces' triangles are disjoint
         ids = _leaf_tris(mesh, leaves[l0:l0 + _LEAF_PIECE])
         Tc = _rows(tris, ids)
         B = np.take(changed, Tc)
-        r = np.flatnonzero(B[:, 0] | B[:, 1] | B[:, 2])
+        hit = B[:, 0] | B[:, 1] | B[:, 2]
+        if touched is not None:
+            touched[ids] = hit
+        r = np.flatnonzero(hit)
         return ids[r[_tri_violation(_rows(X, Tc[r]), lo, hi) > 0]]
 
     parts = _threads.run(piece, range(0, len(leaves), _LEAF_PIECE), work=int(mesh.leaf_ntri[leaves].sum()))
@@ -1801,7 +1806,9 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
     ``changed`` (optional, a vertex mask) narrows it to the triangles of ``look``
     with a changed vertex.  ``report`` (a dict, optional) receives
     ``"unrepaired"``: the number of triangles still outside ``[lo, hi]`` at the
-    end, and ``"rounds"``: the rounds that moved vertices.  ``inplace=True``
+    end, ``"rounds"``: the rounds that moved vertices, and ``"stars"``: the ids
+    of the triangles at every vertex that may have moved (the sub-meshes'
+    triangles; no other triangle changes).  ``inplace=True``
     moves the vertices of ``coords`` itself.  ``star_tris`` (optional): a function
     of vertex ids giving triangle ids of ``look`` that hold every triangle of
     ``look`` at those vertices, in ``look``'s order; the stars of the few
@@ -1809,6 +1816,7 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
     """
     report = {} if report is None else report
     report["unrepaired"] = 0
+    report["stars"] = np.zeros(0, dtype=np.int64)
     X = coords if inplace else coords.copy()
     rng = np.random.default_rng(seed)
     if look is None:
@@ -1911,6 +1919,7 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
     if not (cand & movable).any():
         return X
     ids, Tl, used, xl, yl, cl, fv, ft, o1, o2, nslot, sstart = submesh(bad, ringed)
+    moved_sets = [ids]
     tv_all = violations(Tl, xl, yl)
     n_first = int((tv_all > 0).sum())
     step = np.full(len(xl), 0.06)          # per vertex, in units of its star's mean edge
@@ -1944,6 +1953,7 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
             X[used, 1] = yl
             ringed = True
             ids, Tl, used, xl, yl, cl, fv, ft, o1, o2, nslot, sstart = submesh(ids[badt], ringed)
+            moved_sets.append(ids)
             tv_all = violations(Tl, xl, yl)
             step = np.full(len(xl), 0.06)
             pr = np.full(len(xl), -1.0)
@@ -2019,6 +2029,7 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
     X[used, 1] = yl
     report["unrepaired"] = stuck + int((tv_all > 0).sum())
     report["rounds"] = rounds
+    report["stars"] = np.concatenate(moved_sets)
     return X
 
 
@@ -2127,6 +2138,7 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
     v0, coords, movable, inner, v0_tris, block_leaves = warp(mesh, tree, G, warp_radius, inplace=True)
     _memory.trim()
     t3 = time.perf_counter()
+    blocked = None
     if improve:
         # only the warp distorts tiles, so violations are in the points' blocks, at
         # the vertices it changed; every Steiner vertex strictly inside a block may
@@ -2144,12 +2156,23 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
                 lf = mesh.star_leaves(v)
                 return _leaf_tris(mesh, lf[in_block[lf]])
 
-            bad0 = _violating_tris(mesh, coords, block_leaves, changed, 36.0, 80.0)
+            # (with ``certify``: the blocks' triangles the warp changed, marked in the same pass)
+            blocked = np.zeros(len(mesh.tris), dtype=bool) if certify else None
+            bad0 = _violating_tris(mesh, coords, block_leaves, changed, 36.0, 80.0, blocked)
             coords = improve_angles(coords, mesh.tris, inner, check=bad0, report=rep_, inplace=True,
                                     star_tris=star_tris)
         else:
             coords = improve_angles(coords, mesh.tris, inner, look=_leaf_tris(mesh, block_leaves), changed=changed,
                                     report=rep_, inplace=True)
+    if certify:
+        # the blocks' triangles with a vertex the warp or the local optimisation
+        # moved: the others are still copies of their templates
+        # (:func:`_template_certificate`)
+        if not improve or blocked is None:
+            movable[v0] = True
+            blocked = _touched_tris(mesh, block_leaves, movable)
+        if improve:
+            blocked[rep_["stars"]] = True
     t4 = time.perf_counter()
     stats = {"m": frame.m, "depth": tree.depth, "leaves": int(len(tree.leaf_level)),
              "root_size": frame.S, "n": len(P),
@@ -2184,7 +2207,7 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
         if row is not None:
             k = len(row.spacers)
             spacers = tree.leaf_of(np.zeros(k, dtype=np.int64), np.stack([row.spacers, np.zeros(k, dtype=np.int64)], 1))
-        tri.template_angles = _template_certificate(mesh, tree, block_leaves, spacers, tri.points, frame.S,
+        tri.template_angles = _template_certificate(mesh, tree, blocked, spacers, tri.points, frame.S,
                                                     len(tri.simplices))
     if stars is not None:
         tri.proxy_stars = stars
@@ -2253,28 +2276,54 @@ CERTIFY_BITS = 33
 TEMPLATE_MAX_ANGLE = max(float(_tiles.tile_angles(t).max()) for t in _tiles.TILES)
 
 
-def _template_certificate(mesh, tree, block_leaves, exclude, X, S, n_tris):
+def _touched_tris(mesh, leaves, touched):
+    """Mask over the mesh's triangles: those of ``leaves`` with a vertex in
+    ``touched`` (a vertex mask), piece by piece of leaves on threads (the blocks'
+    2.6e7 triangle ids at 10^5 points are never listed at once)."""
+    out = np.zeros(len(mesh.tris), dtype=bool)
+
+    def piece(l0):                # on threads: the pieces' triangles are disjoint
+        ids = _leaf_tris(mesh, leaves[l0:l0 + _LEAF_PIECE])
+        B = np.take(touched, _rows(mesh.tris, ids))
+        out[ids] = B[:, 0] | B[:, 1] | B[:, 2]
+
+    _threads.run(piece, range(0, len(leaves), _LEAF_PIECE), work=int(mesh.leaf_ntri[leaves].sum()))
+    return out
+
+
+def _template_certificate(mesh, tree, blocked, exclude, X, S, n_tris):
     """``(mask (n_tris,) bool, bound)``: the triangles that are exact copies of their
     leaf's template, and a bound on their angles in the output coordinates ``X``.
 
-    A leaf outside every point's block (:func:`warp`: the supports, the local
-    optimisation's vertices and the points' stars all lie in blocks), not in
-    ``exclude`` (merged rectangles' spacers) and not small (edges of
-    ``2^CERTIFY_BITS`` ulps or more: the rounding repair never reaches it, and
-    rounding moves its angles by less than 1e-6 degrees) is its template scaled
-    and translated in grid units, then rotated; so its angles are at most
-    :data:`TEMPLATE_MAX_ANGLE` + 1e-5.  :func:`planar.nonobtuse.max_angle` then
-    measures only the other triangles (half of them at 10^5 uniform points), and
-    everything where the result does not exceed the bound."""
+    A triangle of a tile not in ``blocked`` (:func:`_touched_tris`: the triangles
+    of the points' blocks with a vertex the warp or the local optimisation moved;
+    the supports, the optimisation's vertices and the points' stars all lie in
+    blocks), of a leaf not in ``exclude`` (merged rectangles' spacers) and not
+    small (edges of ``2^CERTIFY_BITS`` ulps or more: the rounding repair never
+    reaches it, and rounding moves its angles by less than 1e-6 degrees) is its
+    template's triangle scaled and translated in grid units, then rotated; so
+    its angles are at most :data:`TEMPLATE_MAX_ANGLE` + 1e-5.
+    :func:`planar.nonobtuse.max_angle` then measures only the other triangles
+    (36% of them at 10^5 uniform points; 51% with the blocks left out whole),
+    and everything where the result
+    does not exceed the bound."""
     lv = tree.leaf_level
     M = max(float(X.max()), -float(X.min())) if len(X) else 0.0
     big = np.ldexp(S, -np.arange(int(lv.max()) + 1)) / 16 >= np.ldexp(np.spacing(M), CERTIFY_BITS)
     ok = big[lv]                               # (per level: ldexp over all leaves is slow)
-    ok[block_leaves] = False
     ok[exclude] = False
-    mask = np.zeros(n_tris, dtype=bool)       # (triangles appended after the tiles: never)
+    end = max((t0 + len(rows) * nt for rows, t0, nt in mesh.tri_groups), default=0)
+    if blocked is None:
+        mask = np.ones(n_tris, dtype=bool)
+    elif len(blocked) == n_tris:
+        mask = np.logical_not(blocked, out=blocked)   # (its pages: a fresh 50 MB cost 0.2 s)
+    else:
+        mask = np.ones(n_tris, dtype=bool)
+        k = min(len(blocked), n_tris)
+        mask[:k] = ~blocked[:k]
+    mask[end:] = False                        # triangles appended after the tiles: never
     for rows, t0, nt in mesh.tri_groups:       # each configuration's triangles are one run
-        mask[t0:t0 + len(rows) * nt].reshape(len(rows), nt)[:] = ok[rows][:, None]
+        mask[t0:t0 + len(rows) * nt].reshape(len(rows), nt)[:] &= ok[rows][:, None]
     return mask, TEMPLATE_MAX_ANGLE + 1e-5
 
 
