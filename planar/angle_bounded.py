@@ -224,9 +224,9 @@ def _near_pairs(v, level, cap, rows=None, base=None):
         kd_all = cKDTree(X) if kd_all is None else kd_all
         for L in levels.tolist():
             A = np.flatnonzero(level == L)
-            pr = cKDTree(X[A]).sparse_distance_matrix(kd_all, radius(L), p=np.inf, output_type="ndarray")
-            ps.append(A[pr["i"]])
-            qs.append(pr["j"].astype(np.int64))
+            i, j = _pairs_within(X[A], kd_all, radius(L))
+            ps.append(A[i])
+            qs.append(j)
     else:
         rows = np.asarray(rows, dtype=np.int64)
         if not len(rows):
@@ -238,17 +238,38 @@ def _near_pairs(v, level, cap, rows=None, base=None):
             r = radius(L)
             mine = rows[level[rows] == L]          # a row as the coarser end
             if len(mine):
-                pr = cKDTree(v[mine]).sparse_distance_matrix(kd_all, r, p=np.inf, output_type="ndarray")
-                ps.append(mine[pr["i"]])
-                qs.append(pr["j"].astype(np.int64))
+                i, j = _pairs_within(v[mine], kd_all, r)
+                ps.append(mine[i])
+                qs.append(j)
             finer = rows[level[rows] >= L]         # a row as the finer end
             A = np.flatnonzero(level == L)
-            pr = cKDTree(v[A]).sparse_distance_matrix(cKDTree(v[finer]), r, p=np.inf, output_type="ndarray")
-            ps.append(A[pr["i"]])
-            qs.append(finer[pr["j"]])
+            i, j = _pairs_within(v[A], cKDTree(v[finer]), r)
+            ps.append(A[i])
+            qs.append(finer[j])
     p, q = np.concatenate(ps), np.concatenate(qs)
     keep = (p != q) & (level[q] >= level[p])
     return p[keep], q[keep]
+
+
+def _pairs_within(Q, kd, r):
+    """Pairs ``(i, j)``: the points ``kd.data[j]`` within Chebyshev distance ``r`` of
+    ``Q[i]``; many queries in two halves on threads (scipy's pair search holds
+    no lock: at 10^5 points 0.125 -> 0.086 s a call)."""
+    from scipy.spatial import cKDTree
+
+    def pairs(lo_hi):
+        lo, hi = lo_hi
+        pr = cKDTree(Q[lo:hi]).sparse_distance_matrix(kd, r, p=np.inf, output_type="ndarray")
+        return pr["i"].astype(np.int64) + lo, pr["j"].astype(np.int64)
+
+    k = len(Q)
+    parts = [(0, k)] if k < _PAIR_SPLIT else [(0, k // 2), (k // 2, k)]
+    out = _threads.run(pairs, parts)
+    return np.concatenate([i for i, _ in out]), np.concatenate([j for _, j in out])
+
+
+#: queries above which :func:`_pairs_within` splits its search in two
+_PAIR_SPLIT = 1 << 13
 
 
 def _support_conflicts(v, R, level, cap, rows=None, base=None):
