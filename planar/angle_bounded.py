@@ -1695,39 +1695,46 @@ def _leaf_tris(mesh, leaf):
 _LEAF_PIECE = 1 << 12
 
 
-def _violating_tris(mesh, X, leaves, changed, lo, hi, touched=None):
+def _violating_tris(mesh, X, leaves, changed, lo, hi, above=None):
     """Ids of the triangles of ``leaves`` with a vertex in ``changed`` and an angle
     outside ``[lo, hi]`` (coordinates ``X``), in the leaves' order: piece by piece
     of leaves on threads, so the 2.6e7 triangle ids of the blocks at 10^5 points
     are never listed at once (0.2 GB and ~0.9 s less than listing them).
-    ``touched`` (optional, a mask over the mesh's triangles) is set where a
-    triangle of ``leaves`` has a vertex in ``changed``."""
+    ``above = (mask, angle)`` (optional; ``mask`` over the mesh's triangles, all
+    False): set where a triangle with a vertex in ``changed`` has an angle above
+    ``angle`` or one outside ``[lo, hi]``."""
     tris = mesh.tris
+    if above is not None:
+        flag, c_above = above[0], math.cos(math.radians(above[1]))
 
     def piece(l0):                # on threads: the pieces' triangles are disjoint
         ids = _leaf_tris(mesh, leaves[l0:l0 + _LEAF_PIECE])
         Tc = _rows(tris, ids)
         B = np.take(changed, Tc)
-        hit = B[:, 0] | B[:, 1] | B[:, 2]
-        if touched is not None:
-            touched[ids] = hit
-        r = np.flatnonzero(hit)
-        return ids[r[_tri_violation(_rows(X, Tc[r]), lo, hi) > 0]]
+        r = np.flatnonzero(B[:, 0] | B[:, 1] | B[:, 2])
+        V = _rows(X, Tc[r])
+        if above is None:
+            return ids[r[_tri_violation(V, lo, hi) > 0]]
+        v, cmin = _tri_violation(V, lo, hi, cmin=True)
+        bad = v > 0
+        flag[np.take(ids, r)] = bad | (cmin < c_above)
+        return ids[r[bad]]
 
     parts = _threads.run(piece, range(0, len(leaves), _LEAF_PIECE), work=int(mesh.leaf_ntri[leaves].sum()))
     return np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64)
 
 
-def _tri_violation(V, lo, hi):
+def _tri_violation(V, lo, hi, cmin=False):
     """Worst violation of [lo, hi] (degrees) over the angles of triangles ``V (..., 3, 2)``,
     negative when all angles are inside (a margin); +inf for non-positive orientation.
+    ``cmin=True``: also the cosine of each triangle's largest angle.
 
     Computed from cosines (no arctan): ``(cos t - cos lo) / sin lo`` and
     ``(cos hi - cos t) / sin hi`` are first-order exact near the bounds, where the
     comparisons of the local optimisation happen, and monotone in ``t`` everywhere.
     """
     return _violation_xy(V[..., 0, 0], V[..., 0, 1], V[..., 1, 0], V[..., 1, 1], V[..., 2, 0], V[..., 2, 1],
-                         lo, hi)
+                         lo, hi, cmin)
 
 
 #: elements per piece of the elementwise kernels: their temporaries (64 KB) stay in
@@ -1739,20 +1746,25 @@ _PIECE = 1 << 13
 _LOOK_CHUNK = 1 << 14
 
 
-def _violation_xy(x0, y0, x1, y1, x2, y2, lo, hi):
+def _violation_xy(x0, y0, x1, y1, x2, y2, lo, hi, cmin=False):
     """:func:`_tri_violation` of the triangles with corners ``(x_k, y_k)`` (arrays),
     in pieces of :data:`_PIECE` elements."""
     k = len(x0)
     if k <= _PIECE:
-        return _violation_piece(x0, y0, x1, y1, x2, y2, lo, hi)
+        return _violation_piece(x0, y0, x1, y1, x2, y2, lo, hi, cmin)
     out = np.empty(k)
+    cm = np.empty(k) if cmin else None
     for i in range(0, k, _PIECE):
         j = min(k, i + _PIECE)
-        out[i:j] = _violation_piece(x0[i:j], y0[i:j], x1[i:j], y1[i:j], x2[i:j], y2[i:j], lo, hi)
-    return out
+        res = _violation_piece(x0[i:j], y0[i:j], x1[i:j], y1[i:j], x2[i:j], y2[i:j], lo, hi, cmin)
+        if cmin:
+            out[i:j], cm[i:j] = res
+        else:
+            out[i:j] = res
+    return (out, cm) if cmin else out
 
 
-def _violation_piece(x0, y0, x1, y1, x2, y2, lo, hi):
+def _violation_piece(x0, y0, x1, y1, x2, y2, lo, hi, with_cmin=False):
     ax, ay = x1 - x0, y1 - y0      # edge 0 -> 1
     bx, by = x2 - x1, y2 - y1      # edge 1 -> 2
     cx, cy = x0 - x2, y0 - y2      # edge 2 -> 0
@@ -1769,7 +1781,8 @@ def _violation_piece(x0, y0, x1, y1, x2, y2, lo, hi):
     clo, slo = np.cos(np.radians(lo)), np.sin(np.radians(lo))
     chi, shi = np.cos(np.radians(hi)), np.sin(np.radians(hi))
     v = np.maximum((cmax - clo) / slo, (chi - cmin) / shi) * (180.0 / np.pi)
-    return np.where(cr > 0, v, np.inf)
+    v = np.where(cr > 0, v, np.inf)
+    return (v, cmin) if with_cmin else v
 
 
 def _distinct(T, V, inverse=True):
@@ -2177,18 +2190,20 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
                 lf = mesh.star_leaves(v)
                 return _leaf_tris(mesh, lf[in_block[lf]])
 
-            # (with ``certify``: the blocks' triangles the warp changed, marked in the same pass)
+            # (with ``certify``: the blocks' triangles the warp changed to an angle above
+            # the templates', marked in the same pass)
             blocked = np.zeros(len(mesh.tris), dtype=bool) if certify else None
-            bad0 = _violating_tris(mesh, coords, block_leaves, changed, 36.0, 80.0, blocked)
+            bad0 = _violating_tris(mesh, coords, block_leaves, changed, 36.0, 80.0,
+                                   None if blocked is None else (blocked, TEMPLATE_MAX_ANGLE))
             coords = improve_angles(coords, mesh.tris, inner, check=bad0, report=rep_, inplace=True,
                                     star_tris=star_tris)
         else:
             coords = improve_angles(coords, mesh.tris, inner, look=_leaf_tris(mesh, block_leaves), changed=changed,
                                     report=rep_, inplace=True)
     if certify:
-        # the blocks' triangles with a vertex the warp or the local optimisation
-        # moved: the others are still copies of their templates
-        # (:func:`_template_certificate`)
+        # the blocks' triangles the warp changed to an angle above the templates' or
+        # with a vertex the local optimisation moved: the others are copies of their
+        # templates or below their largest angle (:func:`_template_certificate`)
         if not improve or blocked is None:
             movable[v0] = True
             blocked = _touched_tris(mesh, block_leaves, movable)
@@ -2316,14 +2331,18 @@ def _template_certificate(mesh, tree, blocked, exclude, X, S, n_tris):
     """``(mask (n_tris,) bool, bound)``: the triangles that are exact copies of their
     leaf's template, and a bound on their angles in the output coordinates ``X``.
 
-    A triangle of a tile not in ``blocked`` (:func:`_touched_tris`: the triangles
-    of the points' blocks with a vertex the warp or the local optimisation moved;
-    the supports, the optimisation's vertices and the points' stars all lie in
-    blocks), of a leaf not in ``exclude`` (merged rectangles' spacers) and not
-    small (edges of ``2^CERTIFY_BITS`` ulps or more: the rounding repair never
-    reaches it, and rounding moves its angles by less than 1e-6 degrees) is its
-    template's triangle scaled and translated in grid units, then rotated; so
-    its angles are at most :data:`TEMPLATE_MAX_ANGLE` + 1e-5.
+    A triangle of a tile not in ``blocked`` -- the triangles of the points' blocks
+    (the supports, the optimisation's vertices and the points' stars all lie in
+    blocks) that the warp left with an angle above :data:`TEMPLATE_MAX_ANGLE` or
+    outside [36, 80], measured in grid units (:func:`_violating_tris`), or that
+    the local optimisation's sub-meshes hold; without the measurement every
+    triangle the warp changed (:func:`_touched_tris`) -- of a leaf not in
+    ``exclude`` (merged rectangles' spacers) and not small (edges of
+    ``2^CERTIFY_BITS`` ulps or more: the rounding repair never reaches it, and
+    rounding moves its angles by less than 1e-6 degrees) is its template's
+    triangle, or a warped one measured below the template's largest angle,
+    scaled and translated in grid units, then rotated; so its angles are at most
+    :data:`TEMPLATE_MAX_ANGLE` + 1e-5.
     :func:`planar.nonobtuse.max_angle` then measures only the other triangles
     (36% of them at 10^5 uniform points; 51% with the blocks left out whole),
     and everything where the result

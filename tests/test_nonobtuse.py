@@ -251,18 +251,17 @@ def test_certified_template_copies(name):
     a = tri.angles()
     assert not mask.any() or a[mask].max() <= bound
     assert bound == ab.TEMPLATE_MAX_ANGLE + 1e-5
-    # each certified triangle has the angles of a template triangle (up to rounding),
-    # those in the points' blocks too (the ones no warp or optimisation moved)
+    # certified: template copies (their angles are a template triangle's), and
+    # warped triangles of the points' blocks measured below the templates' largest angle
     from planar._tiles import TILES
     from planar.result import triangle_angles
     tmpl = np.sort(np.concatenate([triangle_angles(t.points(), t.tris) for t in TILES]), 1)
-    got = np.unique(np.round(np.sort(a[mask], 1), 5), axis=0)       # (rounding: 5e-6 degrees)
-    near = np.abs(got[:, None, :] - tmpl[None]).max(-1).min(1) if len(got) else np.zeros(0)
-    assert near.max(initial=0.0) < 1e-5
+    from scipy.spatial import cKDTree
+    copy = cKDTree(tmpl).query(np.sort(a[mask], 1), p=np.inf)[0] < 1e-6 if mask.any() else np.zeros(0, dtype=bool)
     if name == "uniform":
-        # the blocks' triangles no warp or optimisation moved are certified too
-        # (measured: 65% of the triangles; 50% with the blocks excluded)
-        assert mask.mean() > 0.6
+        # measured: 93% of the triangles certified (50% with the blocks left out
+        # whole), 30% of those warped ones
+        assert mask.mean() > 0.85 and 0.1 < (~copy).mean() < 0.5
     assert max_angle(tri.points, tri.simplices, certified=(mask, bound)) == max_angle(tri.points, tri.simplices)
     # a bound above every angle falls back to measuring all triangles: still exact
     everything = np.ones(len(mask), dtype=bool)
