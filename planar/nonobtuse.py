@@ -132,8 +132,7 @@ def max_angle(points, tris, chunk=1 << 15, *, certified=None):
         mask, bound = certified
         if len(mask) != len(T):
             raise ValueError(f"certified mask has {len(mask)} rows for {len(T)} triangles")
-        # (chunks twice as long: about half their rows are measured)
-        out = _largest(P, T, 2 * chunk, np.asarray(mask, dtype=bool))
+        out = _largest(P, T, chunk, np.asarray(mask, dtype=bool))
         return out if out > bound else _largest(P, T, chunk, None)
     return _largest(P, T, chunk, None)
 
@@ -141,13 +140,19 @@ def max_angle(points, tris, chunk=1 << 15, *, certified=None):
 def _largest(P, T, chunk, skip):
     """:func:`max_angle` over the rows of ``T`` not in ``skip`` (None: all)."""
     inv = 1.0 / _pow2_scale(P)               # a power of two: exact
+    rows = None
+    if skip is not None:
+        # the rows measured, listed first (7% of them at 10^5 uniform points: scanning
+        # the mask chunk by chunk alongside the gathers took 0.46 s, this 0.2 s)
+        piece = 1 << 22
+        rows = np.concatenate(_threads.run(lambda i: i + np.flatnonzero(~skip[i:i + piece]),
+                                           range(0, len(skip), piece), work=len(skip)) or [np.zeros(0, np.int64)])
+    n = len(T) if rows is None else len(rows)
 
     def smallest_cosine(i):       # on threads (ndtree._threads): a minimum, order-free
-        t = T[i:i + chunk]
-        if skip is not None:
-            t = np.take(t, np.flatnonzero(~skip[i:i + chunk]), axis=0)
-            if not len(t):
-                return 1.0
+        t = T[i:i + chunk] if rows is None else np.take(T, rows[i:i + chunk], axis=0)
+        if not len(t):
+            return 1.0
         V = np.take(P, t, axis=0)                       # (c, 3, 2)
         V *= inv
         # edge k: from corner k to corner k + 1
@@ -161,9 +166,11 @@ def _largest(P, T, chunk, skip):
             cmin = min(cmin, float(c.min()))
         return cmin
 
+    if not n:
+        return 0.0
     step = chunk * 32                 # a task: 32 cache-sized chunks
-    parts = _threads.run(lambda s0: min(smallest_cosine(i) for i in range(s0, min(len(T), s0 + step), chunk)),
-                         range(0, len(T), step), work=len(T))
+    parts = _threads.run(lambda s0: min(smallest_cosine(i) for i in range(s0, min(n, s0 + step), chunk)),
+                         range(0, n, step), work=n)
     return float(np.degrees(np.arccos(max(-1.0, min(parts)))))
 
 

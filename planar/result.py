@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ndtree import _threads
 from ndtree.predicates import simplex_orientation
 from ndtree.triangulation import Triangulation
 
@@ -19,9 +20,20 @@ __all__ = ["PlanarTriangulation", "orient_triangles", "triangle_angles"]
 def _pow2_scale(P):
     """The power of two at or above the points' largest extent (1 if none): a scale
     that divides coordinates exactly (no overflow in the differences after it)."""
+    if not P.size:
+        return 1.0
     # column by column: numpy reduces a (N, 2) array along axis 0 ten times slower
-    # than a strided column (0.98 s against 0.1 s for the 2.5e7 points at 10^5)
-    span = float(np.max([P[:, k].max() - P[:, k].min() for k in range(P.shape[1])])) if P.size else 1.0
+    # than a strided column (0.98 s against 0.12 s for the 2.5e7 points at 10^5;
+    # 0.075 s in pieces on threads)
+    piece = 1 << 20
+
+    def bounds(i):
+        Q = P[i:i + piece]
+        return [(Q[:, k].min(), Q[:, k].max()) for k in range(P.shape[1])]
+
+    parts = _threads.run(bounds, range(0, len(P), piece), work=P.size)
+    span = float(np.max([np.max([p[k][1] for p in parts]) - np.min([p[k][0] for p in parts])
+                         for k in range(P.shape[1])]))
     if not (np.isfinite(span) and span > 0):
         return 1.0
     return float(np.ldexp(1.0, int(np.frexp(span)[1])))
