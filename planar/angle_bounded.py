@@ -1789,22 +1789,40 @@ def _distinct(T, V, inverse=True):
     """The distinct values of ``T`` (ints in ``[0, V)``), ascending, by a mask of
     ``V`` flags (no sort); with ``inverse``, also ``T`` renumbered by their rank
     (what ``np.unique(T, return_inverse=True)`` gives, reshaped like ``T``)."""
-    mark = np.zeros(V, dtype=bool)
-    mark[T.ravel()] = True
+    flat = T.reshape(-1)
+    mark = np.zeros(-(-V // 64) * 64, dtype=bool)
+    mark[flat] = True
     used = np.flatnonzero(mark)
     if not inverse:
         return used
-    if 2 * T.size < V:
-        # fewer values than ids: a search among them (pieces on threads) instead of a
-        # rank table of V entries whose pages would all be touched (at 10^5 points
-        # 0.12 s against 0.5 s)
-        flat = T.reshape(-1)
-        out = np.empty(flat.shape, dtype=_id_dtype(len(used)))       # (int32: half the sub-mesh's memory)
+    if 2 * T.size < V and not hasattr(np, "bitwise_count"):          # numpy < 2.0 (Blender's)
+        out = np.empty(flat.shape, dtype=_id_dtype(len(used)))
 
-        def piece(i):
+        def search(i):
             out[i:i + (1 << 18)] = np.searchsorted(used, flat[i:i + (1 << 18)])
 
-        _threads.run(piece, range(0, len(flat), 1 << 18), work=len(flat))
+        _threads.run(search, range(0, len(flat), 1 << 18), work=len(flat))
+        return used, out.reshape(T.shape)
+    if 2 * T.size < V:
+        # fewer values than ids: each value's rank is the count of flags below it, from
+        # the flags packed 64 to a word (a table V / 8 bytes long, instead of a rank
+        # table of V entries whose pages would all be touched: at 10^5 points
+        # 0.5 s, a search among the distinct values 0.16 s, this 0.07 s)
+        words = np.packbits(mark, bitorder="little").view(np.uint64)
+        del mark
+        cnt = np.bitwise_count(words)
+        below = np.cumsum(cnt, dtype=np.int64)
+        below -= cnt
+        out = np.empty(flat.shape, dtype=_id_dtype(len(used)))       # (int32: half the sub-mesh's memory)
+        one = np.uint64(1)
+
+        def piece(i):            # on threads: disjoint slices of out
+            v = flat[i:i + (1 << 16)]
+            w = v >> 6
+            low = np.left_shift(one, (v & 63).astype(np.uint64)) - one
+            out[i:i + len(v)] = np.take(below, w) + np.bitwise_count(np.take(words, w) & low)
+
+        _threads.run(piece, range(0, len(flat), 1 << 16), work=len(flat))
         return used, out.reshape(T.shape)
     rank = np.empty(V, dtype=_id_dtype(len(used)))        # only the used entries are written or read
     rank[used] = np.arange(len(used))

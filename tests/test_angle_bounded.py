@@ -581,14 +581,23 @@ def test_triangles_widened_in_place(T):
     np.testing.assert_array_equal(other.tris_intp(), ref)
 
 
-def test_distinct_search_equals_rank_table():
-    """_distinct: the search among the used ids (few values) and the rank table
-    (many) give np.unique's values and inverse."""
+@pytest.mark.parametrize("packed", [True, False])
+def test_distinct_search_equals_rank_table(packed, monkeypatch):
+    """_distinct: the packed-flag ranks (few values; without numpy 2's
+    bitwise_count, a search among the used ids) and the rank table (many) give
+    np.unique's values and inverse, int32 ids too, at word edges too."""
     from planar.angle_bounded import _distinct
+    if not packed:
+        monkeypatch.delattr(np, "bitwise_count", raising=False)
+    elif not hasattr(np, "bitwise_count"):
+        pytest.skip("numpy < 2.0")
     rng = np.random.default_rng(4)
-    for V, k in ((10 ** 6, 1000), (1000, 5000)):
-        T = rng.integers(0, V, (k, 3))
-        used, inv = _distinct(T, V)
-        u, i = np.unique(T, return_inverse=True)
-        np.testing.assert_array_equal(used, u)
-        np.testing.assert_array_equal(inv, i.reshape(T.shape))
+    edges = np.array([0, 63, 64, 65, 127, 128, 10 ** 6 - 1])
+    for V, k in ((10 ** 6, 1000), (1000, 5000), (10 ** 6, 200000), (10 ** 6 + 5, 300)):
+        for dt in (np.int64, np.int32):
+            T = np.concatenate([edges[edges < V], rng.integers(0, V, 3 * k)])[:3 * k].astype(dt).reshape(k, 3)
+            used, inv = _distinct(T, V)
+            u, i = np.unique(T, return_inverse=True)
+            np.testing.assert_array_equal(used, u)
+            np.testing.assert_array_equal(inv, i.reshape(T.shape))
+            np.testing.assert_array_equal(_distinct(T, V, inverse=False), u)
