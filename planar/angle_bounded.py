@@ -1383,12 +1383,9 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
     idt = _id_dtype(nb + n_int)
     tris_buf = np.empty((n_tri, 3), dtype=np.int64)
     tris = tris_buf if idt is np.int64 else tris_buf.reshape(-1).view(idt)[:3 * n_tri].reshape(n_tri, 3)
-    leaf_int = np.zeros(len(a), dtype=np.int64)
-    leaf_nint = np.zeros(len(a), dtype=np.int64)
-    leaf_grid = np.zeros(len(a), dtype=np.int64)
-    leaf_ngrid = np.zeros(len(a), dtype=np.int64)
-    leaf_tri = np.zeros(len(a), dtype=np.int64)
-    leaf_ntri = np.zeros(len(a), dtype=np.int64)
+    # per configuration: the runs' starts and the tile's sizes; per leaf its rank in its group
+    start_tab, size_tab = np.zeros((3, 16), dtype=np.int64), np.zeros((3, 16), dtype=np.int64)
+    rank = np.empty(len(a), dtype=np.int64)
     for (cfg, rows), (g0, i0, t0) in zip(groups, gstart):
         t = tiles[cfg]
         g, k, nt = len(t.grid), len(t.interior), len(t.tris)
@@ -1424,12 +1421,16 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
         half = (len(rows) // (2 * B) + 1) * B
         _threads.run(lambda r: blocks(r, min(len(rows), r + half)), range(0, len(rows), half), work=len(rows) * nt * 3)
         del tg, ug
-        leaf_int[rows] = i0 + np.arange(len(rows)) * k
-        leaf_nint[rows] = k
-        leaf_grid[rows] = g0 + np.arange(len(rows)) * g
-        leaf_ngrid[rows] = g
-        leaf_tri[rows] = t0 + np.arange(len(rows)) * nt
-        leaf_ntri[rows] = nt
+        start_tab[:, cfg] = i0, g0, t0
+        size_tab[:, cfg] = k, g, nt
+        rank[rows] = np.arange(len(rows))
+    # each leaf's interior vertices, grid references and triangles: start and count
+    # (table lookups by configuration: one scatter instead of six per group)
+    cf = config.astype(np.intp)
+    leaf_nint, leaf_ngrid, leaf_ntri = (np.take(size_tab[j], cf) for j in range(3))
+    leaf_int, leaf_grid, leaf_tri = (np.take(start_tab[j], cf) + rank * n for j, n in
+                                     enumerate((leaf_nint, leaf_ngrid, leaf_ntri)))
+    del rank
     mesh = Mesh(coords, tris, (rows_fn, codec, D), leaf_int, leaf_nint, tris_buf)
     # the triangles' layout: per configuration, its leaves' triangles in one run
     mesh.tri_groups = [(rows, int(t0), len(tiles[cfg].tris)) for (cfg, rows), (_, _, t0) in zip(groups, gstart)]
