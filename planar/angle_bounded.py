@@ -483,15 +483,18 @@ class Frame:
 
     def to_world_inplace(self, G, chunk=1 << 15):
         """:meth:`to_world` of a (k, 2) float64 ``G`` written over ``G`` (the same
-        arithmetic), in cache-sized chunks."""
-        for i in range(0, len(G), chunk):
-            g = G[i:i + chunk]
-            u = self.u0 + self.S * g[:, 0]
-            v = self.v0 + self.S * g[:, 1]
-            for k in range(2):
-                np.multiply(u, self.e[k], out=g[:, k])
-                g[:, k] += self.c[k]
-                g[:, k] += v * self.f[k]
+        arithmetic), in cache-sized chunks, 16 a task on threads (disjoint rows)."""
+        def task(i0):
+            for i in range(i0, min(len(G), i0 + 16 * chunk), chunk):
+                g = G[i:i + chunk]
+                u = self.u0 + self.S * g[:, 0]
+                v = self.v0 + self.S * g[:, 1]
+                for k in range(2):
+                    np.multiply(u, self.e[k], out=g[:, k])
+                    g[:, k] += self.c[k]
+                    g[:, k] += v * self.f[k]
+
+        _threads.run(task, range(0, len(G), 16 * chunk), work=2 * len(G))
         return G
 
     def domain(self, height=1.0):
