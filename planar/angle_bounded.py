@@ -1789,12 +1789,19 @@ def _violation_piece(x0, y0, x1, y1, x2, y2, lo, hi, with_cmin=False):
     return (v, cmin) if with_cmin else v
 
 
-def _distinct(T, V, inverse=True):
+def _distinct(T, V, inverse=True, mark=None):
     """The distinct values of ``T`` (ints in ``[0, V)``), ascending, by a mask of
     ``V`` flags (no sort); with ``inverse``, also ``T`` renumbered by their rank
-    (what ``np.unique(T, return_inverse=True)`` gives, reshaped like ``T``)."""
+    (what ``np.unique(T, return_inverse=True)`` gives, reshaped like ``T``).
+    ``mark`` (optional): a bool array of at least ``V`` rounded up to 64 entries
+    to use for the flags (overwritten)."""
     flat = T.reshape(-1)
-    mark = np.zeros(-(-V // 64) * 64, dtype=bool)
+    size = -(-V // 64) * 64
+    if mark is None or len(mark) < size:
+        mark = np.zeros(size, dtype=bool)
+    else:
+        mark = mark[:size]
+        mark.fill(False)
     mark[flat] = True
     used = np.flatnonzero(mark)
     if not inverse:
@@ -1925,9 +1932,10 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
     report["unrepaired"] = int(len(bad))
     if not len(bad):
         return X
-    cand = np.zeros(len(X), dtype=bool)
-    cand[_rows(tris, bad).ravel()] = True
-    stuck = int((~(cand & movable)[_rows(tris, bad)].any(axis=1)).sum())     # no movable vertex at all
+    # (flags over the vertices, reused: a fresh 25 MB at 10^5 points costs its page faults)
+    scratch = [np.zeros(-(-len(X) // 64) * 64, dtype=bool) for _ in range(2)]
+    mov_bad = np.take(movable, _rows(tris, bad))
+    stuck = int((~(mov_bad[:, 0] | mov_bad[:, 1] | mov_bad[:, 2])).sum())     # no movable vertex at all
     ang = np.linspace(0, 2 * np.pi, 8, endpoint=False)
     dirs = np.stack([np.cos(ang), np.sin(ang)], 1)
 
@@ -1937,13 +1945,14 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
         triangles, vertex ids and coordinates, candidate flags, and a CSR over
         (vertex, triangle) slots sorted by vertex, with the slot's other two corners
         in counter-clockwise order."""
-        cand = np.zeros(len(X), dtype=bool)
+        cand = scratch[0][:len(X)]
+        cand.fill(False)
         cand[_rows(tris, bad).ravel()] = True
         if ring:
             cand[look_rows(cand)[1].ravel()] = True       # neighbours make room
         cand &= movable                     # (``look`` holds the whole star of each)
         ids, rows = look_rows(cand)
-        used, Tl = _distinct(rows, len(X))
+        used, Tl = _distinct(rows, len(X), mark=scratch[1])
         cl = cand[used]
         flat = Tl.ravel()
         keep = cl[flat]
@@ -1972,7 +1981,7 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
     # only where the bad triangles stop decreasing (at 10^5 points: the last one
     # or two of ~110000)
     ringed = False
-    if not (cand & movable).any():
+    if not mov_bad.any():
         return X
     ids, Tl, used, xl, yl, cl, fv, ft, o1, o2, nslot, sstart = submesh(bad, ringed)
     moved_sets = [ids]
