@@ -2379,7 +2379,7 @@ def _template_certificate(mesh, tree, blocked, exclude, X, S, n_tris):
     and everything where the result
     does not exceed the bound."""
     lv = tree.leaf_level
-    M = max(float(X.max()), -float(X.min())) if len(X) else 0.0
+    M = _abs_max(X)
     big = np.ldexp(S, -np.arange(int(lv.max()) + 1)) / 16 >= np.ldexp(np.spacing(M), CERTIFY_BITS)
     ok = big[lv]                               # (per level: ldexp over all leaves is slow)
     ok[exclude] = False
@@ -2404,6 +2404,15 @@ def _template_certificate(mesh, tree, blocked, exclude, X, S, n_tris):
 ROUNDING_BITS = 30
 
 
+def _abs_max(X):
+    """``max |X|`` (0 if empty) without an ``|X|`` temporary, in pieces on threads."""
+    flat = X.reshape(-1)
+    piece = 1 << 22
+    parts = _threads.run(lambda i: (float(flat[i:i + piece].max()), -float(flat[i:i + piece].min())),
+                         range(0, len(flat), piece), work=len(flat))
+    return max((max(p) for p in parts), default=0.0)
+
+
 def _repair_rounding(X, T, n, stats, mesh, tree, lo=36.0, hi=80.0):
     """The local optimisation once more, in output coordinates, where float64
     rounding of the rotated Steiner points can leave angles outside ``[lo, hi]``
@@ -2417,11 +2426,12 @@ def _repair_rounding(X, T, n, stats, mesh, tree, lo=36.0, hi=80.0):
     ``rounding_unrepaired`` (left).  Moves points of ``X`` (output coordinates,
     ``n`` input points first) in place."""
     lv = tree.leaf_level
-    M = max(float(X.max()), -float(X.min())) if len(X) else 0.0       # (no |X| temporary)
-    small = np.ldexp(stats["root_size"], -lv) / 16 < np.ldexp(np.spacing(M), ROUNDING_BITS)
+    M = _abs_max(X)
+    # per level (ldexp over all leaves is slow): the levels whose tiles are small
+    small = np.ldexp(stats["root_size"], -np.arange(int(lv.max()) + 1)) / 16 < np.ldexp(np.spacing(M), ROUNDING_BITS)
     if not small.any():
         return
-    deep = int(lv[small].min())
+    deep = int(np.flatnonzero(small)[0])
     check = _leaf_tris(mesh, np.flatnonzero(lv >= deep))
     bad = check[_tri_violation_idx(X, _rows(T, check), lo, hi) > 0]
     stats["rounding_violations"] = int(len(bad))
