@@ -2375,8 +2375,8 @@ def _template_certificate(mesh, tree, blocked, exclude, X, S, n_tris):
     scaled and translated in grid units, then rotated; so its angles are at most
     :data:`TEMPLATE_MAX_ANGLE` + 1e-5.
     :func:`planar.nonobtuse.max_angle` then measures only the other triangles
-    (36% of them at 10^5 uniform points; 51% with the blocks left out whole),
-    and everything where the result
+    (7% of them at 10^5 uniform points; 51% with the blocks left out whole, 36%
+    with every triangle the warp changed), and everything where the result
     does not exceed the bound."""
     lv = tree.leaf_level
     M = _abs_max(X)

@@ -27,10 +27,10 @@ What is built
   degrees), followed by the same local optimisation of the warped vertices, so
   every triangle of the squares keeps its angles in [36, 80] (up to float64
   rounding where triangles are ~100 ulps across) and is strictly acute;
-  ``stats["max_angle"]`` records the largest angle, exactly (the tiles that are
-  copies of their templates are bounded by the templates' 75.41 degrees and
-  measured only if the rest stays below that, :func:`max_angle`), and tests
-  assert it is below 90.
+  ``stats["max_angle"]`` records the largest angle, exactly (the triangles that
+  are copies of their templates, or warped ones the builder measured below the
+  templates' 75.41 degrees, are measured only if the rest stays below that,
+  :func:`max_angle`), and tests assert it is below 90.
 * *The cluster shortcut* (Figs. 7, 8(a); ``clusters=True``, the default; see
   below): tight, isolated groups of points are bridged to their own small
   trees with a constant number of acute triangles each.
@@ -50,10 +50,10 @@ pairs bridged, angles in [0.0014, 89.99932]; 5049 with ``clusters=False``).
 Planted pairs among 1000 uniform points cost 1812 to 2678 Steiner points each
 for gaps of 1e-8 to 1e-11 (6050 to 8951 without the shortcut).  Uniform points:
 254.9 per point at 10^4 and 252.0 at 10^5 (with the fixed warp gap
-before: 311.4 and 311.1), 5.0e7 triangles; wall time best of 3 at 10^5 12.1-13.0 s
-and 2.3 GB (session 10; see :mod:`planar.angle_bounded`, the same pipeline;
-``stats["max_angle"]`` adds 1.7 s, on both cores, over the triangles that are
-not certified copies of their templates).
+before: 311.4 and 311.1), 5.0e7 triangles; wall time best of 3 at 10^5 9.67-9.73 s
+in three runs and 2.3 GB (session 11; see :mod:`planar.angle_bounded`, the same
+pipeline, 8.8-9.1 s; the cluster search adds 0.3 s, the certificate 0.05 s and
+``stats["max_angle"]`` 0.3 s, over the 7% of the triangles it does not certify).
 
 Differences from the paper (stated plainly)
 -------------------------------------------
@@ -120,7 +120,8 @@ def max_angle(points, tris, chunk=1 << 15, *, certified=None):
     gather of rows (no scaled copy of the points).
 
     ``certified = (mask, bound)`` (optional): the triangles of ``mask`` have no
-    angle above ``bound`` (the builder's template copies,
+    angle above ``bound`` (the builder's template copies and the warped
+    triangles it measured below the templates' largest angle,
     :func:`planar.angle_bounded._template_certificate`); only the others are
     measured, and all of them if their largest angle does not exceed ``bound``,
     so the result is the exact maximum either way."""
