@@ -143,8 +143,8 @@ def _largest(P, T, chunk, skip):
     inv = 1.0 / _pow2_scale(P)               # a power of two: exact
     rows = None
     if skip is not None:
-        # the rows measured, listed first (7% of them at 10^5 uniform points: scanning
-        # the mask chunk by chunk alongside the gathers took 0.46 s, this 0.2 s)
+        # the rows measured (7% of them at 10^5 uniform points), listed first in
+        # pieces on threads, then gathered chunk by chunk
         piece = 1 << 22
         rows = np.concatenate(_threads.run(lambda i: i + np.flatnonzero(~skip[i:i + piece]),
                                            range(0, len(skip), piece), work=len(skip)) or [np.zeros(0, np.int64)])

@@ -593,7 +593,7 @@ def test_distinct_search_equals_rank_table(packed, monkeypatch):
         pytest.skip("numpy < 2.0")
     rng = np.random.default_rng(4)
     edges = np.array([0, 63, 64, 65, 127, 128, 10 ** 6 - 1])
-    for V, k in ((10 ** 6, 1000), (1000, 5000), (10 ** 6, 200000), (10 ** 6 + 5, 300)):
+    for V, k in ((10 ** 6, 1000), (1000, 5000), (4 * 10 ** 6, 200000), (10 ** 6 + 5, 300)):
         for dt in (np.int64, np.int32):
             T = np.concatenate([edges[edges < V], rng.integers(0, V, 3 * k)])[:3 * k].astype(dt).reshape(k, 3)
             used, inv = _distinct(T, V)

@@ -231,9 +231,10 @@ def test_rectangles_narrow_as_rounding_grows():
 
 @pytest.mark.parametrize("name", ["uniform", "clustered", "collinear", "mixed_scales", "offset_far"])
 def test_certified_template_copies(name):
-    """The builder's certificate: the triangles it marks are their templates' copies,
-    below the bound in output coordinates, and ``max_angle`` with it is the exact
-    maximum (with merged rectangles and clusters too)."""
+    """The builder's certificate: the triangles it marks (their templates' copies and
+    warped ones measured below the templates' largest angle) are below the bound
+    in output coordinates, and ``max_angle`` with it is the exact maximum (with
+    merged rectangles and clusters too)."""
     import planar.angle_bounded as ab
     from planar.clusters import triangulate_with_clusters
     from planar.nonobtuse import max_angle
@@ -251,16 +252,16 @@ def test_certified_template_copies(name):
     a = tri.angles()
     assert not mask.any() or a[mask].max() <= bound
     assert bound == ab.TEMPLATE_MAX_ANGLE + 1e-5
-    # certified: template copies (their angles are a template triangle's), and
-    # warped triangles of the points' blocks measured below the templates' largest angle
-    from planar._tiles import TILES
-    from planar.result import triangle_angles
-    tmpl = np.sort(np.concatenate([triangle_angles(t.points(), t.tris) for t in TILES]), 1)
-    from scipy.spatial import cKDTree
-    copy = cKDTree(tmpl).query(np.sort(a[mask], 1), p=np.inf)[0] < 1e-6 if mask.any() else np.zeros(0, dtype=bool)
     if name == "uniform":
-        # measured: 93% of the triangles certified (50% with the blocks left out
-        # whole), 30% of those warped ones
+        # certified: template copies (their angles are a template triangle's) and
+        # warped triangles of the points' blocks measured below the templates'
+        # largest angle; measured: 93% of the triangles certified (50% with the
+        # blocks left out whole), 30% of those warped ones
+        from scipy.spatial import cKDTree
+        from planar._tiles import TILES
+        from planar.result import triangle_angles
+        tmpl = np.sort(np.concatenate([triangle_angles(t.points(), t.tris) for t in TILES]), 1)
+        copy = cKDTree(tmpl).query(np.sort(a[mask], 1), p=np.inf)[0] < 1e-6
         assert mask.mean() > 0.85 and 0.1 < (~copy).mean() < 0.5
     assert max_angle(tri.points, tri.simplices, certified=(mask, bound)) == max_angle(tri.points, tri.simplices)
     # a bound above every angle falls back to measuring all triangles: still exact
