@@ -258,6 +258,7 @@ def test_certified_template_copies(name):
         # largest angle; measured: 93% of the triangles certified (50% with the
         # blocks left out whole), 30% of those warped ones
         from scipy.spatial import cKDTree
+
         from planar._tiles import TILES
         from planar.result import triangle_angles
         tmpl = np.sort(np.concatenate([triangle_angles(t.points(), t.tris) for t in TILES]), 1)
