@@ -870,6 +870,7 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
             _add_block_parents(split, point_level[sel], point_cell[sel], off, m)
 
     block_parents(split)
+    balanced = False                # split closed under balance
     if radius is not None:
         # disjoint supports first, on the points alone (cheap rounds, no balancing):
         # a point whose support meets another's moves one level down
@@ -879,49 +880,75 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
             return reach * np.ldexp(1.0, -np.asarray(level))
 
         support = _supports(G, point_level, point_cell, radius, proxy)
-        rows = np.flatnonzero(_support_conflicts(support[1], support[2], point_level, cap, base=base))
-        while len(rows):            # ends: every round moves a point down, and depth is bounded
-            for lv in np.unique(point_level[rows]):
-                sel = rows[point_level[rows] == lv]
-                split[lv] = _cells_union(lv, m, split[lv], point_cell[sel])     # its square splits
-            point_level[rows] += 1
-            _refuse_too_deep(point_level, max_level)
-            point_cell[rows] = np.floor(G[rows] * np.ldexp(1.0, point_level[rows])[:, None]).astype(np.int64)
-            while len(split) <= int(point_level.max()) + 1:
-                split.append(np.zeros((0, 2), dtype=np.int64))
-            block_parents(split, rows)
-            _update_support(support, rows, G, point_level, point_cell, radius, proxy)
-            rows = np.flatnonzero(_support_conflicts(support[1], support[2], point_level, cap, rows, base))
+
+        def separate_supports():
+            """The split cells that moving the points down adds, per level."""
+            added = [np.zeros((0, 2), dtype=np.int64) for _ in split]
+            rows = np.flatnonzero(_support_conflicts(support[1], support[2], point_level, cap, base=base))
+            while len(rows):        # ends: every round moves a point down, and depth is bounded
+                for lv in np.unique(point_level[rows]):
+                    sel = rows[point_level[rows] == lv]
+                    added[lv] = _cells_union(lv, m, added[lv], point_cell[sel])     # its square splits
+                point_level[rows] += 1
+                _refuse_too_deep(point_level, max_level)
+                point_cell[rows] = np.floor(G[rows] * np.ldexp(1.0, point_level[rows])[:, None]).astype(np.int64)
+                while len(added) <= int(point_level.max()) + 1:
+                    added.append(np.zeros((0, 2), dtype=np.int64))
+                block_parents(added, rows)
+                _update_support(support, rows, G, point_level, point_cell, radius, proxy)
+                rows = np.flatnonzero(_support_conflicts(support[1], support[2], point_level, cap, rows, base))
+            return added
+
+        # (the split cells so far are balanced on one thread meanwhile: the closure
+        # of the union is the closure of the first set plus the added cells)
+        added, split = _threads.run(lambda job: job(), (separate_supports, lambda: _balance_full(split, m)))
+        for lst in (split, added):
+            while len(lst) < max(len(split), len(added)):
+                lst.append(np.zeros((0, 2), dtype=np.int64))
+        split = _balance_full(split, m, added)
+        balanced = True
     # Step 3: balance, then keep each point's 3 x 3 block uniform, to a fixpoint.
     new = None                      # after the first round only new split cells propagate
     moved = None                    # the points moved down in the round before
     for _ in range(256):
-        split = _balance_full(split, m, new)
-        bad = np.zeros(n, dtype=bool)
-        if new is None or proxy is not None:
-            check = np.ones(n, dtype=bool)          # every point's block, against every split cell
-        else:
-            # the blocks were clear of the split cells of the round before, and split
-            # sets only grow: only the moved points, and the points whose blocks meet
-            # a cell split in this round (``new``, with what balance added), can fail
-            check = np.zeros(n, dtype=bool)
-            check[moved] = True
-            _blocks_meeting(check, new, point_level, point_cell, blocks, m)
-        for lv in np.unique(point_level[check]):
-            rows = np.flatnonzero(check & (point_level == lv))
-            if len(split[lv]):
-                idx = _CellIndex(split[lv], lv, m)
-                if proxy is None:
-                    q = (point_cell[rows][:, None, :] + blocks[None]).reshape(-1, 2)
-                    bad[rows] = (idx.find(q) >= 0).reshape(len(rows), -1).any(axis=1)
-                else:
-                    for sel, off in block_groups(rows):
-                        q = (point_cell[sel][:, None, :] + off[None]).reshape(-1, 2)
-                        bad[sel] = (idx.find(q) >= 0).reshape(len(sel), -1).any(axis=1)
+        def balance_and_blocks(split=split, new=new, moved=moved):
+            """Balance, then the points whose blocks meet a split cell."""
+            if new is not None or not balanced:
+                split = _balance_full(split, m, new)
+            bad = np.zeros(n, dtype=bool)
+            if new is None or proxy is not None:
+                check = np.ones(n, dtype=bool)          # every point's block, against every split cell
+            else:
+                # the blocks were clear of the split cells of the round before, and split
+                # sets only grow: only the moved points, and the points whose blocks meet
+                # a cell split in this round (``new``, with what balance added), can fail
+                check = np.zeros(n, dtype=bool)
+                check[moved] = True
+                _blocks_meeting(check, new, point_level, point_cell, blocks, m)
+            for lv in np.unique(point_level[check]):
+                rows = np.flatnonzero(check & (point_level == lv))
+                if len(split[lv]):
+                    idx = _CellIndex(split[lv], lv, m)
+                    if proxy is None:
+                        q = (point_cell[rows][:, None, :] + blocks[None]).reshape(-1, 2)
+                        bad[rows] = (idx.find(q) >= 0).reshape(len(rows), -1).any(axis=1)
+                    else:
+                        for sel, off in block_groups(rows):
+                            q = (point_cell[sel][:, None, :] + off[None]).reshape(-1, 2)
+                            bad[sel] = (idx.find(q) >= 0).reshape(len(sel), -1).any(axis=1)
+            return split, bad
+
         if radius is not None and moved is not None:
-            # supports must stay disjoint as points move down (only those moved change)
-            _update_support(support, moved, G, point_level, point_cell, radius, proxy)
-            bad |= _support_conflicts(support[1], support[2], point_level, cap, moved, base)
+            # supports must stay disjoint as points move down (only the moved ones
+            # change): searched on a second thread while the first balances
+            def conflicts(moved=moved):
+                _update_support(support, moved, G, point_level, point_cell, radius, proxy)
+                return _support_conflicts(support[1], support[2], point_level, cap, moved, base)
+
+            (split, bad), more = _threads.run(lambda job: job(), (balance_and_blocks, conflicts))
+            bad |= more
+        else:
+            split, bad = balance_and_blocks()
         if not bad.any():
             break
         rows = moved = np.flatnonzero(bad)
@@ -945,14 +972,18 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
         split[lv] = _cells_union(lv, m, split[lv], point_cell[rows])
     while len(split) > 1 and not len(split[-1]):
         split.pop()
-    tree = SeparatedTree(m, split, point_level, point_cell)
-    tree.proxy = proxy
+    jobs = [lambda: SeparatedTree(m, split, point_level, point_cell)]
     if radius is not None:
-        tree.warp_index, tree.warp_vertex, R = support
         grow = None
         if proxy is not None:            # proxies keep their radius, the others grow to a square
-            grow = np.where(proxy, R, radius * np.ldexp(1.0, -point_level))
-        tree.warp_radius = _expand_supports(tree.warp_vertex, R, point_level, cap, grow, base)
+            grow = np.where(proxy, support[2], radius * np.ldexp(1.0, -point_level))
+        # (the leaves are listed on one thread while the supports grow on the other)
+        jobs.append(lambda: _expand_supports(support[1], support[2], point_level, cap, grow, base))
+    tree, *grown = _threads.run(lambda job: job(), jobs)
+    tree.proxy = proxy
+    if radius is not None:
+        tree.warp_index, tree.warp_vertex, _ = support
+        tree.warp_radius = grown[0]
     return tree
 
 
