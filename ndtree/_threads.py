@@ -12,7 +12,7 @@ import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
 
-__all__ = ["threads", "set_threads", "run"]
+__all__ = ["threads", "set_threads", "run", "Background"]
 
 _POOL: ThreadPoolExecutor | None = None
 _POOL_LOCK = threading.Lock()
@@ -84,3 +84,34 @@ def run(fn, tasks, work=None) -> list:
             _POOL = ThreadPoolExecutor(max_workers=k, thread_name_prefix="mwst", initializer=_mark_worker)
         pool = _POOL
     return list(pool.map(fn, tasks))
+
+
+class Background:
+    """``fn()`` on a thread of its own while the caller goes on; :meth:`wait` joins
+    it and re-raises what it raised (every time it is called).  With one thread (:func:`threads`) ``fn`` runs
+    at once, in the caller.  Inside ``fn``, :func:`run` is serial: the pool's
+    threads stay with the caller's work."""
+
+    def __init__(self, fn):
+        self._error = None
+        self._thread = None
+        if threads() <= 1 or getattr(_WORKER, "inside", False):
+            fn()
+            return
+
+        def body():
+            _mark_worker()
+            try:
+                fn()
+            except BaseException as exc:  # re-raised by wait()
+                self._error = exc
+
+        self._thread = threading.Thread(target=body, name="mwst-background", daemon=True)
+        self._thread.start()
+
+    def wait(self):
+        if self._thread is not None:
+            self._thread.join()
+            self._thread = None
+        if self._error is not None:
+            raise self._error

@@ -1137,9 +1137,25 @@ class Mesh:
         self.leaf_interior = leaf_interior      # id of each leaf's first interior vertex
         self.leaf_nint = leaf_nint              # number of interior vertices of each leaf
         self.coords = coords
+        self._pending = None                    # the triangles' writer (tile_mesh), if still running
         self.tris = tris
         self._tris_buffer = tris_buffer         # int64 (T, 3) whose first half holds int32 ``tris``
         self._keys = keys                       # (grid rows by vertex id or a function giving them, codec, key level)
+
+    @property
+    def tris(self):
+        """(T, 3) vertex ids; waits for :func:`tile_mesh`'s writer where it still runs."""
+        if self._pending is not None:
+            self._pending.wait()
+            self._pending = None
+        return self._tris
+
+    @tris.setter
+    def tris(self, T):
+        if self._pending is not None:
+            self._pending.wait()
+            self._pending = None
+        self._tris = T
 
     def tris_intp(self):
         """``tris`` as ``intp`` (the output's dtype).  The tile mesh keeps int32 ids
@@ -1420,6 +1436,7 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
     # per configuration: the runs' starts and the tile's sizes; per leaf its rank in its group
     start_tab, size_tab = np.zeros((3, 16), dtype=np.int64), np.zeros((3, 16), dtype=np.int64)
     rank = np.empty(len(a), dtype=np.int64)
+    writers = []                  # per group: its triangles' writer and its number of leaves
     for (cfg, rows), (g0, i0, t0) in zip(groups, gstart):
         t = tiles[cfg]
         g, k, nt = len(t.grid), len(t.interior), len(t.tris)
@@ -1451,9 +1468,7 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
                 # (mode="clip": with the default mode numpy writes through a fresh buffer)
                 np.take(ids.reshape(-1), pattern[:b * nt * 3], out=tg[r0 * nt * 3:(r0 + b) * nt * 3], mode="clip")
 
-        # two halves on threads (measured 0.2-0.3 s faster at 10^5 than one thread)
-        half = (len(rows) // (2 * B) + 1) * B
-        _threads.run(lambda r: blocks(r, min(len(rows), r + half)), range(0, len(rows), half), work=len(rows) * nt * 3)
+        writers.append((blocks, len(rows)))
         del tg, ug
         start_tab[:, cfg] = i0, g0, t0
         size_tab[:, cfg] = k, g, nt
@@ -1466,6 +1481,9 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
                                      enumerate((leaf_nint, leaf_ngrid, leaf_ntri)))
     del rank
     mesh = Mesh(coords, tris, (rows_fn, codec, D), leaf_int, leaf_nint, tris_buf)
+    # the triangles are written on a thread of their own: the warp needs only the
+    # vertices, and reading ``mesh.tris`` waits for them
+    mesh._pending = _threads.Background(lambda: [write(0, k) for write, k in writers])
     # the triangles' layout: per configuration, its leaves' triangles in one run
     mesh.tri_groups = [(rows, int(t0), len(tiles[cfg].tris)) for (cfg, rows), (_, _, t0) in zip(groups, gstart)]
     mesh.nb = nb

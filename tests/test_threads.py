@@ -79,3 +79,57 @@ def test_small_work_stays_in_the_calling_thread(restore_threads):
     big = _threads.run(lambda t: (t, threading.get_ident()), range(4), work=_threads.MIN_WORK)
     assert [t for t, _ in big] == [0, 1, 2, 3]
     assert any(ident != me for _, ident in big)
+
+
+def test_background_runs_beside_the_caller_and_reraises(restore_threads):
+    """Background: the job runs on another thread (its inner run() calls serially),
+    wait() joins it; an error comes back from wait(), on every call."""
+    import threading
+    _threads.set_threads(2)
+    me = threading.get_ident()
+    seen = {}
+    started, go = threading.Event(), threading.Event()
+
+    def job():
+        seen["thread"] = threading.get_ident()
+        started.set()
+        go.wait(20)                      # the caller goes on while this waits
+        seen["inner"] = _threads.run(lambda t: threading.get_ident(), range(4), work=_threads.MIN_WORK)
+
+    bg = _threads.Background(job)
+    assert started.wait(20) and "inner" not in seen
+    go.set()
+    bg.wait()
+    assert seen["thread"] != me and seen["inner"] == [seen["thread"]] * 4
+
+    def fails():
+        raise ValueError("from the job")
+
+    bg = _threads.Background(fails)
+    for _ in range(2):
+        with pytest.raises(ValueError, match="from the job"):
+            bg.wait()
+    _threads.set_threads(1)
+    order = []
+    _threads.Background(lambda: order.append("job")).wait()
+    order.append("after")
+    assert order == ["job", "after"]
+    with pytest.raises(ValueError, match="from the job"):
+        _threads.Background(fails).wait()
+
+
+def test_tile_mesh_triangles_wait_for_their_writer(restore_threads):
+    """tile_mesh writes the triangles on a thread of their own; reading mesh.tris
+    waits, so every reader sees the finished array (the same on one thread)."""
+    import planar.angle_bounded as ab
+    P = np.random.default_rng(3).random((3000, 2))
+    out = []
+    for k in (2, 1):
+        _threads.set_threads(k)
+        frame = ab.Frame(P)
+        tree = ab.separated_tree(frame.to_grid(P), frame.m, radius=1.0)
+        mesh = ab.tile_mesh(tree)
+        out.append(mesh.tris.copy())
+        assert mesh._pending is None
+    assert np.array_equal(out[0], out[1]) and out[0].min() >= 0
+    assert out[0].max() < len(mesh.coords)
