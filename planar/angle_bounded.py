@@ -1157,36 +1157,81 @@ class Mesh:
             self._pending = None
         self._tris = T
 
-    def tris_intp(self):
-        """``tris`` as ``intp`` (the output's dtype).  The tile mesh keeps int32 ids
-        (fewer than 2^30 vertices, :func:`_id_dtype`) in the first half of an int64 buffer, and this
-        widens them in place, from the end: int64 entries ``[a, b)`` with
-        ``a = ceil(b / 2)`` cover int32 entries ``[2a, 2b)``, at or past ``b``, so
-        they never overwrite an entry not yet read; each such range is converted
-        in pieces on threads.  The buffer's second half is first touched here,
-        when the work arrays of the warp and the local optimisation are gone (the
-        peak is ~0.6 GB lower at 10^5 points)."""
+    def begin_output(self, low):
+        """Start :meth:`tris_intp` on a thread of its own (:class:`ndtree._threads.Background`):
+        its first step writes only the buffer's second half, which holds no int32
+        entry, so readers of ``tris`` keep the tile mesh's ids until
+        :meth:`tris_intp` is called.  ``low`` (int array): the output id of each
+        id below ``len(low)``, applied as the entries are widened."""
         T = self.tris
-        if T.dtype == np.intp:
-            return T
         buf = self._tris_buffer
-        if buf is None or T.base is None or buf.ctypes.data != T.ctypes.data:
-            self.tris = T.astype(np.intp)
-            return self.tris
-        _memory.trim()          # the work arrays' pages back first: the second half reuses them
+        self._low = low
+        if T.dtype == np.intp or buf is None or T.base is None or buf.ctypes.data != T.ctypes.data:
+            return                                  # (renumbered by tris_intp, in place)
         src, dst = T.reshape(-1), buf.reshape(-1)
         b = len(src)
+        if b > 1:
+            self._widened = b
+            self._widening = _threads.Background(lambda: self._widen(src, dst, (b + 1) // 2, b, low))
+
+    @staticmethod
+    def _widen(src, dst, a, b, low):
+        """``dst[a:b] = src[a:b]`` (int32 to int64, ``dst`` past ``src``'s entries),
+        ids below ``len(low)`` replaced by ``low``, in pieces on threads."""
+        def piece(j0):
+            d = dst[j0:min(b, j0 + _WIDEN_PIECE)]
+            np.copyto(d, src[j0:j0 + len(d)])
+            if low is not None:
+                # (ufuncs, a gather and a masked copy: numpy releases the GIL in each,
+                # so the caller's thread runs meanwhile)
+                k = len(low)
+                np.copyto(d, np.take(low, np.minimum(d, k - 1)), where=d < k)
+
+        _threads.run(piece, range(a, b, _WIDEN_PIECE), work=b - a)
+
+    def tris_intp(self, low=None):
+        """``tris`` as ``intp`` (the output's dtype), ids below ``len(low)`` replaced
+        by ``low`` (optional; the one given to :meth:`begin_output` if it ran).
+
+        The tile mesh keeps int32 ids (fewer than 2^30 vertices,
+        :func:`_id_dtype`) in the first half of an int64 buffer, and this widens
+        them in place, from the end: int64 entries ``[a, b)`` with ``a = ceil(b / 2)``
+        cover int32 entries ``[2a, 2b)``, at or past ``b``, so they never
+        overwrite an entry not yet read; each such range is converted in pieces
+        on threads.  The first range is the buffer's second half, which
+        :meth:`begin_output` fills while the local optimisation still reads the
+        int32 ids (at 10^5 points the peak is then 0.3 GB higher, 2.6 GB, than
+        widening after it, and ~0.5 s are off the critical path)."""
+        widening = getattr(self, "_widening", None)
+        if widening is not None:
+            low = self._low
+            widening.wait()
+            self._widening = None
+            b = (self._widened + 1) // 2            # the first range is done
+        else:
+            low = getattr(self, "_low", None) if low is None else low
+            b = None
+        self._low = None
+        T = self.tris
+        buf = self._tris_buffer
+        if T.dtype == np.intp or buf is None or T.base is None or buf.ctypes.data != T.ctypes.data:
+            T = T if T.dtype == np.intp else T.astype(np.intp)
+            if low is not None:
+                flat = T.reshape(-1)
+                self._widen(flat, flat, 0, len(flat), low)       # (in place: same entries)
+            self.tris, self._tris_buffer = T, None
+            return T
+        src, dst = T.reshape(-1), buf.reshape(-1)
+        if b is None:
+            _memory.trim()          # the work arrays' pages back first: the second half reuses them
+            b = len(src)
         while b > 1:
             a = (b + 1) // 2
-
-            def piece(j0, a=a, b=b):
-                j1 = min(b, j0 + _WIDEN_PIECE)
-                np.copyto(dst[j0:j1], src[j0:j1])
-
-            _threads.run(piece, range(a, b, _WIDEN_PIECE), work=b - a)
+            self._widen(src, dst, a, b, low)
             b = a
         if b:
-            dst[0] = int(src[0])                 # (its int64 covers int32 entries 0 and 1)
+            v = int(src[0])                      # (its int64 covers int32 entries 0 and 1)
+            dst[0] = low[v] if low is not None and v < len(low) else v
         self.tris, self._tris_buffer = buf, None
         return buf
 
@@ -1396,10 +1441,11 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
                        len(rows) * len(tiles[cfg].tris)] for cfg, rows in groups]).reshape(-1, 3)
     gstart = np.cumsum(sizes, axis=0) - sizes
     n_tri = int(sizes[:, 2].sum())
-    # measured peak: 45-46 bytes per triangle at 10^5 points (the triangles, 24 bytes
-    # at the end; the vertices, about half as many; the warp's and the local
-    # optimisation's work arrays while the triangles are int32), 50 with a margin
-    _memory.ensure_fits(50 * n_tri, f"the tile mesh ({n_tri:.3g} triangles, {len(a):.3g} leaves)")
+    # measured peak: 51-52 bytes per triangle at 10^5 points (the triangles, 24 bytes
+    # at the end, half of them widened during the local optimisation; the vertices,
+    # about half as many; the warp's and the local optimisation's work arrays), 56
+    # with a margin
+    _memory.ensure_fits(56 * n_tri, f"the tile mesh ({n_tri:.3g} triangles, {len(a):.3g} leaves)")
     # pass 1: grid-vertex keys of every tile, deduplicated exactly
     nkey = int(sizes[:, 0].sum())
     n_int = int(sizes[:, 1].sum())
@@ -2149,23 +2195,36 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
 
 # ----------------------------------------------------------------------------- assembly
 
-def assemble(P, frame, mesh, v0, coords, tree, *, variant, stats, domain, v0_tris=None, repair=True):
-    """Input points first (bitwise), Steiner points after; ccw triangles.
-
-    Mesh vertex ``v0[i]`` becomes output vertex ``i``: a permutation that only
-    exchanges the ``<= 2 n`` ids involved (``v0`` and ``0 .. n-1``), so the
-    triangles are renumbered in place where they touch one of those.
-    ``v0_tris`` (optional, distinct triangle ids) holds every triangle with a
-    vertex in ``v0``; then only ids below ``n`` are searched among all triangles
-    (a comparison, no gather).  ``repair``: every triangle is a tile's (no merged
-    rectangles, no proxies), so :func:`_repair_rounding` may restore [36, 80] in
-    output coordinates."""
-    n = len(P)
-    V = len(coords)
-    tris = mesh.tris
+def _renumbering(n, v0):
+    """Mesh vertex ``v0[i]`` becomes output vertex ``i``: ``(src, dst, low)``, the
+    ``<= 2 n`` ids exchanged (``src[k]`` becomes ``dst[k]``: ``v0`` and
+    ``0 .. n-1``) and ``low``, the output id of each mesh id below ``n``."""
     src = np.concatenate([v0, np.setdiff1d(np.arange(n), v0, assume_unique=True)])
     dst = np.concatenate([np.arange(n), np.setdiff1d(v0, np.arange(n), assume_unique=True)])
+    low = np.empty(n, dtype=np.int64)
+    lo = src < n
+    low[src[lo]] = dst[lo]
+    return src, dst, low
+
+
+def assemble(P, frame, mesh, v0, coords, tree, *, variant, stats, domain, v0_tris=None, repair=True,
+             renumbering=None):
+    """Input points first (bitwise), Steiner points after; ccw triangles.
+
+    Mesh vertex ``v0[i]`` becomes output vertex ``i`` (:func:`_renumbering`, or
+    ``renumbering``, the one given to :meth:`Mesh.begin_output`): a permutation
+    that only exchanges the ``<= 2 n`` ids involved, so the triangles are
+    renumbered in place where they touch one of those.  ``v0_tris`` (optional,
+    distinct triangle ids) holds every triangle with a vertex in ``v0``; then
+    only ids below ``n`` are searched among all triangles (a comparison, no
+    gather, fused with the widening to ``intp``: :meth:`Mesh.tris_intp`).
+    ``repair``: every triangle is a tile's (no merged rectangles, no proxies),
+    so :func:`_repair_rounding` may restore [36, 80] in output coordinates."""
+    n = len(P)
+    V = len(coords)
+    src, dst, low = _renumbering(n, v0) if renumbering is None else renumbering
     if v0_tris is None:
+        tris = mesh.tris
         perm_src = np.zeros(V, dtype=bool)
         perm_src[src] = True
         new_id = np.zeros(V, dtype=np.int64)
@@ -2174,37 +2233,31 @@ def assemble(P, frame, mesh, v0, coords, tree, *, variant, stats, domain, v0_tri
             col = tris[:, c]
             hit = np.flatnonzero(perm_src[col])
             col[hit] = new_id[col[hit]]
+        low = None
     else:
-        lo_id = np.empty(n, dtype=np.int64)            # new ids of old ids 0 .. n-1 (all in src)
         lo = src < n
-        lo_id[src[lo]] = dst[lo]
         hi_id = np.zeros(V, dtype=bool)                # old ids >= n in src: the v0 above n
         hi_id[src[~lo]] = True
-        # positions of the v0 ids >= n (found before any renumbering: new ids may be >= n)
-        Tb = _rows(tris, v0_tris)
+        # positions of the v0 ids >= n (found among the tile mesh's ids: the
+        # widening below renumbers the ids below n)
+        Tb = _rows(mesh.tris, v0_tris)
         r, c = np.nonzero(np.take(hi_id, Tb))
         del hi_id
         order = _argsort(src[~lo])
         s_hi, d_hi = src[~lo][order], dst[~lo][order]
         vals = d_hi[np.searchsorted(s_hi, Tb[r, c])]
         del Tb
-        flat = tris.reshape(-1)
-
-        def low(i0):              # on threads: contiguous pieces, renumbered in place
-            f = flat[i0:i0 + _WIDEN_PIECE]
-            hit = np.flatnonzero(f < n)
-            f[hit] = np.take(lo_id, f[hit])
-
-        _threads.run(low, range(0, len(flat), _WIDEN_PIECE), work=len(flat))
-        tris[v0_tris[r], c] = vals
     moved = coords[src]
     points = frame.to_world_inplace(coords)
     points[dst] = frame.to_world(moved)
     points[:n] = P
+    tris = mesh.tris_intp(low)
+    if v0_tris is not None:
+        tris[v0_tris[r], c] = vals
     if repair:
         _repair_rounding(points, tris, n, stats, mesh, tree)
     # tiles are counter-clockwise in grid coordinates; the frame is a rotation (det +1)
-    return PlanarTriangulation(points, mesh.tris_intp(), n, None, variant=variant, stats=stats,
+    return PlanarTriangulation(points, tris, n, None, variant=variant, stats=stats,
                                domain=domain, copy=False)
 
 
@@ -2251,6 +2304,15 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
     t2 = time.perf_counter()
     v0, coords, movable, inner, v0_tris, block_leaves = warp(mesh, tree, G, warp_radius, inplace=True)
     _memory.trim()
+    renumbering = None
+
+    def begin_output():
+        # the output's triangles: widened to intp and renumbered on a thread of their
+        # own while the local optimisation (one thread) reads the tile mesh's ids
+        nonlocal renumbering
+        if row is None and renumbering is None:
+            renumbering = _renumbering(len(P), v0)
+            mesh.begin_output(renumbering[2])
     t3 = time.perf_counter()
     blocked = None
     if improve:
@@ -2275,11 +2337,13 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
             blocked = np.zeros(len(mesh.tris), dtype=bool) if certify else None
             bad0 = _violating_tris(mesh, coords, block_leaves, changed, 36.0, 80.0,
                                    None if blocked is None else (blocked, TEMPLATE_MAX_ANGLE))
+            begin_output()
             coords = improve_angles(coords, mesh.tris, inner, check=bad0, report=rep_, inplace=True,
                                     star_tris=star_tris)
         else:
             coords = improve_angles(coords, mesh.tris, inner, look=_leaf_tris(mesh, block_leaves), changed=changed,
                                     report=rep_, inplace=True)
+    begin_output()
     if certify:
         # the blocks' triangles the warp changed to an angle above the templates' or
         # with a vertex the local optimisation moved: the others are copies of their
@@ -2316,7 +2380,8 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
         stars = v0_tris[r[order]].reshape(len(rows), 8)
         centres = coords[v0[rows]].copy()            # grid units of the real row (assemble overwrites coords)
     tri = assemble(P, frame, mesh, v0, coords, tree, variant=variant, stats=stats, domain=frame.domain(),
-                   v0_tris=v0_tris, repair=row is None and tree.proxy is None and frame.output)
+                   v0_tris=v0_tris, repair=row is None and tree.proxy is None and frame.output,
+                   renumbering=renumbering)
     tri.stats["steiner"] = tri.n_steiner
     if certify:
         spacers = np.zeros(0, dtype=np.int64)

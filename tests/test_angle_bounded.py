@@ -581,6 +581,46 @@ def test_triangles_widened_in_place(T):
     np.testing.assert_array_equal(other.tris_intp(), ref)
 
 
+@pytest.mark.parametrize("T", [1, 2, 3, 7, 1000, 300001])
+@pytest.mark.parametrize("early", [True, False])
+def test_triangles_renumbered_while_widened(T, early):
+    """Mesh.begin_output / tris_intp(low): ids below len(low) become low[id], on the
+    int32 buffer (the first range on a thread of its own while the int32 ids stay
+    readable) and on triangles already intp or outside their buffer."""
+    from ndtree import _threads
+    from planar.angle_bounded import Mesh
+    rng = np.random.default_rng(T)
+    V, n = 5000, 700
+    ref = rng.integers(0, V, (T, 3))
+    ref[0, 0] = 3                                  # entry 0 (the last one widened) is renumbered
+    low = rng.permutation(V)[:n]
+    want = np.where(ref < n, low[np.minimum(ref, n - 1)], ref)
+    buf = np.empty((T, 3), dtype=np.int64)
+    small = buf.reshape(-1).view(np.int32)[:3 * T].reshape(T, 3)
+    small[:] = ref
+    mesh = Mesh(None, small, None, None, None, buf)
+    _threads.set_threads(2)
+    try:
+        if early:
+            mesh.begin_output(low)
+            np.testing.assert_array_equal(mesh.tris, ref)     # the int32 ids, unchanged meanwhile
+            out = mesh.tris_intp()
+        else:
+            out = mesh.tris_intp(low)
+    finally:
+        _threads.set_threads(None)
+    assert out is buf
+    np.testing.assert_array_equal(out, want)
+    for tris in (ref.astype(np.int32), ref.copy()):            # a copy; in place
+        other = Mesh(None, tris, None, None, None, None)
+        if early:
+            other.begin_output(low)
+            got = other.tris_intp()
+        else:
+            got = other.tris_intp(low)
+        np.testing.assert_array_equal(got, want)
+
+
 @pytest.mark.parametrize("packed", [True, False])
 def test_distinct_search_equals_rank_table(packed, monkeypatch):
     """_distinct: the packed-flag ranks (few values; without numpy 2's
