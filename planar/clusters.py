@@ -44,6 +44,8 @@ import math
 
 import numpy as np
 
+from ndtree import _threads
+
 from . import angle_bounded as _ab
 from . import cluster_bridge as _cb
 from .result import PlanarTriangulation
@@ -80,7 +82,7 @@ def find_clusters(G, *, isolation=ISOLATION):
     computed exactly only where that ball holds other points."""
     G = np.asarray(G, dtype=np.float64)
     n = len(G)
-    if n < 3:
+    if n < 3 or _no_cluster_possible(G, isolation):
         return []
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
@@ -152,6 +154,51 @@ def find_clusters(G, *, isolation=ISOLATION):
         taken[np.concatenate([groups[s] for s in keep])] = True
     found.sort(key=lambda g: int(g[0]))
     return found
+
+
+def _no_cluster_possible(G, isolation, max_cells=None):
+    """True when ``G`` can have no cluster (a sufficient test, cheaper than the
+    spanning tree: at 10^5 uniform points 0.08 s against 0.25-0.36 s).
+
+    Two points of a cluster lie in its bounding box, so the closest Chebyshev
+    pair ``delta`` is at most its extent ``e``, and the spanning-tree edge leaving
+    it is at least ``isolation e >= isolation delta`` long.  If the cells of side
+    ``h = isolation delta / 4`` that hold points are connected through sides and
+    corners, every cut of the points has its two sides in one cell or two
+    touching ones, at most ``2 sqrt(2) h < isolation delta`` apart, so no
+    spanning-tree edge is that long.  Grids of more than ``max_cells`` (default
+    ``4 n``) cells are not tried (then the points are spread out at very different
+    scales, and the test would most likely fail)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+    n = len(G)
+    delta = float(cKDTree(G).query(G, k=2, p=np.inf, workers=_threads.threads())[0][:, 1].min())
+    if not delta > 0 or not np.isfinite(G).all():
+        return False                    # coinciding points: find_clusters' own path
+    h = isolation * delta / 4
+    lo = G.min(axis=0)
+    span = np.floor((G.max(axis=0) - lo) / h) + 1
+    if float(span[0]) * float(span[1]) > (4 * n if max_cells is None else max_cells):
+        return False
+    c = np.floor((G - lo) / h).astype(np.int64)
+    key = np.unique(c[:, 0] * int(span[1]) + c[:, 1])
+    k = len(key)
+    if k == 1:
+        return True
+    cx, cy = key // int(span[1]), key % int(span[1])
+    rows, cols = [], []
+    for dx, dy in ((1, 0), (0, 1), (1, 1), (1, -1)):          # each touching pair once
+        qx, qy = cx + dx, cy + dy
+        ok = (qx < span[0]) & (qy >= 0) & (qy < span[1])
+        q = qx * int(span[1]) + qy
+        pos = np.minimum(np.searchsorted(key, q), k - 1)
+        hit = np.flatnonzero(ok & (key[pos] == q))
+        rows.append(hit)
+        cols.append(pos[hit])
+    r, c2 = np.concatenate(rows), np.concatenate(cols)
+    A = coo_matrix((np.ones(len(r), dtype=np.int8), (r, c2)), shape=(k, k)).tocsr()
+    return connected_components(A, directed=False)[0] == 1
 
 
 class _BatchFrame(_ab.Frame):

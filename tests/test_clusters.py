@@ -79,6 +79,31 @@ def test_find_clusters_equals_the_definition():
     assert total > 100
 
 
+def test_no_cluster_test_is_sound(monkeypatch):
+    """planar.clusters._no_cluster_possible (the shortcut past the spanning tree):
+    where it says no cluster can exist, the full search finds none; it says so on
+    uniform points, and not where a cluster sits at the isolation threshold."""
+    from planar import clusters as cl
+    rng = np.random.default_rng(11)
+    cases = [rng.random((n, 2)) * 10 ** rng.uniform(-4, 4) + rng.uniform(-1e3, 1e3, 2)
+             for n in (3, 10, 200, 3000)]
+    cases += [planted(400, gap, k=int(rng.integers(2, 5)), frac=0.01, seed=s)[0]
+              for s, gap in enumerate((1e-9, 1e-8, 1e-7, 5e-7, 1e-6, 1e-4, 1e-3))]
+    # a pair e apart, the others ISOLATION e away on a grid: exactly a cluster
+    e = 1e-6
+    grid = np.stack(np.meshgrid(np.arange(6), np.arange(6)), -1).reshape(-1, 2) * ISOLATION * e
+    edge = np.concatenate([[[0.0, 0.0], [e, 0.0]], grid[1:] + [e, 0.0]])
+    cases.append(edge)
+    quick = [cl._no_cluster_possible(np.asarray(P, float), ISOLATION) for P in cases]
+    monkeypatch.setattr(cl, "_no_cluster_possible", lambda G, isolation: False)
+    full = [find_clusters(P) for P in cases]
+    for q, f in zip(quick, full):
+        assert not (q and f)
+    assert quick[:4] == [True] * 4
+    assert [g.tolist() for g in full[-1]] == [[0, 1]] and not quick[-1]
+    assert sum(bool(f) for f in full) >= 5
+
+
 @pytest.mark.parametrize("sep", [1e-8, 1e-10, 1e-11])
 def test_shortcut_is_valid_nonobtuse_and_smaller(sep):
     P, m = planted(400, sep)
