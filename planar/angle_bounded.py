@@ -110,7 +110,7 @@ import numpy as np
 
 from ndtree import _memory, _threads
 from ndtree._input import as_points
-from ndtree._keys import argsort as _argsort, dilate, ranges as _ranges, undilate, unique as _unique
+from ndtree._keys import argsort as _argsort, dilate, dilated_add, ranges as _ranges, undilate, unique as _unique
 from ndtree.check import _RowIndex, _group_rows
 
 from . import _tiles, rectangles
@@ -1296,8 +1296,11 @@ def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
     them), and a function giving the grid vertices' integer coordinates as rows."""
     a, lv, m = tree.leaf_anchor, tree.leaf_level, tree.m
     shift2 = 2 * (D - _SUB - lv)
-    zx = [dilate(a[:, 0] + d, 2) for d in (0, 1)]
-    zy = [dilate(a[:, 1] + d, 2) << 1 for d in (0, 1)]
+    # (the two axes on threads; ``a + 1`` by a dilated add, three operations)
+    zx0, zy0 = _threads.run(lambda k: dilate(a[:, k], 2), (0, 1), work=2 * len(a))
+    zx = [zx0, dilated_add(zx0, np.int64(1), 2)]
+    zy = [zy0 << 1, dilated_add(zy0, np.int64(1), 2) << 1]
+    del zx0, zy0
     scale = np.ldexp(1.0, -lv)
 
     def zq(q):
@@ -1527,6 +1530,11 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
                                      enumerate((leaf_nint, leaf_ngrid, leaf_ntri)))
     del rank
     mesh = Mesh(coords, tris, (rows_fn, codec, D), leaf_int, leaf_nint, tris_buf)
+    if all(size_tab[0, cfg] > 0 for cfg, _ in groups):
+        # the leaves by their first interior vertex (Mesh.star_leaves): the groups'
+        # runs in order, each in its leaves' order (no sort)
+        mesh._int_order = np.concatenate([rows for _, rows in groups])
+        mesh._int_sorted = np.take(leaf_int, mesh._int_order)
     # the triangles are written on a thread of their own: the warp needs only the
     # vertices, and reading ``mesh.tris`` waits for them
     mesh._pending = _threads.Background(lambda: [write(0, k) for write, k in writers])

@@ -234,6 +234,9 @@ def test_star_leaves_are_the_leaves_whose_tiles_hold_a_vertex(name):
     fr = Frame(P)
     tree = separated_tree(fr.to_grid(P), fr.m, gap=gap_for(1.0))
     mesh = tile_mesh(tree)
+    # (tile_mesh lists the leaves by first interior vertex without a sort)
+    assert np.all(np.diff(mesh._int_sorted) > 0)
+    assert np.array_equal(np.sort(mesh._int_order), np.arange(len(tree.leaf_level)))
     ids = _leaf_vertices(mesh, np.arange(len(tree.leaf_level))[:, None])
     leaf, col = np.nonzero(ids >= 0)
     vert = ids[leaf, col]
