@@ -1040,21 +1040,25 @@ def corner_bits(tree: SeparatedTree):
                 if dx in ((-1, 0) if cx == 0 else (0, 1)) and dy in ((-1, 0) if cy == 0 else (0, 1))]
                for dx, dy in _NEIGH]
 
-    def one_level(level):         # on threads (ndtree._threads): rows set to True only
-        split = tree.split[level] if level < len(tree.split) else np.zeros((0, 2), dtype=np.int64)
-        if not len(split):
-            return
-        lvl = np.full(min(len(split), 1 << 15), level)
-        for r0 in range(0, len(split), 1 << 15):           # small temporaries, reused
-            sp = split[r0:r0 + (1 << 15)]
-            for (dx, dy), ks in zip(_NEIGH, touched):
-                leaf = tree.leaf_of(lvl[:len(sp)], sp - np.array([dx, dy]))
-                leaf = leaf[leaf >= 0]
-                for k in ks:
-                    out[leaf, k] = True
+    def piece(task):              # on threads (ndtree._threads): rows set to True only
+        level, r0 = task
+        ix = tree._leaf_idx[level]          # the leaves of the level: anchor -> leaf id
+        sp = tree.split[level][r0:r0 + _CORNER_PIECE]
+        for (dx, dy), ks in zip(_NEIGH, touched):
+            pos = ix.find(sp - np.array([dx, dy]))
+            leaf = np.take(ix.first, pos[pos >= 0])
+            for k in ks:
+                out[leaf, k] = True
 
-    _threads.run(one_level, [int(x) for x in np.unique(lv)], work=len(a))
+    # pieces of the split cells of every level with leaves (balanced over threads)
+    tasks = [(lvl, r0) for lvl in np.unique(lv).tolist() if lvl < len(tree.split) and lvl in tree._leaf_idx
+             for r0 in range(0, len(tree.split[lvl]), _CORNER_PIECE)]
+    _threads.run(piece, tasks, work=len(a))
     return out
+
+
+#: split cells per piece of :func:`corner_bits` (small temporaries, reused)
+_CORNER_PIECE = 1 << 15
 
 
 class _VertexKeys:
