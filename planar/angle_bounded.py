@@ -1569,12 +1569,14 @@ def _leaf_vertices(mesh, leaf):
     return np.concatenate([gid.reshape(len(leaf), -1), iid.reshape(len(leaf), -1)], axis=1)
 
 
-#: points per chunk of :func:`warp` (~33000 (point, vertex) pairs: the chunk's
-#: temporaries stay in cache; 2048 points took 1.2-1.8 s at 10^5 points, 256 1.0 s)
-_WARP_CHUNK = 256
+#: points per chunk of :func:`warp` (~66000 (point, vertex) pairs: the chunk's
+#: temporaries stay in cache; 2048 points took 1.2-1.8 s at 10^5 points, 256 1.0 s
+#: in session 10; in session 12, alternating, 512 and 1024 took 1.26-1.52 s and
+#: 256 1.39-1.66 s: half as many numpy calls, each holding the lock for a while)
+_WARP_CHUNK = 512
 
 #: points per wave of chunks in :func:`warp` (the moves held at once)
-_WARP_WAVE = 64 * _WARP_CHUNK
+_WARP_WAVE = 32 * _WARP_CHUNK
 
 
 def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *, inplace=False):
@@ -1658,8 +1660,8 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
     movable = np.zeros(len(coords), dtype=bool)
     inner = np.zeros(len(coords), dtype=bool)
 
-    def chunk(p0):                # on threads: reads only coordinates; the moves are written after
-        p1 = min(n, p0 + _WARP_CHUNK)
+    def chunk(span):              # on threads: reads only coordinates; the moves are written after
+        p0, p1 = span
         cnt, aff, slot_leaf = _leaf_vertex_pairs(mesh, blk[p0:p1], slot_leaf=True)     # shared ids repeat
         # the leaves whose tiles have the point's vertex: their triangles are its star
         v0_leaves = slot_leaf[aff == np.repeat(v0_zo[p0:p1], cnt)]
@@ -1698,7 +1700,9 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
     # without holding all moves at once (0.16 GB and 45000 page faults at 10^5)
     v0_leaves = []
     for w0 in range(0, n, _WARP_WAVE):
-        for amv, xy, v0l in _threads.run(chunk, range(w0, min(n, w0 + _WARP_WAVE), _WARP_CHUNK), work=12 * n):
+        w1 = min(n, w0 + _WARP_WAVE)             # (a chunk ends with its wave)
+        spans = [(p0, min(w1, p0 + _WARP_CHUNK)) for p0 in range(w0, w1, _WARP_CHUNK)]
+        for amv, xy, v0l in _threads.run(chunk, spans, work=12 * n):
             _set_rows(coords, amv, xy)
             v0_leaves.append(v0l)
     coords[v0] = G

@@ -644,3 +644,21 @@ def test_distinct_search_equals_rank_table(packed, monkeypatch):
             np.testing.assert_array_equal(used, u)
             np.testing.assert_array_equal(inv, i.reshape(T.shape))
             np.testing.assert_array_equal(_distinct(T, V, inverse=False), u)
+
+
+@pytest.mark.parametrize("chunk, wave", [(7, 20), (3, 3), (64, 4096)])
+def test_warp_does_not_depend_on_its_chunks(chunk, wave, monkeypatch):
+    """warp() runs in waves of chunks of points; any sizes (a wave that is not a
+    whole number of chunks too) give the same displaced vertices, also in place
+    (where a later wave reads what an earlier one wrote)."""
+    import planar.angle_bounded as ab
+    P = _catalogue("uniform", 400, seed=4)
+    fr = Frame(P)
+    G = fr.to_grid(P)
+    tree = separated_tree(G, fr.m, radius=1.0)
+    ref = ab.warp(ab.tile_mesh(tree), tree, G, 1.0, inplace=True)
+    monkeypatch.setattr(ab, "_WARP_CHUNK", chunk)
+    monkeypatch.setattr(ab, "_WARP_WAVE", wave)
+    got = ab.warp(ab.tile_mesh(tree), tree, G, 1.0, inplace=True)
+    for a, b in zip(ref, got):
+        np.testing.assert_array_equal(a, b)
