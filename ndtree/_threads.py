@@ -12,7 +12,7 @@ import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
 
-__all__ = ["threads", "set_threads", "run", "Background"]
+__all__ = ["threads", "set_threads", "run", "Background", "Pieces"]
 
 _POOL: ThreadPoolExecutor | None = None
 _POOL_LOCK = threading.Lock()
@@ -115,3 +115,24 @@ class Background:
             self._thread = None
         if self._error is not None:
             raise self._error
+
+
+class Pieces:
+    """Tasks taken one at a time by every thread that calls :meth:`drain` (a
+    :class:`Background` thread first, say, then the caller's threads when they
+    need the result): each task runs exactly once, whoever takes it."""
+
+    def __init__(self, fn, tasks):
+        self._fn = fn
+        self._tasks = list(tasks)
+        self._next = 0
+        self._lock = threading.Lock()
+
+    def drain(self):
+        while True:
+            with self._lock:
+                i = self._next
+                if i >= len(self._tasks):
+                    return
+                self._next = i + 1
+            self._fn(self._tasks[i])

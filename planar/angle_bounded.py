@@ -1165,8 +1165,9 @@ class Mesh:
         """Start :meth:`tris_intp` on a thread of its own (:class:`ndtree._threads.Background`):
         its first step writes only the buffer's second half, which holds no int32
         entry, so readers of ``tris`` keep the tile mesh's ids until
-        :meth:`tris_intp` is called.  ``low`` (int array): the output id of each
-        id below ``len(low)``, applied as the entries are widened."""
+        :meth:`tris_intp` is called (which then takes what is left of that step
+        on all threads).  ``low`` (int array): the output id of each id below
+        ``len(low)``, applied as the entries are widened."""
         T = self.tris
         buf = self._tris_buffer
         self._low = low
@@ -1175,23 +1176,29 @@ class Mesh:
         src, dst = T.reshape(-1), buf.reshape(-1)
         b = len(src)
         if b > 1:
+            a = (b + 1) // 2
             self._widened = b
-            self._widening = _threads.Background(lambda: self._widen(src, dst, (b + 1) // 2, b, low))
+            self._pieces = _threads.Pieces(lambda j0: self._widen_piece(src, dst, j0, b, low),
+                                           range(a, b, _WIDEN_PIECE))
+            self._widening = _threads.Background(self._pieces.drain)
 
     @staticmethod
-    def _widen(src, dst, a, b, low):
-        """``dst[a:b] = src[a:b]`` (int32 to int64, ``dst`` past ``src``'s entries),
-        ids below ``len(low)`` replaced by ``low``, in pieces on threads."""
-        def piece(j0):
-            d = dst[j0:min(b, j0 + _WIDEN_PIECE)]
-            np.copyto(d, src[j0:j0 + len(d)])
-            if low is not None:
-                # (ufuncs, a gather and a masked copy: numpy releases the GIL in each,
-                # so the caller's thread runs meanwhile)
-                k = len(low)
-                np.copyto(d, np.take(low, np.minimum(d, k - 1)), where=d < k)
+    def _widen_piece(src, dst, j0, b, low):
+        """``dst[j0:j1] = src[j0:j1]`` (``j1 = min(b, j0 + _WIDEN_PIECE)``; int32 to
+        int64, ``dst`` past ``src``'s entries or the same array), ids below
+        ``len(low)`` replaced by ``low``."""
+        d = dst[j0:min(b, j0 + _WIDEN_PIECE)]
+        np.copyto(d, src[j0:j0 + len(d)])
+        if low is not None:
+            # (ufuncs, a gather and a masked copy: numpy releases the GIL in each,
+            # so the caller's thread runs meanwhile)
+            k = len(low)
+            np.copyto(d, np.take(low, np.minimum(d, k - 1)), where=d < k)
 
-        _threads.run(piece, range(a, b, _WIDEN_PIECE), work=b - a)
+    @classmethod
+    def _widen(cls, src, dst, a, b, low):
+        """:meth:`_widen_piece` over ``[a, b)``, in pieces on threads."""
+        _threads.run(lambda j0: cls._widen_piece(src, dst, j0, b, low), range(a, b, _WIDEN_PIECE), work=b - a)
 
     def tris_intp(self, low=None):
         """``tris`` as ``intp`` (the output's dtype), ids below ``len(low)`` replaced
@@ -1209,8 +1216,10 @@ class Mesh:
         widening = getattr(self, "_widening", None)
         if widening is not None:
             low = self._low
+            # what the background thread has not taken yet, on every thread
+            _threads.run(lambda _: self._pieces.drain(), range(_threads.threads()))
             widening.wait()
-            self._widening = None
+            self._widening = self._pieces = None
             b = (self._widened + 1) // 2            # the first range is done
         else:
             low = getattr(self, "_low", None) if low is None else low

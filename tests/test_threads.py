@@ -133,3 +133,27 @@ def test_tile_mesh_triangles_wait_for_their_writer(restore_threads):
         assert mesh._pending is None
     assert np.array_equal(out[0], out[1]) and out[0].min() >= 0
     assert out[0].max() < len(mesh.coords)
+
+
+def test_pieces_run_each_task_once_whoever_drains(restore_threads):
+    """Pieces: a background thread and the pool drain one task list together;
+    every task runs exactly once."""
+    import collections
+    import threading
+    import time
+    _threads.set_threads(2)
+    seen = collections.Counter()
+    lock = threading.Lock()
+
+    def task(t):
+        time.sleep(0.001)
+        with lock:
+            seen[t] += 1
+
+    work = _threads.Pieces(task, range(200))
+    bg = _threads.Background(work.drain)
+    _threads.run(lambda _: work.drain(), range(2))
+    bg.wait()
+    assert seen == collections.Counter(range(200))
+    work.drain()                                   # nothing left: a no-op
+    assert sum(seen.values()) == 200
