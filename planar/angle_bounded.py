@@ -1369,6 +1369,8 @@ def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
     for cfg, pos in own_pos.items():
         q = tiles[cfg].grid[pos]
         QX[cfg, :len(pos)], QY[cfg, :len(pos)], ZQ[cfg, :len(pos)] = q[:, 0], q[:, 1], zq(q)
+    QX, QY, ZQ = QX.ravel(), QY.ravel(), ZQ.ravel()
+    cfg_tab = cfg_of * n_tab                             # each leaf's row in the flat tables
     leaf_key = ((zx[0] | zy[0]) << 4) << shift2          # ascending: the leaves are in Z order
     # (contiguous: np.take from a strided column would copy the whole column each call)
     ax, ay = np.ascontiguousarray(a[:, 0]), np.ascontiguousarray(a[:, 1])
@@ -1378,12 +1380,12 @@ def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
         keys and coordinates written as slices, slot by slot."""
         s0, s1 = int(ostart[l0]), int(ostart[l1 - 1] + n_own[l1 - 1])
         lf = np.repeat(np.arange(l0, l1), n_own[l0:l1])
-        rank = np.arange(s0, s1) - np.take(ostart, lf)
-        cf = np.take(cfg_of, lf)
-        okeys[s0:s1] = np.take(leaf_key, lf) | (ZQ[cf, rank] << np.take(shift2, lf))
+        # (config, rank) flat into the tables: 1-D gathers, not 2-D fancy indexing
+        slot = np.take(cfg_tab, lf) + (np.arange(s0, s1) - np.take(ostart, lf))
+        okeys[s0:s1] = np.take(leaf_key, lf) | (np.take(ZQ, slot) << np.take(shift2, lf))
         sc = np.take(scale, lf)
-        coords[s0:s1, 0] = (np.take(ax, lf) + QX[cf, rank] / 4.0) * sc
-        coords[s0:s1, 1] = (np.take(ay, lf) + QY[cf, rank] / 4.0) * sc
+        coords[s0:s1, 0] = (np.take(ax, lf) + np.take(QX, slot) / 4.0) * sc
+        coords[s0:s1, 1] = (np.take(ay, lf) + np.take(QY, slot) / 4.0) * sc
 
     # (on threads: the chunks write disjoint id ranges)
     _threads.run(lambda l0: own_chunk(l0, min(len(a), l0 + (1 << 14))), range(0, len(a), 1 << 14), work=N1)
@@ -1397,6 +1399,7 @@ def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
     rank_tab = np.full((16, 16), -1, dtype=np.int64)       # (config, Z of an owned offset) -> rank
     for cfg, rows in groups:
         rank_tab[cfg, zq(tiles[cfg].grid[own_pos[cfg]])] = np.arange(len(own_pos[cfg]))
+    rank_tab = rank_tab.ravel()                            # (flat: row config << 4)
     for (cfg, rows), g0 in zip(groups, g0s):
         q = tiles[cfg].grid
         other = np.setdiff1d(np.arange(len(q)), own_pos[cfg])
@@ -1415,11 +1418,13 @@ def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
             kf = k.reshape(-1)    # row by row: a leaf's neighbours are near in Z order
             o = np.searchsorted(leaf_key, kf, side="right") - 1
             zr = np.minimum((kf - np.take(leaf_key, o)) >> np.take(shift2, o), 15)   # (row-edge keys: any)
-            ids = (np.take(ostart, o) + rank_tab[np.take(cfg_of, o), zr]).reshape(k.shape)
+            ids = (np.take(ostart, o) + np.take(rank_tab, (np.take(cfg_of, o) << 4) | zr)).reshape(k.shape)
             on = (top_col[None] & top_leaf[rr][:, None]) | (right_col[None] & right_leaf[rr][:, None])
             if on.any():
                 ids[on] = N1 + np.searchsorted(ekeys, k[on])
-            ug[r0:r0 + len(rr)][:, other] = ids
+            blk = ug[r0:r0 + len(rr)]
+            for j, col in enumerate(other.tolist()):      # (strided copies, no 2-D fancy indexing)
+                blk[:, col] = ids[:, j]
             return np.array_equal(np.take(allkeys, np.minimum(ids, len(allkeys) - 1)), k)
 
         if not all(_threads.run(search, range(0, len(rows), _OTHER_PIECE), work=len(rows) * len(qo))):
