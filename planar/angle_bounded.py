@@ -2451,8 +2451,8 @@ def angle_bounded(points, *, separation: int = SEPARATION, warp_radius: float = 
         Bad input (fewer than two distinct finite points), or pairs of points
         closer than float64 can separate.
     MemoryError
-        Before the tile mesh is built, when its predicted peak (about 50 bytes
-        per triangle, ~25 KB per uniform input point) exceeds the memory available.
+        Before the tile mesh is built, when its predicted peak (about 56 bytes
+        per triangle, ~29 KB per uniform input point) exceeds the memory available.
 
     Examples
     --------

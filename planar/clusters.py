@@ -79,7 +79,9 @@ def find_clusters(G, *, isolation=ISOLATION):
     is kept when its shortest leaving MST edge (the Euclidean distance to the
     rest) is at least ``isolation * e``; the Chebyshev distance, up to sqrt(2)
     smaller, is then confirmed by counting the points in a ball around it, and
-    computed exactly only where that ball holds other points."""
+    computed exactly only where that ball holds other points.  Where a cheap
+    test shows that no cluster can exist (:func:`_no_cluster_possible`), the
+    spanning tree is not built."""
     G = np.asarray(G, dtype=np.float64)
     n = len(G)
     if n < 3 or _no_cluster_possible(G, isolation):
