@@ -88,9 +88,10 @@ def run(fn, tasks, work=None) -> list:
 
 class Background:
     """``fn()`` on a thread of its own while the caller goes on; :meth:`wait` joins
-    it and re-raises what it raised (every time it is called).  With one thread (:func:`threads`) ``fn`` runs
-    at once, in the caller.  Inside ``fn``, :func:`run` is serial: the pool's
-    threads stay with the caller's work."""
+    it and re-raises what it raised (every time it is called).  With one thread
+    (:func:`threads`), or inside a pool task, ``fn`` runs at once in the caller
+    (what it raises propagates from the constructor).  Inside ``fn``,
+    :func:`run` is serial: the pool's threads stay with the caller's work."""
 
     def __init__(self, fn):
         self._error = None

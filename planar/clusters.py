@@ -179,6 +179,8 @@ def _no_cluster_possible(G, isolation, max_cells=None):
     if not delta > 0 or not np.isfinite(G).all():
         return False                    # coinciding points: find_clusters' own path
     h = isolation * delta / 4
+    if not np.isfinite(h):
+        return False
     lo = G.min(axis=0)
     span = np.floor((G.max(axis=0) - lo) / h) + 1
     if float(span[0]) * float(span[1]) > (4 * n if max_cells is None else max_cells):

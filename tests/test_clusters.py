@@ -101,6 +101,10 @@ def test_no_cluster_test_is_sound(monkeypatch):
         assert not (q and f)
     assert quick[:4] == [True] * 4
     assert [g.tolist() for g in full[-1]] == [[0, 1]] and not quick[-1]
+    # a cell side past float64's range is no proof; nor are coinciding points
+    with np.errstate(all="raise"):
+        assert not cl._no_cluster_possible(np.array([[0.0, 0.0], [1e300, 0.0], [0.0, 1e300]]), ISOLATION)
+    assert not cl._no_cluster_possible(np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 1.0]]), ISOLATION)
     assert sum(bool(f) for f in full) >= 5
 
 
