@@ -51,7 +51,7 @@ Planted pairs among 1000 uniform points cost 1812 to 2678 Steiner points each
 for gaps of 1e-8 to 1e-11 (6050 to 8951 without the shortcut).  Uniform points:
 254.9 per point at 10^4 and 252.0 at 10^5 (with the fixed warp gap
 before: 311.4 and 311.1), 5.0e7 triangles; wall time best of 3 at 10^5 8.39-8.97 s
-in three runs, and 2.6 GB (session 12; see :mod:`planar.angle_bounded`, the same
+in four runs, and 2.6 GB (session 12; see :mod:`planar.angle_bounded`, the same
 pipeline, 7.9-8.9 s; the test that no cluster exists adds 0.1 s (the cluster
 search's spanning tree, 0.3 s, runs only where it fails), the certificate 0.05 s
 and ``stats["max_angle"]`` 0.3 s, over the 7% of the triangles it does not certify).
