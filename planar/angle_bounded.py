@@ -2254,6 +2254,8 @@ def assemble(P, frame, mesh, v0, coords, tree, *, variant, stats, domain, v0_tri
     V = len(coords)
     src, dst, low = _renumbering(n, v0) if renumbering is None else renumbering
     if v0_tris is None:
+        if getattr(mesh, "_low", None) is not None:  # pragma: no cover - build passes v0_tris
+            raise RuntimeError("internal error: the output's renumbering began; assemble needs v0_tris")
         tris = mesh.tris
         perm_src = np.zeros(V, dtype=bool)
         perm_src[src] = True
