@@ -827,16 +827,26 @@ def _edge_ends(lab_start, vid, eleaf, erow, tab_u, tab_v):
 
 def _owned_edges_geometric(simplices, simplex_leaf, touched, points, tree):
     """The same ownership rule for leaves whose simplices came from stellar insertion,
-    read off exact coordinates (vertices on a leaf face equal its float bound exactly)."""
+    read off exact coordinates (vertices on a leaf face equal its float bound exactly).
+
+    The distinct ``(leaf, i, j)`` triples are found by a sort on the leaf and the pair
+    as two keys (:func:`ndtree._keys.lexsort2`: packed only when both fit in 62 bits,
+    else a lexsort), exact for any number of leaves and vertices: a single packed
+    ``(leaf * N + i) * N + j`` exceeds int64 once ``m N^2 > 2^63`` (10^6 points).
+    Returns the owned pairs ``(k, 2)``, ``i < j``, sorted by leaf, then pair."""
     sel = touched[simplex_leaf]
     s, sl = simplices[sel], simplex_leaf[sel]
-    k = s.shape[1]
-    ia, ib = np.triu_indices(k, 1)
+    ia, ib = _pairs(s.shape[1])
     a, b = s[:, ia].ravel(), s[:, ib].ravel()
-    lf = np.repeat(sl, len(ia))
-    N = len(points)
-    key = unique((lf.astype(np.int64) * N + np.minimum(a, b)) * N + np.maximum(a, b))
-    lf, i, j = key // (N * N), (key // N) % N, key % N
+    i = np.minimum(a, b).astype(np.int64, copy=False)
+    j = np.maximum(a, b).astype(np.int64, copy=False)
+    lf = np.repeat(sl.astype(np.int64, copy=False), len(ia))
+    vb = max(1, (len(points) - 1).bit_length())
+    order = lexsort2((i << vb) | j, lf) if 2 * vb <= 62 else np.lexsort((j, i, lf))
+    lf, i, j = lf[order], i[order], j[order]
+    first = np.ones(len(lf), dtype=bool)
+    first[1:] = (lf[1:] != lf[:-1]) | (i[1:] != i[:-1]) | (j[1:] != j[:-1])
+    lf, i, j = lf[first], i[first], j[first]
     lo = tree.leaf_lo[lf]
     lower = (points[i] == lo) & (points[j] == lo)
     own = np.all(~lower | (tree.leaf_anchor[lf] == 0), axis=1)
