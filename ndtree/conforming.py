@@ -738,6 +738,7 @@ def _owned_edges(tab, conf, lab_start, vid, touched, simplices, simplex_leaf, po
     lower faces, just above).  That leaf contains the edge, since every simplex through
     the midpoint contains the edge; and only one leaf contains that point.  So a leaf
     owns its edges off its lower faces, and those on lower faces that are the root's."""
+    _check_edge_tables(tab, lab_start, vid)
     ok = ~touched
     # the leaves' own edges, by chunks of leaves into the preallocated result
     cnt = np.where(ok, tab.n_edges[conf], 0)
@@ -751,6 +752,8 @@ def _owned_edges(tab, conf, lab_start, vid, touched, simplices, simplex_leaf, po
         eleaf += a
         u, v = _edge_ends(lab_start, vid, eleaf, erow, tab.edge_u, tab.edge_v)
         e0, e1 = int(e_start[a]), int(e_start[b])
+        if len(u) != e1 - e0:     # pragma: no cover - _instances makes sum(cnt[a:b]) rows
+            raise RuntimeError("internal error: an edge chunk does not fill its rows")
         np.minimum(u, v, out=out[e0:e1, 0])
         np.maximum(u, v, out=out[e0:e1, 1])
 
@@ -788,6 +791,7 @@ def _owned_length(tab, conf, lab_start, vid, touched, simplices, simplex_leaf, p
     about 40% of them).  Equal to ``edge_lengths.sum()`` up to rounding (the
     template lengths are the exact lengths of the grid positions), and independent
     of chunking and threads (one ``np.sum`` over an array in leaf order)."""
+    _check_edge_tables(tab, lab_start, vid)
     ok = ~touched
     unit = np.ldexp(1.0, -(tree.leaf_level.astype(np.int64) + R))        # root units
     grid = float(np.dot(np.where(ok, tab.grid_length[conf], 0.0), unit)) * tree.root_size
@@ -812,9 +816,30 @@ def _owned_length(tab, conf, lab_start, vid, touched, simplices, simplex_leaf, p
     return grid + float(lengths.sum())
 
 
+def _check_edge_tables(tab, lab_start, vid):
+    """Raise unless every edge row of the template tables names labels of its own
+    template and ``vid`` has one entry per label instance.  Then every index that
+    :func:`_edge_ends` gathers is in range (a row ``r < n_edges[t]`` of an instantiated
+    template ``t`` reads labels ``< n_labels[t]``, offset by the leaf's ``lab_start``),
+    so its unbuffered ``mode="clip"`` gathers never clip.  O(table rows), not O(edges)."""
+    if len(vid) != int(lab_start[-1]):      # pragma: no cover - one vertex id per label
+        raise RuntimeError("internal error: vertex ids and label instances disagree")
+    for u, v, n, off in ((tab.edge_u, tab.edge_v, tab.n_edges, tab.edge_offset),
+                         (tab.lower_u, tab.lower_v, tab.n_lower_edges, tab.lower_edge_offset),
+                         (tab.point_u, tab.point_v, tab.n_point_edges, tab.point_edge_offset)):
+        t = np.repeat(np.arange(len(n)), n)
+        if len(u) != len(t) or (len(t) and not np.array_equal(off, _starts(n)[:-1])):
+            raise RuntimeError("internal error: an edge table's rows and counts disagree")  # pragma: no cover
+        lim = tab.n_labels[t]
+        if len(t) and not ((u >= 0) & (u < lim) & (v >= 0) & (v < lim)).all():
+            raise RuntimeError("internal error: a template edge names a label outside its template")  # pragma: no cover
+
+
 def _edge_ends(lab_start, vid, eleaf, erow, tab_u, tab_v):
     """Vertex ids ``(a, b)`` of the edge instances (leaf ``eleaf``, table row ``erow``);
-    overwrites ``eleaf`` (10^7-row arrays: each buffer is reused once free)."""
+    overwrites ``eleaf`` (10^7-row arrays: each buffer is reused once free).  The
+    gathers are unbuffered (``mode="clip"`` with ``out``); their indices are in range
+    by :func:`_check_edge_tables`."""
     base = np.take(lab_start, eleaf)
     u = np.take(tab_u, erow, out=eleaf, mode="clip")     # clip: no buffered copy of out
     u += base
