@@ -28,15 +28,18 @@ import math
 
 import numpy as np
 
-from .predicates import simplex_orientation
+from ._check_claims import check_angles, check_edges, check_leaves, check_squares
+from ._check_exact import CHUNK, orientation_and_det
+from ._check_mesh import facet_pass
+from ._check_rows import _RowIndex, _group_rows, _members
 
 __all__ = [
     "check", "check_tree", "assert_valid", "assert_valid_tree", "defect_codes",
     "Domain", "Box", "DEFECT_CODES", "MEASURE_RTOL", "ROUNDING_ULPS", "MAX_REPORTED",
 ]
 
-#: Orientation is decided exactly (:func:`ndtree.predicates.simplex_orientation`: a
-#: floating-point filter with a rational fallback): a simplex is degenerate only when its
+#: Orientation is decided exactly (:func:`ndtree._check_exact.orientation_and_det`: a
+#: floating-point filter with an integer fallback): a simplex is degenerate only when its
 #: vertices are exactly affinely dependent.  A relative threshold would reject valid
 #: slivers -- an input point 1e-15 of a leaf's side away from the leaf's face is a genuine
 #: vertex of a thin but proper simplex -- and would accept nothing the exact test rejects.
@@ -79,6 +82,9 @@ DEFECT_CODES = (
     "volume", "boundary-measure",
     # 8. tree
     "tree-shape", "tree-range", "tree-duplicate-leaf", "tree-overlap", "tree-cover", "balance",
+    # 9. claims: derived arrays, the construction's invariants
+    "edge-set", "edge-length", "total-edge-length", "simplex-outside-leaf", "triangle-outside-square",
+    "angle-bound",
 )
 
 
@@ -104,103 +110,6 @@ def _defect(out, code, what, idx=None, noun=None, total=None):
 def defect_codes(defects) -> set[str]:
     """The set of codes of a defect list, e.g. ``{"inverted", "volume"}``."""
     return {d.split(":", 1)[0] for d in defects}
-
-
-_H0 = np.uint64(0x243F6A8885A308D3)
-_H1 = np.uint64(0x9E3779B97F4A7C15)
-_H2 = np.uint64(0xBF58476D1CE4E5B9)
-
-
-def _row_hash(rows: np.ndarray) -> np.ndarray:
-    """A 64-bit hash of each row of an (n, c) int64 array (uint64 arithmetic wraps)."""
-    h = np.full(rows.shape[0], _H0, dtype=np.uint64)
-    for j in range(rows.shape[1]):
-        h ^= rows[:, j].astype(np.uint64)
-        h *= _H1
-        h ^= h >> np.uint64(29)
-    h *= _H2
-    h ^= h >> np.uint64(32)
-    return h
-
-
-def _void_rows(rows: np.ndarray) -> np.ndarray:
-    rows = np.ascontiguousarray(rows)
-    return rows.view(np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))).ravel()
-
-
-def _group_rows(rows: np.ndarray):
-    """Group equal rows of an (n, c) int64 array.
-
-    Returns ``(order, starts, counts)``: ``rows[order]`` has equal rows contiguous,
-    group ``g`` is ``order[starts[g]:starts[g] + counts[g]]``.  Exact: sorting is by
-    a hash, and if two different rows share a hash we fall back to a lexicographic sort.
-    """
-    n = rows.shape[0]
-    if n == 0:
-        return np.empty(0, np.intp), np.empty(0, np.intp), np.empty(0, np.intp)
-    h = _row_hash(rows)
-    order = np.argsort(h)
-    rs = rows[order]
-    same_row = np.all(rs[1:] == rs[:-1], axis=1)
-    hs = h[order]
-    if np.any((hs[1:] == hs[:-1]) & ~same_row):  # hash collision: sort exactly instead
-        order = np.lexsort(rows.T[::-1])
-        rs = rows[order]
-        same_row = np.all(rs[1:] == rs[:-1], axis=1)
-    starts = np.flatnonzero(np.concatenate([[True], ~same_row]))
-    counts = np.diff(np.append(starts, n))
-    return order, starts, counts
-
-
-def _members(order, counts, sel):
-    """Row indices belonging to the groups selected by the bool mask ``sel``
-    (``order``, ``counts`` as returned by :func:`_group_rows`), sorted."""
-    return np.sort(order[np.repeat(sel, counts)])
-
-
-class _RowIndex:
-    """Exact lookup of int64 rows in a fixed table: ``find(q)`` gives a matching table
-    row index or -1.  Hash + searchsorted, with a void-sort fallback on collisions."""
-
-    def __init__(self, table: np.ndarray):
-        self.table = np.ascontiguousarray(table, dtype=np.int64)
-        h = _row_hash(self.table)
-        self.order = np.argsort(h)
-        self.h = h[self.order]
-        rs = self.table[self.order]
-        collide = (self.h[1:] == self.h[:-1]) & ~np.all(rs[1:] == rs[:-1], axis=1)
-        self.exact_hash = not bool(np.any(collide))
-        if not self.exact_hash:
-            v = _void_rows(self.table)
-            self.order = np.argsort(v, kind="stable")
-            self.v = v[self.order]
-
-    def find(self, q: np.ndarray) -> np.ndarray:
-        q = np.ascontiguousarray(q, dtype=np.int64)
-        m = self.table.shape[0]
-        if m == 0 or q.shape[0] == 0:
-            return np.full(q.shape[0], -1, dtype=np.intp)
-        if self.exact_hash:
-            hq = _row_hash(q)
-            pos = np.minimum(np.searchsorted(self.h, hq), m - 1)
-            cand = self.order[pos]
-            ok = (self.h[pos] == hq) & np.all(self.table[cand] == q, axis=1)
-        else:
-            vq = _void_rows(q)
-            pos = np.minimum(np.searchsorted(self.v, vq), m - 1)
-            cand = self.order[pos]
-            ok = self.v[pos] == vq
-        return np.where(ok, cand, -1)
-
-
-def _scaled_det(mats: np.ndarray):
-    """``(det(A / s), s)`` for a stack of (k, k) matrices, ``s`` the largest row norm
-    (1 where all rows vanish), so the first factor is in [-1, 1] whatever the scale."""
-    if mats.shape[-1] == 0:
-        return np.ones(mats.shape[0]), np.ones(mats.shape[0])
-    s = np.sqrt(np.einsum("...ij,...ij->...i", mats, mats).max(axis=-1))
-    s = np.where(s > 0, s, 1.0)
-    return np.linalg.det(mats / s[:, None, None]), s
 
 
 # ----------------------------------------------------------------------------- domains
@@ -298,6 +207,26 @@ class Box(Domain):
 
 # ----------------------------------------------------------------------------- triangulation
 
+class _Pair:
+    """A bare ``(points, simplices)`` pair seen as a triangulation without a tree."""
+
+    tree = None
+
+    def __init__(self, points, simplices, n_input):
+        self.points, self.simplices, self.n_input = points, simplices, n_input
+
+
+def _as_triangulation(tri, points):
+    if hasattr(tri, "points") and hasattr(tri, "simplices"):
+        return tri
+    if isinstance(tri, (tuple, list)) and len(tri) == 2:
+        P, S = (np.asarray(x) for x in tri)
+        n = len(points) if points is not None else (P.shape[0] if P.ndim else 0)
+        return _Pair(P, S, n)
+    raise TypeError("check needs a triangulation (an object with points, simplices and n_input) "
+                    f"or a pair (points, simplices), got {type(tri).__name__}")
+
+
 def check(tri, points=None, *, domain=None) -> list[str]:
     """Defects of triangulation ``tri``; ``[]`` when it is valid.
 
@@ -318,10 +247,20 @@ def check(tri, points=None, *, domain=None) -> list[str]:
     vertices are not strictly on opposite sides; vertices outside the domain, boundary
     facets not on the domain boundary or facing inward; covered volume and boundary
     measure against the domain's (:data:`MEASURE_RTOL`, and for the volume the
-    rounding of the coordinates along the boundary, :data:`ROUNDING_ULPS`); and, when ``tri.tree`` is
-    set, everything :func:`check_tree` checks.
+    rounding of the coordinates along the boundary, :data:`ROUNDING_ULPS`); when ``tri.tree`` is
+    set, everything :func:`check_tree` checks.  Then what the result claims
+    (:mod:`ndtree._check_claims`): ``edges``, ``edge_lengths`` and
+    ``total_edge_length`` equal those of the simplices; with ``simplex_leaf``, every
+    simplex inside the closed box of its leaf; for planar quadtree results
+    (``square_leaves``), every triangle inside one square; and the angle bounds of
+    ``tri.variant`` (angle-bounded: [36, 80] degrees; nonobtuse: below 90).
+
+    ``tri`` may also be a pair ``(points, simplices)`` (all points are input
+    points, no tree); anything else without ``points`` and ``simplices`` raises
+    TypeError.
     """
     out: list[str] = []
+    tri = _as_triangulation(tri, points)
     P = np.asarray(tri.points)
     S = np.asarray(tri.simplices)
     tree = getattr(tri, "tree", None)
@@ -424,9 +363,8 @@ def check(tri, points=None, *, domain=None) -> list[str]:
     if bad.size:
         _defect(out, "vertex-outside", f"vertices outside the domain {domain!r}", bad, "points", N)
 
-    # ---- 2. orientation, in normalised coordinates, relative to each simplex's size
-    X = (P - domain.origin) / domain.scale
-    orient = simplex_orientation(P[S]) if M else np.zeros(0, dtype=np.int64)
+    # ---- 2. orientation (exact), and each simplex's determinant for the volume
+    orient, dets = orientation_and_det(P, S, domain.scale)
     degenerate = orient == 0
     inverted = orient < 0
     if degenerate.any():
@@ -436,74 +374,125 @@ def check(tri, points=None, *, domain=None) -> list[str]:
         _defect(out, "inverted", "negative orientation det(p1 - p0, ..., pd - p0) < 0",
                 np.flatnonzero(inverted), "simplices", M)
 
-    # ---- 5. duplicate simplices and facets
-    order, starts, counts = _group_rows(Ssorted.astype(np.int64))
-    dup = counts > 1
-    if dup.any():
-        _defect(out, "duplicate-simplex", f"{int(dup.sum())} vertex sets used by several simplices",
-                _members(order, counts, dup), "simplices", M)
-
-    # facet k of simplex s: sorted vertices without column k; its apex is Ssorted[s, k]
-    cols = np.arange(d + 1)
-    F = np.concatenate([Ssorted[:, cols != k] for k in range(d + 1)])          # (M(d+1), d)
-    apex = np.concatenate([Ssorted[:, k] for k in range(d + 1)])
-    owner = np.tile(np.arange(M), d + 1)
-    order, starts, counts = _group_rows(F.astype(np.int64))
-
-    many = counts > 2
-    if many.any():
-        idx = np.unique(owner[_members(order, counts, many)])
-        _defect(out, "facet-multiplicity", f"{int(many.sum())} facets in more than two simplices",
-                idx, "simplices", M)
-
-    pair = counts == 2
-    if pair.any():
-        f1 = order[starts[pair]]
-        f2 = order[starts[pair] + 1]
-        o = [simplex_orientation(np.concatenate([P[F[f1]], P[a][:, None, :]], axis=1))
-             for a in (apex[f1], apex[f2])]
-        bad = ~(o[0] * o[1] < 0)
-        if bad.any():
-            idx = np.unique(np.stack([owner[f1[bad]], owner[f2[bad]]], axis=1))
-            _defect(out, "facet-same-side",
-                    f"{int(bad.sum())} interior facets whose two opposite vertices are not strictly on "
-                    f"opposite sides", idx, "simplices", M)
-
-    # ---- 6. boundary facets; 7. measures
-    single = counts == 1
-    fb = order[starts[single]]
-    Fb = F[fb]
-    on, outward = domain.classify_boundary_facets(P[Fb], P[apex[fb]])
-    if (~on).any():
-        _defect(out, "boundary-off-domain",
-                f"{int((~on).sum())} boundary facets (in one simplex) not on the domain boundary",
-                np.unique(owner[fb[~on]]), "simplices", M)
-    inward = on & ~outward
-    if inward.any():
-        _defect(out, "boundary-inward", f"{int(inward.sum())} boundary facets facing into the domain",
-                np.unique(owner[fb[inward]]), "simplices", M)
-
-    vol_det, vol_s = _scaled_det(X[S[:, 1:]] - X[S[:, :1]]) if M else (np.zeros(0), np.zeros(0))
-    volume = float(np.sum(vol_det * vol_s ** d)) / math.factorial(d)
+    # ---- 5. facets: multiplicity, sides, duplicates; 6. boundary facets; 7. measures
+    _check_facets(out, P, S, Ssorted, orient, domain)
+    volume = float(np.sum(dets)) / math.factorial(d)
     rounding = ROUNDING_ULPS * math.sqrt(d) * float(np.spacing(np.abs(P).max())) / domain.scale if N else 0.0
     if not abs(volume - domain.volume) <= MEASURE_RTOL * domain.volume + rounding * domain.boundary_measure:
         _defect(out, "volume", f"covered volume {volume!r} != domain volume {domain.volume!r} "
                                f"(units of scale^d, scale = {domain.scale!r})")
-    if d == 1:
-        area = float(Fb.shape[0])
-    else:
-        base = X[Fb[:, 0]]
-        Eb = X[Fb[:, 1:]] - base[:, None, :]                          # (B, d-1, d)
-        s = np.sqrt(np.einsum("...ij,...ij->...i", Eb, Eb).max(axis=-1)) if Fb.shape[0] else np.zeros(0)
-        s = np.where(s > 0, s, 1.0)
-        Eb = Eb / s[:, None, None]
-        gram = np.einsum("bik,bjk->bij", Eb, Eb)
-        g = np.linalg.det(gram) if Fb.shape[0] else np.zeros(0)
-        area = float(np.sum(np.sqrt(np.maximum(g, 0.0)) * s ** (d - 1))) / math.factorial(d - 1)
+
+    # ---- 9. what the result claims beyond validity
+    _check_claims(out, tri, P, S, Ssorted, tree if tree_ok else None)
+    return out
+
+
+def _check_facets(out, P, S, Ssorted, orient, domain):
+    """Sections 5-7 of :func:`check`: facets in more than two simplices, interior
+    facets with both simplices on one side, duplicate simplices, boundary facets off
+    the domain boundary or facing inward, and the boundary measure."""
+    M, k1 = S.shape
+    d = k1 - 1
+    N = P.shape[0]
+    # side bit of each simplex (see ndtree._check_mesh): orientation < 0, the parity of
+    # its vertex row, and d's parity; degenerate simplices count as positive
+    tau = np.zeros(M, dtype=np.uint8)
+    for i in range(k1):
+        for j in range(i + 1, k1):
+            tau ^= (S[:, i] > S[:, j]).view(np.uint8)
+    tau ^= (orient < 0).view(np.uint8)
+    tau ^= np.uint8(d & 1)
+    res = facet_pass(Ssorted, tau, N) if M else None
+    if res is None and M:
+        res = _facets_by_rows(Ssorted, tau)
+    if res is None:
+        res = (np.empty(0, np.int64), np.empty(0, np.int64)), np.empty(0, np.int64), np.empty((0, 2), np.int64)
+    (b_owner, b_k), multiple, same = res
+    suspects = np.unique(np.concatenate([multiple, same.ravel()]))
+    if suspects.size:
+        order, starts, counts = _group_rows(Ssorted[suspects].astype(np.int64))
+        dup = counts > 1
+        if dup.any():
+            _defect(out, "duplicate-simplex", f"{int(dup.sum())} vertex sets used by several simplices",
+                    suspects[_members(order, counts, dup)], "simplices", M)
+    if multiple.size:
+        _defect(out, "facet-multiplicity", "facets in more than two simplices", multiple, "simplices", M)
+    if same.size:
+        _defect(out, "facet-same-side",
+                f"{len(same)} interior facets whose two opposite vertices are not strictly on "
+                f"opposite sides", np.unique(same), "simplices", M)
+
+    rows = Ssorted[b_owner]
+    Fb = np.stack([np.where(b_k <= c, rows[:, c + 1], rows[:, c]) for c in range(d)], axis=1) \
+        if len(rows) else np.empty((0, d), np.intp)
+    apex = rows[np.arange(len(rows)), b_k] if len(rows) else np.empty(0, np.intp)
+    on, outward = domain.classify_boundary_facets(P[Fb], P[apex])
+    if (~on).any():
+        _defect(out, "boundary-off-domain",
+                f"{int((~on).sum())} boundary facets (in one simplex) not on the domain boundary",
+                np.unique(b_owner[~on]), "simplices", M)
+    inward = on & ~outward
+    if inward.any():
+        _defect(out, "boundary-inward", f"{int(inward.sum())} boundary facets facing into the domain",
+                np.unique(b_owner[inward]), "simplices", M)
+    area = _boundary_measure(P, Fb, domain)
     if not abs(area - domain.boundary_measure) <= MEASURE_RTOL * domain.boundary_measure:
         _defect(out, "boundary-measure", f"boundary (d-1)-measure {area!r} != domain's "
                                          f"{domain.boundary_measure!r} (units of scale^(d-1))")
-    return out
+
+
+def _facets_by_rows(Ssorted, tau):
+    """:func:`ndtree._check_mesh.facet_pass` for vertex ids too wide to pack: facets
+    grouped as rows (exact, slower), same result."""
+    M, k1 = Ssorted.shape
+    d = k1 - 1
+    cols = np.arange(k1)
+    F = np.concatenate([Ssorted[:, cols != k] for k in range(k1)]).astype(np.int64)
+    kk = np.repeat(np.arange(k1), M)
+    owner = np.tile(np.arange(M), k1)
+    side = tau[owner] ^ (kk & 1).astype(np.uint8)
+    order, starts, counts = _group_rows(F)
+    one = counts == 1
+    b = order[starts[one]]
+    multiple = np.unique(owner[_members(order, counts, counts > 2)])
+    two = np.flatnonzero(counts == 2)
+    f1, f2 = order[starts[two]], order[starts[two] + 1]
+    bad = side[f1] == side[f2]
+    same = np.stack([owner[f1[bad]], owner[f2[bad]]], axis=1)
+    return (owner[b], kk[b]), multiple, same
+
+
+def _boundary_measure(P, Fb, domain):
+    """The (d-1)-measure of the boundary facets (Gram determinants, normalised), in
+    units of ``domain.scale**(d - 1)``; for d = 1 the number of boundary points."""
+    d = P.shape[1]
+    if d == 1:
+        return float(Fb.shape[0])
+    total = 0.0
+    for c0 in range(0, len(Fb), CHUNK):
+        X = (np.take(P, Fb[c0:c0 + CHUNK], axis=0) - domain.origin) / domain.scale
+        Eb = X[:, 1:, :] - X[:, :1, :]                                   # (B, d-1, d)
+        s = np.sqrt(np.einsum("...ij,...ij->...i", Eb, Eb).max(axis=-1))
+        s = np.where(s > 0, s, 1.0)
+        Eb = Eb / s[:, None, None]
+        g = np.linalg.det(np.einsum("bik,bjk->bij", Eb, Eb))
+        total += float(np.sum(np.sqrt(np.maximum(g, 0.0)) * s ** (d - 1)))
+    return total / math.factorial(d - 1)
+
+
+def _check_claims(out, tri, P, S, Ssorted, tree):
+    """Section 9 of :func:`check`: derived arrays and the construction's invariants."""
+    def defect(code, what, idx=None, noun=None, total=None):
+        _defect(out, code, what, idx, noun, total)
+
+    if hasattr(tri, "edges") and len(S):
+        check_edges(tri, P, Ssorted, defect)
+    if tree is not None and getattr(tri, "simplex_leaf", None) is not None:
+        check_leaves(tri, P, S, tree, defect)
+    check_angles(tri, P, S, defect)
+    planar_tree = tree is not None and getattr(tri, "domain", None) is not None and P.shape[1] == 2
+    if planar_tree and getattr(tri, "simplex_leaf", None) is None:
+        check_squares(tri, P, S, defect)
 
 
 def assert_valid(tri, points=None, *, domain=None) -> None:

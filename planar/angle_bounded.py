@@ -111,7 +111,7 @@ import numpy as np
 from ndtree import _memory, _threads
 from ndtree._input import as_points
 from ndtree._keys import argsort as _argsort, dilate, dilated_add, ranges as _ranges, undilate, unique as _unique
-from ndtree.check import _RowIndex, _group_rows
+from ndtree._rows import _RowIndex, _group_rows
 
 from . import _tiles, rectangles
 from .quadtree import diameter_pair

@@ -1,0 +1,174 @@
+"""The validator's combinatorial passes: facets (who shares which facet, from which
+side) and edges, in buckets of bounded size.
+
+Facets.  Facet ``k`` of a simplex is its sorted vertex row without column ``k``.
+Whether the two simplices sharing a facet lie on opposite sides of it is decided
+without geometry: for a simplex of orientation sign ``o`` whose vertex row has
+inversion parity ``p``, the oriented simplex (sorted facet, apex) has orientation
+``o * (-1)**(p + d - k)`` (moving the apex from sorted position ``k`` to the end
+takes ``d - k`` transpositions).  Two simplices lie on opposite sides of their
+common facet exactly when these signs differ -- the same exact answer as
+evaluating both orientations, from the orientation signs already decided.  The
+sign is stored as the lowest bit of the facet's packed key, so after one sort a
+valid interior facet is a pair of keys ``2f, 2f + 1`` and a boundary facet a
+single key.
+
+Buckets.  Keys pack the vertex ids (``b`` bits each) into one int64.  When they
+do not fit, or the facets are too many to sort at once, the facets are split by
+the high bits of their smallest vertex id: a bucket's keys share those bits and
+drop them, and each bucket is sorted on its own (memory bounded by
+:data:`BUCKET_ITEMS` keys).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["facet_pass", "simplex_edges_keys", "BUCKET_ITEMS"]
+
+#: At most about this many keys are sorted at once (8 bytes each, plus owners).
+BUCKET_ITEMS = 1 << 24
+
+_KEY_BITS = 63          # non-negative int64
+
+
+def id_bits(n: int) -> int:
+    return max(1, int(n - 1).bit_length())
+
+
+def bucket_bits(n_items: int, bits_needed: int, b: int):
+    """High bits of the smallest vertex id to bucket by: enough to fit the keys in
+    :data:`_KEY_BITS` and the buckets in :data:`BUCKET_ITEMS`; None if impossible."""
+    hb = max(0, bits_needed - _KEY_BITS, int(max(n_items, 1) - 1).bit_length() - BUCKET_ITEMS.bit_length() + 2)
+    hb = min(hb, b) if bits_needed - hb <= _KEY_BITS else None
+    if hb is None or bits_needed - hb > _KEY_BITS or hb > 12:
+        return None
+    return hb
+
+
+def _groups(col: np.ndarray, shift: int, nb: int):
+    """Stable grouping of rows by ``col >> shift`` into ``nb`` buckets: ``(order, starts)``."""
+    if nb == 1:
+        return np.arange(len(col)), np.array([0, len(col)])
+    key = (col >> shift).astype(np.int16)
+    order = np.argsort(key, kind="stable")
+    starts = np.concatenate([[0], np.cumsum(np.bincount(key, minlength=nb))])
+    return order, starts
+
+
+def _pack(cols, b, low_mask):
+    """Keys of vertex columns ``cols`` (first column masked by ``low_mask``)."""
+    key = cols[0] & low_mask
+    for c in cols[1:]:
+        key = (key << b) | c
+    return key
+
+
+def facet_pass(Ssorted: np.ndarray, tau: np.ndarray, n_vertices: int):
+    """Facets of the simplices ``Ssorted (M, d + 1)`` (rows sorted), with side bits
+    ``tau (M,) uint8`` (the bit of facet ``k`` is ``tau ^ (k & 1)``).
+
+    Returns ``(boundary, multiple, same_side)`` or None when the keys cannot be
+    packed: ``boundary`` the (owner, k) pairs of facets in one simplex;
+    ``multiple`` the owners of facets in more than two simplices; ``same_side`` the
+    owner pairs (p, 2) of facets in two simplices from the same side.
+    """
+    M, k1 = Ssorted.shape
+    d = k1 - 1
+    b = id_bits(n_vertices)
+    hb = bucket_bits(M * k1, d * b + 1, b)
+    if hb is None:
+        return None
+    nb = 1 << hb
+    shift = b - hb
+    low_mask = np.int64((1 << shift) - 1)
+    cols = np.arange(k1)
+    # facet 0's smallest vertex is column 1, the others' column 0
+    o0, st0 = _groups(Ssorted[:, 0], shift, nb)
+    o1, st1 = _groups(Ssorted[:, 1], shift, nb) if d >= 1 else (None, None)
+    bnd_owner, bnd_k, multi, pairs = [], [], [], []
+    for j in range(nb):
+        a = o0[st0[j]:st0[j + 1]]
+        z = o1[st1[j]:st1[j + 1]]
+        owner = np.concatenate([np.repeat(a, d), z]) if d else a
+        kk = np.concatenate([np.tile(np.arange(1, k1), len(a)), np.zeros(len(z), np.int64)])
+        if not len(owner):
+            continue
+        rows = Ssorted[owner]                                  # (F, d + 1)
+        fcols = [np.where(kk <= c, rows[:, c + 1], rows[:, c]) for c in range(d)]
+        key = _pack(fcols, b, low_mask)
+        key = (key << 1) | ((tau[owner] ^ (kk & 1)).astype(np.int64))
+        _analyse(key, owner, kk, bnd_owner, bnd_k, multi, pairs)
+    boundary = (np.concatenate(bnd_owner) if bnd_owner else np.empty(0, np.int64),
+                np.concatenate(bnd_k) if bnd_k else np.empty(0, np.int64))
+    multiple = np.concatenate(multi) if multi else np.empty(0, np.int64)
+    same = np.concatenate(pairs) if pairs else np.empty((0, 2), np.int64)
+    return boundary, multiple, same
+
+
+def _analyse(key, owner, kk, bnd_owner, bnd_k, multi, pairs):
+    """Sort one bucket's facet keys and sort out its boundary, multiple and same-side facets."""
+    sk = np.sort(key)
+    f = sk >> 1
+    start = np.flatnonzero(np.concatenate([[True], f[1:] != f[:-1]]))
+    count = np.diff(np.append(start, len(sk)))
+    one = count == 1
+    two = count == 2
+    # a pair from opposite sides is 2f, 2f + 1: the first key even, the second odd
+    second = sk[np.minimum(start + 1, len(sk) - 1)]
+    bad2 = two & (((sk[start] & 1) == 1) | ((second & 1) == 0))
+    many = count > 2
+    occ = key >> 1
+    if one.any():
+        bk = f[start[one]]
+        hit = _member(bk, occ)
+        bnd_owner.append(owner[hit])
+        bnd_k.append(kk[hit])
+    if many.any():
+        multi.append(np.unique(owner[_member(f[start[many]], occ)]))
+    if bad2.any():
+        hit = np.flatnonzero(_member_mask(f[start[bad2]], occ))
+        o = owner[hit][np.argsort(occ[hit], kind="stable")]
+        pairs.append(o.reshape(-1, 2))
+
+
+def _member_mask(sorted_keys, q):
+    pos = np.minimum(np.searchsorted(sorted_keys, q), len(sorted_keys) - 1)
+    return sorted_keys[pos] == q
+
+
+def _member(sorted_keys, q):
+    return np.flatnonzero(_member_mask(sorted_keys, q))
+
+
+def simplex_edges_keys(Ssorted: np.ndarray, n_vertices: int):
+    """The simplices' unique edges as sorted packed keys ``i << b | j`` (``i < j``),
+    one array per bucket of ``i``'s high bits, and ``b``; None when the keys do not fit.
+
+    Yields ``(lo_key, hi_key, keys)``: the bucket's key range and its sorted unique keys.
+    """
+    M, k1 = Ssorted.shape
+    b = id_bits(n_vertices)
+    if 2 * b > _KEY_BITS:
+        return None
+    pairs = [(i, j) for i in range(k1) for j in range(i + 1, k1)]
+    hb = bucket_bits(M * len(pairs), 2 * b, b)
+    if hb is None:
+        return None
+    nb = 1 << hb
+    shift = b - hb
+    groups = [_groups(Ssorted[:, i], shift, nb) for i in range(k1 - 1)]
+
+    def buckets():
+        for j in range(nb):
+            parts = []
+            for i in range(k1 - 1):
+                o, st = groups[i]
+                rows = Ssorted[o[st[j]:st[j + 1]]]
+                for jj in range(i + 1, k1):
+                    parts.append((rows[:, i] << b) | rows[:, jj])
+            keys = np.unique(np.concatenate(parts)) if parts else np.empty(0, np.int64)
+            lo = (j << shift) << b
+            hi = ((j + 1) << shift) << b
+            yield lo, hi, keys
+
+    return b, buckets()
