@@ -14,6 +14,7 @@ import numpy as np
 from ._check_exact import CHUNK, dot_signs
 from ._check_mesh import simplex_edges_keys
 from ._check_rows import _RowIndex
+from ._threads import run
 
 __all__ = ["check_edges", "check_leaves", "check_angles", "check_squares", "SQUARE_ULPS", "LENGTH_RTOL", "LENGTH_ULPS",
            "ANGLE_TOL", "ANGLE_PROMISES"]
@@ -51,11 +52,17 @@ def _pow2_unit(P):
 
 
 def _lengths(P, a, b, unit):
+    """``|P[b] - P[a]|`` in chunks (on threads, each writing its own slice), computed
+    in units of the power of two ``unit`` (exact scaling: no overflow of the squares)."""
     out = np.empty(len(a), dtype=np.float64)
-    for c0 in range(0, len(a), CHUNK * 4):
-        D = np.take(P, b[c0:c0 + CHUNK * 4], axis=0) - np.take(P, a[c0:c0 + CHUNK * 4], axis=0)
+    step = CHUNK * 4
+
+    def chunk(c0):
+        D = np.take(P, b[c0:c0 + step], axis=0) - np.take(P, a[c0:c0 + step], axis=0)
         D /= unit
         out[c0:c0 + len(D)] = np.sqrt(np.einsum("ij,ij->i", D, D)) * unit
+
+    run(chunk, range(0, len(a), step), work=len(a))
     return out
 
 
@@ -67,7 +74,7 @@ def check_edges(tri, P, Ssorted, defect):
     got = simplex_edges_keys(Ssorted, N)
     if got is None:                      # more than 2**31 vertices: not packable
         return
-    b, buckets = got
+    b, nb, bucket = got
     E = np.asarray(tri.edges)
     if E.ndim != 2 or E.shape[1] != 2 or E.dtype.kind not in "iu":
         defect("edge-set", f"edges must be an (E, 2) integer array, got {E.shape} {E.dtype}")
@@ -80,16 +87,24 @@ def check_edges(tri, P, Ssorted, defect):
     claimed = np.sort((E[:, 0] << b) | E[:, 1])
     rep = np.flatnonzero(claimed[1:] == claimed[:-1])
     unit = _pow2_unit(P)
-    total, n_own, extra, missing = 0.0, 0, [], []
-    for lo, hi, own in buckets:
-        n_own += len(own)
+
+    def judge(j):                     # on threads: one bucket of the simplices' edges
+        lo, hi, own = bucket(j)
         i0, i1 = np.searchsorted(claimed, [lo, hi])
         mine = claimed[i0:i1]
+        extra = missing = np.empty(0, np.int64)
         if len(mine) != len(own) or not np.array_equal(mine, own):
             u = np.unique(mine)
-            extra.append(np.setdiff1d(u, own, assume_unique=True))
-            missing.append(np.setdiff1d(own, u, assume_unique=True))
-        total += float(np.sum(_lengths(P, own >> b, own & ((1 << b) - 1), unit)))
+            extra = np.setdiff1d(u, own, assume_unique=True)
+            missing = np.setdiff1d(own, u, assume_unique=True)
+        length = float(np.sum(_lengths(P, own >> b, own & ((1 << b) - 1), unit)))
+        return len(own), length, extra, missing
+
+    found = run(judge, range(nb), work=len(Ssorted) if nb > 1 else 0)
+    n_own = sum(f[0] for f in found)
+    total = math.fsum(f[1] for f in found)
+    extra = [f[2] for f in found]
+    missing = [f[3] for f in found]
     mask = (1 << b) - 1
     if rep.size:
         k = np.unique(claimed[rep])
@@ -133,21 +148,23 @@ def check_leaves(tri, P, S, tree, defect):
     if bad.size:
         defect("simplex-outside-leaf", f"simplex_leaf outside [0, {m})", bad, "simplices", M)
         return
-    anchor = np.asarray(tree.leaf_anchor)
-    level = np.asarray(tree.leaf_level)
+    anchor = np.asarray(tree.leaf_anchor).astype(np.float64)
+    lv = -np.asarray(tree.leaf_level)[:, None]
     lo0 = np.asarray(tree.root_lo, dtype=np.float64)
     size = float(tree.root_size)
-    out = []
-    for c0 in range(0, M, CHUNK):
+    leaf_lo = lo0 + size * np.ldexp(anchor, lv)
+    anchor += 1.0
+    leaf_hi = lo0 + size * np.ldexp(anchor, lv)
+    del anchor, lv
+
+    def chunk(c0):
         lf = L[c0:c0 + CHUNK]
-        an = np.take(anchor, lf, axis=0).astype(np.float64)
-        lv = -np.take(level, lf)[:, None]
-        lo = lo0 + size * np.ldexp(an, lv)
-        hi = lo0 + size * np.ldexp(an + 1.0, lv)
+        lo = np.take(leaf_lo, lf, axis=0)[:, None, :]
+        hi = np.take(leaf_hi, lf, axis=0)[:, None, :]
         V = np.take(P, S[c0:c0 + CHUNK], axis=0)
-        off = np.any((V < lo[:, None, :]) | (V > hi[:, None, :]), axis=(1, 2))
-        if off.any():
-            out.append(np.flatnonzero(off) + c0)
+        return np.flatnonzero(((V < lo) | (V > hi)).any(axis=2).any(axis=1)) + c0
+
+    out = [o for o in run(chunk, range(0, M, CHUNK), work=M * S.shape[1]) if len(o)]
     if out:
         defect("simplex-outside-leaf", "simplices with a vertex outside the closed box of their leaf "
                                        "(simplex_leaf)", np.concatenate(out), "simplices", M)

@@ -31,6 +31,8 @@ import math
 
 import numpy as np
 
+from ._threads import run
+
 __all__ = ["orientation_and_det", "dot_signs", "exact_det_sign", "CHUNK"]
 
 EPS = float(np.finfo(np.float64).eps)
@@ -132,16 +134,16 @@ def orientation_and_det(P: np.ndarray, S: np.ndarray, unit: float):
     sign = np.empty(M, dtype=np.int8)
     det_out = np.empty(M, dtype=np.float64)
     fac = _bound_factor(d)
-    for c0 in range(0, M, CHUNK):
+
+    def chunk(c0):                    # on threads: each chunk writes its own slice
         V = np.take(P, S[c0:c0 + CHUNK], axis=0)               # (c, d + 1, d)
         with np.errstate(over="ignore", invalid="ignore"):
             D = V[:, 1:, :] - V[:, :1, :]
             big = float(np.max(np.abs(D))) if D.size else 0.0
+            half = 1.0
             if not np.isfinite(big):                           # differences overflowed
                 D = V[:, 1:, :] * 0.5 - V[:, :1, :] * 0.5
                 big, half = float(np.max(np.abs(D))), 2.0
-            else:
-                half = 1.0
             g = _pow2_below(big)
             D *= g
             det, perm = _det_and_perm(D)
@@ -152,6 +154,8 @@ def orientation_and_det(P: np.ndarray, S: np.ndarray, unit: float):
         sign[c0:c0 + len(V)] = s
         with np.errstate(over="ignore", under="ignore", invalid="ignore"):
             det_out[c0:c0 + len(V)] = det * ((half / g) / unit) ** d
+
+    run(chunk, range(0, M, CHUNK), work=M * k)
     return sign, det_out
 
 

@@ -23,10 +23,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._threads import run
+
 __all__ = ["facet_pass", "simplex_edges_keys", "BUCKET_ITEMS"]
 
 #: At most about this many keys are sorted at once (8 bytes each, plus owners).
-BUCKET_ITEMS = 1 << 24
+BUCKET_ITEMS = 1 << 22
 
 _KEY_BITS = 63          # non-negative int64
 
@@ -38,11 +40,10 @@ def id_bits(n: int) -> int:
 def bucket_bits(n_items: int, bits_needed: int, b: int):
     """High bits of the smallest vertex id to bucket by: enough to fit the keys in
     :data:`_KEY_BITS` and the buckets in :data:`BUCKET_ITEMS`; None if impossible."""
-    hb = max(0, bits_needed - _KEY_BITS, int(max(n_items, 1) - 1).bit_length() - BUCKET_ITEMS.bit_length() + 2)
-    hb = min(hb, b) if bits_needed - hb <= _KEY_BITS else None
-    if hb is None or bits_needed - hb > _KEY_BITS or hb > 12:
-        return None
-    return hb
+    need = max(0, bits_needed - _KEY_BITS)
+    hb = max(need, int(max(n_items, 1) - 1).bit_length() - BUCKET_ITEMS.bit_length() + 2)
+    hb = min(hb, b, 12)
+    return None if hb < need else hb
 
 
 def _groups(col: np.ndarray, shift: int, nb: int):
@@ -75,34 +76,105 @@ def facet_pass(Ssorted: np.ndarray, tau: np.ndarray, n_vertices: int):
     M, k1 = Ssorted.shape
     d = k1 - 1
     b = id_bits(n_vertices)
-    hb = bucket_bits(M * k1, d * b + 1, b)
+    hb, ib = _facet_buckets(Ssorted, d * b + 1, b)
     if hb is None:
         return None
     nb = 1 << hb
     shift = b - hb
     low_mask = np.int64((1 << shift) - 1)
-    cols = np.arange(k1)
     # facet 0's smallest vertex is column 1, the others' column 0
     o0, st0 = _groups(Ssorted[:, 0], shift, nb)
-    o1, st1 = _groups(Ssorted[:, 1], shift, nb) if d >= 1 else (None, None)
+    o1, st1 = _groups(Ssorted[:, 1], shift, nb)
     bnd_owner, bnd_k, multi, pairs = [], [], [], []
-    for j in range(nb):
+
+    def bucket(j):                    # on threads: each bucket returns its own findings
         a = o0[st0[j]:st0[j + 1]]
         z = o1[st1[j]:st1[j + 1]]
-        owner = np.concatenate([np.repeat(a, d), z]) if d else a
-        kk = np.concatenate([np.tile(np.arange(1, k1), len(a)), np.zeros(len(z), np.int64)])
-        if not len(owner):
-            continue
-        rows = Ssorted[owner]                                  # (F, d + 1)
-        fcols = [np.where(kk <= c, rows[:, c + 1], rows[:, c]) for c in range(d)]
-        key = _pack(fcols, b, low_mask)
-        key = (key << 1) | ((tau[owner] ^ (kk & 1)).astype(np.int64))
-        _analyse(key, owner, kk, bnd_owner, bnd_k, multi, pairs)
+        found = ([], [], [], [])
+        if not len(a) and not len(z):
+            return found
+        Sa, Sz = Ssorted[a], Ssorted[z]
+        ta, tz = tau[a].astype(np.int64), tau[z].astype(np.int64)
+        keys = [(_pack([Sa[:, c] for c in range(k1) if c != k], b, low_mask) << 1) | (ta ^ (k & 1))
+                for k in range(1, k1)]
+        keys.append((_pack([Sz[:, c] for c in range(1, k1)], b, low_mask) << 1) | tz)
+        del Sa, Sz
+        key = np.concatenate(keys)
+        del keys
+        owner = np.concatenate([a] * d + [z])
+        kk = np.concatenate([np.repeat(np.arange(1, k1), len(a)), np.zeros(len(z), np.int64)])
+        if ib:
+            key <<= ib
+            key |= np.arange(len(key), dtype=np.int64)
+            _analyse_indexed(key, ib, owner, kk, *found)
+        else:
+            _analyse(key, owner, kk, *found)
+        return found
+
+    for f in run(bucket, range(nb), work=M * k1 if nb > 1 else 0):
+        bnd_owner += f[0]
+        bnd_k += f[1]
+        multi += f[2]
+        pairs += f[3]
     boundary = (np.concatenate(bnd_owner) if bnd_owner else np.empty(0, np.int64),
                 np.concatenate(bnd_k) if bnd_k else np.empty(0, np.int64))
     multiple = np.concatenate(multi) if multi else np.empty(0, np.int64)
     same = np.concatenate(pairs) if pairs else np.empty((0, 2), np.int64)
     return boundary, multiple, same
+
+
+def _facet_buckets(Ssorted, need, b):
+    """``(hb, ib)``: bucket by the top ``hb`` bits of the facets' smallest vertex id so
+    that the keys fit and no bucket exceeds :data:`BUCKET_ITEMS` facets, and, where the
+    keys leave room, ``ib`` low bits for each facet's position in its bucket (the sort
+    then carries the owners: no lookup afterwards; 0 when there is no room).
+    ``(None, 0)`` when the keys cannot be packed at all."""
+    M, k1 = Ssorted.shape
+    hb = max(0, need - _KEY_BITS)
+    fallback = None
+    while hb <= min(b, 12):
+        shift = b - hb
+        if hb:
+            c0 = np.bincount(Ssorted[:, 0] >> shift, minlength=1 << hb)
+            c1 = np.bincount(Ssorted[:, 1] >> shift, minlength=1 << hb)
+            fmax = int(np.max((k1 - 1) * c0 + c1))
+        else:
+            fmax = M * k1
+        if fmax <= BUCKET_ITEMS:
+            ib = max(1, (fmax - 1).bit_length())
+            if need - hb + ib <= _KEY_BITS:
+                return hb, ib
+            if fallback is None:
+                fallback = hb
+            if hb >= 10:
+                break
+        hb += 1
+    return (fallback, 0) if fallback is not None else (None, 0)
+
+
+def _analyse_indexed(sk, ib, owner, kk, bnd_owner, bnd_k, multi, pairs):
+    """:func:`_analyse` for keys ``(facet << 1 | side) << ib | position``: sorted, the
+    positions come with them."""
+    sk.sort()
+    pos = sk & ((1 << ib) - 1)
+    sk >>= ib
+    f = sk >> 1
+    start = np.flatnonzero(np.concatenate([[True], f[1:] != f[:-1]]))
+    count = np.diff(np.append(start, len(sk)))
+    one = count == 1
+    two = count == 2
+    second = sk[np.minimum(start + 1, len(sk) - 1)]
+    bad2 = two & (((sk[start] & 1) == 1) | ((second & 1) == 0))
+    many = count > 2
+    if one.any():
+        hit = pos[start[one]]
+        bnd_owner.append(owner[hit])
+        bnd_k.append(kk[hit])
+    if many.any():
+        multi.append(np.unique(owner[pos[np.repeat(many, count)]]))
+    if bad2.any():
+        s2 = start[bad2]
+        pairs.append(np.stack([owner[pos[s2]], owner[pos[s2 + 1]]], axis=1))
 
 
 def _analyse(key, owner, kk, bnd_owner, bnd_k, multi, pairs):
@@ -126,9 +198,21 @@ def _analyse(key, owner, kk, bnd_owner, bnd_k, multi, pairs):
     if many.any():
         multi.append(np.unique(owner[_member(f[start[many]], occ)]))
     if bad2.any():
-        hit = np.flatnonzero(_member_mask(f[start[bad2]], occ))
+        hit = _member(f[start[bad2]], occ)
         o = owner[hit][np.argsort(occ[hit], kind="stable")]
         pairs.append(o.reshape(-1, 2))
+
+
+def _sorted_unique(keys):
+    """``np.unique`` of an int64 array by an in-place value sort (numpy's hashing
+    ``unique`` is several times slower on 10^7 keys)."""
+    keys.sort()
+    if len(keys) < 2:
+        return keys
+    keep = np.empty(len(keys), dtype=bool)
+    keep[0] = True
+    np.not_equal(keys[1:], keys[:-1], out=keep[1:])
+    return keys[keep]
 
 
 def _member_mask(sorted_keys, q):
@@ -136,15 +220,31 @@ def _member_mask(sorted_keys, q):
     return sorted_keys[pos] == q
 
 
+#: Bits of the bitmap that prefilters :func:`_member` (a 1 MB bool table).
+_FILTER_BITS = 20
+
+
 def _member(sorted_keys, q):
+    """Positions of the queries ``q`` found in ``sorted_keys``.  Few keys against many
+    queries (the boundary facets of a bucket): a bitmap of the keys' low bits first
+    discards almost every query with one gather, then only the candidates are searched."""
+    if not len(sorted_keys) or not len(q):
+        return np.empty(0, np.intp)
+    if 16 * len(sorted_keys) < len(q):
+        mask = (1 << _FILTER_BITS) - 1
+        table = np.zeros(1 << _FILTER_BITS, dtype=bool)
+        table[sorted_keys & mask] = True
+        cand = np.flatnonzero(table[q & mask])
+        return cand[_member_mask(sorted_keys, q[cand])]
     return np.flatnonzero(_member_mask(sorted_keys, q))
 
 
 def simplex_edges_keys(Ssorted: np.ndarray, n_vertices: int):
     """The simplices' unique edges as sorted packed keys ``i << b | j`` (``i < j``),
-    one array per bucket of ``i``'s high bits, and ``b``; None when the keys do not fit.
+    one array per bucket of ``i``'s high bits; None when the keys do not fit.
 
-    Yields ``(lo_key, hi_key, keys)``: the bucket's key range and its sorted unique keys.
+    Returns ``(b, nb, bucket)``: ``bucket(j)`` for ``j < nb`` gives ``(lo_key, hi_key,
+    keys)``, the bucket's key range and its sorted unique keys.
     """
     M, k1 = Ssorted.shape
     b = id_bits(n_vertices)
@@ -158,17 +258,14 @@ def simplex_edges_keys(Ssorted: np.ndarray, n_vertices: int):
     shift = b - hb
     groups = [_groups(Ssorted[:, i], shift, nb) for i in range(k1 - 1)]
 
-    def buckets():
-        for j in range(nb):
-            parts = []
-            for i in range(k1 - 1):
-                o, st = groups[i]
-                rows = Ssorted[o[st[j]:st[j + 1]]]
-                for jj in range(i + 1, k1):
-                    parts.append((rows[:, i] << b) | rows[:, jj])
-            keys = np.unique(np.concatenate(parts)) if parts else np.empty(0, np.int64)
-            lo = (j << shift) << b
-            hi = ((j + 1) << shift) << b
-            yield lo, hi, keys
+    def bucket(j):
+        parts = []
+        for i in range(k1 - 1):
+            o, st = groups[i]
+            rows = Ssorted[o[st[j]:st[j + 1]]]
+            for jj in range(i + 1, k1):
+                parts.append((rows[:, i] << b) | rows[:, jj])
+        keys = _sorted_unique(np.concatenate(parts)) if parts else np.empty(0, np.int64)
+        return (j << shift) << b, ((j + 1) << shift) << b, keys
 
-    return b, buckets()
+    return b, nb, bucket
