@@ -33,7 +33,7 @@ import numpy as np
 
 from ._threads import run
 
-__all__ = ["orientation_and_det", "dot_signs", "exact_det_sign", "CHUNK"]
+__all__ = ["orientation_and_det", "simplex_signs", "dot_signs", "exact_det_sign", "CHUNK"]
 
 EPS = float(np.finfo(np.float64).eps)
 
@@ -133,30 +133,46 @@ def orientation_and_det(P: np.ndarray, S: np.ndarray, unit: float):
     d = P.shape[1]
     sign = np.empty(M, dtype=np.int8)
     det_out = np.empty(M, dtype=np.float64)
-    fac = _bound_factor(d)
 
     def chunk(c0):                    # on threads: each chunk writes its own slice
         V = np.take(P, S[c0:c0 + CHUNK], axis=0)               # (c, d + 1, d)
-        with np.errstate(over="ignore", invalid="ignore"):
-            D = V[:, 1:, :] - V[:, :1, :]
-            big = float(np.max(np.abs(D))) if D.size else 0.0
-            half = 1.0
-            if not np.isfinite(big):                           # differences overflowed
-                D = V[:, 1:, :] * 0.5 - V[:, :1, :] * 0.5
-                big, half = float(np.max(np.abs(D))), 2.0
-            g = _pow2_below(big)
-            D *= g
-            det, perm = _det_and_perm(D)
-            sure = (np.abs(det) > fac * perm) & (perm > TINY) & np.isfinite(det)
-        s = np.sign(det).astype(np.int8)
-        for i in np.flatnonzero(~sure):
-            s[i] = _exact_orientation(V[i])
+        s, det, scale = _signs(V)
         sign[c0:c0 + len(V)] = s
         with np.errstate(over="ignore", under="ignore", invalid="ignore"):
-            det_out[c0:c0 + len(V)] = det * ((half / g) / unit) ** d
+            det_out[c0:c0 + len(V)] = det * (scale / unit) ** d
 
     run(chunk, range(0, M, CHUNK), work=M * k)
     return sign, det_out
+
+
+def simplex_signs(V: np.ndarray) -> np.ndarray:
+    """Exact orientation signs ``(m,) int8`` of simplices given by their vertex
+    coordinates ``V (m, d + 1, d)`` (e.g. a facet and an apex)."""
+    V = np.asarray(V, dtype=np.float64)
+    if not len(V):
+        return np.zeros(0, dtype=np.int8)
+    return np.concatenate([_signs(V[c0:c0 + CHUNK])[0] for c0 in range(0, len(V), CHUNK)])
+
+
+def _signs(V):
+    """``(sign, det, scale)`` of one chunk ``V (c, d + 1, d)``: exact signs, and the
+    float determinants in units of ``scale`` (``det * scale**d`` in raw units)."""
+    d = V.shape[2]
+    with np.errstate(over="ignore", invalid="ignore"):
+        D = V[:, 1:, :] - V[:, :1, :]
+        big = float(np.max(np.abs(D))) if D.size else 0.0
+        half = 1.0
+        if not np.isfinite(big):                               # differences overflowed
+            D = V[:, 1:, :] * 0.5 - V[:, :1, :] * 0.5
+            big, half = float(np.max(np.abs(D))), 2.0
+        g = _pow2_below(big)
+        D *= g
+        det, perm = _det_and_perm(D)
+        sure = (np.abs(det) > _bound_factor(d) * perm) & (perm > TINY) & np.isfinite(det)
+    s = np.sign(det).astype(np.int8)
+    for i in np.flatnonzero(~sure):
+        s[i] = _exact_orientation(V[i])
+    return s, det, half / g
 
 
 def dot_signs(a: np.ndarray, o: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -14,8 +14,8 @@ from fractions import Fraction
 
 import numpy as np
 
+from ndtree._check_exact import simplex_signs
 from ndtree.check import Domain
-from ndtree.predicates import orient2d
 
 __all__ = ["ConvexPolygon", "PolygonDomain", "BOUNDARY_RTOL", "convex_hull_ccw"]
 
@@ -200,7 +200,7 @@ class ConvexPolygon(PolygonDomain):
             fwd = np.einsum("ij,ij->i", f1 - f0, t) > 0      # raw: normalising can merge close points
             s0 = np.where(fwd[:, None], f0, f1)
             s1 = np.where(fwd[:, None], f1, f0)
-            out[i] = orient2d(s0, s1, raw_a[i]) > 0
+            out[i] = simplex_signs(np.stack([s0, s1, raw_a[i]], axis=1)) > 0
         return on, out
 
     def __repr__(self):

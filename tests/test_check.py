@@ -615,3 +615,196 @@ def test_volume_allows_the_rounding_of_coordinates_far_from_the_origin():
     assert check(tri) == []
     holed = PlanarTriangulation(P, T[1:], 4, domain=dom)
     assert check(holed) != []
+
+
+# ----------------------------------------------------------------------------- claims (issue 19 §3)
+
+def with_claims(tri, *, edges=None, lengths=None, total=None):
+    """``tri`` again, claiming the given ``edges`` / ``edge_lengths`` / ``total_edge_length``
+    (each defaults to the true one, computed by the generic extractor)."""
+    from ndtree.triangulation import edge_lengths, unique_edges
+    E = unique_edges(tri.simplices) if edges is None else np.asarray(edges)
+    L = edge_lengths(tri.points, E) if lengths is None else np.asarray(lengths)
+    out = Triangulation(tri.points, tri.simplices, tri.n_input, tree=tri.tree,
+                        edges_fn=lambda: (E, L),
+                        length_fn=None if total is None else (lambda: total))
+    return out
+
+
+@pytest.mark.parametrize("d", [1, 2, 3])
+def test_edge_claims_of_a_valid_result_pass(d):
+    tri = kuhn(d, 2)
+    assert check(with_claims(tri)) == []
+    true = with_claims(tri).total_edge_length
+    assert check(with_claims(tri, total=true * (1 + 1e-14))) == []     # rounding, not a defect
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_wrong_edge_list(d):
+    from ndtree.triangulation import unique_edges
+    tri = kuhn(d, 2)
+    E = unique_edges(tri.simplices)
+    far = np.array([[0, len(tri.points) - 1]])                        # opposite corners: in no simplex
+    assert not (np.all(E == far, axis=1)).any()
+    for bad in (np.concatenate([E, far]), E[1:], np.concatenate([E, E[:1]]), E[:, ::-1]):
+        defects = check(with_claims(tri, edges=bad, lengths=np.ones(len(bad))))
+        assert "edge-set" in defect_codes(defects), bad.shape
+    msg = next(m for m in check(with_claims(tri, edges=np.concatenate([E, far]))) if m.startswith("edge-set"))
+    assert f"(0, {len(tri.points) - 1})" in msg
+
+
+def test_wrong_edge_lengths_and_total():
+    from ndtree.triangulation import edge_lengths, unique_edges
+    tri = kuhn(2, 2)
+    E = unique_edges(tri.simplices)
+    L = edge_lengths(tri.points, E)
+    L2 = L.copy()
+    L2[3] *= 1 + 1e-9
+    defects = check(with_claims(tri, lengths=L2, total=L.sum()))
+    assert defect_codes(defects) == {"edge-length"}
+    assert listed(defects[0]) == [3]
+    # without a total of its own the result sums its (wrong) lengths: both are reported
+    assert defect_codes(check(with_claims(tri, lengths=L2))) == {"edge-length", "total-edge-length"}
+    # the reported class: a total of 7320.568 where the simplices' edges sum to 7312.932
+    assert defect_codes(check(with_claims(tri, total=L.sum() * 7320.568 / 7312.932))) == {"total-edge-length"}
+    assert defect_codes(check(with_claims(tri, total=L.sum() + 1e-9))) == {"total-edge-length"}
+
+
+def test_simplex_outside_its_leaf():
+    import ndtree
+    X = np.random.default_rng(3).random((40, 2))
+    tri = ndtree.triangulate(X)
+    assert check(tri, X) == []
+    wrong = Triangulation(tri.points, tri.simplices, tri.n_input, tree=tri.tree)
+    wrong.simplex_leaf = np.roll(tri.simplex_leaf, 1)
+    c = codes(wrong, points=X)
+    assert c == {"simplex-outside-leaf"}
+    wrong.simplex_leaf = tri.simplex_leaf[1:]
+    assert codes(wrong, points=X) == {"simplex-outside-leaf"}
+
+
+@pytest.mark.parametrize("d,truncate,balance", [(1, False, "face"), (2, True, "full"), (3, False, "face"),
+                                                (3, True, "full"), (4, False, "face")])
+def test_ndtree_modes_pass_with_their_claims(d, truncate, balance):
+    import ndtree
+    X = np.random.default_rng(d).random((30 if d == 4 else 80, d))
+    tri = ndtree.triangulate(X, truncate=truncate, balance=balance)
+    assert tri.simplex_leaf is not None
+    assert check(tri, X) == []
+
+
+def _planar(points, triangles, variant, tree=None):
+    from planar.domain import ConvexPolygon, convex_hull_ccw
+    from planar.result import PlanarTriangulation
+    P = np.asarray(points, dtype=np.float64)
+    return PlanarTriangulation(P, triangles, len(P), tree, variant=variant,
+                               domain=ConvexPolygon(P[convex_hull_ccw(P)]))
+
+
+def test_angle_bounds_of_the_variants():
+    eq = [[0.0, 0.0], [1.0, 0.0], [0.5, 0.75]]                        # angles 56.3, 56.3, 67.4
+    right = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]                      # 45, 45, 90 exactly
+    for v in ("angle-bounded", "nonobtuse", "aligned"):
+        assert check(_planar(eq, [[0, 1, 2]], v)) == []
+    assert codes(_planar(right, [[0, 1, 2]], "angle-bounded")) == {"angle-bound"}
+    assert codes(_planar(right, [[0, 1, 2]], "nonobtuse")) == {"angle-bound"}     # 90 is not < 90
+    assert check(_planar(right, [[0, 1, 2]], "aligned")) == []                    # no promise
+    # one ulp short of 90 degrees is acute: decided exactly, not by a tolerance
+    acute = [[0.0, 0.0], [1.0, 0.0], [np.nextafter(0.0, 1.0) * 2 ** 60, 1.0]]
+    assert check(_planar(acute, [[0, 1, 2]], "nonobtuse")) == []
+    # 81 degrees breaks [36, 80]
+    t = np.radians(81.0)
+    wide = [[0.0, 0.0], [1.0, 0.0], [np.cos(t) * 0.8, np.sin(t) * 0.8]]
+    assert codes(_planar(wide, [[0, 1, 2]], "angle-bounded")) == {"angle-bound"}
+
+
+def test_angle_bounded_output_and_a_broken_one():
+    from planar.angle_bounded import angle_bounded
+    X = np.random.default_rng(0).random((20, 2))
+    tri = angle_bounded(X)
+    assert check(tri, X) == []
+    P = tri.points.copy()
+    T = tri.simplices
+    s = tri.n_input + int(np.argmax(np.bincount(T.ravel())[tri.n_input:]))   # a Steiner vertex
+    star = np.flatnonzero(np.any(T == s, axis=1))
+    P[s] += 0.2 * (P[T[star[0]]].mean(axis=0) - P[s])                    # pulled into one triangle
+    moved = type(tri)(P, T, tri.n_input, None, variant=tri.variant, domain=tri.domain)
+    assert "angle-bound" in codes(moved, points=X)
+
+
+def test_triangle_outside_its_square():
+    P = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    one = _planar(P, [[0, 1, 2], [0, 2, 3]], "aligned", tree=uniform_tree(2, 0))
+    assert check(one) == []
+    four = _planar(P, [[0, 1, 2], [0, 2, 3]], "aligned", tree=uniform_tree(2, 1))
+    defects = check(four)
+    assert defect_codes(defects) == {"triangle-outside-square"}
+    assert listed(defects[0]) == [0, 1]
+
+
+@pytest.mark.parametrize("variant", ["basic", "aligned", "truncated", "nonobtuse"])
+def test_planar_variants_pass_with_their_claims(variant):
+    import planar
+    X = np.random.default_rng(7).random((60, 2))
+    tri = planar.triangulate(X, variant)
+    assert planar.check(tri, X) == []
+
+
+def test_planar_aligned_square_moved():
+    """A rotated-frame result (Section 3's aligned row) whose tree is moved by half a
+    square: its triangles straddle the moved squares."""
+    import planar
+    from ndtree.triangulation import Tree
+    X = np.random.default_rng(8).random((60, 2))
+    tri = planar.triangulate(X, "aligned")
+    assert not tri.frame.is_identity
+    t = tri.tree
+    side = t.root_size * 2.0 ** -int(t.leaf_level.max())
+    tri.tree = Tree(root_lo=t.root_lo + side / 2, root_size=t.root_size, leaf_anchor=t.leaf_anchor,
+                    leaf_level=t.leaf_level, point_leaf=t.point_leaf, balance=t.balance,
+                    truncate=t.truncate, floor_level=t.floor_level, n_input=t.n_input)
+    assert "triangle-outside-square" in codes(tri, points=X)
+
+
+def test_pair_input_and_type_error():
+    tri = kuhn(2, 2)
+    assert check((tri.points, tri.simplices)) == []
+    assert check((tri.points, tri.simplices[1:])) != []
+    with pytest.raises(TypeError, match="pair"):
+        check(tri.points)
+    with pytest.raises(TypeError):
+        check(None)
+
+
+def test_dot_signs_are_exact():
+    from ndtree._check_exact import dot_signs
+    o = np.zeros((3, 2))
+    a = np.array([[1.0, 0.0]] * 3)
+    tiny = np.nextafter(0.0, 1.0)
+    b = np.array([[0.0, 1.0], [tiny, 1e300], [-tiny, 1.0]])
+    assert dot_signs(a, o, b).tolist() == [0, 1, -1]
+
+
+def test_validator_imports_no_construction_code():
+    """The judging shares no code with the constructions it judges: the validator's
+    modules import only numpy, each other and the thread runner, and the constructions
+    import nothing from them."""
+    import ast
+    import pathlib
+    root = pathlib.Path(__file__).resolve().parents[1]
+    mine = {"check", "_check_exact", "_check_mesh", "_check_claims", "_check_rows"}
+    for name in mine:
+        tree = ast.parse((root / "ndtree" / f"{name}.py").read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and node.level == 1:
+                assert node.module in mine | {"_threads"}, (name, node.module)
+            elif isinstance(node, (ast.Import, ast.ImportFrom)) and not getattr(node, "level", 0):
+                mods = [a.name for a in node.names] if isinstance(node, ast.Import) else [node.module]
+                assert all(m.split(".")[0] in {"numpy", "math", "itertools", "__future__"} for m in mods), mods
+    for path in list((root / "planar").glob("*.py")) + list((root / "ndtree").glob("*.py")):
+        if path.stem in mine or path.stem == "__init__" or path.name == "domain.py":
+            continue
+        text = path.read_text()
+        for bad in ("ndtree.check import _RowIndex", "_check_exact", "_check_mesh", "_check_claims", "_check_rows",
+                    "from ndtree.check import _", "from .check import _"):
+            assert bad not in text, (path.name, bad)
