@@ -216,8 +216,10 @@ SQUARE_ULPS = 256
 def check_squares(tri, P, S, defect):
     """Every triangle of a planar quadtree result inside one square of its tree
     (Sections 2.2-3: each square is triangulated on its own, clipped to the hull in
-    the basic variant): the square holding the triangle's centroid must hold its
-    three vertices (closed, within :data:`SQUARE_ULPS` in a rotated frame)."""
+    the basic variant): some square must hold its three vertices (closed, within
+    :data:`SQUARE_ULPS` in a rotated frame).  The candidate is the square holding the
+    centroid, and for slivers along a side (whose rounded centroid may lie a few ulps
+    across it) the squares holding the centroid moved by that much along each axis."""
     tree = tri.tree
     frame = getattr(tri, "frame", None)
     leaves = getattr(tri, "square_leaves", None)
@@ -239,35 +241,47 @@ def check_squares(tri, P, S, defect):
         sel = np.flatnonzero(level == lv)
         tables[int(lv)] = (sel, _RowIndex(anchor[sel]))
     M = len(S)
-    out, lost = [], []
-    for c0 in range(0, M, CHUNK):
-        V = np.take(Y, S[c0:c0 + CHUNK], axis=0)                  # (c, 3, 2)
-        cen = (V.sum(axis=1) / 3.0 - lo0) / size
-        where = np.full(len(V), -1, dtype=np.int64)
+    # a sliver along a square side may have its rounded centroid a few ulps across it:
+    # such triangles are located again from the centroid moved by that much
+    nudge = (max(tol, 4 * float(np.spacing(np.max(np.abs(Y))))) if len(Y) else 0.0) / size
+    top = 1.0 - 2.0 ** -53
+
+    def locate(cen):
+        where = np.full(len(cen), -1, dtype=np.int64)
+        cen = np.clip(cen, 0.0, top)
         for lv, (sel, index) in tables.items():
             todo = np.flatnonzero(where < 0)
             if not len(todo):
                 break
-            a = np.floor(np.ldexp(cen[todo], lv)).astype(np.int64)
-            hit = index.find(a)
+            hit = index.find(np.floor(np.ldexp(cen[todo], lv)).astype(np.int64))
             ok = hit >= 0
             where[todo[ok]] = sel[hit[ok]]
-        found = where >= 0
-        if (~found).any():
-            lost.append(np.flatnonzero(~found) + c0)
-        w = np.flatnonzero(found)
+        return where
+
+    def inside(V, where):
+        ok = where >= 0
+        w = np.flatnonzero(ok)
         an = anchor[where[w]].astype(np.float64)
         lv = -level[where[w]][:, None]
-        lo = lo0 + size * np.ldexp(an, lv) - tol
-        hi = lo0 + size * np.ldexp(an + 1.0, lv) + tol
-        Vw = V[w]
-        off = np.any((Vw < lo[:, None, :]) | (Vw > hi[:, None, :]), axis=(1, 2))
-        if off.any():
-            out.append(w[off] + c0)
-    if lost:
-        defect("triangle-outside-square", "triangles whose centroid is in no triangulated square",
-               np.concatenate(lost), "triangles", M)
+        lo = (lo0 + size * np.ldexp(an, lv) - tol)[:, None, :]
+        hi = (lo0 + size * np.ldexp(an + 1.0, lv) + tol)[:, None, :]
+        ok[w] = ~((V[w] < lo) | (V[w] > hi)).any(axis=2).any(axis=1)
+        return ok
+
+    def chunk(c0):
+        V = np.take(Y, S[c0:c0 + CHUNK], axis=0)                  # (c, 3, 2)
+        cen = (V.sum(axis=1) / 3.0 - lo0) / size
+        ok = inside(V, locate(cen))
+        for dx in (-nudge, 0.0, nudge):
+            for dy in (-nudge, 0.0, nudge):
+                bad = np.flatnonzero(~ok)
+                if not len(bad):
+                    break
+                ok[bad] = inside(V[bad], locate(cen[bad] + np.array([dx, dy])))
+        return np.flatnonzero(~ok) + c0
+
+    out = [o for o in run(chunk, range(0, M, CHUNK), work=3 * M) if len(o)]
     if out:
-        defect("triangle-outside-square", "triangles not inside the square holding their centroid"
+        defect("triangle-outside-square", "triangles inside no triangulated square (located by their centroid)"
                                           + (f" (tolerance {tol!r} in the rotated frame)" if rotated else ""),
                np.concatenate(out), "triangles", M)
