@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from ._check_exact import CHUNK, dot_signs
-from ._check_mesh import simplex_edges_keys
+from ._check_mesh import id_bits, simplex_edges_keys
 from ._check_rows import _RowIndex
 from ._threads import run
 
@@ -66,15 +66,20 @@ def _lengths(P, a, b, unit):
     return out
 
 
-def check_edges(tri, P, Ssorted, defect):
+def check_edges(tri, P, Ssorted, defect, edge_buckets=None):
     """``edges`` equal, as a set of rows ``i < j`` without repeats, to the simplices'
     edges; ``edge_lengths[k]`` the length of ``edges[k]``; ``total_edge_length`` the
-    sum of the simplices' edge lengths (:data:`LENGTH_RTOL`, :data:`LENGTH_ULPS`)."""
+    sum of the simplices' edge lengths (:data:`LENGTH_RTOL`, :data:`LENGTH_ULPS`).
+    ``edge_buckets``: the simplices' edges as :func:`ndtree._check_mesh.facet_pass`
+    lists them in 2-D (else they are listed here)."""
     N, d = P.shape
-    got = simplex_edges_keys(Ssorted, N)
-    if got is None:                      # more than 2**31 vertices: not packable
-        return
-    b, nb, bucket = got
+    if edge_buckets is not None:         # 2-D: the facet pass listed the edges already
+        b, nb, bucket = id_bits(N), len(edge_buckets), edge_buckets.__getitem__
+    else:
+        got = simplex_edges_keys(Ssorted, N)
+        if got is None:                  # more than 2**31 vertices: not packable
+            return
+        b, nb, bucket = got
     E = np.asarray(tri.edges)
     if E.ndim != 2 or E.shape[1] != 2 or E.dtype.kind not in "iu":
         defect("edge-set", f"edges must be an (E, 2) integer array, got {E.shape} {E.dtype}")
@@ -206,7 +211,7 @@ def check_angles(tri, P, S, defect):
 
 
 #: Tolerance of the per-square containment of planar quadtree results, in ulps of
-#: the largest frame coordinate: the tree of the aligned variants lives in a rotated
+#: the largest output or frame coordinate: the tree of the aligned variants lives in a rotated
 #: frame (Section 3), and mapping the output back into it rounds each coordinate by a
 #: few ulps, on top of the up to 64 ulps by which near-side points were snapped onto
 #: square sides there.  In an unrotated frame the comparison is exact.
@@ -235,7 +240,10 @@ def check_squares(tri, P, S, defect):
         Y = np.stack([D[:, 0] * R[0, 0] + D[:, 1] * R[0, 1], D[:, 0] * R[1, 0] + D[:, 1] * R[1, 1]], axis=1)
     else:
         Y = P
-    tol = SQUARE_ULPS * float(np.spacing(np.max(np.abs(Y)))) if rotated and len(Y) else 0.0
+    # output coordinates round at their own magnitude (far from the origin: more than
+    # the frame's), and the frame's coordinates at theirs
+    mag = max(float(np.max(np.abs(Y))), float(np.max(np.abs(P)))) if len(Y) else 0.0
+    tol = SQUARE_ULPS * float(np.spacing(mag)) if rotated else 0.0
     tables = {}
     for lv in np.unique(level):
         sel = np.flatnonzero(level == lv)

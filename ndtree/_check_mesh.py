@@ -68,10 +68,12 @@ def facet_pass(Ssorted: np.ndarray, tau: np.ndarray, n_vertices: int):
     """Facets of the simplices ``Ssorted (M, d + 1)`` (rows sorted), with side bits
     ``tau (M,) uint8`` (the bit of facet ``k`` is ``tau ^ (k & 1)``).
 
-    Returns ``(boundary, multiple, same_side)`` or None when the keys cannot be
-    packed: ``boundary`` the (owner, k) pairs of facets in one simplex;
+    Returns ``(boundary, multiple, same_side, edges)`` or None when the keys cannot
+    be packed: ``boundary`` the (owner, k) pairs of facets in one simplex;
     ``multiple`` the owners of facets in more than two simplices; ``same_side`` the
-    owner pairs (p, 2) of facets in two simplices from the same side.
+    owner pairs (p, 2) of facets in two simplices from the same side; in 2-D, where
+    facets are edges, ``edges`` the buckets ``(lo_key, hi_key, keys)`` of their sorted
+    unique keys ``i << b | j`` (as :func:`simplex_edges_keys`), else None.
     """
     M, k1 = Ssorted.shape
     d = k1 - 1
@@ -85,12 +87,12 @@ def facet_pass(Ssorted: np.ndarray, tau: np.ndarray, n_vertices: int):
     # facet 0's smallest vertex is column 1, the others' column 0
     o0, st0 = _groups(Ssorted[:, 0], shift, nb)
     o1, st1 = _groups(Ssorted[:, 1], shift, nb)
-    bnd_owner, bnd_k, multi, pairs = [], [], [], []
+    bnd_owner, bnd_k, multi, pairs, edge_keys = [], [], [], [], []
 
     def bucket(j):                    # on threads: each bucket returns its own findings
         a = o0[st0[j]:st0[j + 1]]
         z = o1[st1[j]:st1[j + 1]]
-        found = ([], [], [], [])
+        found = ([], [], [], [], [])
         if not len(a) and not len(z):
             return found
         Sa, Sz = Ssorted[a], Ssorted[z]
@@ -109,6 +111,8 @@ def facet_pass(Ssorted: np.ndarray, tau: np.ndarray, n_vertices: int):
             _analyse_indexed(key, ib, owner, kk, *found)
         else:
             _analyse(key, owner, kk, *found)
+        if d == 2 and found[4]:           # in 2-D the facets are the edges: keep their keys
+            found[4][0] |= (j << shift) << b
         return found
 
     for f in run(bucket, range(nb), work=M * k1 if nb > 1 else 0):
@@ -116,11 +120,15 @@ def facet_pass(Ssorted: np.ndarray, tau: np.ndarray, n_vertices: int):
         bnd_k += f[1]
         multi += f[2]
         pairs += f[3]
+        edge_keys.append(f[4][0] if f[4] else np.empty(0, np.int64))
     boundary = (np.concatenate(bnd_owner) if bnd_owner else np.empty(0, np.int64),
                 np.concatenate(bnd_k) if bnd_k else np.empty(0, np.int64))
     multiple = np.concatenate(multi) if multi else np.empty(0, np.int64)
     same = np.concatenate(pairs) if pairs else np.empty((0, 2), np.int64)
-    return boundary, multiple, same
+    edges = None
+    if d == 2:
+        edges = [(((j << shift) << b), (((j + 1) << shift) << b), k) for j, k in enumerate(edge_keys)]
+    return boundary, multiple, same, edges
 
 
 def _facet_buckets(Ssorted, need, b):
@@ -152,7 +160,7 @@ def _facet_buckets(Ssorted, need, b):
     return (fallback, 0) if fallback is not None else (None, 0)
 
 
-def _analyse_indexed(sk, ib, owner, kk, bnd_owner, bnd_k, multi, pairs):
+def _analyse_indexed(sk, ib, owner, kk, bnd_owner, bnd_k, multi, pairs, uniq):
     """:func:`_analyse` for keys ``(facet << 1 | side) << ib | position``: sorted, the
     positions come with them."""
     sk.sort()
@@ -161,6 +169,7 @@ def _analyse_indexed(sk, ib, owner, kk, bnd_owner, bnd_k, multi, pairs):
     f = sk >> 1
     start = np.flatnonzero(np.concatenate([[True], f[1:] != f[:-1]]))
     count = np.diff(np.append(start, len(sk)))
+    uniq.append(f[start])
     one = count == 1
     two = count == 2
     second = sk[np.minimum(start + 1, len(sk) - 1)]
@@ -177,12 +186,13 @@ def _analyse_indexed(sk, ib, owner, kk, bnd_owner, bnd_k, multi, pairs):
         pairs.append(np.stack([owner[pos[s2]], owner[pos[s2 + 1]]], axis=1))
 
 
-def _analyse(key, owner, kk, bnd_owner, bnd_k, multi, pairs):
+def _analyse(key, owner, kk, bnd_owner, bnd_k, multi, pairs, uniq):
     """Sort one bucket's facet keys and sort out its boundary, multiple and same-side facets."""
     sk = np.sort(key)
     f = sk >> 1
     start = np.flatnonzero(np.concatenate([[True], f[1:] != f[:-1]]))
     count = np.diff(np.append(start, len(sk)))
+    uniq.append(f[start])
     one = count == 1
     two = count == 2
     # a pair from opposite sides is 2f, 2f + 1: the first key even, the second odd

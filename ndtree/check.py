@@ -375,7 +375,7 @@ def check(tri, points=None, *, domain=None) -> list[str]:
                 np.flatnonzero(inverted), "simplices", M)
 
     # ---- 5. facets: multiplicity, sides, duplicates; 6. boundary facets; 7. measures
-    _check_facets(out, P, S, Ssorted, orient, domain)
+    edge_buckets = _check_facets(out, P, S, Ssorted, orient, domain)
     volume = float(np.sum(dets)) / math.factorial(d)
     rounding = ROUNDING_ULPS * math.sqrt(d) * float(np.spacing(np.abs(P).max())) / domain.scale if N else 0.0
     if not abs(volume - domain.volume) <= MEASURE_RTOL * domain.volume + rounding * domain.boundary_measure:
@@ -383,14 +383,15 @@ def check(tri, points=None, *, domain=None) -> list[str]:
                                f"(units of scale^d, scale = {domain.scale!r})")
 
     # ---- 9. what the result claims beyond validity
-    _check_claims(out, tri, P, S, Ssorted, tree if tree_ok else None)
+    _check_claims(out, tri, P, S, Ssorted, tree if tree_ok else None, edge_buckets)
     return out
 
 
 def _check_facets(out, P, S, Ssorted, orient, domain):
     """Sections 5-7 of :func:`check`: facets in more than two simplices, interior
     facets with both simplices on one side, duplicate simplices, boundary facets off
-    the domain boundary or facing inward, and the boundary measure."""
+    the domain boundary or facing inward, and the boundary measure.  Returns the 2-D
+    edge buckets of :func:`ndtree._check_mesh.facet_pass` (None otherwise)."""
     M, k1 = S.shape
     d = k1 - 1
     N = P.shape[0]
@@ -406,8 +407,9 @@ def _check_facets(out, P, S, Ssorted, orient, domain):
     if res is None and M:
         res = _facets_by_rows(Ssorted, tau)
     if res is None:
-        res = (np.empty(0, np.int64), np.empty(0, np.int64)), np.empty(0, np.int64), np.empty((0, 2), np.int64)
-    (b_owner, b_k), multiple, same = res
+        res = ((np.empty(0, np.int64), np.empty(0, np.int64)), np.empty(0, np.int64),
+               np.empty((0, 2), np.int64), None)
+    (b_owner, b_k), multiple, same, edge_buckets = res
     suspects = np.unique(np.concatenate([multiple, same.ravel()]))
     if suspects.size:
         order, starts, counts = _group_rows(Ssorted[suspects].astype(np.int64))
@@ -439,6 +441,7 @@ def _check_facets(out, P, S, Ssorted, orient, domain):
     if not abs(area - domain.boundary_measure) <= MEASURE_RTOL * domain.boundary_measure:
         _defect(out, "boundary-measure", f"boundary (d-1)-measure {area!r} != domain's "
                                          f"{domain.boundary_measure!r} (units of scale^(d-1))")
+    return edge_buckets
 
 
 def _facets_by_rows(Ssorted, tau):
@@ -459,7 +462,7 @@ def _facets_by_rows(Ssorted, tau):
     f1, f2 = order[starts[two]], order[starts[two] + 1]
     bad = side[f1] == side[f2]
     same = np.stack([owner[f1[bad]], owner[f2[bad]]], axis=1)
-    return (owner[b], kk[b]), multiple, same
+    return (owner[b], kk[b]), multiple, same, None
 
 
 def _boundary_measure(P, Fb, domain):
@@ -480,13 +483,13 @@ def _boundary_measure(P, Fb, domain):
     return total / math.factorial(d - 1)
 
 
-def _check_claims(out, tri, P, S, Ssorted, tree):
+def _check_claims(out, tri, P, S, Ssorted, tree, edge_buckets=None):
     """Section 9 of :func:`check`: derived arrays and the construction's invariants."""
     def defect(code, what, idx=None, noun=None, total=None):
         _defect(out, code, what, idx, noun, total)
 
     if hasattr(tri, "edges") and len(S):
-        check_edges(tri, P, Ssorted, defect)
+        check_edges(tri, P, Ssorted, defect, edge_buckets)
     if tree is not None and getattr(tri, "simplex_leaf", None) is not None:
         check_leaves(tri, P, S, tree, defect)
     check_angles(tri, P, S, defect)
