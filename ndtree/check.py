@@ -326,6 +326,36 @@ def check(tri, points=None, *, domain=None) -> list[str]:
     if domain.dim != d:
         raise ValueError(f"domain has dimension {domain.dim}, points have {d}")
 
+    _check_vertices(out, P, S, n_input, points, domain)
+
+    # ---- 2. orientation (exact), and each simplex's determinant for the volume
+    orient, dets = orientation_and_det(P, S, domain.scale)
+    degenerate = orient == 0
+    inverted = orient < 0
+    if degenerate.any():
+        _defect(out, "degenerate",
+                "det(p1 - p0, ..., pd - p0) == 0 (exact)", np.flatnonzero(degenerate), "simplices", M)
+    if inverted.any():
+        _defect(out, "inverted", "negative orientation det(p1 - p0, ..., pd - p0) < 0",
+                np.flatnonzero(inverted), "simplices", M)
+
+    # ---- 5. facets: multiplicity, sides, duplicates; 6. boundary facets; 7. measures
+    edge_buckets = _check_facets(out, P, S, Ssorted, orient, domain)
+    volume = float(np.sum(dets)) / math.factorial(d)
+    rounding = ROUNDING_ULPS * math.sqrt(d) * float(np.spacing(np.abs(P).max())) / domain.scale if N else 0.0
+    if not abs(volume - domain.volume) <= MEASURE_RTOL * domain.volume + rounding * domain.boundary_measure:
+        _defect(out, "volume", f"covered volume {volume!r} != domain volume {domain.volume!r} "
+                               f"(units of scale^d, scale = {domain.scale!r})")
+
+    # ---- 9. what the result claims beyond validity
+    _check_claims(out, tri, P, S, Ssorted, tree if tree_ok else None, edge_buckets)
+    return out
+
+
+def _check_vertices(out, P, S, n_input, points, domain):
+    """Sections 3-4 of :func:`check`: duplicate and unused Steiner vertices, missing
+    or moved input points, vertices outside the domain."""
+    N, d = P.shape
     # ---- 3. vertices: duplicates, unused Steiner points; 4. missing / moved input
     order, starts, counts = _group_rows((P + 0.0).view(np.int64))  # + 0.0: -0.0 == 0.0
     dup = counts > 1
@@ -362,29 +392,6 @@ def check(tri, points=None, *, domain=None) -> list[str]:
     bad = np.flatnonzero(~domain.contains(P))
     if bad.size:
         _defect(out, "vertex-outside", f"vertices outside the domain {domain!r}", bad, "points", N)
-
-    # ---- 2. orientation (exact), and each simplex's determinant for the volume
-    orient, dets = orientation_and_det(P, S, domain.scale)
-    degenerate = orient == 0
-    inverted = orient < 0
-    if degenerate.any():
-        _defect(out, "degenerate",
-                "det(p1 - p0, ..., pd - p0) == 0 (exact)", np.flatnonzero(degenerate), "simplices", M)
-    if inverted.any():
-        _defect(out, "inverted", "negative orientation det(p1 - p0, ..., pd - p0) < 0",
-                np.flatnonzero(inverted), "simplices", M)
-
-    # ---- 5. facets: multiplicity, sides, duplicates; 6. boundary facets; 7. measures
-    edge_buckets = _check_facets(out, P, S, Ssorted, orient, domain)
-    volume = float(np.sum(dets)) / math.factorial(d)
-    rounding = ROUNDING_ULPS * math.sqrt(d) * float(np.spacing(np.abs(P).max())) / domain.scale if N else 0.0
-    if not abs(volume - domain.volume) <= MEASURE_RTOL * domain.volume + rounding * domain.boundary_measure:
-        _defect(out, "volume", f"covered volume {volume!r} != domain volume {domain.volume!r} "
-                               f"(units of scale^d, scale = {domain.scale!r})")
-
-    # ---- 9. what the result claims beyond validity
-    _check_claims(out, tri, P, S, Ssorted, tree if tree_ok else None, edge_buckets)
-    return out
 
 
 def _check_facets(out, P, S, Ssorted, orient, domain):
