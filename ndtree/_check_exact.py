@@ -123,7 +123,7 @@ def _exact_orientation(V: np.ndarray) -> int:
 
 def orientation_and_det(P: np.ndarray, S: np.ndarray, unit: float):
     """Exact orientation signs ``(M,) int8`` of simplices ``S`` over points ``P``, and
-    their determinants ``det(p1 - p0, ..., pd - p0) / unit**d`` as floats ``(M,)``
+    the sum of their determinants ``det(p1 - p0, ..., pd - p0) / unit**d`` as a float
     (for the covered volume; ``unit`` is the length unit, e.g. the domain's scale).
 
     Chunked (:data:`CHUNK` simplices at a time); each chunk is scaled by one exact
@@ -132,17 +132,17 @@ def orientation_and_det(P: np.ndarray, S: np.ndarray, unit: float):
     M, k = S.shape
     d = P.shape[1]
     sign = np.empty(M, dtype=np.int8)
-    det_out = np.empty(M, dtype=np.float64)
+    det_part = np.zeros(-(-M // CHUNK), dtype=np.float64)
 
     def chunk(c0):                    # on threads: each chunk writes its own slice
         V = np.take(P, S[c0:c0 + CHUNK], axis=0)               # (c, d + 1, d)
         s, det, scale = _signs(V)
         sign[c0:c0 + len(V)] = s
         with np.errstate(over="ignore", under="ignore", invalid="ignore"):
-            det_out[c0:c0 + len(V)] = det * (scale / unit) ** d
+            det_part[c0 // CHUNK] = float(np.sum(det)) * (scale / unit) ** d
 
     run(chunk, range(0, M, CHUNK), work=M * k)
-    return sign, det_out
+    return sign, math.fsum(det_part.tolist())
 
 
 def simplex_signs(V: np.ndarray) -> np.ndarray:

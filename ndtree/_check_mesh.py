@@ -95,7 +95,7 @@ def facet_pass(Ssorted: np.ndarray, tau: np.ndarray, n_vertices: int):
         found = ([], [], [], [], [])
         if not len(a) and not len(z):
             return found
-        Sa, Sz = Ssorted[a], Ssorted[z]
+        Sa, Sz = Ssorted[a].astype(np.int64), Ssorted[z].astype(np.int64)
         ta, tz = tau[a].astype(np.int64), tau[z].astype(np.int64)
         keys = [(_pack([Sa[:, c] for c in range(k1) if c != k], b, low_mask) << 1) | (ta ^ (k & 1))
                 for k in range(1, k1)]
@@ -272,7 +272,7 @@ def simplex_edges_keys(Ssorted: np.ndarray, n_vertices: int):
         parts = []
         for i in range(k1 - 1):
             o, st = groups[i]
-            rows = Ssorted[o[st[j]:st[j + 1]]]
+            rows = Ssorted[o[st[j]:st[j + 1]]].astype(np.int64)
             for jj in range(i + 1, k1):
                 parts.append((rows[:, i] << b) | rows[:, jj])
         keys = _sorted_unique(np.concatenate(parts)) if parts else np.empty(0, np.int64)

@@ -298,7 +298,7 @@ def check(tri, points=None, *, domain=None) -> list[str]:
     if bad.size:
         _defect(out, "index-range", f"vertex indices outside [0, {N})", bad, "simplices", M)
         return out
-    Ssorted = np.sort(S, axis=1)
+    Ssorted = _sorted_rows(S, N)
     bad = np.flatnonzero(np.any(Ssorted[:, 1:] == Ssorted[:, :-1], axis=1))
     if bad.size:
         _defect(out, "repeated-vertex", "a vertex repeated within a simplex", bad, "simplices", M)
@@ -329,7 +329,7 @@ def check(tri, points=None, *, domain=None) -> list[str]:
     _check_vertices(out, P, S, n_input, points, domain)
 
     # ---- 2. orientation (exact), and each simplex's determinant for the volume
-    orient, dets = orientation_and_det(P, S, domain.scale)
+    orient, det_sum = orientation_and_det(P, S, domain.scale)
     degenerate = orient == 0
     inverted = orient < 0
     if degenerate.any():
@@ -341,7 +341,7 @@ def check(tri, points=None, *, domain=None) -> list[str]:
 
     # ---- 5. facets: multiplicity, sides, duplicates; 6. boundary facets; 7. measures
     edge_buckets = _check_facets(out, P, S, Ssorted, orient, domain)
-    volume = float(np.sum(dets)) / math.factorial(d)
+    volume = det_sum / math.factorial(d)
     rounding = ROUNDING_ULPS * math.sqrt(d) * float(np.spacing(np.abs(P).max())) / domain.scale if N else 0.0
     if not abs(volume - domain.volume) <= MEASURE_RTOL * domain.volume + rounding * domain.boundary_measure:
         _defect(out, "volume", f"covered volume {volume!r} != domain volume {domain.volume!r} "
@@ -349,6 +349,15 @@ def check(tri, points=None, *, domain=None) -> list[str]:
 
     # ---- 9. what the result claims beyond validity
     _check_claims(out, tri, P, S, Ssorted, tree if tree_ok else None, edge_buckets)
+    return out
+
+
+def _sorted_rows(S, N):
+    """Each simplex's vertex ids in increasing order, as int32 when the ids fit (half
+    the memory of the simplices), sorted in chunks (no second full-size temporary)."""
+    out = np.empty(S.shape, dtype=np.int32 if N <= np.iinfo(np.int32).max else np.int64)
+    for c0 in range(0, len(S), CHUNK * 4):
+        out[c0:c0 + CHUNK * 4] = np.sort(S[c0:c0 + CHUNK * 4], axis=1)
     return out
 
 
