@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ndtree import _threads
+from ndtree._input import first_duplicate_pair
 from ndtree._keys import dilate, morton_add, morton_axis_mask, unique
 from ndtree.tree import _build, floor_level
 
@@ -118,7 +119,11 @@ def aligned_frame(points: np.ndarray, hull: np.ndarray, turn: float = 0.0) -> Fr
     when the exact frame puts input points within rounding of square sides and corners
     in ways the repair cannot undo (rotated grids); the proof of Theorem 2 "is not
     sensitive to the exact alignment of the quadtree box positions" (Section 3.2).
+    ``turn=None``: the exact frame (the identity), for input that any rounded rotation
+    would merge (:func:`build_square_tree`).
     """
+    if turn is None:
+        return Frame.identity()
     a, b = diameter_pair(points, hull)
     u = points[b] - points[a]
     u = u / np.hypot(u[0], u[1])
@@ -156,7 +161,8 @@ def _root_row(P: np.ndarray, n: int):
     """Root square and row level k for frame coordinates P (Section 3, Fig. 4)."""
     lo = P.min(axis=0)
     hi = P.max(axis=0)
-    D = float(hi[0] - lo[0])
+    # the larger extent: x in the diameter's frame, either axis in the exact frame
+    D = float(np.max(hi - lo))
     if not D > 0:
         raise ValueError("all points coincide")
     for _ in range(64):      # round the side up until the float root square holds every point
@@ -174,7 +180,14 @@ def build_square_tree(points: np.ndarray, *, aligned: bool, truncate: bool, hull
                       turn: float = 0.0) -> SquareTree:
     """The balanced quadtree of Section 2.1 (``aligned=False``: ndtree's root square) or
     Section 3 (``aligned=True``: the aligned root row), truncated at r / n when asked
-    (Section 3.1, r the root square's side)."""
+    (Section 3.1, r the root square's side).
+
+    ``turn``: see :func:`aligned_frame`.  Raises :class:`FrameMerges` when the rounded
+    rotation maps distinct input points to the same frame point (points a few ulps
+    apart): no tree could keep them apart, and a truncated floor square would lose
+    one; the caller then builds in the exact frame (``turn=None``), where nothing is
+    rounded and so nothing is snapped.
+    """
     n = len(points)
     if not aligned:
         from ndtree.tree import build
@@ -185,14 +198,18 @@ def build_square_tree(points: np.ndarray, *, aligned: bool, truncate: bool, hull
     lo, D, k = _root_row(P, n)
     forced = [np.stack([np.arange(1 << level, dtype=np.int64), np.zeros(1 << level, dtype=np.int64)], axis=1)
               for level in range(k)]
+    if not frame.is_identity and first_duplicate_pair(P) is not None:
+        raise FrameMerges(first_duplicate_pair(P))
     tree = _build(P, truncate, "face", root=(lo, D), forced=forced)
     # Points within rounding distance of a square side in the rotated frame are moved
     # onto it (in the frame only; the output keeps the input bitwise): mapped back,
     # such a point would otherwise make a sliver that rounding can invert.
-    for _ in range(SNAP_ROUNDS):
+    for _ in range(0 if frame.is_identity else SNAP_ROUNDS):
         P2 = _snap_to_sides(tree, P, lo, D, k)
         if P2 is None:
             break
+        if first_duplicate_pair(P2) is not None:        # a snap onto a point already there
+            raise FrameMerges(first_duplicate_pair(P2))
         P = P2
         tree = _build(P, truncate, "face", root=(lo, D), forced=forced)
     lvl, anc = tree.leaf_level, tree.leaf_anchor
@@ -200,6 +217,11 @@ def build_square_tree(points: np.ndarray, *, aligned: bool, truncate: bool, hull
     if truncate and k > floor_level(n):  # pragma: no cover - k <= floor(log2 n) <= ceil(log2 n)
         raise RuntimeError("internal error: root row below the truncation floor")
     return SquareTree(tree, frame, P, k, np.flatnonzero(row))
+
+
+class FrameMerges(ValueError):
+    """The rotated frame maps two distinct input points (``args[0]``, a row pair) to
+    one frame point."""
 
 
 #: Rounds of moving near-side points onto square sides in the rotated frame (each

@@ -29,7 +29,7 @@ from ndtree._memory import plain_pages
 from .domain import ConvexPolygon, convex_hull_ccw
 from .flips import delaunay_flips
 from .repair import repair_inverted
-from .quadtree import build_square_tree
+from .quadtree import FrameMerges, build_square_tree
 from .result import PlanarTriangulation
 from .squares import SquareMesh, lemma1_ratio as _lemma1, triangulate_multi, triangulate_squares
 
@@ -72,6 +72,8 @@ def triangulate(points, variant: str = "aligned", *, project: bool = False) -> P
     (4, 2)
     """
     check_option("variant", variant, VARIANTS)
+    from .projection import check_project
+    check_project(project)
     plane = None
     raw = points
     arr = np.asarray(getattr(points, "vertices", points)) if not isinstance(points, np.ndarray) else points
@@ -84,11 +86,36 @@ def triangulate(points, variant: str = "aligned", *, project: bool = False) -> P
     t0 = time.perf_counter()
     builder = _BUILDERS[variant]
     with plain_pages():                       # ndtree._memory: no huge-page faults
-        tri = builder(pts)
+        try:
+            tri = builder(pts)
+        except ValueError as exc:
+            if _TREE_ADVICE not in str(exc):
+                raise
+            raise ValueError(str(exc).replace(_TREE_ADVICE, _PLANAR_ADVICE)) from None
+    _require_inputs(tri, len(pts))
     tri.stats["time"] = time.perf_counter() - t0
     if plane is not None:
         tri.plane = plane
     return tri
+
+
+#: ndtree's advice for points too close to separate names its own argument; here the
+#: truncated variant (Theorem 3: floor squares hold several points) is the remedy.
+_TREE_ADVICE = "use truncate=True"
+_PLANAR_ADVICE = "use variant='truncated'"
+
+
+def _require_inputs(tri, n):
+    """Every input point must be a vertex of some triangle (a triangulation of the
+    points, Section 2): raises ``RuntimeError`` naming the rows otherwise, rather than
+    return a result without them."""
+    used = np.zeros(n, dtype=bool)
+    T = tri.simplices.ravel()
+    used[T[T < n]] = True
+    if not used.all():
+        from ndtree._input import format_rows
+        raise RuntimeError(f"internal error: the {tri.variant} triangulation leaves input points "
+                           f"{format_rows(np.flatnonzero(~used))} in no triangle")
 
 
 def _hull(pts):
@@ -107,16 +134,26 @@ FRAME_TURNS = (0.0, 3e-7, -7e-7, 1.3e-6)
 
 
 def _quadtree(pts, *, aligned, truncate, variant):
+    """Section 3's rotated frames in turn (:data:`FRAME_TURNS`), then the exact frame
+    (``frame_turn`` None: the identity, whose root square takes the larger extent):
+    the last resort when rounding the rotation leaves slivers the repair cannot flip,
+    and the frame when the rotation would merge distinct input points (points a few
+    ulps apart, which a truncated floor square of Theorem 3 must keep apart).  The
+    exact frame needs neither snap nor repair; Section 3.2's bound "is not sensitive
+    to the exact alignment"."""
     err = None
-    for turn in FRAME_TURNS if aligned else (0.0,):
+    for turn in (FRAME_TURNS + (None,)) if aligned else (0.0,):
         try:
             tri = _quadtree_once(pts, aligned=aligned, truncate=truncate, variant=variant, turn=turn)
         except _RepairFailed as exc:
             err = exc
             continue
+        except FrameMerges:
+            tri = _quadtree_once(pts, aligned=aligned, truncate=truncate, variant=variant, turn=None)
+            turn = None
         tri.stats["frame_turn"] = turn
         return tri
-    raise RuntimeError(f"{err}; tried frame tilts {FRAME_TURNS}")
+    raise RuntimeError(f"{err}; tried frame tilts {FRAME_TURNS} and the exact frame")
 
 
 class _RepairFailed(RuntimeError):
