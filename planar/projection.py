@@ -126,6 +126,29 @@ def lift(points2d, plane) -> np.ndarray:
     return origin + np.asarray(points2d, dtype=np.float64) @ basis
 
 
+def check_project(project):
+    """``project`` must be a bool (``True`` / ``False``, numpy's too): any other value,
+    a string such as ``'no'`` included, would be read by its truthiness."""
+    if not isinstance(project, (bool, np.bool_)):
+        raise ValueError(f"project must be True or False, got {project!r}")
+    return bool(project)
+
+
+#: Distances equal to this relative precision rank as ties (ordered by row): the
+#: residuals of symmetric points differ only by the rounding of the plane fit.
+TIE_RTOL = 1e-9
+
+
+def _worst_first(dist, rows):
+    """``rows`` by decreasing ``dist``, ties (equal within :data:`TIE_RTOL` of the
+    largest) by increasing row: an order that does not depend on the rounding of the
+    linear algebra."""
+    d = dist[rows]
+    top = float(d.max()) if len(d) else 0.0
+    key = np.round(d / (top * TIE_RTOL)) if top > 0 else d
+    return rows[np.lexsort((rows, -key))]
+
+
 def to_plane(points, *, project: bool = False, tol: float | None = None):
     """2-D coordinates of ``points`` and the plane they came from.
 
@@ -153,7 +176,7 @@ def to_plane(points, *, project: bool = False, tol: float | None = None):
     ValueError
         For other dimensions; and for 3-D points farther than ``tol`` from
         their best-fit plane (unless ``project``), naming the rows (worst first)
-        and their distances.
+        and their distances (ties by row); and for ``project`` other than True / False.
 
     Examples
     --------
@@ -168,6 +191,7 @@ def to_plane(points, *, project: bool = False, tol: float | None = None):
     ...
     ValueError: points are not coplanar: 4 of 4 lie farther than 1e-09 (1e-09 x extent 1) from their best-fit plane; worst rows 0, 1, 2, 3 at distances 0.433, 0.144, 0.144, 0.144; pass project=True to project them onto it, or a larger tol
     """
+    check_project(project)
     P = as_points(points, min_points=1, allow_duplicates=True)
     d = P.shape[1]
     if d == 2:
@@ -187,7 +211,7 @@ def to_plane(points, *, project: bool = False, tol: float | None = None):
     if not project and fit.max_residual > limit:
         dist = _residuals(P, fit.origin, fit.normal)
         bad = np.flatnonzero(dist > limit)
-        bad = bad[np.argsort(-dist[bad], kind="stable")]     # worst first
+        bad = _worst_first(dist, bad)
         shown = bad[:5]
         raise ValueError(
             f"points are not coplanar: {bad.size} of {len(P)} lie farther than {limit:.3g} "
