@@ -63,9 +63,14 @@ def triangulate(points, *, truncate: bool = False, balance: str = "face") -> Tri
     check_option("balance", balance, BALANCE_MODES)
     if not isinstance(truncate, (bool, np.bool_)):
         raise ValueError(f"truncate must be True or False, got {truncate!r}")
+    from ._scale import build_scaled
+    from .check import check
+
+    def build(P):
+        return triangulate_tree(_build(P, bool(truncate), balance), P)
+
     with plain_pages():                       # ndtree._memory: no huge-page faults
-        tree = _build(pts, bool(truncate), balance)
-        return triangulate_tree(tree, pts)
+        return build_scaled(build, pts, check)   # exact 2**e near float64's ends (ndtree._scale)
 
 
 # ----------------------------------------------------------------------------------------

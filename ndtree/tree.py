@@ -554,8 +554,15 @@ def build(points, *, truncate: bool = False, balance: str = "face") -> Tree:
     check_option("balance", balance, BALANCE_MODES)
     if not isinstance(truncate, (bool, np.bool_)):
         raise ValueError(f"truncate must be True or False, got {truncate!r}")
+    from ._scale import NotRepresentable, prescale, unscale_tree
+    work, e = prescale(pts)                   # exact 2**e near float64's ends (ndtree._scale)
     with plain_pages():                       # ndtree._memory: no huge-page faults
-        return _build(pts, bool(truncate), balance)
+        try:
+            return unscale_tree(_build(work, bool(truncate), balance), e)
+        except NotRepresentable:
+            if e <= 0:
+                raise
+            return _build(pts, bool(truncate), balance)   # a subnormal root box: native
 
 
 def _build(pts, truncate, balance, resolution=None, *, root=None, forced=None, general=False):

@@ -798,9 +798,7 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
         if level > max_level:
             c = np.floor(G[active] * 2.0 ** level).astype(np.int64)
             order, starts, counts = _group_rows(c)
-            raise ValueError(
-                f"points {sorted(int(active[i]) for i in order[:2])} are too close to separate "
-                f"within float64 resolution ({max_level} levels below the root squares)")
+            raise ValueError(_too_close_message(sorted(int(active[i]) for i in order[:2]), max_level))
         c = np.floor(G[active] * 2.0 ** level).astype(np.int64)
         W, H = m << level, 1 << level
         u = uniform
@@ -1007,8 +1005,19 @@ def _refuse_too_deep(point_level, max_level):
     """ValueError naming two points moved below ``max_level`` (float64 resolution)."""
     if int(point_level.max()) > max_level:
         deep = np.flatnonzero(point_level > max_level)[:2].tolist()
-        raise ValueError(f"points {deep} are too close to separate within float64 resolution "
-                         f"({max_level} levels below the root squares)")
+        raise ValueError(_too_close_message(deep, max_level))
+
+
+def _too_close_message(pair, max_level):
+    """The refusal when float64 cannot resolve the squares a pair of points needs:
+    with ``max_level < 1`` not even the root squares' children are resolved, which is
+    the coordinates' magnitude against the extent (a translation helps), not the pair."""
+    if max_level < 1:
+        return ("the points' extent is too small relative to their distance from the origin for "
+                "float64 to resolve one level below the root squares; translate the points "
+                "towards the origin")
+    return (f"points {list(pair)} are too close to separate within float64 resolution at these "
+            f"coordinates (squares at most {max_level} levels below the root squares)")
 
 
 def _add_block_parents(split, point_level, point_cell, blocks, m):

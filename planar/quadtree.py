@@ -184,9 +184,10 @@ def build_square_tree(points: np.ndarray, *, aligned: bool, truncate: bool, hull
 
     ``turn``: see :func:`aligned_frame`.  Raises :class:`FrameMerges` when the rounded
     rotation maps distinct input points to the same frame point (points a few ulps
-    apart): no tree could keep them apart, and a truncated floor square would lose
-    one; the caller then builds in the exact frame (``turn=None``), where nothing is
-    rounded and so nothing is snapped.
+    apart: no tree could keep them apart, and a truncated floor square would lose
+    one), or when its rounding reaches the smallest squares
+    (:func:`_rounding_too_coarse`); the caller then builds in the exact frame
+    (``turn=None``), where nothing is rounded and so nothing is snapped.
     """
     n = len(points)
     if not aligned:
@@ -212,6 +213,8 @@ def build_square_tree(points: np.ndarray, *, aligned: bool, truncate: bool, hull
             raise FrameMerges(first_duplicate_pair(P2))
         P = P2
         tree = _build(P, truncate, "face", root=(lo, D), forced=forced)
+    if not frame.is_identity and _rounding_too_coarse(tree, P, lo, D, frame):
+        raise FrameMerges(None)
     lvl, anc = tree.leaf_level, tree.leaf_anchor
     row = (lvl >= k) & ((anc[:, 1] >> np.maximum(lvl - k, 0)) == 0)
     if truncate and k > floor_level(n):  # pragma: no cover - k <= floor(log2 n) <= ceil(log2 n)
@@ -221,8 +224,13 @@ def build_square_tree(points: np.ndarray, *, aligned: bool, truncate: bool, hull
 
 class FrameMerges(ValueError):
     """The rotated frame maps two distinct input points (``args[0]``, a row pair) to
-    one frame point."""
+    one frame point, or (``args[0]`` None) does not resolve the squares."""
 
+
+#: The rotated frame is used only when its rounding stays below this many bits of the
+#: root side (:func:`_rounding_too_coarse`; rows rounded by 1e-3 of their side fail
+#: the validator's boundary measure, 1e-6 leaves a wide margin).
+FRAME_RESOLUTION_BITS = 20
 
 #: Rounds of moving near-side points onto square sides in the rotated frame (each
 #: round rebuilds the tree; one is almost always enough).
@@ -230,6 +238,19 @@ SNAP_ROUNDS = 3
 #: "Within rounding": this many ulps of the frame's coordinate magnitude.  A rotation
 #: there and back moves a coordinate by a few ulps; 64 leaves room for both.
 SNAP_ULPS = 64
+
+
+def _rounding_too_coarse(tree, P, lo, D, frame) -> bool:
+    """Whether the rotated frame's rounding (:data:`SNAP_ULPS` ulps of the output
+    coordinates' magnitude, what a rotation there and back may move a point) reaches a
+    quarter of the smallest square's side, or ``2**-FRAME_RESOLUTION_BITS`` of the root
+    side: the squares and the row's sides are then not resolved in the frame (points
+    far from the origin relative to their extent, e.g. an offset of 1e15 on a spacing
+    of 1 to 1e4), and only the exact frame keeps the Steiner points on them."""
+    mag = float(np.max(np.abs(np.concatenate([P.ravel(), lo, lo + D]))))
+    mag += float(np.abs(frame.origin).max())            # output = origin + rotated frame point
+    delta = SNAP_ULPS * np.spacing(mag)
+    return bool(delta >= min(np.ldexp(D, -int(tree.depth)) / 4, np.ldexp(D, -FRAME_RESOLUTION_BITS)))
 
 
 def _snap_to_sides(tree, P, lo, D, k):

@@ -25,6 +25,7 @@ import numpy as np
 
 from ndtree._input import as_points, check_option
 from ndtree._memory import plain_pages
+from ndtree._scale import build_scaled
 
 from .domain import ConvexPolygon, convex_hull_ccw
 from .flips import delaunay_flips
@@ -85,14 +86,20 @@ def triangulate(points, variant: str = "aligned", *, project: bool = False) -> P
         pts = as_points(raw, dim=2)
     t0 = time.perf_counter()
     builder = _BUILDERS[variant]
-    with plain_pages():                       # ndtree._memory: no huge-page faults
+
+    def build(P):
         try:
-            tri = builder(pts)
+            tri = builder(P)
         except ValueError as exc:
             if _TREE_ADVICE not in str(exc):
                 raise
             raise ValueError(str(exc).replace(_TREE_ADVICE, _PLANAR_ADVICE)) from None
-    _require_inputs(tri, len(pts))
+        _require_inputs(tri, len(P))
+        return tri
+
+    from ndtree.check import check
+    with plain_pages():                       # ndtree._memory: no huge-page faults
+        tri = build_scaled(build, pts, check)     # exact 2**e near float64's ends (ndtree._scale)
     tri.stats["time"] = time.perf_counter() - t0
     if plane is not None:
         tri.plane = plane
@@ -100,9 +107,11 @@ def triangulate(points, variant: str = "aligned", *, project: bool = False) -> P
 
 
 #: ndtree's advice for points too close to separate names its own argument; here the
-#: truncated variant (Theorem 3: floor squares hold several points) is the remedy.
+#: truncated variant (Theorem 3: floor squares hold several points) is the remedy for
+#: close points, translation for an extent too small for the coordinates' magnitude.
 _TREE_ADVICE = "use truncate=True"
-_PLANAR_ADVICE = "use variant='truncated'"
+_PLANAR_ADVICE = ("use variant='truncated' (whose floor squares hold several points), or translate "
+                  "the points towards the origin if they lie far from it")
 
 
 def _require_inputs(tri, n):

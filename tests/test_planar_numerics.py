@@ -4,6 +4,8 @@ coordinates, large offsets; and the messages and options of the entry point.
 Every result is judged by the validator (``planar.check(tri, pts) == []``) with the
 input rows bitwise unchanged, or must be a ``ValueError`` whose message is true.
 """
+import re
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -129,3 +131,97 @@ def test_not_coplanar_ties_by_row():
         dist = [float(d) for d in str(info.value).split("distances ")[1].split(";")[0].split(", ")]
         for (r0, d0), (r1, d1) in zip(zip(rows, dist), zip(rows[1:], dist[1:])):
             assert d0 > d1 or (d0 == d1 and r0 < r1)
+
+
+# ----------------------------------------------------------------------------- magnitudes
+
+ALL_VARIANTS = planar.VARIANTS
+
+
+def _true_magnitude_error(exc):
+    """A refusal at the ends of float64's range must say so, and never with a message
+    about the geometry that is false here."""
+    msg = str(exc)
+    for false in ("all points coincide", "counter-clockwise", "data must be finite"):
+        assert false not in msg, msg
+    assert not re.search(r"(-\d+|\b0) levels", msg), msg
+    return msg
+
+
+@pytest.mark.parametrize("mag", [1e-300, 1e-310, 1e-313, 1e-318])
+@pytest.mark.parametrize("variant", ALL_VARIANTS)
+def test_subnormal_coordinates(variant, mag):
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        pts = rng.random((5, 2)) * mag
+        out = _judge(pts, variant)
+        if isinstance(out, ValueError):
+            assert "below float64's normal range" in _true_magnitude_error(out)
+
+
+@pytest.mark.parametrize("variant", ALL_VARIANTS)
+def test_near_overflow_coordinates(variant):
+    rng = np.random.default_rng(11)
+    for lo, hi in ((3e307, 8e307), (-8e307, -3e307), (-6e307, 6e307), (-1.7e308, 1.7e308)):
+        u = rng.random((6, 2))
+        pts = lo * (1 - u) + hi * u                 # finite also when hi - lo is not
+        out = _judge(pts, variant)
+        if isinstance(out, ValueError):
+            assert "beyond float64's largest value" in _true_magnitude_error(out)
+            assert "scale the points down by a power of two" in str(out)
+
+
+def test_spanning_the_float_range_is_not_coincident():
+    pts = np.array([[-1.7e308, 0.0], [1.7e308, 1e300], [0.0, 1.7e308], [1e300, -1e308]])
+    for variant in ALL_VARIANTS:
+        out = _judge(pts, variant)
+        if isinstance(out, ValueError):
+            _true_magnitude_error(out)
+    # and the advice works: scaled down by a power of two, every variant succeeds
+    for variant in ALL_VARIANTS:
+        assert not isinstance(_judge(np.ldexp(pts, -4), variant), Exception)
+
+
+@pytest.mark.parametrize("variant", ALL_VARIANTS)
+def test_scaled_copies_agree(variant):
+    """A prescaled build is the unit build times the power of two, bitwise."""
+    pts = np.random.default_rng(5).random((10, 2))
+    ref = planar.triangulate(pts, variant)
+    for k in (-1000, 900):                          # both outside [2**-128, 2**128]
+        big = np.ldexp(pts, k)
+        tri = _judge(big, variant)
+        assert not isinstance(tri, Exception)
+        assert np.array_equal(tri.simplices, ref.simplices)
+        assert np.array_equal(tri.points, np.ldexp(ref.points, k))
+
+
+@pytest.mark.parametrize("offset", [1e15, -1e15, 1e12])
+def test_offsets(offset):
+    rng = np.random.default_rng(2)
+    for spread in (1e2, 1e4):
+        pts = np.unique(np.round(rng.random((30, 2)) * spread) + offset, axis=0)
+        for variant in ALL_VARIANTS:
+            out = _judge(pts, variant)
+            if isinstance(out, ValueError):
+                msg = _true_magnitude_error(out)
+                assert "variant='basic'" not in msg or variant != "basic"
+
+
+@pytest.mark.parametrize("truncate", [False, True])
+def test_ndtree_prescale(truncate):
+    import ndtree
+    pts = np.random.default_rng(4).random((12, 2))
+    ref = ndtree.triangulate(pts, truncate=truncate)
+    for k in (-1000, 960):
+        big = np.ldexp(pts, k)
+        keep = big.copy()
+        tri = ndtree.triangulate(big, truncate=truncate)
+        assert np.array_equal(big, keep)
+        assert ndtree.check(tri, big) == []
+        assert tri.points[:len(big)].tobytes() == big.tobytes()
+        assert np.array_equal(tri.simplices, ref.simplices)
+        tree = ndtree.build(big, truncate=truncate)
+        assert tree.root_size == np.ldexp(ref.tree.root_size, k)
+    span = np.array([[-1.7e308, 0.0], [1.7e308, 1e300], [0.0, 1.7e308]])
+    with pytest.raises(ValueError, match="beyond float64's largest value"):
+        ndtree.triangulate(span, truncate=truncate)

@@ -1,0 +1,192 @@
+"""Exact power-of-two prescaling at the entry points, for coordinates near the ends
+of float64's range.
+
+The constructions (the tree of Section 2.1, its triangulation, the planar variants
+of Sections 2-3) form differences, products of differences and squared lengths of
+the coordinates.  Near float64's largest values these overflow (an extent
+``x_max - x_min`` of points spanning +-1.7e308 is already infinite); among subnormal
+values they lose their relative precision (products of 1e-310 underflow to 0).
+Multiplying every coordinate by ``2**e`` is exact for normal values and commutes
+with every rounding of the construction, so the entry points build on
+``points * 2**e`` with ``e`` chosen to bring the magnitudes into
+``[2**-SAFE_EXP, 2**SAFE_EXP]``, and map the result back:
+
+* the input rows are put back bitwise (the caller's values, not a round trip);
+* the Steiner points are multiplied by ``2**-e``; one whose value does not survive
+  that exactly (it would overflow, or round to a subnormal) cannot be delivered,
+  and a ``ValueError`` names it;
+* the tree's root box, a planar result's domain and frame, and edge lengths follow.
+
+Inputs already in the safe range are left alone (``e = 0``): their results are the
+same bitwise with and without this module.
+"""
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from ._input import format_rows
+
+__all__ = ["SAFE_EXP", "NotRepresentable", "scale_exponent", "prescale", "build_scaled", "unscale_tree",
+           "unscale_result"]
+
+#: Coordinates are brought to at most ``2**SAFE_EXP`` in magnitude and extents to at
+#: least ``2**-SAFE_EXP``: fourth powers (in-circle determinants, squared areas) of
+#: such values stay normal, with room to spare.
+SAFE_EXP = 128
+
+
+def scale_exponent(P: np.ndarray) -> int:
+    """The ``e`` for which ``P * 2**e`` lies in the safe range; 0 when ``P`` already does.
+
+    Too large (largest magnitude above ``2**SAFE_EXP``): ``e`` brings it down to
+    ``2**SAFE_EXP``, the least shift, so that the fewest small coordinates reach the
+    subnormal range (where the product would round).  Too small (largest extent below
+    ``2**-SAFE_EXP``): ``e`` brings the extent to about 1, but never the magnitude
+    above ``2**SAFE_EXP``.  The extent is taken as ``hi / 2 - lo / 2``, which cannot
+    overflow.
+    """
+    if not P.size:
+        return 0
+    lo, hi = P.min(axis=0), P.max(axis=0)
+    mag = float(np.max(np.maximum(np.abs(lo), np.abs(hi))))
+    half = float(np.max(hi * 0.5 - lo * 0.5))
+    if not (np.isfinite(mag) and half > 0):
+        return 0
+    e_mag = int(np.frexp(mag)[1])                       # mag < 2**e_mag
+    e_ext = int(np.frexp(half)[1]) + 1                  # extent < 2**e_ext
+    if e_mag > SAFE_EXP:
+        return SAFE_EXP - e_mag
+    if e_ext < -SAFE_EXP:
+        return min(-e_ext, SAFE_EXP - e_mag)
+    return 0
+
+
+def prescale(P: np.ndarray):
+    """``(P * 2**e, e)`` with ``e`` from :func:`scale_exponent` (``P`` itself when 0).
+
+    Raises ``ValueError`` naming two rows that the scaling would merge (they differ
+    only in bits below the subnormal range once the extent is brought into range).
+    """
+    e = scale_exponent(P)
+    if e == 0:
+        return P, 0
+    Q = np.ldexp(P, e)
+    if e < 0:
+        from ._input import first_duplicate_pair
+        pair = first_duplicate_pair(Q)
+        if pair is not None:
+            i, j = pair
+            raise ValueError(f"points {i} and {j} differ by less than float64 resolves at the scale of "
+                             f"the points' magnitude ({float(np.abs(P).max()):.3g}): their difference "
+                             "is below 2**-1074 of it; move them apart or the points towards the origin")
+    return Q, e
+
+
+class NotRepresentable(ValueError):
+    """A value of the construction has no float64 at the input's magnitude."""
+
+
+def build_scaled(build, pts, validate=None):
+    """``build(pts)`` at the exact scale of :func:`prescale`, mapped back by
+    :func:`unscale_result`.
+
+    When the input is tiny (``e > 0``) and some Steiner point has no exact float64 at
+    its magnitude, the construction in the input's own (subnormal) arithmetic is tried
+    instead and kept when ``validate(tri, pts)`` finds no defect: it rounds the grid
+    consistently with the classification of the points, which may or may not give a
+    valid triangulation.  Otherwise the :class:`NotRepresentable` error is raised.
+    """
+    work, e = prescale(pts)
+    tri = build(work)
+    try:
+        return unscale_result(tri, pts, e)
+    except NotRepresentable:
+        if e <= 0 or validate is None:
+            raise
+        exc = sys.exc_info()[1]
+    native = build(pts)
+    if not validate(native, pts):
+        return native
+    raise exc
+
+
+def _unscale(values, e, what, offset=0):
+    """``values * 2**-e``, checked exact: raises :class:`NotRepresentable` naming the
+    rows (plus ``offset``) whose value overflows or rounds."""
+    out = np.ldexp(values, -e)
+    with np.errstate(over="ignore"):
+        ok = np.isfinite(out) & (np.ldexp(out, e) == values)
+    if out.ndim > 1:
+        ok = ok.all(axis=tuple(range(1, out.ndim)))
+    if not np.all(ok):
+        bad = np.flatnonzero(~np.atleast_1d(ok)) + offset
+        side = ("beyond float64's largest value" if e < 0 else
+                "below float64's normal range (they would round to subnormals)")
+        raise NotRepresentable(f"{what} {format_rows(bad)} lie {side} at the input's magnitude "
+                               f"(built exactly at 2**{e} times the input); scale the points "
+                               f"{'down' if e < 0 else 'up'} by a power of two (exact) and the "
+                               "result back")
+    return out
+
+
+def unscale_tree(tree, e):
+    """The tree's root box back in input units (a tree built on ``points * 2**e``)."""
+    if tree is None or e == 0:
+        return tree
+    lo = _unscale(np.asarray(tree.root_lo, dtype=np.float64), e, "the root box's lowest corner coordinates")
+    size = _unscale(np.array([tree.root_size]), e, "the root box side")
+    lo.setflags(write=False)
+    tree.root_lo = lo
+    tree.root_size = float(size[0])
+    return tree
+
+
+def unscale_result(tri, original: np.ndarray, e: int):
+    """A triangulation built on ``original * 2**e`` in input units: the input rows are
+    ``original`` bitwise, Steiner points exactly ``2**-e`` times theirs (else
+    ``ValueError`` naming them), root box, edge lengths, and a planar result's domain
+    and frame likewise."""
+    if e == 0:
+        return tri
+    n = len(original)
+    P = np.empty(tri.points.shape)
+    P[:n] = original
+    P[n:] = _unscale(np.asarray(tri.points[n:]), e, "Steiner points (output rows)", offset=n)
+    P.setflags(write=False)
+    tri.points = P
+    try:
+        unscale_tree(tri.tree, e)
+    except NotRepresentable:
+        if len(tri.points[0]) != 2:
+            raise
+        tri.tree = None          # a planar result's root square lies beyond float64: no tree
+    if getattr(tri, "_length_fn", None) is not None:
+        fn = tri._length_fn
+        tri._length_fn = lambda: float(np.ldexp(fn(), -e))
+    if getattr(tri, "_edges_fn", None) is not None:
+        fe = tri._edges_fn
+
+        def edges():
+            got = fe()
+            if isinstance(got, tuple):
+                return got[0], np.ldexp(got[1], -e)
+            return got
+        tri._edges_fn = edges
+    for name in ("edge_lengths", "total_edge_length"):
+        tri.__dict__.pop(name, None)             # cached in built units: recomputed on demand
+    dom = getattr(tri, "domain", None)
+    if dom is not None and hasattr(dom, "vertices"):
+        V = _unscale(np.asarray(dom.vertices), e, "the vertices of the covered region (domain)")
+        try:
+            tri.domain = type(dom)(V, scale=float(np.ldexp(dom.scale, -e)))
+        except ValueError:
+            raise NotRepresentable(
+                "the region the triangulation covers (its domain) has an extent beyond float64's "
+                f"largest value at the input's magnitude (built exactly at 2**{e} times the input); "
+                "scale the points down by a power of two (exact) and the result back") from None
+    frame = getattr(tri, "frame", None)
+    if frame is not None and hasattr(frame, "origin"):
+        tri.frame = type(frame)(_unscale(np.asarray(frame.origin), e, "the frame origin"), frame.R)
+    return tri
