@@ -106,7 +106,10 @@ def build_scaled(build, pts, validate=None):
         if e <= 0 or validate is None:
             raise
         exc = sys.exc_info()[1]
-    native = build(pts)
+    try:
+        native = build(pts)
+    except ValueError:
+        raise exc from None
     if not validate(native, pts):
         return native
     raise exc

@@ -168,6 +168,43 @@ def basic(pts) -> PlanarTriangulation:
     return tri
 
 
+
+#: Float angles closer than this (radians) may be misordered by the rounding of atan2
+#: (a few ulps of pi); their order is decided exactly.
+ANGLE_TIE = 1e-12
+
+
+def _exact_angular_order(o, G_, ang, XY, cen):
+    """``o`` (vertices sorted by group, then float angle around the group's centre)
+    with the order of every run of nearly equal angles decided exactly: odd-even
+    transposition passes swap neighbours ``a, b`` of one group with ``b`` clockwise of
+    ``a`` as seen from the centre (exact orientation).  A piece is convex with the
+    centre inside, so neighbours in its true cycle turn counter-clockwise by less than
+    pi, and the exact test is the true order (a vertex a hair above a hull edge beside
+    the square corner on it must come after the corner)."""
+    g, a = G_[o], ang[o]
+    tie = (g[1:] == g[:-1]) & (a[1:] - a[:-1] < ANGLE_TIE)
+    if not tie.any():
+        return o
+    o = o.copy()
+    cand = np.flatnonzero(tie)               # pair (i, i + 1) of the sorted order
+    for _ in range(2 * (len(cand) + 1)):
+        swapped = False
+        for parity in (0, 1):
+            i = cand[cand % 2 == parity]
+            if not len(i):
+                continue
+            c = cen[G_[o[i]]]
+            cw = orient2d(c, XY[o[i]], XY[o[i + 1]]) < 0
+            i = i[cw]
+            if len(i):
+                o[i], o[i + 1] = o[i + 1], o[i].copy()
+                swapped = True
+        if not swapped:
+            break
+    return o
+
+
 def _clip_pieces(mesh, H, hull, pe, pleaf):
     """Triangles of the pieces square ∩ hull of the crossed squares, and the new
     crossing points (numbered after ``mesh.points``).
@@ -305,6 +342,7 @@ def _clip_pieces(mesh, H, hull, pe, pleaf):
     cen = np.stack([np.bincount(G_, XYv[:, i], minlength=Lc) for i in range(2)], axis=1) / np.maximum(cntg, 1)[:, None]
     ang = np.arctan2(XYv[:, 1] - cen[G_, 1], XYv[:, 0] - cen[G_, 0])
     o = np.lexsort((ang, G_))
+    o = _exact_angular_order(o, G_, ang, XYv, cen)
     G_, Vv, Lb = G_[o], Vv[o], Lb[o]
     gst = np.r_[0, np.cumsum(cntg)[:-1]]
     common = np.full(Lc, -1, dtype=np.int64)

@@ -95,6 +95,7 @@ def triangulate(points, variant: str = "aligned", *, project: bool = False) -> P
                 raise
             raise ValueError(str(exc).replace(_TREE_ADVICE, _PLANAR_ADVICE)) from None
         _require_inputs(tri, len(P))
+        _refuse_coarse_rounding(tri, P, variant)
         return tri
 
     from ndtree.check import check
@@ -125,6 +126,36 @@ def _require_inputs(tri, n):
         from ndtree._input import format_rows
         raise RuntimeError(f"internal error: the {tri.variant} triangulation leaves input points "
                            f"{format_rows(np.flatnonzero(~used))} in no triangle")
+
+
+#: Steiner points rounded by more than this fraction of the extent (ulps of the
+#: coordinates' magnitude: points far from the origin) may leave the boundary off the
+#: domain by more than the validator accepts; such results are validated before return.
+COARSE_ROUNDING = 2.0 ** -30
+#: The rounding counted: this many ulps of the magnitude (a rotation there and back).
+COARSE_ULPS = 64
+
+
+def _refuse_coarse_rounding(tri, pts, variant):
+    """Steiner points on the hull (Section 2.1's crossings, Theorems 4-5's boundary
+    vertices) or on the rotated row's sides (Section 3) are rounded to float64 by up
+    to an ulp of the coordinates' magnitude.  Where that is not negligible against the
+    extent (an offset of 1e15 on an extent of 1e4: 1e-5), the result is validated, and
+    refused with a ValueError naming the defects when rounding broke it."""
+    ext = float(np.max(np.ptp(pts, axis=0)))
+    mag = float(np.abs(pts).max())
+    if not COARSE_ULPS * np.spacing(mag) > COARSE_ROUNDING * ext or mag < np.ldexp(1.0, -900):
+        return                  # fine rounding; or subnormal arithmetic (ndtree._scale's concern)
+    from ndtree.check import check, defect_codes
+    defects = check(tri, pts)
+    if not defects:
+        return
+    other = ("" if variant in ("aligned", "truncated") else
+             ", or use variant='aligned' or 'truncated', whose exact frame needs no Steiner points on the hull")
+    raise ValueError(
+        f"the points lie too far from the origin for their extent ({ext:.3g} at magnitude {mag:.3g}): "
+        f"the {variant} variant's float64 Steiner points are rounded off the region it covers "
+        f"({', '.join(sorted(defect_codes(defects)))}); translate the points towards the origin{other}")
 
 
 def _hull(pts):

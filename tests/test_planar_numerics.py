@@ -200,11 +200,19 @@ def test_offsets(offset):
     rng = np.random.default_rng(2)
     for spread in (1e2, 1e4):
         pts = np.unique(np.round(rng.random((30, 2)) * spread) + offset, axis=0)
-        for variant in ALL_VARIANTS:
-            out = _judge(pts, variant)
+        results = {variant: _judge(pts, variant) for variant in ALL_VARIANTS}
+        for variant, out in results.items():
             if isinstance(out, ValueError):
                 msg = _true_magnitude_error(out)
-                assert "variant='basic'" not in msg or variant != "basic"
+                # advice that works: a variant it names triangulates these points, or
+                # the translation it suggests lets this variant do so
+                named = [v for v in ("aligned", "truncated", "basic")
+                         if f"variant='{v}'" in msg or f"or '{v}'" in msg]
+                works = any(not isinstance(results[v], Exception) for v in named)
+                translate = "translate the points towards the origin" in msg
+                if translate:
+                    works |= not isinstance(_judge(pts - offset, variant), Exception)
+                assert works or not (named or translate), (variant, msg)
 
 
 @pytest.mark.parametrize("truncate", [False, True])
@@ -225,3 +233,25 @@ def test_ndtree_prescale(truncate):
     span = np.array([[-1.7e308, 0.0], [1.7e308, 1e300], [0.0, 1.7e308]])
     with pytest.raises(ValueError, match="beyond float64's largest value"):
         ndtree.triangulate(span, truncate=truncate)
+
+
+# ----------------------------------------------------------------------------- clipping
+
+@SMALL
+@given(k=st.integers(1, 7), j=st.integers(1, 3), eps=st.sampled_from([1e-30, 1e-20, 1e-17, 1e-15, 5e-324]),
+       left=st.sampled_from([0.0, 0.1, 0.3]), diagonal=st.booleans())
+def test_basic_point_on_quadtree_line_just_inside_hull_edge(k, j, eps, left, diagonal):
+    """A point on a quadtree line a hair inside a hull edge: its piece's vertices (the
+    corner on the edge and the point just above) must keep their order."""
+    x = (2 * k - 1) / 16.0 if j == 1 else k / 8.0
+    if diagonal:                                    # hull edge y = x, the point just above it
+        pts = np.array([[0.0, 0.0], [1.0, 1.0], [0.0, 1.0], [x, x + eps]])
+    else:                                           # hull edge y = 0
+        pts = np.array([[0.0, 1.0], [left, 0.0], [1.0, 0.0], [max(x, left + 1 / 64), eps]])
+    out = _judge(pts, "basic")
+    assert not isinstance(out, Exception), out
+
+
+def test_basic_issue_example():
+    pts = np.array([[0, 1], [0.1, 0], [1, 0], [0.5, 1e-20]])
+    assert not isinstance(_judge(pts, "basic"), Exception)
