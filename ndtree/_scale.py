@@ -49,7 +49,9 @@ def scale_exponent(P: np.ndarray) -> int:
     """
     if not P.size:
         return 0
-    lo, hi = P.min(axis=0), P.max(axis=0)
+    # column by column: numpy reduces an (N, d) array along axis 0 several times slower
+    lo = np.array([P[:, k].min() for k in range(P.shape[1])])
+    hi = np.array([P[:, k].max() for k in range(P.shape[1])])
     mag = float(np.max(np.maximum(np.abs(lo), np.abs(hi))))
     half = float(np.max(hi * 0.5 - lo * 0.5))
     if not (np.isfinite(mag) and half > 0):

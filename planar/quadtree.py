@@ -199,8 +199,6 @@ def build_square_tree(points: np.ndarray, *, aligned: bool, truncate: bool, hull
     lo, D, k = _root_row(P, n)
     forced = [np.stack([np.arange(1 << level, dtype=np.int64), np.zeros(1 << level, dtype=np.int64)], axis=1)
               for level in range(k)]
-    if not frame.is_identity and first_duplicate_pair(P) is not None:
-        raise FrameMerges(first_duplicate_pair(P))
     tree = _build(P, truncate, "face", root=(lo, D), forced=forced)
     # Points within rounding distance of a square side in the rotated frame are moved
     # onto it (in the frame only; the output keeps the input bitwise): mapped back,
@@ -209,12 +207,12 @@ def build_square_tree(points: np.ndarray, *, aligned: bool, truncate: bool, hull
         P2 = _snap_to_sides(tree, P, lo, D, k)
         if P2 is None:
             break
-        if first_duplicate_pair(P2) is not None:        # a snap onto a point already there
-            raise FrameMerges(first_duplicate_pair(P2))
         P = P2
         tree = _build(P, truncate, "face", root=(lo, D), forced=forced)
-    if not frame.is_identity and _rounding_too_coarse(tree, P, lo, D, frame):
-        raise FrameMerges(None)
+    if not frame.is_identity:
+        pair = _merged_pair(tree, P) if truncate else None
+        if pair is not None or _rounding_too_coarse(tree, P, lo, D, frame):
+            raise FrameMerges(pair)
     lvl, anc = tree.leaf_level, tree.leaf_anchor
     row = (lvl >= k) & ((anc[:, 1] >> np.maximum(lvl - k, 0)) == 0)
     if truncate and k > floor_level(n):  # pragma: no cover - k <= floor(log2 n) <= ceil(log2 n)
@@ -238,6 +236,18 @@ SNAP_ROUNDS = 3
 #: "Within rounding": this many ulps of the frame's coordinate magnitude.  A rotation
 #: there and back moves a coordinate by a few ulps; 64 leaves room for both.
 SNAP_ULPS = 64
+
+
+def _merged_pair(tree, P):
+    """Two input points at one frame point (rotation or snap merged them), or None.
+    Only a truncated tree gets here with them (an untruncated one cannot separate
+    them and refuses), and they share a floor leaf: only leaves holding several
+    points are searched."""
+    pid, leaf = tree._incidence[:2]
+    many = np.bincount(leaf, minlength=tree.n_leaves) >= 2
+    rows = unique(pid[many[leaf]])
+    pair = first_duplicate_pair(P[rows]) if len(rows) > 1 else None
+    return None if pair is None else (int(rows[pair[0]]), int(rows[pair[1]]))
 
 
 def _rounding_too_coarse(tree, P, lo, D, frame) -> bool:

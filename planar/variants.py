@@ -54,13 +54,28 @@ def triangulate(points, variant: str = "aligned", *, project: bool = False) -> P
         One of :data:`VARIANTS`.
     project : bool
         For 3-D input: project onto the best-fit plane even when the points are not
-        planar within tolerance.
+        planar within tolerance.  Only ``True`` / ``False``.
 
     Returns
     -------
     PlanarTriangulation
         ``points[:n]`` are the input (bitwise); ``stats`` holds ``variant``, ``n``,
         ``steiner``, ``squares`` and ``time`` (seconds).
+
+    Raises
+    ------
+    ValueError
+        For bad input (naming the rows), and for input float64 cannot triangulate
+        with this variant, saying why: points too close to separate (the truncated
+        variant keeps them, Theorem 3), an extent too small for the coordinates'
+        magnitude, Steiner points beyond float64's range.
+
+    Notes
+    -----
+    Coordinates beyond ``2**128`` in magnitude, or with an extent below ``2**-128``,
+    are triangulated at an exact power-of-two scale and mapped back
+    (:mod:`ndtree._scale`): the input rows bitwise, the Steiner points exactly.
+    Every input point is a vertex of the result.
 
     Examples
     --------

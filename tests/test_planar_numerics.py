@@ -152,7 +152,7 @@ def _true_magnitude_error(exc):
 @pytest.mark.parametrize("variant", ALL_VARIANTS)
 def test_subnormal_coordinates(variant, mag):
     rng = np.random.default_rng(7)
-    for _ in range(3):
+    for _ in range(3 if variant in QUADTREE_VARIANTS else 1):    # subnormal arithmetic is slow
         pts = rng.random((5, 2)) * mag
         out = _judge(pts, variant)
         if isinstance(out, ValueError):
