@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ndtree import _threads
+from ndtree._input import first_duplicate_pair
 from ndtree._keys import dilate, morton_add, morton_axis_mask, unique
 from ndtree.tree import _build, floor_level
 
@@ -118,7 +119,11 @@ def aligned_frame(points: np.ndarray, hull: np.ndarray, turn: float = 0.0) -> Fr
     when the exact frame puts input points within rounding of square sides and corners
     in ways the repair cannot undo (rotated grids); the proof of Theorem 2 "is not
     sensitive to the exact alignment of the quadtree box positions" (Section 3.2).
+    ``turn=None``: the exact frame (the identity), for input that any rounded rotation
+    would merge (:func:`build_square_tree`).
     """
+    if turn is None:
+        return Frame.identity()
     a, b = diameter_pair(points, hull)
     u = points[b] - points[a]
     u = u / np.hypot(u[0], u[1])
@@ -156,7 +161,8 @@ def _root_row(P: np.ndarray, n: int):
     """Root square and row level k for frame coordinates P (Section 3, Fig. 4)."""
     lo = P.min(axis=0)
     hi = P.max(axis=0)
-    D = float(hi[0] - lo[0])
+    # the larger extent: x in the diameter's frame, either axis in the exact frame
+    D = float(np.max(hi - lo))
     if not D > 0:
         raise ValueError("all points coincide")
     for _ in range(64):      # round the side up until the float root square holds every point
@@ -174,7 +180,15 @@ def build_square_tree(points: np.ndarray, *, aligned: bool, truncate: bool, hull
                       turn: float = 0.0) -> SquareTree:
     """The balanced quadtree of Section 2.1 (``aligned=False``: ndtree's root square) or
     Section 3 (``aligned=True``: the aligned root row), truncated at r / n when asked
-    (Section 3.1, r the root square's side)."""
+    (Section 3.1, r the root square's side).
+
+    ``turn``: see :func:`aligned_frame`.  Raises :class:`FrameMerges` when the rounded
+    rotation maps distinct input points to the same frame point (points a few ulps
+    apart: no tree could keep them apart, and a truncated floor square would lose
+    one), or when its rounding reaches the smallest squares
+    (:func:`_rounding_too_coarse`); the caller then builds in the exact frame
+    (``turn=None``), where nothing is rounded and so nothing is snapped.
+    """
     n = len(points)
     if not aligned:
         from ndtree.tree import build
@@ -189,12 +203,16 @@ def build_square_tree(points: np.ndarray, *, aligned: bool, truncate: bool, hull
     # Points within rounding distance of a square side in the rotated frame are moved
     # onto it (in the frame only; the output keeps the input bitwise): mapped back,
     # such a point would otherwise make a sliver that rounding can invert.
-    for _ in range(SNAP_ROUNDS):
+    for _ in range(0 if frame.is_identity else SNAP_ROUNDS):
         P2 = _snap_to_sides(tree, P, lo, D, k)
         if P2 is None:
             break
         P = P2
         tree = _build(P, truncate, "face", root=(lo, D), forced=forced)
+    if not frame.is_identity:
+        pair = _merged_pair(tree, P) if truncate else None
+        if pair is not None or _rounding_too_coarse(tree, P, lo, D, frame):
+            raise FrameMerges(pair)
     lvl, anc = tree.leaf_level, tree.leaf_anchor
     row = (lvl >= k) & ((anc[:, 1] >> np.maximum(lvl - k, 0)) == 0)
     if truncate and k > floor_level(n):  # pragma: no cover - k <= floor(log2 n) <= ceil(log2 n)
@@ -202,12 +220,47 @@ def build_square_tree(points: np.ndarray, *, aligned: bool, truncate: bool, hull
     return SquareTree(tree, frame, P, k, np.flatnonzero(row))
 
 
+class FrameMerges(ValueError):
+    """The rotated frame maps two distinct input points (``args[0]``, a row pair) to
+    one frame point, or (``args[0]`` None) does not resolve the squares."""
+
+
+#: The rotated frame is used only when its rounding stays below this many bits of the
+#: root side (:func:`_rounding_too_coarse`; rows rounded by 1e-3 of their side fail
+#: the validator's boundary measure, 1e-6 leaves a wide margin).
+FRAME_RESOLUTION_BITS = 20
+
 #: Rounds of moving near-side points onto square sides in the rotated frame (each
 #: round rebuilds the tree; one is almost always enough).
 SNAP_ROUNDS = 3
 #: "Within rounding": this many ulps of the frame's coordinate magnitude.  A rotation
 #: there and back moves a coordinate by a few ulps; 64 leaves room for both.
 SNAP_ULPS = 64
+
+
+def _merged_pair(tree, P):
+    """Two input points at one frame point (rotation or snap merged them), or None.
+    Only a truncated tree gets here with them (an untruncated one cannot separate
+    them and refuses), and they share a floor leaf: only leaves holding several
+    points are searched."""
+    pid, leaf = tree._incidence[:2]
+    many = np.bincount(leaf, minlength=tree.n_leaves) >= 2
+    rows = unique(pid[many[leaf]])
+    pair = first_duplicate_pair(P[rows]) if len(rows) > 1 else None
+    return None if pair is None else (int(rows[pair[0]]), int(rows[pair[1]]))
+
+
+def _rounding_too_coarse(tree, P, lo, D, frame) -> bool:
+    """Whether the rotated frame's rounding (:data:`SNAP_ULPS` ulps of the output
+    coordinates' magnitude, what a rotation there and back may move a point) reaches a
+    quarter of the smallest square's side, or ``2**-FRAME_RESOLUTION_BITS`` of the root
+    side: the squares and the row's sides are then not resolved in the frame (points
+    far from the origin relative to their extent, e.g. an offset of 1e15 on a spacing
+    of 1 to 1e4), and only the exact frame keeps the Steiner points on them."""
+    mag = float(np.max(np.abs(np.concatenate([P.ravel(), lo, lo + D]))))
+    mag += float(np.abs(frame.origin).max())            # output = origin + rotated frame point
+    delta = SNAP_ULPS * np.spacing(mag)
+    return bool(delta >= min(np.ldexp(D, -int(tree.depth)) / 4, np.ldexp(D, -FRAME_RESOLUTION_BITS)))
 
 
 def _snap_to_sides(tree, P, lo, D, k):

@@ -25,11 +25,12 @@ import numpy as np
 
 from ndtree._input import as_points, check_option
 from ndtree._memory import plain_pages
+from ndtree._scale import build_scaled
 
 from .domain import ConvexPolygon, convex_hull_ccw
 from .flips import delaunay_flips
 from .repair import repair_inverted
-from .quadtree import build_square_tree
+from .quadtree import FrameMerges, build_square_tree
 from .result import PlanarTriangulation
 from .squares import SquareMesh, lemma1_ratio as _lemma1, triangulate_multi, triangulate_squares
 
@@ -53,13 +54,28 @@ def triangulate(points, variant: str = "aligned", *, project: bool = False) -> P
         One of :data:`VARIANTS`.
     project : bool
         For 3-D input: project onto the best-fit plane even when the points are not
-        planar within tolerance.
+        planar within tolerance.  Only ``True`` / ``False``.
 
     Returns
     -------
     PlanarTriangulation
         ``points[:n]`` are the input (bitwise); ``stats`` holds ``variant``, ``n``,
         ``steiner``, ``squares`` and ``time`` (seconds).
+
+    Raises
+    ------
+    ValueError
+        For bad input (naming the rows), and for input float64 cannot triangulate
+        with this variant, saying why: points too close to separate (the truncated
+        variant keeps them, Theorem 3), an extent too small for the coordinates'
+        magnitude, Steiner points beyond float64's range.
+
+    Notes
+    -----
+    Coordinates beyond ``2**128`` in magnitude, or with an extent below ``2**-128``,
+    are triangulated at an exact power-of-two scale and mapped back
+    (:mod:`ndtree._scale`): the input rows bitwise, the Steiner points exactly.
+    Every input point is a vertex of the result.
 
     Examples
     --------
@@ -72,6 +88,8 @@ def triangulate(points, variant: str = "aligned", *, project: bool = False) -> P
     (4, 2)
     """
     check_option("variant", variant, VARIANTS)
+    from .projection import check_project
+    check_project(project)
     plane = None
     raw = points
     arr = np.asarray(getattr(points, "vertices", points)) if not isinstance(points, np.ndarray) else points
@@ -83,12 +101,76 @@ def triangulate(points, variant: str = "aligned", *, project: bool = False) -> P
         pts = as_points(raw, dim=2)
     t0 = time.perf_counter()
     builder = _BUILDERS[variant]
+
+    def build(P):
+        try:
+            tri = builder(P)
+        except ValueError as exc:
+            if _TREE_ADVICE not in str(exc):
+                raise
+            raise ValueError(str(exc).replace(_TREE_ADVICE, _PLANAR_ADVICE)) from None
+        _require_inputs(tri, len(P))
+        _refuse_coarse_rounding(tri, P, variant)
+        return tri
+
+    from ndtree.check import check
     with plain_pages():                       # ndtree._memory: no huge-page faults
-        tri = builder(pts)
+        tri = build_scaled(build, pts, check)     # exact 2**e near float64's ends (ndtree._scale)
     tri.stats["time"] = time.perf_counter() - t0
     if plane is not None:
         tri.plane = plane
     return tri
+
+
+#: ndtree's advice for points too close to separate names its own argument; here the
+#: truncated variant (Theorem 3: floor squares hold several points) is the remedy for
+#: close points, translation for an extent too small for the coordinates' magnitude.
+_TREE_ADVICE = "use truncate=True"
+_PLANAR_ADVICE = ("use variant='truncated' (whose floor squares hold several points), or translate "
+                  "the points towards the origin if they lie far from it")
+
+
+def _require_inputs(tri, n):
+    """Every input point must be a vertex of some triangle (a triangulation of the
+    points, Section 2): raises ``RuntimeError`` naming the rows otherwise, rather than
+    return a result without them."""
+    used = np.zeros(n, dtype=bool)
+    T = tri.simplices.ravel()
+    used[T[T < n]] = True
+    if not used.all():
+        from ndtree._input import format_rows
+        raise RuntimeError(f"internal error: the {tri.variant} triangulation leaves input points "
+                           f"{format_rows(np.flatnonzero(~used))} in no triangle")
+
+
+#: Steiner points rounded by more than this fraction of the extent (ulps of the
+#: coordinates' magnitude: points far from the origin) may leave the boundary off the
+#: domain by more than the validator accepts; such results are validated before return.
+COARSE_ROUNDING = 2.0 ** -30
+#: The rounding counted: this many ulps of the magnitude (a rotation there and back).
+COARSE_ULPS = 64
+
+
+def _refuse_coarse_rounding(tri, pts, variant):
+    """Steiner points on the hull (Section 2.1's crossings, Theorems 4-5's boundary
+    vertices) or on the rotated row's sides (Section 3) are rounded to float64 by up
+    to an ulp of the coordinates' magnitude.  Where that is not negligible against the
+    extent (an offset of 1e15 on an extent of 1e4: 1e-5), the result is validated, and
+    refused with a ValueError naming the defects when rounding broke it."""
+    ext = float(np.max(np.ptp(pts, axis=0)))
+    mag = float(np.abs(pts).max())
+    if not COARSE_ULPS * np.spacing(mag) > COARSE_ROUNDING * ext or mag < np.ldexp(1.0, -900):
+        return                  # fine rounding; or subnormal arithmetic (ndtree._scale's concern)
+    from ndtree.check import check, defect_codes
+    defects = check(tri, pts)
+    if not defects:
+        return
+    other = ("" if variant in ("aligned", "truncated") else
+             ", or use variant='aligned' or 'truncated', whose exact frame needs no Steiner points on the hull")
+    raise ValueError(
+        f"the points lie too far from the origin for their extent ({ext:.3g} at magnitude {mag:.3g}): "
+        f"the {variant} variant's float64 Steiner points are rounded off the region it covers "
+        f"({', '.join(sorted(defect_codes(defects)))}); translate the points towards the origin{other}")
 
 
 def _hull(pts):
@@ -107,16 +189,26 @@ FRAME_TURNS = (0.0, 3e-7, -7e-7, 1.3e-6)
 
 
 def _quadtree(pts, *, aligned, truncate, variant):
+    """Section 3's rotated frames in turn (:data:`FRAME_TURNS`), then the exact frame
+    (``frame_turn`` None: the identity, whose root square takes the larger extent):
+    the last resort when rounding the rotation leaves slivers the repair cannot flip,
+    and the frame when the rotation would merge distinct input points (points a few
+    ulps apart, which a truncated floor square of Theorem 3 must keep apart).  The
+    exact frame needs neither snap nor repair; Section 3.2's bound "is not sensitive
+    to the exact alignment"."""
     err = None
-    for turn in FRAME_TURNS if aligned else (0.0,):
+    for turn in (FRAME_TURNS + (None,)) if aligned else (0.0,):
         try:
             tri = _quadtree_once(pts, aligned=aligned, truncate=truncate, variant=variant, turn=turn)
         except _RepairFailed as exc:
             err = exc
             continue
+        except FrameMerges:
+            tri = _quadtree_once(pts, aligned=aligned, truncate=truncate, variant=variant, turn=None)
+            turn = None
         tri.stats["frame_turn"] = turn
         return tri
-    raise RuntimeError(f"{err}; tried frame tilts {FRAME_TURNS}")
+    raise RuntimeError(f"{err}; tried frame tilts {FRAME_TURNS} and the exact frame")
 
 
 class _RepairFailed(RuntimeError):
