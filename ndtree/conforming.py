@@ -23,9 +23,9 @@ import numpy as np
 from ._input import as_points, check_option
 from ._keys import argsort, dilate, lexsort2, morton_add, morton_fits, morton_keys, pack_rows, pad_index, row_ids, undilate, unique
 from ._tolerances import MAX_GRID_BITS
-from .templates import TemplateBuilder, cube_faces, face_code, face_code_of, orient_simplices, subdivision_faces
+from .templates import FaceIndex, TemplateBuilder, cube_faces, face_ids, orient_simplices, subdivision_faces
 from .stellar import insert_points
-from . import _threads
+from . import _budget, _threads
 from ._memory import plain_pages
 from .tree import BALANCE_MODES, _build
 from .triangulation import Triangulation, lengths_into
@@ -33,7 +33,7 @@ from .triangulation import Triangulation, lengths_into
 __all__ = ["triangulate", "triangulate_tree"]
 
 
-def triangulate(points, *, truncate: bool = False, balance: str = "face") -> Triangulation:
+def triangulate(points, *, truncate: bool = False, balance: str = "face", max_bytes=None) -> Triangulation:
     """Conforming simplicial triangulation of the root cube of ``points``' 2^d-tree.
 
     Parameters
@@ -44,11 +44,22 @@ def triangulate(points, *, truncate: bool = False, balance: str = "face") -> Tri
         Use the truncated tree (Section 3.1): boxes of side <= root_size / n are
         not split and are triangulated with all their points as vertices.
     balance : {"face", "full"}
+    max_bytes : int, optional
+        Refuse when the output's estimate (:mod:`ndtree._budget`: at least ``d!``
+        simplices per leaf, so ``2**d d!`` for two points) exceeds this many bytes.
+        None: the memory available.  Checked from ``n`` and ``d`` before the tree,
+        and from the tree before its templates.
 
     Returns
     -------
     Triangulation
         ``points[:n]`` is the input, bitwise; simplices cover the root cube.
+
+    Raises
+    ------
+    ValueError
+        Bad input; or the output would exceed ``max_bytes``
+        (:class:`ndtree._budget.OutputTooLarge`, also a ``MemoryError``).
 
     Examples
     --------
@@ -63,9 +74,10 @@ def triangulate(points, *, truncate: bool = False, balance: str = "face") -> Tri
     check_option("balance", balance, BALANCE_MODES)
     if not isinstance(truncate, (bool, np.bool_)):
         raise ValueError(f"truncate must be True or False, got {truncate!r}")
+    _budget.check_before_tree(len(pts), pts.shape[1], bool(truncate), max_bytes)
     with plain_pages():                       # ndtree._memory: no huge-page faults
-        tree = _build(pts, bool(truncate), balance)
-        return triangulate_tree(tree, pts)
+        tree = _build(pts, bool(truncate), balance, max_bytes=max_bytes)
+        return triangulate_tree(tree, pts, max_bytes=max_bytes)
 
 
 # ----------------------------------------------------------------------------------------
@@ -309,16 +321,15 @@ def _row_signatures(rows, cols, m):
 
 def _carriers(tree, R, faces, split_bits):
     """Carrier face of every incidence: the unsplit face (of the leaf's subdivision)
-    holding the point in its relative interior.  Returns pid, leaf, carrier code,
+    holding the point in its relative interior.  Returns pid, leaf, carrier id (exact in
+    every d: :func:`ndtree.templates.face_ids`),
     carrier dim, lo (local), depth, free mask."""
     pid, leaf, sig, codes, _ = tree._incidence
     d = tree.dim
     codes = codes.astype(np.int64)
     k = len(pid)
     depth = np.zeros(k, dtype=np.int64)
-    face_codes = np.array([face_code_of(f, d, R) for f in faces], dtype=np.int64)
-    order = np.argsort(face_codes)
-    sorted_codes = face_codes[order]
+    index = FaceIndex(faces, d, R)            # exact in every d (templates.face_ids)
     active = np.ones(k, dtype=bool)
     lo = np.zeros((k, d), dtype=np.int64)
     free = np.zeros((k, d), dtype=bool)
@@ -330,26 +341,24 @@ def _carriers(tree, R, faces, split_bits):
         lo[rows] = np.where(on_line, c // 2, (c // step) * (step // 2))
         free[rows] = ~on_line
         depth[rows] = j
-        fc = face_code(lo[rows], depth[rows], free[rows], d, R)
+        col = index.find(lo[rows], depth[rows], free[rows])
         dim = free[rows].sum(axis=1)
-        pos = np.searchsorted(sorted_codes, fc)
-        pos[pos >= len(sorted_codes)] = 0
-        known = (sorted_codes[pos] == fc) if len(sorted_codes) else np.zeros(len(rows), bool)
-        col = order[pos] if len(sorted_codes) else pos
-        is_split = known & (dim > 0) & (dim < d)
+        is_split = (col >= 0) & (dim > 0) & (dim < d)
         is_split[is_split] = split_bits.get(leaf[rows[is_split]], col[is_split])
         active[rows[~is_split]] = False
         if not active.any():
             break
-    fc = face_code(lo, depth, free, d, R)
+    (fc,) = face_ids((lo, depth, free), d=d, R=R)
     return pid, leaf, fc, free.sum(axis=1), lo, depth, free
 
 
 # ----------------------------------------------------------------------------------------
 
 
-def triangulate_tree(tree, pts) -> Triangulation:
-    """Triangulate the leaves of a tree built by :func:`ndtree.build` from ``pts``."""
+def triangulate_tree(tree, pts, *, max_bytes=None) -> Triangulation:
+    """Triangulate the leaves of a tree built by :func:`ndtree.build` from ``pts``
+    (``max_bytes``: as :func:`triangulate`, checked before the templates)."""
+    _budget.check_tree(tree, max_bytes)
     d, m, n = tree.dim, tree.n_leaves, len(pts)
     R = tree._incidence[4]
     G = tree.depth + R                       # fine grid level naming every vertex

@@ -26,9 +26,11 @@ from functools import lru_cache
 
 import numpy as np
 
+from ._keys import row_ids
 from .predicates import exact_det_sign
 
-__all__ = ["Face", "cube_faces", "subdivision_faces", "TemplateBuilder", "face_code", "orient_simplices"]
+__all__ = ["Face", "cube_faces", "subdivision_faces", "TemplateBuilder", "face_code", "face_code_fits",
+           "face_ids", "FaceIndex", "orient_simplices"]
 
 Face = tuple  # (lo: tuple[int, ...], depth: int, free: tuple[int, ...])
 
@@ -144,7 +146,15 @@ def centre2(face: Face, R: int):
 
 
 def face_code(lo, depth, free_mask, d: int, R: int):
-    """Integer code of faces, vectorised: ``lo (k, d)``, ``depth (k,)``, ``free_mask (k, d) bool``."""
+    """Integer code of faces, vectorised: ``lo (k, d)``, ``depth (k,)``, ``free_mask (k, d) bool``.
+
+    The code is the mixed-radix number ``(depth, free mask, lo)`` with radices
+    ``(., 2**d, (2**R + 1)**d)``: exact only while it fits int64, which
+    :func:`face_code_fits` decides (with face balance ``R = d``, so up to d = 7);
+    :func:`face_ids` and :class:`FaceIndex` are exact for every d.
+    """
+    if not face_code_fits(d, R):
+        raise ValueError(f"face codes for d={d}, R={R} do not fit int64; use face_ids")
     base = (1 << R) + 1
     lo = np.asarray(lo, dtype=np.int64)
     code = np.zeros(lo.shape[0], dtype=np.int64)
@@ -154,6 +164,76 @@ def face_code(lo, depth, free_mask, d: int, R: int):
     for i in range(d):
         mask = mask * 2 + np.asarray(free_mask)[:, i]
     return (np.asarray(depth, dtype=np.int64) * (1 << d) + mask) * (base ** d) + code
+
+
+@lru_cache(maxsize=None)
+def face_code_fits(d: int, R: int) -> bool:
+    """Whether every :func:`face_code` of a leaf's subdivision to depth R is below 2**63.
+
+    Depths run to R, free masks below ``2**d`` and corner coordinates to ``2**R``
+    (``2**R + 1`` values per axis), so the largest code is
+    ``(R + 1) 2**d (2**R + 1)**d - 1`` (exact Python integers here).
+    """
+    return (R + 1) * (1 << d) * ((1 << R) + 1) ** d - 1 <= int(np.iinfo(np.int64).max)
+
+
+def face_rows(faces, d: int):
+    """``(lo (k, d) int64, depth (k,) int64, free (k, d) bool)`` of a list of faces."""
+    k = len(faces)
+    lo = np.array([f[0] for f in faces], dtype=np.int64).reshape(k, d)
+    depth = np.array([f[1] for f in faces], dtype=np.int64).reshape(k)
+    free = np.zeros((k, d), dtype=bool)
+    rows = np.repeat(np.arange(k), [len(f[2]) for f in faces])
+    free[rows, np.array([ax for f in faces for ax in f[2]], dtype=np.int64)] = True
+    return lo, depth, free
+
+
+def face_ids(*blocks, d: int, R: int):
+    """Exact int64 ids of the faces of several blocks ``(lo, depth, free_mask)``: equal
+    faces get equal ids, across blocks.  One id array per block.
+
+    The ids are :func:`face_code` where that fits int64 (one pass, no sort); else the
+    ranks of the rows ``(depth, free mask, lo)`` (:func:`ndtree._keys.row_ids`,
+    exact at any width), so face identity stays exact in every dimension.
+    """
+    if face_code_fits(d, R):
+        return [face_code(lo, depth, free, d, R) for lo, depth, free in blocks]
+    rows = [np.column_stack([np.asarray(depth, dtype=np.int64).reshape(-1, 1),
+                             np.asarray(free, dtype=np.int64).reshape(-1, d),
+                             np.asarray(lo, dtype=np.int64).reshape(-1, d)]) for lo, depth, free in blocks]
+    return row_ids(*rows, bits=R + 2)
+
+
+class FaceIndex:
+    """Exact lookup of faces ``(lo, depth, free_mask)`` in a fixed list of faces (by
+    :func:`face_ids`: packed codes where they fit int64, row ranks otherwise)."""
+
+    def __init__(self, faces, d: int, R: int):
+        self.d, self.R = d, R
+        self.rows = face_rows(faces, d)
+        self.fits = face_code_fits(d, R)
+        if self.fits:
+            self._set_keys(face_code(*self.rows, d, R))
+
+    def _set_keys(self, keys):
+        self.order = np.argsort(keys, kind="stable")
+        self.sorted = keys[self.order]
+
+    def find(self, lo, depth, free):
+        """Index in the list of each queried face, -1 where it is not listed."""
+        if self.fits:
+            q = face_code(lo, depth, free, self.d, self.R)
+        else:
+            reg, q = face_ids(self.rows, (lo, depth, free), d=self.d, R=self.R)
+            self._set_keys(reg)
+        out = np.full(len(q), -1, dtype=np.int64)
+        if not len(self.sorted):
+            return out
+        pos = np.searchsorted(self.sorted, q)
+        pos[pos >= len(self.sorted)] = 0
+        hit = self.sorted[pos] == q
+        out[hit] = self.order[pos[hit]]
+        return out
 
 
 def face_code_of(face: Face, d: int, R: int) -> int:
