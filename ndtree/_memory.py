@@ -67,15 +67,20 @@ class plain_pages:
 
 def available_bytes():
     """Memory the kernel can give without swapping (``MemAvailable`` of
-    ``/proc/meminfo``), in bytes; None where it is not known."""
+    ``/proc/meminfo``), in bytes; where that is not readable, the free physical
+    pages (``os.sysconf``, which omits reclaimable caches, so it errs low); None
+    where neither is known."""
     try:
         with open("/proc/meminfo") as fh:
             for line in fh:
                 if line.startswith("MemAvailable:"):
                     return int(line.split()[1]) * 1024
     except (OSError, ValueError, IndexError):  # pragma: no cover - not Linux
+        pass
+    try:  # pragma: no cover - not Linux
+        return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, OSError, ValueError):
         return None
-    return None  # pragma: no cover
 
 
 def ensure_fits(need, what):

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _threads
+from . import _budget, _threads
 from ._input import as_points, check_option
 from ._keys import CellSet, argsort, lexsort2, morton_fits, morton_keys, morton_max_bits, morton_rows, pack_rows, row_ids, unique, unique_rows, unpack_rows
 from ._memory import plain_pages
@@ -384,7 +384,7 @@ def _leaves(split, d, sets=None, key_depth=None):
     sets as :class:`CellSet` per level, when already built).  Returns ``(anchors,
     levels, keys)``; ``keys`` are the leaves' Morton keys at level ``key_depth`` (their
     lowest corners), computed level by level on the same threads, or None."""
-    offsets = np.array([[(m >> (d - 1 - i)) & 1 for i in range(d)] for m in range(1 << d)], dtype=np.int64)
+    offsets = (np.arange(1 << d, dtype=np.int64)[:, None] >> np.arange(d - 1, -1, -1)) & 1
 
     def children(level):     # levels are independent: on threads (ndtree._threads)
         child = ((split[level] << 1)[:, None, :] + offsets[None]).reshape(-1, d)
@@ -525,7 +525,7 @@ def locate(pts, tree: Tree, split_sets, resolution: int, resume=None):
     return pid, leaf, sig, codes
 
 
-def build(points, *, truncate: bool = False, balance: str = "face") -> Tree:
+def build(points, *, truncate: bool = False, balance: str = "face", max_bytes=None) -> Tree:
     """Build the balanced 2^d-tree of ``points`` (Section 2.1; Section 3.1 when truncated).
 
     Parameters
@@ -538,6 +538,9 @@ def build(points, *, truncate: bool = False, balance: str = "face") -> Tree:
         Leaves sharing a (d-1)-face differ by at most one level ("face", the
         paper's balance condition), or leaves touching at all do ("full",
         Section 3.2's strengthened condition).
+    max_bytes : int, optional
+        Refuse (``ValueError``) a tree whose leaves (``2**d`` per split cell) would
+        exceed this many bytes, before they are made; None: the memory available.
 
     Returns
     -------
@@ -555,10 +558,10 @@ def build(points, *, truncate: bool = False, balance: str = "face") -> Tree:
     if not isinstance(truncate, (bool, np.bool_)):
         raise ValueError(f"truncate must be True or False, got {truncate!r}")
     with plain_pages():                       # ndtree._memory: no huge-page faults
-        return _build(pts, bool(truncate), balance)
+        return _build(pts, bool(truncate), balance, max_bytes=max_bytes)
 
 
-def _build(pts, truncate, balance, resolution=None, *, root=None, forced=None, general=False):
+def _build(pts, truncate, balance, resolution=None, *, root=None, forced=None, general=False, max_bytes=None):
     """The tree of ``pts``.  ``root = (lo, size)`` overrides :func:`root_box` (the points
     must lie in the closed root cube); ``forced[l]`` are extra cells at level l to split
     whatever they hold (planar's aligned root row, Section 3: the row of level-k squares
@@ -593,6 +596,7 @@ def _build(pts, truncate, balance, resolution=None, *, root=None, forced=None, g
             if len(cells):
                 split[level] = unique_rows(np.concatenate([np.asarray(split[level], dtype=np.int64).reshape(-1, d),
                                                            np.asarray(cells, dtype=np.int64)]), max(level, 1))
+    _budget.check_leaves(sum(len(s) for s in split), d, max_bytes)
     split = _balance(split, d, balance)
     split_sets = [CellSet(s, level) for level, s in enumerate(split)]
     # the leaves' depth: one below the deepest split level
@@ -613,7 +617,8 @@ def _build(pts, truncate, balance, resolution=None, *, root=None, forced=None, g
     if fast is not None and depth + resolution > fast.checked:
         # forced cells deeper than the points' own tree (not seen in practice): recheck
         if depth > fast.Ls or fast.on_line(depth + resolution):
-            return _build(pts, truncate, balance, resolution, root=root, forced=forced, general=True)
+            return _build(pts, truncate, balance, resolution, root=root, forced=forced, general=True,
+                          max_bytes=max_bytes)
     if fast is not None:
         pid, leaf, sig, codes = fast.locate(tree, resolution)
     else:
