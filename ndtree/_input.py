@@ -28,13 +28,19 @@ def as_points(points, *, min_points: int = 2, name: str = "points",
 
     Raises ``ValueError`` for a wrong shape or dtype, non-finite values, fewer
     than ``min_points`` rows, duplicate rows (naming the first duplicated pair),
-    or a wrong dimension when ``dim`` is given.
+    or a wrong dimension when ``dim`` is given.  Integer and other non-float64
+    input is converted to float64 and refused (naming the rows) where that
+    conversion is not exact (integers beyond 2**53, long doubles), since the
+    output promises the input points bitwise.  A ``numpy.ma.MaskedArray`` is
+    refused when any entry is masked (naming the rows): a masked coordinate has
+    no value to triangulate, and dropping its row would renumber the points.
 
     ``points`` may also be a ``trimesh.Trimesh``, ``trimesh.PointCloud`` or
     ``trimesh.path.Path2D``/``Path3D`` (their ``vertices``; trimesh is not
     imported for this).
     """
     points, name = _unwrap_vertices(points, name)
+    points = _unmasked(points, name)
     try:
         arr = np.asarray(points)
     except Exception as exc:  # ragged lists and the like
@@ -50,7 +56,9 @@ def as_points(points, *, min_points: int = 2, name: str = "points",
         raise ValueError(f"{name} must be {dim}-dimensional, got shape {arr.shape}")
     if n < min_points:
         raise ValueError(f"{name} needs at least {min_points} points, got {n}")
+    src = arr
     arr = np.array(arr, dtype=np.float64, order="C", copy=True)
+    _check_exact(src, arr, name)
     bad = ~np.isfinite(arr).all(axis=1)
     if bad.any():
         raise ValueError(f"{name} has non-finite values (nan or inf) in rows {format_rows(np.flatnonzero(bad))}")
@@ -60,6 +68,40 @@ def as_points(points, *, min_points: int = 2, name: str = "points",
             i, j = dup
             raise ValueError(f"{name} has duplicate points: rows {i} and {j} are both {arr[i].tolist()}")
     return arr
+
+
+def _unmasked(points, name):
+    """The data of a ``numpy.ma.MaskedArray`` with no masked entry; ``ValueError``
+    naming the rows with masked entries otherwise (``np.asarray`` would silently
+    read the values under the mask).  Other inputs are returned as they are."""
+    if not isinstance(points, np.ma.MaskedArray):
+        return points
+    mask = np.ma.getmaskarray(points)
+    if mask.any():
+        rows = np.flatnonzero(mask.reshape(len(mask), -1).any(axis=1)) if mask.ndim >= 1 else np.zeros(1, int)
+        raise ValueError(f"{name} is a masked array with masked entries in rows {format_rows(rows)}; "
+                         "drop those rows or fill them (numpy.ma.MaskedArray.filled) first")
+    return np.ma.getdata(points)
+
+
+#: dtypes whose every finite value float64 holds exactly
+_EXACT_KINDS = {np.dtype(t) for t in (np.bool_, np.int8, np.int16, np.int32, np.uint8, np.uint16, np.uint32,
+                                      np.float16, np.float32, np.float64)}
+
+
+def _check_exact(src, arr, name):
+    """``ValueError`` naming the rows of ``src`` that float64 ``arr`` does not hold
+    exactly (wide integers, long doubles); a no-op for dtypes that always convert
+    exactly."""
+    if src.dtype in _EXACT_KINDS:
+        return
+    with np.errstate(invalid="ignore", over="ignore"):
+        back = arr.astype(src.dtype)
+    finite = np.isfinite(arr) if src.dtype.kind == "f" else np.ones(arr.shape, dtype=bool)
+    bad = np.flatnonzero((finite & (back != src)).any(axis=1))
+    if len(bad):
+        raise ValueError(f"{name} has values float64 cannot hold exactly (dtype {src.dtype}) in rows "
+                         f"{format_rows(bad)}; convert them to float64 first if rounding is acceptable")
 
 
 #: trimesh classes whose ``.vertices`` are the points: meshes, point clouds and
