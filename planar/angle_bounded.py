@@ -108,7 +108,7 @@ import time
 
 import numpy as np
 
-from ndtree import _memory, _threads
+from ndtree import _budget, _memory, _threads
 from ndtree._input import as_points
 from ndtree._keys import argsort as _argsort, dilate, dilated_add, ranges as _ranges, undilate, unique as _unique
 from ndtree.check import _RowIndex, _group_rows
@@ -2429,7 +2429,8 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
     return tri
 
 
-def angle_bounded(points, *, separation: int = SEPARATION, warp_radius: float = 1.0) -> PlanarTriangulation:
+def angle_bounded(points, *, separation: int = SEPARATION, warp_radius: float = 1.0,
+                  max_bytes=None) -> PlanarTriangulation:
     """The angle-bounded quadtree triangulation of Section 3.2 (Theorem 4).
 
     Parameters
@@ -2440,6 +2441,10 @@ def angle_bounded(points, *, separation: int = SEPARATION, warp_radius: float = 
         Crowding radius R (step 2), >= 1.
     warp_radius : float
         Support of the warp in squares (step 5), in (0, 1].
+    max_bytes : int, optional
+        Refuse before any work when the mesh's estimate (about 500 triangles of
+        56 bytes per input point, :func:`ndtree._budget.check_planar_mesh`)
+        exceeds this many bytes; None: the memory available.
 
     Returns
     -------
@@ -2451,7 +2456,8 @@ def angle_bounded(points, *, separation: int = SEPARATION, warp_radius: float = 
     ------
     ValueError
         Bad input (fewer than two distinct finite points), or pairs of points
-        closer than float64 can separate.
+        closer than float64 can separate; or the estimate exceeds ``max_bytes``
+        (:class:`ndtree._budget.OutputTooLarge`, also a ``MemoryError``).
     MemoryError
         Before the tile mesh is built, when its predicted peak (about 56 bytes
         per triangle, ~29 KB per uniform input point) exceeds the memory available.
@@ -2472,6 +2478,7 @@ def angle_bounded(points, *, separation: int = SEPARATION, warp_radius: float = 
         raise ValueError(f"separation must be an integer >= 1, got {separation!r}")
     if not 0 < warp_radius <= 1:
         raise ValueError(f"warp_radius must be in (0, 1], got {warp_radius!r}")
+    _budget.check_planar_mesh(len(P), "planar.angle_bounded", max_bytes)
     frame = Frame(P, "count")
     tri = build_quadtree_triangulation(P, frame, separation=int(separation), warp_radius=warp_radius)
     tri.stats["time"] = time.perf_counter() - t0

@@ -99,7 +99,7 @@ import time
 
 import numpy as np
 
-from ndtree import _threads
+from ndtree import _budget, _threads
 from ndtree._input import as_points
 
 from . import angle_bounded as _ab
@@ -176,7 +176,8 @@ def _largest(P, T, chunk, skip):
     return float(np.degrees(np.arccos(max(-1.0, min(parts)))))
 
 
-def nonobtuse(points, *, separation: int = _ab.SEPARATION, merge: bool = True, clusters: bool = True):
+def nonobtuse(points, *, separation: int = _ab.SEPARATION, merge: bool = True, clusters: bool = True,
+              max_bytes=None):
     """The nonobtuse quadtree triangulation (Section 3.3; see the module docstring
     for what differs from Theorem 5).
 
@@ -197,6 +198,8 @@ def nonobtuse(points, *, separation: int = _ab.SEPARATION, merge: bool = True, c
         :mod:`planar.clusters`) with a constant number of triangles each,
         whose thinnest angles reach within 0.0007 degrees of 90.  ``False``:
         separate them ring by ring (angles in [36, 80]).
+    max_bytes : int, optional
+        As :func:`planar.angle_bounded.angle_bounded`.
 
     Returns
     -------
@@ -226,6 +229,7 @@ def nonobtuse(points, *, separation: int = _ab.SEPARATION, merge: bool = True, c
     P = as_points(points, dim=2)
     if int(separation) != separation or separation < 1:
         raise ValueError(f"separation must be an integer >= 1, got {separation!r}")
+    _budget.check_planar_mesh(len(P), "planar.nonobtuse", max_bytes)
     frame = _ab.Frame(P, "height", row_cap=_rect.ROW_CAP if merge else None)
     def build(Q, fr, proxy):
         return _ab.build_quadtree_triangulation(Q, fr, separation=int(separation), variant="nonobtuse",
