@@ -24,6 +24,8 @@ exactly when it equals that value.
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from . import _budget, _threads
@@ -304,10 +306,6 @@ def _balance(split, d, mode):
     W = max(len(split) - 1, 1)
     if d * W <= 62:
         return _balance_packed(split, d, mode, W)
-    if mode == "face":
-        patterns = [np.eye(d, dtype=bool)[i] for i in range(d)]
-    else:
-        patterns = [np.array([(m >> i) & 1 for i in range(d)], dtype=bool) for m in range(1, 1 << d)]
     for level in range(len(split) - 1, 0, -1):
         a = split[level]
         if not len(a):
@@ -315,8 +313,8 @@ def _balance(split, d, mode):
         parent = a >> 1
         step = np.where(a & 1, 1, -1)          # towards the neighbouring parent on each axis
         cand = [parent]
-        for pat in patterns:
-            cand.append(parent + step * pat)
+        for pat in _patterns(d, mode):
+            cand.append(parent + step * np.isin(np.arange(d), pat))
         cand = np.concatenate(cand)
         inside = np.all((cand >= 0) & (cand < (1 << (level - 1))), axis=1)
         rows = np.concatenate([split[level - 1], cand[inside]])
@@ -334,6 +332,15 @@ def _balance(split, d, mode):
     return split
 
 
+@lru_cache(maxsize=None)
+def _patterns(d, mode):
+    """The axes a balance neighbour steps along: one axis ("face"), or every nonempty
+    set of axes ("full"); made when a level first needs them (2**d - 1 sets)."""
+    if mode == "face":
+        return tuple((i,) for i in range(d))
+    return tuple(tuple(i for i in range(d) if (m >> i) & 1) for m in range(1, 1 << d))
+
+
 def _balance_packed(split, d, mode, W):
     """:func:`_balance` on keys of ``W`` bits per axis, ``sum x_i << W (d - 1 - i)``, kept
     packed from level to level: a parent's key is the child's shifted right by one with
@@ -342,10 +349,6 @@ def _balance_packed(split, d, mode, W):
     shift = [W * (d - 1 - i) for i in range(d)]
     crossed = sum(1 << (sh - 1) for sh in shift if sh)       # low bits moved into a lower field
     fmask = (1 << W) - 1
-    if mode == "face":
-        patterns = [(i,) for i in range(d)]
-    else:
-        patterns = [tuple(i for i in range(d) if (m >> i) & 1) for m in range(1, 1 << d)]
     keys = pack_rows(split[-1], W) if len(split) > 1 else None
     out = list(split)
     for level in range(len(split) - 1, 0, -1):
@@ -359,7 +362,7 @@ def _balance_packed(split, d, mode, W):
         # per axis: the step towards the neighbouring parent and whether it stays inside
         up = [(keys >> sh) & 1 for sh in shift]
         ok = [np.where(u == 1, ((pk >> sh) & fmask) < top, ((pk >> sh) & fmask) > 0) for u, sh in zip(up, shift)]
-        for pat in patterns:
+        for pat in _patterns(d, mode):
             inside = ok[pat[0]].copy()
             off = np.where(up[pat[0]] == 1, 1 << shift[pat[0]], -(1 << shift[pat[0]]))
             for i in pat[1:]:
