@@ -3,9 +3,9 @@
 A leaf is the box ``[0, 2**R]^d`` in local integer units (R = the template
 resolution).  A *face* is ``(lo, depth, free)``: its lowest corner (local
 units), its subdivision depth ``j`` (side ``2**(R - j)``) and the tuple of
-axes along which it extends.  The conformity rule (DESIGN.md), applied to
-every face of every dimension, depends only on the face and the tree, so two
-leaves sharing a face triangulate it alike:
+axes along which it extends.  The conformity rule (Section 2.1, generalised to
+d), applied to every face of every dimension, depends only on the face and the
+tree, so two leaves sharing a face triangulate it alike:
 
 * a face is **split** when its centre is a corner of some leaf; a split face is
   the union of its ``2**k`` dyadic children, each treated by the same rule;
