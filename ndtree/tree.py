@@ -24,9 +24,11 @@ exactly when it equals that value.
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
-from . import _threads
+from . import _budget, _threads
 from ._input import as_points, check_option
 from ._keys import CellSet, argsort, lexsort2, morton_fits, morton_keys, morton_max_bits, morton_rows, pack_rows, row_ids, unique, unique_rows, unpack_rows
 from ._memory import plain_pages
@@ -304,10 +306,6 @@ def _balance(split, d, mode):
     W = max(len(split) - 1, 1)
     if d * W <= 62:
         return _balance_packed(split, d, mode, W)
-    if mode == "face":
-        patterns = [np.eye(d, dtype=bool)[i] for i in range(d)]
-    else:
-        patterns = [np.array([(m >> i) & 1 for i in range(d)], dtype=bool) for m in range(1, 1 << d)]
     for level in range(len(split) - 1, 0, -1):
         a = split[level]
         if not len(a):
@@ -315,8 +313,8 @@ def _balance(split, d, mode):
         parent = a >> 1
         step = np.where(a & 1, 1, -1)          # towards the neighbouring parent on each axis
         cand = [parent]
-        for pat in patterns:
-            cand.append(parent + step * pat)
+        for pat in _patterns(d, mode):
+            cand.append(parent + step * np.isin(np.arange(d), pat))
         cand = np.concatenate(cand)
         inside = np.all((cand >= 0) & (cand < (1 << (level - 1))), axis=1)
         rows = np.concatenate([split[level - 1], cand[inside]])
@@ -334,6 +332,15 @@ def _balance(split, d, mode):
     return split
 
 
+@lru_cache(maxsize=None)
+def _patterns(d, mode):
+    """The axes a balance neighbour steps along: one axis ("face"), or every nonempty
+    set of axes ("full"); made when a level first needs them (2**d - 1 sets)."""
+    if mode == "face":
+        return tuple((i,) for i in range(d))
+    return tuple(tuple(i for i in range(d) if (m >> i) & 1) for m in range(1, 1 << d))
+
+
 def _balance_packed(split, d, mode, W):
     """:func:`_balance` on keys of ``W`` bits per axis, ``sum x_i << W (d - 1 - i)``, kept
     packed from level to level: a parent's key is the child's shifted right by one with
@@ -342,10 +349,6 @@ def _balance_packed(split, d, mode, W):
     shift = [W * (d - 1 - i) for i in range(d)]
     crossed = sum(1 << (sh - 1) for sh in shift if sh)       # low bits moved into a lower field
     fmask = (1 << W) - 1
-    if mode == "face":
-        patterns = [(i,) for i in range(d)]
-    else:
-        patterns = [tuple(i for i in range(d) if (m >> i) & 1) for m in range(1, 1 << d)]
     keys = pack_rows(split[-1], W) if len(split) > 1 else None
     out = list(split)
     for level in range(len(split) - 1, 0, -1):
@@ -359,7 +362,7 @@ def _balance_packed(split, d, mode, W):
         # per axis: the step towards the neighbouring parent and whether it stays inside
         up = [(keys >> sh) & 1 for sh in shift]
         ok = [np.where(u == 1, ((pk >> sh) & fmask) < top, ((pk >> sh) & fmask) > 0) for u, sh in zip(up, shift)]
-        for pat in patterns:
+        for pat in _patterns(d, mode):
             inside = ok[pat[0]].copy()
             off = np.where(up[pat[0]] == 1, 1 << shift[pat[0]], -(1 << shift[pat[0]]))
             for i in pat[1:]:
@@ -384,7 +387,7 @@ def _leaves(split, d, sets=None, key_depth=None):
     sets as :class:`CellSet` per level, when already built).  Returns ``(anchors,
     levels, keys)``; ``keys`` are the leaves' Morton keys at level ``key_depth`` (their
     lowest corners), computed level by level on the same threads, or None."""
-    offsets = np.array([[(m >> (d - 1 - i)) & 1 for i in range(d)] for m in range(1 << d)], dtype=np.int64)
+    offsets = (np.arange(1 << d, dtype=np.int64)[:, None] >> np.arange(d - 1, -1, -1)) & 1
 
     def children(level):     # levels are independent: on threads (ndtree._threads)
         child = ((split[level] << 1)[:, None, :] + offsets[None]).reshape(-1, d)
@@ -525,7 +528,7 @@ def locate(pts, tree: Tree, split_sets, resolution: int, resume=None):
     return pid, leaf, sig, codes
 
 
-def build(points, *, truncate: bool = False, balance: str = "face") -> Tree:
+def build(points, *, truncate: bool = False, balance: str = "face", max_bytes=None) -> Tree:
     """Build the balanced 2^d-tree of ``points`` (Section 2.1; Section 3.1 when truncated).
 
     Parameters
@@ -538,6 +541,9 @@ def build(points, *, truncate: bool = False, balance: str = "face") -> Tree:
         Leaves sharing a (d-1)-face differ by at most one level ("face", the
         paper's balance condition), or leaves touching at all do ("full",
         Section 3.2's strengthened condition).
+    max_bytes : int, optional
+        Refuse (``ValueError``) a tree whose leaves (``2**d`` per split cell) would
+        exceed this many bytes, before they are made; None: the memory available.
 
     Returns
     -------
@@ -558,14 +564,14 @@ def build(points, *, truncate: bool = False, balance: str = "face") -> Tree:
     work, e = prescale(pts)                   # exact 2**e near float64's ends (ndtree._scale)
     with plain_pages():                       # ndtree._memory: no huge-page faults
         try:
-            return unscale_tree(_build(work, bool(truncate), balance), e)
+            return unscale_tree(_build(work, bool(truncate), balance, max_bytes=max_bytes), e)
         except NotRepresentable:
             if e <= 0:
                 raise
-            return _build(pts, bool(truncate), balance)   # a subnormal root box: native
+            return _build(pts, bool(truncate), balance, max_bytes=max_bytes)   # a subnormal root box: native
 
 
-def _build(pts, truncate, balance, resolution=None, *, root=None, forced=None, general=False):
+def _build(pts, truncate, balance, resolution=None, *, root=None, forced=None, general=False, max_bytes=None):
     """The tree of ``pts``.  ``root = (lo, size)`` overrides :func:`root_box` (the points
     must lie in the closed root cube); ``forced[l]`` are extra cells at level l to split
     whatever they hold (planar's aligned root row, Section 3: the row of level-k squares
@@ -600,6 +606,7 @@ def _build(pts, truncate, balance, resolution=None, *, root=None, forced=None, g
             if len(cells):
                 split[level] = unique_rows(np.concatenate([np.asarray(split[level], dtype=np.int64).reshape(-1, d),
                                                            np.asarray(cells, dtype=np.int64)]), max(level, 1))
+    _budget.check_leaves(sum(len(s) for s in split), d, max_bytes)
     split = _balance(split, d, balance)
     split_sets = [CellSet(s, level) for level, s in enumerate(split)]
     # the leaves' depth: one below the deepest split level
@@ -620,7 +627,8 @@ def _build(pts, truncate, balance, resolution=None, *, root=None, forced=None, g
     if fast is not None and depth + resolution > fast.checked:
         # forced cells deeper than the points' own tree (not seen in practice): recheck
         if depth > fast.Ls or fast.on_line(depth + resolution):
-            return _build(pts, truncate, balance, resolution, root=root, forced=forced, general=True)
+            return _build(pts, truncate, balance, resolution, root=root, forced=forced, general=True,
+                          max_bytes=max_bytes)
     if fast is not None:
         pid, leaf, sig, codes = fast.locate(tree, resolution)
     else:
