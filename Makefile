@@ -6,7 +6,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 EXTRAS ?= test,plot,fast,mesh,tetwild
 
-.PHONY: setup run test bench clean
+.PHONY: setup run test fuzz bench clean
 
 setup: $(VENV)/.installed
 
@@ -21,6 +21,13 @@ run: setup
 
 test: setup test-blender
 	$(PY) -m pytest -q
+
+# the long fuzzing profile (tests/conftest.py "fuzz") on the property tests only; the
+# per-category example counts go to results/fuzz_stats.json
+fuzz: setup
+	mkdir -p results
+	HYPOTHESIS_PROFILE=fuzz FUZZ_STATS=results/fuzz_stats.json \
+	  $(PY) -m pytest -q -p no:cacheprovider --hypothesis-show-statistics tests/test_fuzz.py
 
 bench: setup
 	$(PY) benchmarks/run_all.py

@@ -1,0 +1,461 @@
+"""Property-based fuzzing of every triangulation entry point (hypothesis).
+
+Inputs are recipes (``datasets.compose``): random points plus exact dyadic
+fractions on grid lines and root faces, ulp neighbours, nested clusters at
+scales 1e-1 .. 1e-12, separations of 1e-300, duplicates; scaled by powers of two
+into subnormals or near overflow, scaled and offset by arbitrary floats, mirrored;
+handed over as float64, float32 or int64, in C, Fortran, strided, read-only or
+list form.  Each output is judged by the validator.
+
+The property (:func:`judge`): the call either returns a triangulation with
+``check(tri, pts) == []``, input rows ``tri.points[:n]`` bitwise equal to the input
+as float64, the input itself unchanged bitwise (values and flags), and ``edges``,
+``edge_lengths`` and ``total_edge_length`` equal to what the simplices give; or it
+raises a ``ValueError`` whose message is one of the documented refusals, for an
+input that truly is invalid or unrepresentable:
+
+=================  ====================================================================
+refusal            accepted only when
+=================  ====================================================================
+duplicate          two rows are equal as float64 (-0.0 == 0.0); the message must name
+                   the first such pair ``rows i and j`` (smallest j, then its i)
+non-finite         a row holds inf or nan (float32 overflow of a finite float64)
+at least 2 points  fewer than two rows
+overflow           the root box does not fit float64: an extent, or lowest corner plus
+                   side, beyond the largest float (planar: lowest corner plus four
+                   diameters, room for the rotated root row)
+too close          without truncation, two points whose Chebyshev distance is below
+                   2^12 ulps of the largest coordinate magnitude M (the deepest cell
+                   float64 resolves, ``ndtree.tree.max_resolvable_level``, spans 2^4
+                   ulps times 2^(template resolution <= 5) and the pair may need two
+                   levels more); the named pair must be within 2^14 ulps.  planar
+                   allows a factor n more (angle-bounded's rows of n squares need
+                   ceil(log2 n) levels more, Theorem 4)
+too small          the side of the root box is below 2^(12 + ceil(log2 n)) ulps of M:
+                   float64 cannot resolve the truncation floor (Section 3.1) there
+collinear          planar basic, Delaunay and greedy only: all points on one line
+                   (exact rational test), or, for "nearly collinear", hull area below
+                   1e-7 squared diameters (so the hull's width is below 2e-7 of the
+                   diameter, against the documented 1e-7)
+memory             the stated need is at least 1 GiB (these inputs are small)
+=================  ====================================================================
+
+Any other exception, a wrong result, or more than ``TIMEOUT`` seconds (SIGALRM) is a
+failure.  Profiles (tests/conftest.py): ``ci`` derandomised and short, ``fuzz`` long
+(``make fuzz``); ``--hypothesis-show-statistics`` prints the per-category counts
+(hypothesis ``event``).
+"""
+from __future__ import annotations
+
+import collections
+import contextlib
+import json
+import os
+import copy
+import math
+import re
+import signal
+from fractions import Fraction
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, Phase, event, given, reject, settings, strategies as st
+
+import datasets
+import ndtree
+import planar
+
+#: per-category example counts of this session (written to $FUZZ_STATS at the end)
+COUNTS = collections.Counter()
+
+FMAX = np.longdouble(np.finfo(np.float64).max)
+#: seconds an example may run before it counts as a hang
+TIMEOUT = 120
+#: examples per test, as fractions of the profile's ``max_examples``
+WEIGHT = {"nd": 0.5, "nd_high": 0.3, "planar": 1.0, "planar_slow": 0.3, "baseline": 0.5}
+#: leaves a tree in d dimensions may have before the example is outside the time budget
+#: (d = 5 leaves carry ~300 simplices each; the ``fuzz`` profile raises this fourfold)
+LEAF_BUDGET = {1: 10**6, 2: 20000, 3: 3000, 4: 300, 5: 60}
+BUDGET_FACTOR = 4 if settings.default.max_examples > 100 else 1
+
+
+def examples(kind):
+    return max(1, int(round(settings.default.max_examples * WEIGHT[kind])))
+
+
+def fuzz_settings(kind, deadline):
+    # no explain phase: it reruns the failing example line by line (minutes in 5-D)
+    return settings(max_examples=examples(kind), deadline=deadline * 1000,
+                    phases=[Phase.explicit, Phase.reuse, Phase.generate, Phase.target, Phase.shrink],
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much,
+                                           HealthCheck.data_too_large])
+
+
+def count(label):
+    """hypothesis ``event`` (shown by --hypothesis-show-statistics) and a session counter."""
+    event(label)
+    COUNTS[f"{CASE[0]} | {label}"] += 1
+
+
+CASE = ["?"]   # the entry point and options the current example runs
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _write_counts():
+    yield
+    path = os.environ.get("FUZZ_STATS")
+    if path:
+        with open(path, "w", encoding="utf-8") as fh:
+            json.dump(dict(sorted(COUNTS.items())), fh, indent=1)
+
+
+# --- strategies --------------------------------------------------------------------------
+
+seeds = st.integers(0, 2**16)
+COMPONENTS = st.one_of(
+    st.tuples(st.just("uniform"), st.integers(1, 8), seeds),
+    st.tuples(st.just("dyadic"), st.integers(1, 6), st.integers(0, 12), seeds),
+    st.tuples(st.just("faces"), st.integers(1, 4), seeds),
+    st.tuples(st.just("ulp"), st.integers(1, 4), st.integers(1, 3), seeds),
+    st.tuples(st.just("cluster"), st.integers(1, 2), st.integers(1, 12), seeds),
+    st.tuples(st.just("sep300"), st.integers(1, 3)),
+    st.tuples(st.just("dup"), st.integers(1, 2), seeds),
+)
+TRANSFORMS = st.one_of(
+    st.tuples(st.just("scale2"), st.sampled_from([-1074, -1060, -1040, -1022, -600, -40, 40, 600,
+                                                  1000, 1020, 1022, 1023])),
+    st.tuples(st.just("scale"), st.sampled_from([1e-7, 3.7e5, 1e-300, 1.7e308, 0.1, 3.0])),
+    st.tuples(st.just("offset"), st.sampled_from([0.5, -1.0, 1e5, -1e15, 1e-300, 1e300])),
+    st.tuples(st.just("mirror"), st.integers(1, 31)),
+)
+
+
+@st.composite
+def inputs(draw, d, max_rows=None):
+    """(raw input as handed over, its float64 rows, recipe)."""
+    base = draw(st.tuples(st.just("uniform"), st.integers(2, 8), seeds))
+    comps = draw(st.lists(COMPONENTS, max_size=3))
+    trans = draw(st.lists(TRANSFORMS, max_size=2))
+    recipe = tuple([base] + comps + trans)
+    P = datasets.compose(recipe, d)
+    if max_rows is not None and len(P) > max_rows:
+        P = P[:max_rows]
+    dtype = draw(st.sampled_from(["float64"] * 6 + ["float32", "int64"]))
+    layout = draw(st.sampled_from(["C", "C", "C", "F", "strided", "readonly", "list"]))
+    raw = datasets.as_input(P, dtype, layout)
+    for c in recipe:
+        count(f"component {c[0]}")
+    count(f"dtype {dtype}")
+    count(f"layout {layout}")
+    with np.errstate(all="ignore"):
+        as64 = np.asarray(raw).astype(np.float64) if len(P) else np.zeros((0, d))
+    return raw, as64.reshape(-1, d), recipe
+
+
+# --- what the input truly is -------------------------------------------------------------
+
+def first_duplicate(P):
+    """Smallest j with an equal earlier row, and the first such row i; None if none."""
+    Q = P + 0.0
+    for j in range(1, len(Q)):
+        eq = np.flatnonzero(np.all(Q[:j] == Q[j], axis=1))
+        if len(eq):
+            return int(eq[0]), j
+    return None
+
+
+def spacing_of(P, extra=0.0):
+    """ulp of the largest magnitude the root box reaches (as float64)."""
+    L = P.astype(np.longdouble)
+    side = (L.max(0) - L.min(0)).max()
+    M = min(float(np.abs(L).max() + side + extra), float(FMAX))
+    return float(np.spacing(M))
+
+
+def chebyshev_closest(P):
+    L = P.astype(np.longdouble)
+    D = np.abs(L[:, None, :] - L[None, :, :]).max(axis=2)
+    D[np.diag_indices(len(P))] = np.inf
+    return float(D.min()) if len(P) > 1 else math.inf
+
+
+def facts(P, planar_input=False, min_points=2):
+    """Which refusals the float64 rows ``P`` justify (see the module docstring)."""
+    n = len(P)
+    out = {"few": n < min_points, "min_points": min_points, "nonfinite": not np.isfinite(P).all()}
+    out["dup"] = first_duplicate(P) if not out["nonfinite"] else None
+    if out["few"] or out["nonfinite"]:
+        return out
+    L = P.astype(np.longdouble)
+    lo, hi = L.min(0), L.max(0)
+    side = (hi - lo).max()
+    reach = np.abs(lo).max() + side
+    if planar_input:
+        diam = np.sqrt(((L[:, None, :] - L[None, :, :]) ** 2).sum(axis=2)).max()
+        reach = np.abs(L).max() + 4 * diam
+    out["overflow"] = bool(side > FMAX or reach > FMAX)
+    ulp = spacing_of(P)
+    levels = max(0, (n - 1).bit_length())
+    out["ulp"] = ulp
+    out["closest"] = chebyshev_closest(P)
+    factor = 2.0 ** levels if planar_input else 1.0
+    out["too_close"] = out["closest"] < 2.0**12 * ulp * factor
+    out["too_small"] = float(side) < 2.0 ** (12 + levels) * ulp
+    if planar_input:
+        out["collinear"] = exactly_collinear(P)
+        out["nearly_collinear"] = out["collinear"] or thin_hull(P)
+    return out
+
+
+def exactly_collinear(P):
+    F = [[Fraction(float(x)) for x in row] for row in P]
+    (x0, y0) = F[0]
+    far = max(F, key=lambda r: abs(r[0] - x0) + abs(r[1] - y0))
+    ux, uy = far[0] - x0, far[1] - y0
+    return all(ux * (y - y0) - uy * (x - x0) == 0 for x, y in F)
+
+
+def thin_hull(P):
+    """Hull area below 1e-7 squared diameters (exact hull, long-double area)."""
+    L = P.astype(np.longdouble)
+    scale = np.abs(L).max()
+    L = L / scale
+    diam2 = ((L[:, None, :] - L[None, :, :]) ** 2).sum(axis=2).max()
+    H = L[planar.convex_hull_ccw(P)]
+    if len(H) < 3:
+        return True
+    area = 0.5 * abs(np.sum(H[:, 0] * np.roll(H[:, 1], -1) - np.roll(H[:, 0], -1) * H[:, 1]))
+    return bool(area < 1e-7 * diam2)
+
+
+REFUSALS = [  # (reason, pattern) in the order messages are classified
+    ("dup", r"duplicate"),
+    ("nonfinite", r"non-finite"),
+    ("few", r"at least \d+ points"),
+    ("memory", r"GiB|bytes|memory"),
+    ("overflow", r"overflow"),
+    ("too_close", r"too close"),
+    ("too_small", r"too small relative|cannot resolve|resolve even one split"),
+    ("nearly_collinear", r"nearly collinear"),
+    ("collinear", r"collinear"),
+]
+
+
+def judge_refusal(exc, f, *, truncate):
+    """Assert that ValueError/MemoryError ``exc`` is a documented refusal the input justifies."""
+    msg = str(exc)
+    for reason, pattern in REFUSALS:
+        if re.search(pattern, msg):
+            break
+    else:
+        raise AssertionError(f"undocumented refusal {type(exc).__name__}: {msg}")
+    if isinstance(exc, MemoryError) and reason != "memory":
+        raise AssertionError(f"MemoryError for a small input: {msg}")
+    count(f"refused: {reason}")
+    if reason == "memory":
+        m = re.search(r"([0-9.]+)\s*GiB", msg)
+        assert m and float(m.group(1)) >= 1.0, f"refused a small output: {msg}"
+        return
+    if reason == "few":
+        k = int(re.search(r"at least (\d+) points", msg).group(1))
+        assert k == f["min_points"] and len(f["P"]) < k, f"refused {len(f['P'])} points: {msg}"
+        return
+    if reason == "dup":
+        i, j = f["dup"] or (None, None)
+        assert f["dup"] is not None, f"no duplicate rows, yet: {msg}"
+        assert f"rows {i} and {j}" in msg, f"expected rows {i} and {j} named: {msg}"
+        return
+    if reason == "too_close" and truncate:
+        # the truncated tree (Section 3.1, Theorem 3) never splits below root / n
+        assert f.get("too_small"), f"truncated tree refused as too close: {msg}"
+        return
+    assert f.get(reason), f"refused ({reason}) an input that does not justify it: {msg}"
+    if reason == "too_close":
+        pair = [int(x) for x in re.findall(r"\d+", msg.split("too close")[0])[-2:]]
+        if len(pair) == 2 and "points" in msg:
+            P = f["P"]
+            i, j = pair
+            assert i != j and max(i, j) < len(P), f"bad rows named: {msg}"
+            dist = float(np.abs(P[i].astype(np.longdouble) - P[j]).max())
+            assert dist < 2.0**14 * f["ulp"] * 2.0 ** max(0, (len(P) - 1).bit_length()), \
+                f"rows {i}, {j} are {dist:g} apart, not too close: {msg}"
+
+
+# --- the property --------------------------------------------------------------------------
+
+@contextlib.contextmanager
+def time_limit(seconds):
+    def fire(signum, frame):
+        raise TimeoutError(f"no answer within {seconds} s")
+    old = signal.signal(signal.SIGALRM, fire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def snapshot(raw):
+    if isinstance(raw, np.ndarray):
+        return (raw.copy(order="K"), raw.dtype, raw.shape, raw.strides,
+                {k: raw.flags[k] for k in ("C_CONTIGUOUS", "F_CONTIGUOUS", "WRITEABLE", "OWNDATA")})
+    return copy.deepcopy(raw)
+
+
+def assert_unchanged(raw, snap):
+    if isinstance(raw, np.ndarray):
+        data, dtype, shape, strides, flags = snap
+        assert raw.dtype == dtype and raw.shape == shape and raw.strides == strides
+        assert {k: raw.flags[k] for k in flags} == flags, "input flags changed"
+        assert np.ascontiguousarray(raw).tobytes() == np.ascontiguousarray(data).tobytes(), \
+            "input modified in place"
+    else:
+        assert raw == snap and all(repr(a) == repr(b) for a, b in zip(raw, snap)), \
+            "input list modified"
+
+
+def ref_lengths(P, E):
+    L = P.astype(np.longdouble)
+    return np.sqrt(((L[E[:, 0]] - L[E[:, 1]]) ** 2).sum(axis=1))
+
+
+def assert_edges(tri, f):
+    S = np.asarray(tri.simplices)
+    k = S.shape[1]
+    ia, ib = np.triu_indices(k, 1)
+    E = np.sort(np.stack([S[:, ia].ravel(), S[:, ib].ravel()], axis=1), axis=1)
+    E = np.unique(E, axis=0)
+    got = np.asarray(tri.edges)
+    assert got.shape == E.shape, f"edges: {got.shape[0]} listed, the simplices have {E.shape[0]}"
+    order = np.lexsort(np.sort(got, axis=1).T[::-1])
+    assert np.array_equal(np.sort(got, axis=1)[order], E), "edges differ from the simplices'"
+    ref = ref_lengths(np.asarray(tri.points), E)
+    ulp = float(np.spacing(np.abs(np.asarray(tri.points)).max()))
+    lengths = np.asarray(tri.edge_lengths)[order]
+    ref = np.where(ref > FMAX, np.inf, ref)     # an edge longer than float64 reaches is inf
+    tol = np.where(np.isinf(ref), 0, 1e-12 * ref + 4 * ulp)
+    with np.errstate(invalid="ignore"):
+        bad = np.flatnonzero(~((lengths == ref) | (np.abs(lengths - ref) <= tol)))
+    assert not len(bad), f"edge_lengths wrong for {len(bad)} edges, e.g. {E[bad[0]].tolist()}: " \
+                         f"{lengths[bad[0]]!r} vs {float(ref[bad[0]])!r}"
+    total = ref.sum()
+    if total > FMAX:        # the true sum is beyond float64: IEEE overflow gives inf
+        assert tri.total_edge_length == np.inf, f"total_edge_length {tri.total_edge_length!r} " \
+                                                f"for a sum of {total!r}"
+        return
+    assert abs(tri.total_edge_length - total) <= 1e-11 * total + 4 * len(E) * ulp, \
+        f"total_edge_length {tri.total_edge_length!r} vs {float(total)!r}"
+
+
+def judge(call, raw, P, *, truncate, planar_input, validator, collinear=(), min_points=2):
+    """Run ``call(raw)`` and assert the property of the module docstring; ``collinear``
+    names the collinearity refusals the entry point may give."""
+    snap = snapshot(raw)
+    f = facts(P, planar_input, min_points)
+    f["P"] = P
+    for reason in ("collinear", "nearly_collinear"):
+        if reason in f:
+            f[reason] = f[reason] and reason in collinear
+    try:
+        with time_limit(TIMEOUT):
+            try:
+                tri = call(raw)
+            except (ValueError, MemoryError) as exc:
+                judge_refusal(exc, f, truncate=truncate)
+                return None
+            must = [r for r in ("few", "nonfinite") if f[r]] + (["dup"] if f["dup"] else [])
+            assert not must, f"accepted an invalid input ({must})"
+            count("result")
+            n = len(P)
+            assert tri.n_input == n, f"n_input {tri.n_input}, the input has {n} rows"
+            assert np.asarray(tri.points)[:n].tobytes() == np.ascontiguousarray(P).tobytes(), \
+                "input rows changed in tri.points"
+            defects = validator(tri, P)
+            assert defects == [], f"validator: {defects[:3]}"
+            assert_edges(tri, f)
+            return tri
+    finally:
+        assert_unchanged(raw, snap)
+
+
+def leaves_over_budget(P, d, **kw):
+    """True when the tree is too big for the profile's time budget (the example is rejected)."""
+    try:
+        tree = ndtree.build(P, **kw)
+    except (ValueError, MemoryError):
+        return False
+    return tree.n_leaves > LEAF_BUDGET[d] * BUDGET_FACTOR
+
+
+# --- ndtree --------------------------------------------------------------------------------
+
+def _nd_case(data, d, truncate, balance):
+    CASE[0] = f"ndtree d={d} truncate={truncate} balance={balance}"
+    count("example")
+    raw, P, recipe = data.draw(inputs(d, max_rows={4: 10, 5: 8}.get(d)), label="input")
+    if d >= 3 and len(P) >= 2 and np.isfinite(P).all() and first_duplicate(P) is None \
+            and leaves_over_budget(P, d, truncate=truncate, balance=balance):
+        count("over the time budget (rejected)")
+        reject()
+    judge(lambda x: ndtree.triangulate(x, truncate=truncate, balance=balance), raw, P,
+          truncate=truncate, planar_input=False, validator=ndtree.check)
+
+
+@pytest.mark.parametrize("balance", ["face", "full"])
+@pytest.mark.parametrize("truncate", [False, True])
+@pytest.mark.parametrize("d", [1, 2, 3])
+@fuzz_settings("nd", deadline=60)
+@given(data=st.data())
+def test_fuzz_ndtree(d, truncate, balance, data):
+    _nd_case(data, d, truncate, balance)
+
+
+@pytest.mark.parametrize("balance", ["face", "full"])
+@pytest.mark.parametrize("truncate", [False, True])
+@pytest.mark.parametrize("d", [4, 5])
+@fuzz_settings("nd_high", deadline=90)
+@given(data=st.data())
+def test_fuzz_ndtree_high(d, truncate, balance, data):
+    _nd_case(data, d, truncate, balance)
+
+
+# --- planar --------------------------------------------------------------------------------
+
+def _planar_case(data, call, name, max_rows=None):
+    CASE[0] = f"planar {name}"
+    count("example")
+    raw, P, recipe = data.draw(inputs(2, max_rows=max_rows), label="input")
+    truncate = name == "truncated"
+    collinear = {"basic": ("collinear", "nearly_collinear"), "delaunay": ("collinear",),
+                 "greedy": ("collinear",)}.get(name, ())
+    # a triangle needs three points: the baselines (no Steiner points) refuse two
+    min_points = 3 if name in ("delaunay", "greedy") else 2
+    judge(call, raw, P, truncate=truncate, planar_input=True, validator=planar.check,
+          collinear=collinear, min_points=min_points)
+
+
+@pytest.mark.parametrize("variant", ["basic", "aligned", "truncated"])
+@fuzz_settings("planar", deadline=60)
+@given(data=st.data())
+def test_fuzz_planar(variant, data):
+    _planar_case(data, lambda x: planar.triangulate(x, variant), variant)
+
+
+@pytest.mark.parametrize("variant", ["angle-bounded", "nonobtuse"])
+@fuzz_settings("planar_slow", deadline=90)
+@given(data=st.data())
+def test_fuzz_planar_angles(variant, data):
+    _planar_case(data, lambda x: planar.triangulate(x, variant), variant, max_rows=10)
+
+
+@pytest.mark.parametrize("baseline", ["delaunay", "greedy"])
+@fuzz_settings("baseline", deadline=60)
+@given(data=st.data())
+def test_fuzz_planar_baselines(baseline, data):
+    _planar_case(data, getattr(planar, baseline), baseline)
+
+
+def test_variants_covered():
+    """Every planar variant is fuzzed (a new one must be added above)."""
+    assert set(planar.VARIANTS) == {"basic", "aligned", "truncated", "angle-bounded", "nonobtuse"}
