@@ -98,6 +98,11 @@ def make(name, n, d, seed=0):
 #                                   +-ulps steps along a random non-empty set of axes)
 #   ("cluster", k, depth, seed)     nested clusters at scales 1e-1 .. 1e-depth around a
 #                                   point already there, k points at every scale
+#   ("near", k, s, seed)            k points 10^-s away from points already there, along
+#                                   one random axis
+#   ("edge", k, s, seed)            k points on segments between two points already there,
+#                                   moved off them by 10^-s in a random direction (nearly
+#                                   collinear triples, points just off hull edges)
 #   ("sep300", k)                   k points 1e-300 apart next to the origin (representable
 #                                   only there: 0.5 + 1e-300 == 0.5)
 #   ("dup", k, seed)                k exact copies of rows already there (a 0.0 copied as -0.0)
@@ -143,6 +148,14 @@ def _component(c, P, d):
         for _ in range(c[2]):
             q = np.where(axes, np.nextafter(q, sign), q)
         return q
+    if kind == "near":
+        q = base.copy()
+        q[np.arange(c[1]), rng.integers(0, d, c[1])] += 10.0 ** -c[2]
+        return q
+    if kind == "edge":
+        other = P[rng.integers(0, len(P), c[1])]
+        t = rng.random((c[1], 1))
+        return base + t * (other - base) + 10.0 ** -c[2] * rng.standard_normal((c[1], d))
     if kind == "cluster":
         out, centre = [], base
         for s in range(1, c[2] + 1):

@@ -2,7 +2,8 @@
 
 Inputs are recipes (``datasets.compose``): random points plus exact dyadic
 fractions on grid lines and root faces, ulp neighbours, nested clusters at
-scales 1e-1 .. 1e-12, separations of 1e-300, duplicates; scaled by powers of two
+scales 1e-1 .. 1e-12, points 10^-1 .. 10^-17 from others, points just off the
+segments between others (1e-1 .. 1e-300), separations of 1e-300, duplicates; scaled by powers of two
 into subnormals or near overflow, scaled and offset by arbitrary floats, mirrored;
 handed over as float64, float32 or int64, in C, Fortran, strided, read-only or
 list form.  Each output is judged by the validator.
@@ -59,7 +60,8 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, Phase, event, given, reject, settings, strategies as st
+from hypothesis import (HealthCheck, Phase, currently_in_test_context, event, given, reject, settings,
+                        strategies as st)
 
 import datasets
 import ndtree
@@ -93,7 +95,8 @@ def fuzz_settings(kind, deadline):
 
 def count(label):
     """hypothesis ``event`` (shown by --hypothesis-show-statistics) and a session counter."""
-    event(label)
+    if currently_in_test_context():
+        event(label)
     COUNTS[f"{CASE[0]} | {label}"] += 1
 
 
@@ -118,6 +121,8 @@ COMPONENTS = st.one_of(
     st.tuples(st.just("faces"), st.integers(1, 4), seeds),
     st.tuples(st.just("ulp"), st.integers(1, 4), st.integers(1, 3), seeds),
     st.tuples(st.just("cluster"), st.integers(1, 2), st.integers(1, 12), seeds),
+    st.tuples(st.just("near"), st.integers(1, 3), st.integers(1, 17), seeds),
+    st.tuples(st.just("edge"), st.integers(1, 3), st.sampled_from([1, 5, 10, 14, 17, 20, 300]), seeds),
     st.tuples(st.just("sep300"), st.integers(1, 3)),
     st.tuples(st.just("dup"), st.integers(1, 2), seeds),
 )
@@ -459,3 +464,82 @@ def test_fuzz_planar_baselines(baseline, data):
 def test_variants_covered():
     """Every planar variant is fuzzed (a new one must be added above)."""
     assert set(planar.VARIANTS) == {"basic", "aligned", "truncated", "angle-bounded", "nonobtuse"}
+
+
+# --- the minimised failures the fuzzing found, kept as fixed examples -----------------------
+# (entry point, points); the same property as above.  Inputs are exact Python literals.
+SUB3 = [[5.156e-320, 2.184e-320], [3.315e-321, 1.34e-321], [6.5834e-320, 7.3888e-320]]
+BIG3 = [[4.600491104988641e+307, 8.543210309104974e+307], [1.2957737305524788e+307, 8.526902992547774e+307],
+        [2.802886302566987e+307, 3.8050552556182087e+307]]
+BIG3B = [[5.725308262340477e+307, 2.4249686160518717e+307], [7.310051628990816e+307, 8.204272175397252e+307],
+         [5.452724847292673e+307, 6.557054797933013e+307]]
+OFF2 = [[-999999999999999.4, -999999999999999.8], [-1000000000000000.0, -1000000000000000.0]]
+OFF4 = [[-999999999999999.4, -999999999999999.8], [-999999999999999.1, -999999999999999.1],
+        [-999999999999999.4, -999999999999999.2], [-999999999999999.5, -999999999999999.1]]
+ULP3 = [[0.6369616873214543, 0.2697867137638703], [0.04097352393619469, 0.016527635528529094],
+        [0.04097352393619468, 0.01652763552852909]]
+ULP8 = [[0.8139124659736627, 0.3187013695626256], [0.0025037132871748025, 0.5717403752847331],
+        [0.345223800140011, 0.5903841584077582], [0.5035681814240742, 0.9567435177964857],
+        [0.26274938388839486, 0.9073818813779307], [0.9191386973310748, 0.5956495032744789],
+        [0.6222107135414439, 0.8579172470696854], [0.0025037132871748025, 0.5717403752847332]]
+SEP300A = [[-0.9527729274559502, 0.9407079026446861], [-2e-300, 0.0], [-3e-300, 0.0],
+           [-0.0, 0.7040842465223761]]
+SEP300B = [[0.5491637582486801, -0.5652013028913122], [0.017066387993202037, -0.9590740345274325],
+           [2e-300, -0.0], [3e-300, -0.0]]
+NEAR16 = [[0.11034282423204878, 0.07608466755874188], [0.6103481615776258, 0.9653679022176835],
+          [0.8091976928075523, 0.7175966154678504], [0.17386932510518405, 0.6479864525308529],
+          [0.7449004323817461, 0.54200056580894], [0.4023425388535824, 0.3318339482215483],
+          [0.23453433129187817, 0.6066975009697861], [0.6723716923511242, 0.8287339259693148],
+          [0.11034282423204878, 0.07608466755874198]]
+BIGLINE = [[1.1303455515035723e+308, 1.5718848524359058e+308], [340000000.0, 0.0], [510000000.0, 0.0]]
+FINDINGS = {
+    "truncated-ulp-dropped": ("truncated", [[0.05076238785327203, 0.8544774132084763],
+                                            [0.7601334388536873, 0.1651283947658592],
+                                            [0.7601334388536871, 0.16512839476585914]]),
+    "truncated-offset-1e5-duplicate": ("truncated", [[100000.96123073048, -100000.0779677632],
+                                                     [100000.76770771116, -100000.77262678562],
+                                                     [100000.76770771116, -100000.77262678563]]),
+    "truncated-near-overflow-overflowerror": ("truncated", [[5.948635251918481e+307, 1.5109039934505192e+308],
+                                                            [340000000.0, 0.0]]),
+    "aligned-near-overflow-no-triangulation": ("aligned", [
+        [-1.1762055960892835e+307, 1.3509449551287168e+308], [-1.6324894887276307e+308, 7.051633112435855e+307],
+        [-9.665961324926905e+307, 5.720213233212352e+307], [-1.1379676594469657e+308, 1.0691161349494109e+308]]),
+    "delaunay-sep300-outside": ("delaunay", SEP300A),
+    "delaunay-sep300-inward": ("delaunay", SEP300B),
+    "greedy-sep300-outside": ("greedy", SEP300A),
+    "greedy-sep300-inward": ("greedy", SEP300B),
+    "delaunay-near-1e-16": ("delaunay", NEAR16),
+    "delaunay-near-overflow-line": ("delaunay", BIGLINE),
+    "greedy-near-overflow-line": ("greedy", BIGLINE),
+    "basic-subnormal": ("basic", SUB3),
+    "aligned-subnormal": ("aligned", SUB3[:2]),
+    "truncated-subnormal": ("truncated", SUB3[:2]),
+    "angle-bounded-subnormal": ("angle-bounded", SUB3[:2]),
+    "nonobtuse-subnormal": ("nonobtuse", SUB3[:2]),
+    "nonobtuse-subnormal-1ulp": ("nonobtuse", [[5e-324, 0.0], [0.0, 0.0]]),
+    "basic-near-overflow": ("basic", BIG3),
+    "aligned-near-overflow": ("aligned", BIG3),
+    "truncated-near-overflow": ("truncated", BIG3),
+    "angle-bounded-near-overflow": ("angle-bounded", BIG3B),
+    "nonobtuse-near-overflow": ("nonobtuse", BIG3B),
+    "aligned-offset-1e15": ("aligned", OFF2),
+    "truncated-offset-1e15": ("truncated", OFF2),
+    "aligned-offset-1e15-repair": ("aligned", OFF4),
+    "delaunay-ulp": ("delaunay", ULP3),
+    "greedy-ulp": ("greedy", ULP8),
+}
+
+
+@pytest.mark.parametrize("name", sorted(FINDINGS))
+def test_fuzz_finding(name):
+    entry, points = FINDINGS[name]
+    CASE[0] = f"finding {name}"
+    P = np.array(points, dtype=np.float64)
+    if entry in ("delaunay", "greedy"):
+        call, collinear, min_points = getattr(planar, entry), ("collinear",), 3
+    else:
+        call = lambda x: planar.triangulate(x, entry)   # noqa: E731
+        collinear = ("collinear", "nearly_collinear") if entry == "basic" else ()
+        min_points = 2
+    judge(call, P, P, truncate=entry == "truncated", planar_input=True, validator=planar.check,
+          collinear=collinear, min_points=min_points)
