@@ -3,8 +3,9 @@
 Inputs are recipes (``datasets.compose``): random points plus exact dyadic
 fractions on grid lines and root faces, ulp neighbours, nested clusters at
 scales 1e-1 .. 1e-12, points 10^-1 .. 10^-17 from others, points just off the
-segments between others (1e-1 .. 1e-300), separations of 1e-300, duplicates; scaled by powers of two
-into subnormals or near overflow, scaled and offset by arbitrary floats, mirrored;
+segments between others (1e-1 .. 1e-300), separations of 1e-300, duplicates;
+scaled by powers of two into subnormals or near overflow, scaled and offset by
+arbitrary floats, mirrored;
 handed over as float64, float32 or int64, in C, Fortran, strided, read-only or
 list form.  Each output is judged by the validator.
 
@@ -21,7 +22,8 @@ refusal            accepted only when
 duplicate          two rows are equal as float64 (-0.0 == 0.0); the message must name
                    the first such pair ``rows i and j`` (smallest j, then its i)
 non-finite         a row holds inf or nan (float32 overflow of a finite float64)
-at least 2 points  fewer than two rows
+at least k points  fewer than k rows: k = 2, and 3 for Delaunay and greedy (a
+                   triangulation without Steiner points needs a triangle)
 overflow           the root box does not fit float64: an extent, or lowest corner plus
                    side, beyond the largest float (planar: lowest corner plus four
                    diameters, room for the rotated root row)
@@ -38,22 +40,24 @@ collinear          planar basic, Delaunay and greedy only: all points on one lin
                    (exact rational test), or, for "nearly collinear", hull area below
                    1e-7 squared diameters (so the hull's width is below 2e-7 of the
                    diameter, against the documented 1e-7)
-memory             the stated need is at least 1 GiB (these inputs are small)
+memory             ValueError or MemoryError stating a need of at least 1 GiB (these
+                   inputs are small)
 =================  ====================================================================
 
 Any other exception, a wrong result, or more than ``TIMEOUT`` seconds (SIGALRM) is a
 failure.  Profiles (tests/conftest.py): ``ci`` derandomised and short, ``fuzz`` long
 (``make fuzz``); ``--hypothesis-show-statistics`` prints the per-category counts
-(hypothesis ``event``).
+(hypothesis ``event``), and ``FUZZ_STATS=path`` writes them as JSON.  The minimised
+failures found so far are fixed examples (:func:`test_fuzz_finding`).
 """
 from __future__ import annotations
 
 import collections
 import contextlib
-import json
-import os
 import copy
+import json
 import math
+import os
 import re
 import signal
 from fractions import Fraction
@@ -67,7 +71,7 @@ import datasets
 import ndtree
 import planar
 
-#: per-category example counts of this session (written to $FUZZ_STATS at the end)
+#: per-category example counts of this session (written to $FUZZ_STATS after each test)
 COUNTS = collections.Counter()
 
 FMAX = np.longdouble(np.finfo(np.float64).max)
@@ -103,8 +107,9 @@ def count(label):
 CASE = ["?"]   # the entry point and options the current example runs
 
 
-@pytest.fixture(scope="module", autouse=True)
+@pytest.fixture(autouse=True)
 def _write_counts():
+    """After every test (so an interrupted long run keeps what it counted)."""
     yield
     path = os.environ.get("FUZZ_STATS")
     if path:
@@ -492,7 +497,11 @@ NEAR16 = [[0.11034282423204878, 0.07608466755874188], [0.6103481615776258, 0.965
           [0.23453433129187817, 0.6066975009697861], [0.6723716923511242, 0.8287339259693148],
           [0.11034282423204878, 0.07608466755874198]]
 BIGLINE = [[1.1303455515035723e+308, 1.5718848524359058e+308], [340000000.0, 0.0], [510000000.0, 0.0]]
+ULP4 = [[0.07015452159011319, 0.06228356221668192], [0.07136488129521056, 0.06399473217152193],
+        [0.07136488129521058, 0.06399473217152195], [0.07015452159011316, 0.0622835622166819]]
 FINDINGS = {
+    "angle-bounded-too-close-wrong-rows": ("angle-bounded", ULP4),
+    "nonobtuse-too-close-wrong-rows": ("nonobtuse", ULP4),
     "truncated-ulp-dropped": ("truncated", [[0.05076238785327203, 0.8544774132084763],
                                             [0.7601334388536873, 0.1651283947658592],
                                             [0.7601334388536871, 0.16512839476585914]]),
