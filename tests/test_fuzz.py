@@ -263,8 +263,10 @@ def judge_refusal(exc, f, *, truncate):
         raise AssertionError(f"MemoryError for a small input: {msg}")
     count(f"refused: {reason}")
     if reason == "memory":
-        m = re.search(r"([0-9.]+)\s*GiB", msg)
-        assert m and float(m.group(1)) >= 1.0, f"refused a small output: {msg}"
+        units = {"": 1, "k": 2**10, "m": 2**20, "g": 2**30, "t": 2**40, "p": 2**50}
+        m = re.search(r"([0-9.]+(?:e[+-]?\d+)?)\s*([kmgtp]?)i?b(?:ytes)?\b", msg, re.I)
+        assert m and float(m.group(1)) * units[m.group(2).lower()] >= 2**30, \
+            f"refused a small output: {msg}"
         return
     if reason == "few":
         k = int(re.search(r"at least (\d+) points", msg).group(1))
