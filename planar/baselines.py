@@ -657,6 +657,20 @@ def _qhull(G: _Geom, sub: np.ndarray):
     return T, s
 
 
+def _hull_fan(G: _Geom, hull: np.ndarray):
+    """The fan of the strictly convex hull polygon ``hull`` (CCW) from its first vertex,
+    as ``(T, sign)`` like :func:`_qhull`: every fan triangle has positive exact
+    orientation, since no three consecutive vertices of a strictly convex polygon are
+    collinear.  The points not on it are then inserted exactly and Lawson's flips make
+    it Delaunay (:func:`delaunay`), whatever Qhull would have done with them."""
+    h = np.asarray(hull, dtype=np.intp)
+    T = np.stack([np.full(len(h) - 2, h[0]), h[1:-1], h[2:]], axis=1)
+    s = G.orient(T[:, 0], T[:, 1], T[:, 2])
+    if np.any(s <= 0):
+        raise RuntimeError("delaunay: the exact convex hull is not strictly convex")
+    return T, s
+
+
 #: Relative separations (to the extent) below which points are set aside before Qhull
 #: when Qhull's own result folds; Qhull works to about 1e-15 of the coordinates in
 #: lifted (squared) terms, so points 1e-7 apart are safely distinct to it.  Tried in order.
@@ -699,7 +713,9 @@ def delaunay(points) -> PlanarTriangulation:
       inverted relative to the others (a fold: Qhull misjudged near-coincident points,
       e.g. pairs 1e-12 apart), Qhull is rerun without the points closer than
       ``1e-7`` (then ``1e-5``) of the extent to a lower-numbered point, and those
-      points are inserted exactly as below; ``RuntimeError`` if it still folds;
+      points are inserted exactly as below; if it still folds (or the thinned set is
+      flat), Qhull is not used at all: the fan of the exact hull is the start and every
+      other point is inserted exactly;
     * zero-area triangles are removed by flipping their long edge;
     * points Qhull drops as "coplanar" (near-coincident points, tight clusters far
       smaller than the extent) or that were set aside are inserted one by one, in
@@ -730,7 +746,8 @@ def delaunay(points) -> PlanarTriangulation:
         :class:`~planar.domain.ConvexPolygon` of the exact convex hull, ``stats``
         with ``variant="delaunay"``, ``n``, ``steiner=0``, ``time`` (seconds),
         ``qhull_dropped`` (points inserted exactly), ``degenerate_removed``, ``flips``
-        and ``thinned`` (the separation used to set points aside, 0 if none).
+        and ``thinned`` (the separation used to set points aside, 0 if none, 1 when
+        only the hull's vertices were kept).
 
     Raises
     ------
@@ -766,8 +783,10 @@ def delaunay(points) -> PlanarTriangulation:
         thinned = rel
         res = _qhull(G, _thinned(G.X, rel))
     if res is None:
-        raise RuntimeError("delaunay: Qhull's triangles fold (inverted in exact arithmetic) even "
-                           f"after setting aside points closer than {_THIN[-1]} of the extent")
+        # the exact incremental algorithm from the hull alone (Qhull folds on every
+        # thinned subset, e.g. when thinning leaves fewer than three points)
+        thinned = 1.0
+        res = _hull_fan(G, hull)
     T, s = res
     used = np.zeros(n, dtype=bool)
     used[T.ravel()] = True
