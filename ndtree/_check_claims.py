@@ -42,25 +42,29 @@ ANGLE_TOL = 1e-9
 ANGLE_PROMISES = {"angle-bounded": (36.0, 80.0), "nonobtuse": "acute"}
 
 
-def _pow2_unit(P):
-    """A power of two at or above the coordinates' largest magnitude (1 if none):
-    dividing by it is exact and keeps squares of differences in range."""
+def _pow2_exp(P):
+    """The exponent ``e`` of a power of two above the coordinates' largest magnitude
+    (0 if none): scaling by ``2**-e`` is exact for normal values, keeps differences and
+    their squares in range, and ``2**e`` itself may exceed float64 (coordinates near
+    1.8e308 have ``e = 1024``), so it is applied with ``np.ldexp``, never as a float."""
     m = float(np.max(np.abs(P))) if P.size else 0.0
     if not (np.isfinite(m) and m > 0):
-        return 1.0
-    return math.ldexp(1.0, math.frexp(m)[1])
+        return 0
+    return math.frexp(m)[1]
 
 
-def _lengths(P, a, b, unit):
+def _lengths(P, a, b, e):
     """``|P[b] - P[a]|`` in chunks (on threads, each writing its own slice), computed
-    in units of the power of two ``unit`` (exact scaling: no overflow of the squares)."""
+    on the coordinates scaled by ``2**-e`` (:func:`_pow2_exp`: no overflow of the
+    differences or of the squares) and scaled back."""
     out = np.empty(len(a), dtype=np.float64)
     step = CHUNK * 4
 
     def chunk(c0):
-        D = np.take(P, b[c0:c0 + step], axis=0) - np.take(P, a[c0:c0 + step], axis=0)
-        D /= unit
-        out[c0:c0 + len(D)] = np.sqrt(np.einsum("ij,ij->i", D, D)) * unit
+        D = np.ldexp(np.take(P, b[c0:c0 + step], axis=0), -e)
+        D -= np.ldexp(np.take(P, a[c0:c0 + step], axis=0), -e)
+        with np.errstate(over="ignore"):
+            out[c0:c0 + len(D)] = np.ldexp(np.sqrt(np.einsum("ij,ij->i", D, D)), e)
 
     run(chunk, range(0, len(a), step), work=len(a))
     return out
@@ -91,7 +95,7 @@ def check_edges(tri, P, Ssorted, defect, edge_buckets=None):
         return
     claimed = np.sort((E[:, 0] << b) | E[:, 1])
     rep = np.flatnonzero(claimed[1:] == claimed[:-1])
-    unit = _pow2_unit(P)
+    unit = _pow2_exp(P)
 
     def judge(j):                     # on threads: one bucket of the simplices' edges
         lo, hi, own = bucket(j)
@@ -128,13 +132,13 @@ def check_edges(tri, P, Ssorted, defect, edge_buckets=None):
     else:
         own = _lengths(P, E[:, 0], E[:, 1], unit)
         with np.errstate(invalid="ignore"):
-            off = ~(np.abs(L - own) <= LENGTH_RTOL * own + slack)
+            off = ~((L == own) | (np.abs(L - own) <= LENGTH_RTOL * own + slack))   # == : inf
         if off.any():
             i = np.flatnonzero(off)
             defect("edge-length", f"edge_lengths differ from |p_j - p_i| (e.g. edge {int(i[0])}: "
                                   f"{float(L[i[0]])!r} != {float(own[i[0]])!r})", i, "edges", len(E))
     T = float(tri.total_edge_length)
-    if not abs(T - total) <= LENGTH_RTOL * total + slack * n_own:
+    if not (T == total or abs(T - total) <= LENGTH_RTOL * total + slack * n_own):
         defect("total-edge-length", f"total_edge_length {T!r} != {total!r}, the sum over the "
                                     f"simplices' {n_own} edges")
 
@@ -189,11 +193,11 @@ def check_angles(tri, P, S, defect):
             s = np.stack([dot_signs(V[:, (i + 1) % 3], V[:, i], V[:, (i + 2) % 3]) for i in range(3)], axis=1)
             off = np.any(s <= 0, axis=1)
         else:
-            unit = _pow2_unit(V - V[:, :1]) if len(V) else 1.0
+            W = np.ldexp(V, -_pow2_exp(V))      # exact; differences cannot overflow
             ang = np.empty((len(V), 3))
             for i in range(3):
-                a = (V[:, (i + 1) % 3] - V[:, i]) / unit
-                b = (V[:, (i + 2) % 3] - V[:, i]) / unit
+                a = W[:, (i + 1) % 3] - W[:, i]
+                b = W[:, (i + 2) % 3] - W[:, i]
                 cross = np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
                 ang[:, i] = np.degrees(np.arctan2(cross, np.einsum("ij,ij->i", a, b)))
             lo, hi = promise

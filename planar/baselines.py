@@ -341,6 +341,20 @@ def _pairs(segA, cellA, segB, cellB, nB):
 
 # ----------------------------------------------------------------------------- shared helpers
 
+def _require_finite_diameter(P: np.ndarray, what: str) -> None:
+    """Refuse points whose diameter overflows float64 (e.g. coordinates of opposite
+    signs near 1.8e308): their triangulation's edge lengths and total length have no
+    float64 value, so no result could state them; halving first keeps the test itself
+    finite."""
+    lo, hi = P.min(axis=0), P.max(axis=0)
+    half = np.hypot(*(hi * 0.5 - lo * 0.5))
+    if not np.isfinite(2.0 * half):
+        i = [int(np.argmin(P[:, 0])), int(np.argmax(P[:, 0])), int(np.argmin(P[:, 1])), int(np.argmax(P[:, 1]))]
+        raise ValueError(f"{what}: the points' diameter (2 * {float(half):.3g}) overflows float64, "
+                         f"so edge lengths have no float64 value; extreme rows {format_rows(np.unique(i))}; "
+                         "scale the points down by a power of two (exact)")
+
+
 def _hull_or_raise(P: np.ndarray, what: str) -> np.ndarray:
     hull = convex_hull_ccw(P)
     if len(hull) < 3:
@@ -773,6 +787,7 @@ def delaunay(points) -> PlanarTriangulation:
     t0 = time.perf_counter()
     P = as_points(points, min_points=3, dim=2)
     n = len(P)
+    _require_finite_diameter(P, "delaunay")
     hull = _hull_or_raise(P, "delaunay")
     G = _Geom(P)
     res = _qhull(G, np.arange(n))
@@ -979,6 +994,7 @@ def greedy(points, *, return_edges: bool = False):
     """
     t0 = time.perf_counter()
     P = as_points(points, min_points=3, dim=2)
+    _require_finite_diameter(P, "greedy")
     n = len(P)
     hull = _hull_or_raise(P, "greedy")
     G = _Geom(P)
@@ -1349,6 +1365,7 @@ class _Polygon:
 
     def __init__(self, vertices, what):
         V = as_points(vertices, min_points=3, dim=2, name="vertices")
+        _require_finite_diameter(V, what)
         n = len(V)
         G = _Geom(V)
         i0 = int(np.lexsort((V[:, 1], V[:, 0]))[0])

@@ -141,15 +141,24 @@ class ConvexPolygon(PolygonDomain):
         self._c = X.mean(axis=0)                              # strictly inside
         ang = np.arctan2(X[:, 1] - self._c[1], X[:, 0] - self._c[0])
         self._start = np.argmin(ang)
-        self._ang = np.roll(ang, -self._start)               # increasing, in (-pi, pi]
+        # increasing, in (-pi, pi]; rounding can tie or swap the angles of ulp-close
+        # vertices, and searchsorted needs a sorted array, so the roll is made monotone
+        self._ang = np.maximum.accumulate(np.roll(ang, -self._start))
 
     def _edge_dist(self, X, e):
-        """Signed distance of normalised points X to the line of edge e (positive inside)."""
+        """Signed distance of normalised points X to the line of edge e (positive inside).
+
+        An edge shorter than the normalised coordinates resolve (ulp-close vertices,
+        e.g. 1e-300 apart at magnitude 1) has no line at this resolution: it constrains
+        nothing (+inf), its neighbours do, and facets on it are matched exactly
+        (:meth:`ConvexPolygon._exact_edges`)."""
         a = self._X[e]
         b = self._X[(e + 1) % len(self._X)]
         t = b - a
         L = np.hypot(t[..., 0], t[..., 1])
-        return ((t[..., 0] * (X[..., 1] - a[..., 1]) - t[..., 1] * (X[..., 0] - a[..., 0])) / L)
+        cross = t[..., 0] * (X[..., 1] - a[..., 1]) - t[..., 1] * (X[..., 0] - a[..., 0])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(L > 0, cross / np.where(L > 0, L, 1.0), np.inf)
 
     def contains(self, points):
         X = self._norm(points).reshape(-1, 2)
@@ -189,11 +198,20 @@ class ConvexPolygon(PolygonDomain):
             ok = (dist <= self.tol) & (s >= -1e-9) & (s <= 1 + 1e-9) & (dist < best)
             best = np.where(ok, dist, best)
             edge = np.where(ok, e, edge)
+        exact = self._exact_edges(raw_f, mid, edge)
+        edge = np.where(exact >= 0, exact, edge)
         on = edge >= 0
-        # the simplex must lie on the domain's side of the facet itself: orient the facet
+        # a facet exactly on its edge's line: the simplex is on the domain's side iff the
+        # apex is strictly left of the (counter-clockwise) edge, decided exactly
+        x = np.flatnonzero(exact >= 0)
+        if len(x):
+            V = self.vertices
+            ex = exact[x]
+            out[x] = simplex_signs(np.stack([V[ex], V[(ex + 1) % h], raw_a[x]], axis=1)) > 0
+        # otherwise the simplex must lie on the domain's side of the facet itself: orient the facet
         # along its edge's direction and decide the apex exactly (boundary vertices such
         # as hull crossings sit within rounding of the edge line, on either side of it)
-        i = np.flatnonzero(on)
+        i = np.flatnonzero(on & (exact < 0))
         if len(i):
             t = self._X[(edge[i] + 1) % h] - self._X[edge[i]]
             f0, f1 = raw_f[i, 0], raw_f[i, 1]
@@ -202,6 +220,49 @@ class ConvexPolygon(PolygonDomain):
             s1 = np.where(fwd[:, None], f1, f0)
             out[i] = simplex_signs(np.stack([s0, s1, raw_a[i]], axis=1)) > 0
         return on, out
+
+    def _exact_edges(self, raw_f, mid, guess):
+        """For each facet ``raw_f (F, 2, 2)`` (input coordinates) the domain edge whose
+        closed segment holds both its endpoints in exact arithmetic, or -1.  Among the
+        candidates (the tolerance match ``guess`` and the edges around the facet's
+        direction from the centre) the exact one wins: within rounding of the domain's
+        scale, a facet a few ulps long lies near several edges (ulp-close hull
+        vertices), and only exact incidence tells them apart."""
+        V = self.vertices
+        h = len(V)
+        out = np.full(len(raw_f), -1)
+        cands = [self._vertex_edges(raw_f), guess] + list(self._candidate_edges(mid))
+        for e in cands:
+            todo = np.flatnonzero((out < 0) & (e >= 0))
+            if not len(todo):
+                continue
+            ee = e[todo]
+            a, b = V[ee], V[(ee + 1) % h]
+            lo, hi = np.minimum(a, b), np.maximum(a, b)
+            ok = np.ones(len(todo), dtype=bool)
+            for j in range(2):
+                f = raw_f[todo, j]
+                ok &= np.all((f >= lo) & (f <= hi), axis=1)
+                ok &= simplex_signs(np.stack([a, b, f], axis=1)) == 0
+            out[todo[ok]] = ee[ok]
+        return out
+
+    def _vertex_edges(self, raw_f):
+        """The edge ``i`` (from vertex ``i`` to ``i + 1``) for facets whose endpoints are
+        exactly two consecutive vertices of the polygon (bitwise equal coordinates,
+        -0.0 = 0.0), else -1."""
+        V = self.vertices
+        h = len(V)
+        both = np.concatenate([V, raw_f[:, 0], raw_f[:, 1]])
+        _, inv = np.unique(both, axis=0, return_inverse=True)
+        inv = inv.ravel()
+        vertex_of = np.full(len(both), -1)
+        vertex_of[inv[:h]] = np.arange(h)
+        i = vertex_of[inv[h:h + len(raw_f)]]
+        j = vertex_of[inv[h + len(raw_f):]]
+        fwd = (i >= 0) & (j == (i + 1) % h)
+        back = (j >= 0) & (i == (j + 1) % h)
+        return np.where(fwd, i, np.where(back, j, -1))
 
     def __repr__(self):
         return f"ConvexPolygon({len(self.vertices)} vertices)"
