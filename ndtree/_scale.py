@@ -22,6 +22,7 @@ same bitwise with and without this module.
 """
 from __future__ import annotations
 
+import copy
 import sys
 
 import numpy as np
@@ -127,8 +128,8 @@ def _unscale(values, e, what, offset=0):
         ok = ok.all(axis=tuple(range(1, out.ndim)))
     if not np.all(ok):
         bad = np.flatnonzero(~np.atleast_1d(ok)) + offset
-        side = ("beyond float64's largest value" if e < 0 else
-                "below float64's normal range (they would round to subnormals)")
+        side = ("beyond float64's largest value: the region the construction covers overflows "
+                "float64" if e < 0 else "below float64's normal range: they would round to subnormals")
         raise NotRepresentable(f"{what} {format_rows(bad)} lie {side} at the input's magnitude "
                                f"(built exactly at 2**{e} times the input); scale the points "
                                f"{'down' if e < 0 else 'up'} by a power of two (exact) and the "
@@ -137,15 +138,18 @@ def _unscale(values, e, what, offset=0):
 
 
 def unscale_tree(tree, e):
-    """The tree's root box back in input units (a tree built on ``points * 2**e``)."""
+    """A copy of the tree with its root box in input units (a tree built on
+    ``points * 2**e``); the built tree itself stays in built units, for the lazy
+    length and edge extractors of a result that still refer to it."""
     if tree is None or e == 0:
         return tree
     lo = _unscale(np.asarray(tree.root_lo, dtype=np.float64), e, "the root box's lowest corner coordinates")
     size = _unscale(np.array([tree.root_size]), e, "the root box side")
     lo.setflags(write=False)
-    tree.root_lo = lo
-    tree.root_size = float(size[0])
-    return tree
+    out = copy.copy(tree)
+    out.root_lo = lo
+    out.root_size = float(size[0])
+    return out
 
 
 def unscale_result(tri, original: np.ndarray, e: int):
@@ -162,7 +166,7 @@ def unscale_result(tri, original: np.ndarray, e: int):
     P.setflags(write=False)
     tri.points = P
     try:
-        unscale_tree(tri.tree, e)
+        tri.tree = unscale_tree(tri.tree, e)
     except NotRepresentable:
         if len(tri.points[0]) != 2:
             raise
