@@ -808,3 +808,34 @@ def test_validator_imports_no_construction_code():
         for bad in ("ndtree.check import _RowIndex", "_check_exact", "_check_mesh", "_check_claims", "_check_rows",
                     "from ndtree.check import _", "from .check import _"):
             assert bad not in text, (path.name, bad)
+
+
+# --- the planar domain at the ends of float64: exact facet matching, no false positives
+_ULP_CASES = {
+    # two hull vertices one ulp apart, where float angles from the centre tie
+    "ulp-hull-pair": [[0.8139124659736627, 0.3187013695626256], [0.0025037132871748025, 0.5717403752847331],
+                      [0.345223800140011, 0.5903841584077582], [0.5035681814240742, 0.9567435177964857],
+                      [0.26274938388839486, 0.9073818813779307], [0.9191386973310748, 0.5956495032744789],
+                      [0.6222107135414439, 0.8579172470696854], [0.0025037132871748025, 0.5717403752847332]],
+    # a triangle with a one-ulp side
+    "ulp-triangle": [[0.6369616873214543, 0.2697867137638703], [0.04097352393619469, 0.016527635528529094],
+                     [0.04097352393619468, 0.01652763552852909]],
+    # hull edges 1e-300 long at magnitude 1: they vanish in the normalised frame
+    "sep300-a": [[-0.9527729274559502, 0.9407079026446861], [-2e-300, 0.0], [-3e-300, 0.0],
+                 [-0.0, 0.7040842465223761]],
+    "sep300-b": [[0.5491637582486801, -0.5652013028913122], [0.017066387993202037, -0.9590740345274325],
+                 [2e-300, -0.0], [3e-300, -0.0]],
+}
+
+
+@pytest.mark.parametrize("name", sorted(_ULP_CASES))
+def test_convex_domain_judges_ulp_scale_boundaries_exactly(name):
+    """Valid triangulations whose hull has ulp-short edges pass (each facet is matched
+    to its hull edge exactly); the same triangle flipped inward is still caught."""
+    import planar
+    P = np.array(_ULP_CASES[name])
+    tri = planar.delaunay(P)
+    assert check(tri, P) == []
+    flipped = planar.PlanarTriangulation(tri.points, tri.triangles[:, ::-1], len(P), domain=tri.domain)
+    assert "boundary-inward" in defect_codes(check(flipped, P)) or \
+        "inverted" in " ".join(check(flipped, P))

@@ -253,11 +253,9 @@ def test_delaunay_repairs_are_exercised():
     # two of three points one ulp apart: thinning leaves two points, Qhull has nothing to do
     [[0.6369616873214543, 0.2697867137638703], [0.04097352393619469, 0.016527635528529094],
      [0.04097352393619468, 0.01652763552852909]],
-    # near float64's end: two points a relative 1e-300 apart after scaling
-    [[1.1303455515035723e+308, 1.5718848524359058e+308], [340000000.0, 0.0], [510000000.0, 0.0]],
     # collinear points and one a relative 1e-300 off their line: the thinned set is flat
     [[0.0, 0.0], [0.25, 0.0], [0.5, 0.0], [0.75, 0.0], [1.0, 0.0], [1.0, 1e-300]],
-], ids=["ulp-pair", "near-overflow", "flat-after-thinning"])
+], ids=["ulp-pair", "flat-after-thinning"])
 def test_delaunay_when_qhull_folds_on_every_thinning(P):
     """When Qhull folds on every thinned subset, the exact incremental algorithm starts
     from the fan of the exact hull: a valid, exactly Delaunay result, never an error."""
@@ -267,6 +265,17 @@ def test_delaunay_when_qhull_folds_on_every_thinning(P):
     assert check(tri, P) == []
     assert is_exactly_delaunay(tri)
     assert len(tri.triangles) == 2 * len(P) - 2 - len(np.unique(_boundary_vertices(tri)))
+
+
+@pytest.mark.parametrize("build", [delaunay, greedy])
+def test_baselines_refuse_a_diameter_beyond_float64(build):
+    """Edge lengths of points spanning more than float64's range have no value: a
+    ValueError naming the extreme rows, not a result with infinite lengths."""
+    P = np.array([[1.1303455515035723e+308, 1.5718848524359058e+308], [340000000.0, 0.0], [510000000.0, 0.0]])
+    with pytest.raises(ValueError, match="diameter .* overflows float64.*rows 0, 1"):
+        build(P)
+    Q = np.ldexp(P, -2)                       # the same shape, a quarter the size: fine
+    assert check(build(Q), Q) == []
 
 
 def test_delaunay_equals_scipy_when_nothing_needs_repair():
