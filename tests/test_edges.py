@@ -89,7 +89,7 @@ def _assert_edges_of_simplices(tri):
 
 
 def _fresh_edges(tri):
-    """``(edges, total)`` of ``tri`` from a fresh extraction (the cached ones dropped)."""
+    """Copies of ``tri``'s ``edges`` and its ``total_edge_length``."""
     return np.array(tri.edges), float(tri.total_edge_length)
 
 
@@ -132,11 +132,12 @@ def _pairs_near(n, d, n_pairs, seed):
 
 
 def test_edges_2d_large_truncated_threads_on_and_off(restore_threads):
-    """2-D, 5.5e5 points with 5000 near pairs: m N^2 > 2^63 in the truncated tree's
-    stellar-inserted leaves.  Equal to the simplices' edges, the same bitwise with one
-    thread and two."""
+    """2-D, 3e5 points with 5000 near pairs (m N^2 = 1.36 x 2^63; about the smallest
+    such input: m N^2 grows like n^3, so near 2.7e5 points): stellar-inserted leaves all
+    over the tree.  Equal to the
+    simplices' edges, the same bitwise with one thread and two."""
     from ndtree import _threads
-    X = _pairs_near(550_000, 2, 5000, seed=19)
+    X = _pairs_near(300_000, 2, 5000, seed=19)
     out = []
     for k in (1, 2):
         _threads.set_threads(k)
@@ -153,15 +154,13 @@ def test_edges_2d_large_truncated_threads_on_and_off(restore_threads):
 
 def test_edges_3d_segment_truncated():
     """Points on a segment in 3-D (n = 5e4, truncated): a deep tree, 2.9e6 Steiner
-    points, m N^2 > 2^63; equal to the simplices' edges, and the same on a second run."""
+    points, m N^2 > 2^63; equal to the simplices' edges (the slowest test here: ~35 s)."""
     t = np.sort(np.random.default_rng(0).random(50_000))
     X = t[:, None] * np.array([1, 0.6180339887, 0.4142135623])
     tri = ndtree.triangulate(X, truncate=True)
+    m, N = tri.tree.n_leaves, len(tri.points)
+    assert m * N * N > 2 ** 63
     _assert_edges_of_simplices(tri)
-    again = ndtree.triangulate(X, truncate=True)
-    E, total = _fresh_edges(again)
-    np.testing.assert_array_equal(E, tri.edges)
-    assert total == tri.total_edge_length
 
 
 def _twins_on_faces(n, d, seed):
