@@ -221,7 +221,11 @@ class Triangulation:
     tree : Tree or None
         The tree the triangulation was built from.
     edges : (E, 2) intp, lazy
+        Every edge of ``simplices`` once, as a row ``i < j``; the row order is the
+        builder's (sorted by :func:`unique_edges` when there is no faster extractor),
+        the same for the same input on any number of threads.
     edge_lengths : (E,) float64, lazy
+        ``edge_lengths[k]`` is the length of ``edges[k]``.
     total_edge_length : float, lazy
         The sum of ``edge_lengths``; builders may compute it without listing the
         edges (:func:`ndtree.conforming.triangulate` sums grid edges by their

@@ -1,4 +1,5 @@
-"""ndtree.triangulation.unique_edges against a brute-force set of vertex pairs."""
+"""Edges: ndtree.triangulation.unique_edges against brute force, and every fast extractor
+(ndtree.triangulate's owner-leaf rule, planar's disk path) against the simplices."""
 import itertools
 
 import numpy as np
@@ -134,8 +135,8 @@ def _pairs_near(n, d, n_pairs, seed):
 def test_edges_2d_large_truncated_threads_on_and_off(restore_threads):
     """2-D, 3e5 points with 5000 near pairs (m N^2 = 1.36 x 2^63; about the smallest
     such input: m N^2 grows like n^3, so near 2.7e5 points): stellar-inserted leaves all
-    over the tree.  Equal to the
-    simplices' edges, the same bitwise with one thread and two."""
+    over the tree.  Equal to the simplices' edges, the same bitwise with one thread and
+    two."""
     from ndtree import _threads
     X = _pairs_near(300_000, 2, 5000, seed=19)
     out = []
