@@ -77,11 +77,12 @@ def _det_and_perm(D: np.ndarray):
     return det, np.prod(np.sqrt(np.einsum("kij,kij->ki", D, D)), axis=1)
 
 
-def _pow2_below(x: float) -> float:
-    """``2**-e`` with ``x * 2**-e`` in [0.5, 1) (1 for 0 or non-finite ``x``)."""
+def _exp_above(x: float) -> int:
+    """``e`` with ``x * 2**-e`` in [0.5, 1) (0 for 0 or non-finite ``x``).  Applied with
+    ``np.ldexp``: for subnormal ``x``, ``2**-e`` itself exceeds float64."""
     if not (np.isfinite(x) and x > 0):
-        return 1.0
-    return math.ldexp(1.0, -math.frexp(x)[1])
+        return 0
+    return math.frexp(x)[1]
 
 
 def exact_det_sign(rows) -> int:
@@ -165,14 +166,14 @@ def _signs(V):
         if not np.isfinite(big):                               # differences overflowed
             D = V[:, 1:, :] * 0.5 - V[:, :1, :] * 0.5
             big, half = float(np.max(np.abs(D))), 2.0
-        g = _pow2_below(big)
-        D *= g
+        g = _exp_above(big)
+        D = np.ldexp(D, -g)
         det, perm = _det_and_perm(D)
         sure = (np.abs(det) > _bound_factor(d) * perm) & (perm > TINY) & np.isfinite(det)
     s = np.sign(det).astype(np.int8)
     for i in np.flatnonzero(~sure):
         s[i] = _exact_orientation(V[i])
-    return s, det, half / g
+    return s, det, float(np.ldexp(half, g))
 
 
 def dot_signs(a: np.ndarray, o: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -190,9 +191,9 @@ def dot_signs(a: np.ndarray, o: np.ndarray, b: np.ndarray) -> np.ndarray:
         if not np.isfinite(big):
             u, v = a * 0.5 - o * 0.5, b * 0.5 - o * 0.5
             big = float(max(np.max(np.abs(u), initial=0.0), np.max(np.abs(v), initial=0.0)))
-        g = _pow2_below(big)
-        u = u * g
-        v = v * g
+        g = _exp_above(big)
+        u = np.ldexp(u, -g)
+        v = np.ldexp(v, -g)
         prod = u * v
         dot = prod.sum(axis=1)
         mag = np.abs(prod).sum(axis=1)

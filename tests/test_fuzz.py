@@ -42,6 +42,11 @@ collinear          planar basic, Delaunay and greedy only: all points on one lin
                    diameter, against the documented 1e-7)
 memory             ValueError or MemoryError stating a need of at least 1 GiB (these
                    inputs are small)
+subnormal          Steiner points "below float64's normal range": every coordinate is
+                   below 2^(-1022 + 64 + ceil(log2 n)) in magnitude, so grid points a
+                   few dozen levels down need bits below 2^-1074 (``ndtree._scale``
+                   builds exactly at a power-of-two scale and refuses what it cannot
+                   map back)
 =================  ====================================================================
 
 Any other exception, a wrong result, or more than ``TIMEOUT`` seconds (SIGALRM) is a
@@ -204,6 +209,7 @@ def facts(P, planar_input=False, min_points=2):
         diam = np.sqrt(((L[:, None, :] - L[None, :, :]) ** 2).sum(axis=2)).max()
         reach = np.abs(L).max() + 4 * diam
     out["overflow"] = bool(side > FMAX or reach > FMAX)
+    out["subnormal"] = bool(np.abs(L).max() < np.ldexp(np.longdouble(1), -1022 + 64 + max(0, (n - 1).bit_length())))
     ulp = spacing_of(P)
     levels = max(0, (n - 1).bit_length())
     out["ulp"] = ulp
@@ -243,7 +249,8 @@ REFUSALS = [  # (reason, pattern) in the order messages are classified
     ("nonfinite", r"non-finite"),
     ("few", r"at least \d+ points"),
     ("memory", r"GiB|bytes|memory"),
-    ("overflow", r"overflow"),
+    ("overflow", r"overflow|beyond float64's largest"),
+    ("subnormal", r"below float64's normal range"),
     ("too_close", r"too close"),
     ("too_small", r"too small relative|cannot resolve|resolve even one split"),
     ("nearly_collinear", r"nearly collinear"),
