@@ -796,9 +796,7 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
     level = 0
     while active.size:
         if level > max_level:
-            c = np.floor(G[active] * 2.0 ** level).astype(np.int64)
-            order, starts, counts = _group_rows(c)
-            raise ValueError(_too_close_message(sorted(int(active[i]) for i in order[:2]), max_level))
+            raise ValueError(_too_close_message(_closest_pair(G, active, base), max_level))
         c = np.floor(G[active] * 2.0 ** level).astype(np.int64)
         W, H = m << level, 1 << level
         u = uniform
@@ -888,7 +886,7 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
                     sel = rows[point_level[rows] == lv]
                     added[lv] = _cells_union(lv, m, added[lv], point_cell[sel])     # its square splits
                 point_level[rows] += 1
-                _refuse_too_deep(point_level, max_level)
+                _refuse_too_deep(point_level, max_level, G, base)
                 point_cell[rows] = np.floor(G[rows] * np.ldexp(1.0, point_level[rows])[:, None]).astype(np.int64)
                 while len(added) <= int(point_level.max()) + 1:
                     added.append(np.zeros((0, 2), dtype=np.int64))
@@ -959,7 +957,7 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
         while len(split) <= int(point_level.max()) + 1:
             split.append(np.zeros((0, 2), dtype=np.int64))
             new.append(np.zeros((0, 2), dtype=np.int64))
-        _refuse_too_deep(point_level, max_level)
+        _refuse_too_deep(point_level, max_level, G, base)
         block_parents(new, rows)
     else:  # pragma: no cover - the fixpoint is reached in a few rounds
         raise RuntimeError("internal error: well-separation did not converge")
@@ -1001,11 +999,24 @@ def _blocks_meeting(mark, cells, point_level, point_cell, blocks, m):
         mark[rows[ix.first[hit[hit >= 0]]]] = True
 
 
-def _refuse_too_deep(point_level, max_level):
-    """ValueError naming two points moved below ``max_level`` (float64 resolution)."""
+def _refuse_too_deep(point_level, max_level, G, base):
+    """ValueError naming the closest pair among the points moved below ``max_level``
+    (float64 resolution)."""
     if int(point_level.max()) > max_level:
-        deep = np.flatnonzero(point_level > max_level)[:2].tolist()
-        raise ValueError(_too_close_message(deep, max_level))
+        raise ValueError(_too_close_message(_closest_pair(G, np.flatnonzero(point_level > max_level), base),
+                                            max_level))
+
+
+def _closest_pair(G, rows, base):
+    """The pair ``[i, j]`` (i < j) of points at the smallest Chebyshev distance with
+    ``i`` among ``rows``: the pair that float64 cannot separate, named in a refusal
+    (``base`` is ``(G, cKDTree(G))`` or None for a single point)."""
+    rows = np.asarray(rows, dtype=np.int64)
+    if base is None or len(G) < 2 or not len(rows):
+        return rows[:2].tolist()
+    dist, nb = base[1].query(G[rows], k=2, p=np.inf)
+    k = int(np.argmin(dist[:, 1]))
+    return sorted([int(rows[k]), int(nb[k, 1])])
 
 
 def _too_close_message(pair, max_level):

@@ -662,3 +662,17 @@ def test_warp_does_not_depend_on_its_chunks(chunk, wave, monkeypatch):
     got = ab.warp(ab.tile_mesh(tree), tree, G, 1.0, inplace=True)
     for a, b in zip(ref, got):
         np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("variant", ["angle-bounded", "nonobtuse"])
+def test_too_close_names_a_pair_that_is_close(variant):
+    """The refusal names the closest pair, not the first two rows in cell order: here
+    rows (0, 3) and (1, 2) are a few ulps apart while rows 1 and 3 are 1.7e-3 apart."""
+    import re
+    import planar
+    P = np.array([[0.07015452159011319, 0.06228356221668192], [0.07136488129521056, 0.06399473217152193],
+                  [0.07136488129521058, 0.06399473217152195], [0.07015452159011316, 0.0622835622166819]])
+    with pytest.raises(ValueError, match="too close") as err:
+        planar.triangulate(P, variant)
+    i, j = map(int, re.search(r"points \[(\d+), (\d+)\]", str(err.value)).groups())
+    assert np.abs(P[i] - P[j]).max() < 1e-15
