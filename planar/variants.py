@@ -19,6 +19,7 @@ nonobtuse      Theorem 5: no angle of 90 degrees or more (``planar/nonobtuse.py`
 """
 from __future__ import annotations
 
+import functools
 import time
 
 import numpy as np
@@ -42,7 +43,8 @@ QUADTREE_VARIANTS = ("basic", "aligned", "truncated")
 VARIANTS = QUADTREE_VARIANTS + ("angle-bounded", "nonobtuse")
 
 
-def triangulate(points, variant: str = "aligned", *, project: bool = False) -> PlanarTriangulation:
+def triangulate(points, variant: str = "aligned", *, project: bool = False,
+                max_bytes=None) -> PlanarTriangulation:
     """Quadtree triangulation of 2-D ``points`` (Eppstein, Sections 2-3).
 
     Parameters
@@ -55,6 +57,11 @@ def triangulate(points, variant: str = "aligned", *, project: bool = False) -> P
     project : bool
         For 3-D input: project onto the best-fit plane even when the points are not
         planar within tolerance.  Only ``True`` / ``False``.
+    max_bytes : int, optional
+        For ``"angle-bounded"`` and ``"nonobtuse"`` (hundreds of triangles per point,
+        Theorems 4-5): refuse before any work when the mesh's estimate exceeds it
+        (default: the memory available; :func:`ndtree._budget.check_planar_mesh`).
+        The other variants' outputs are O(n) with small constants.
 
     Returns
     -------
@@ -101,6 +108,11 @@ def triangulate(points, variant: str = "aligned", *, project: bool = False) -> P
         pts = as_points(raw, dim=2)
     t0 = time.perf_counter()
     builder = _BUILDERS[variant]
+    if variant in ("angle-bounded", "nonobtuse"):
+        builder = functools.partial(builder, max_bytes=max_bytes)
+    elif max_bytes is not None:
+        from ndtree._budget import limit
+        limit(max_bytes)                      # the same validation of the option
 
     def build(P):
         try:
@@ -343,14 +355,14 @@ def _basic(pts):
     return basic(pts)
 
 
-def _angle_bounded(pts):
+def _angle_bounded(pts, max_bytes=None):
     from .angle_bounded import angle_bounded
-    return angle_bounded(pts)
+    return angle_bounded(pts, max_bytes=max_bytes)
 
 
-def _nonobtuse(pts):
+def _nonobtuse(pts, max_bytes=None):
     from .nonobtuse import nonobtuse
-    return nonobtuse(pts)
+    return nonobtuse(pts, max_bytes=max_bytes)
 
 
 _BUILDERS = {"basic": _basic, "aligned": _aligned, "truncated": _truncated,

@@ -235,3 +235,14 @@ def test_float32_and_int_input_convert_exactly_and_inexact_wide_values_are_refus
     wide[3, 1] = (1 << 53) + 1
     with pytest.raises(ValueError, match=r"float64 cannot hold exactly \(dtype int64\) in rows 3"):
         ndtree.triangulate(wide)
+
+
+def test_planar_triangulate_passes_max_bytes_to_the_graded_variants():
+    import planar
+    P = np.random.default_rng(0).random((50, 2))
+    for variant in ("angle-bounded", "nonobtuse"):
+        with pytest.raises(ValueError, match="max_bytes=1000 allows"):
+            planar.triangulate(P, variant, max_bytes=1000)
+    assert planar.check(planar.triangulate(P, "aligned", max_bytes=10 ** 9), P) == []
+    with pytest.raises(ValueError, match="max_bytes must be"):
+        planar.triangulate(P, "basic", max_bytes="x")
