@@ -58,7 +58,7 @@ def as_points(points, *, min_points: int = 2, name: str = "points",
         raise ValueError(f"{name} needs at least {min_points} points, got {n}")
     src = arr
     arr = np.array(arr, dtype=np.float64, order="C", copy=True)
-    _check_exact(src, arr, name)
+    _require_exact_float64(src, arr, name)
     bad = ~np.isfinite(arr).all(axis=1)
     if bad.any():
         raise ValueError(f"{name} has non-finite values (nan or inf) in rows {format_rows(np.flatnonzero(bad))}")
@@ -89,7 +89,7 @@ _EXACT_KINDS = {np.dtype(t) for t in (np.bool_, np.int8, np.int16, np.int32, np.
                                       np.float16, np.float32, np.float64)}
 
 
-def _check_exact(src, arr, name):
+def _require_exact_float64(src, arr, name):
     """``ValueError`` naming the rows of ``src`` that float64 ``arr`` does not hold
     exactly (wide integers, long doubles); a no-op for dtypes that always convert
     exactly."""
