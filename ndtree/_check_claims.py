@@ -222,13 +222,31 @@ def check_angles(tri, P, S, defect):
 SQUARE_ULPS = 256
 
 
+def _square_shift(P, lo0, size, origin):
+    """The ``k >= 0`` for which the coordinates, the root square and the frame origin
+    scaled by ``2**-k`` stay below ``2**1020`` in magnitude: the centroid (a sum of
+    three coordinates), its offset from the root corner and the offsets from the frame
+    origin then cannot overflow.  Scaling by a power of two is exact for normal values
+    and preserves every comparison of the containment test, so it changes no verdict;
+    ``k = 0`` (nothing scaled) below that magnitude."""
+    parts = [float(np.max(np.abs(P))) if P.size else 0.0, float(np.max(np.abs(lo0))), abs(size)]
+    if origin is not None:
+        parts.append(float(np.max(np.abs(origin))))
+    m = max(parts)
+    if not np.isfinite(m):
+        return 0
+    return max(0, math.frexp(m)[1] - 1020)
+
+
 def check_squares(tri, P, S, defect):
     """Every triangle of a planar quadtree result inside one square of its tree
     (Sections 2.2-3: each square is triangulated on its own, clipped to the hull in
     the basic variant): some square must hold its three vertices (closed, within
     :data:`SQUARE_ULPS` in a rotated frame).  The candidate is the square holding the
     centroid, and for slivers along a side (whose rounded centroid may lie a few ulps
-    across it) the squares holding the centroid moved by that much along each axis."""
+    across it) the squares holding the centroid moved by that much along each axis.
+    Near float64's largest values everything is first scaled by a power of two
+    (:func:`_square_shift`), so that the centroid cannot overflow."""
     tree = tri.tree
     frame = getattr(tri, "frame", None)
     leaves = getattr(tri, "square_leaves", None)
@@ -238,9 +256,14 @@ def check_squares(tri, P, S, defect):
     lo0 = np.asarray(tree.root_lo, dtype=np.float64)
     size = float(tree.root_size)
     rotated = frame is not None and not frame.is_identity
+    origin = np.asarray(frame.origin, dtype=np.float64) if rotated else None
+    k = _square_shift(P, lo0, size, origin)
+    if k:                                     # exact: sums of three and differences stay finite
+        P, lo0, size = np.ldexp(P, -k), np.ldexp(lo0, -k), float(np.ldexp(size, -k))
+        origin = None if origin is None else np.ldexp(origin, -k)
     if rotated:                               # y = (x - origin) @ R.T, the frame's definition
         R = np.asarray(frame.R, dtype=np.float64)
-        D = P - np.asarray(frame.origin, dtype=np.float64)
+        D = P - origin
         Y = np.stack([D[:, 0] * R[0, 0] + D[:, 1] * R[0, 1], D[:, 0] * R[1, 0] + D[:, 1] * R[1, 1]], axis=1)
     else:
         Y = P
