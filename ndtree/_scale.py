@@ -45,8 +45,9 @@ def scale_exponent(P: np.ndarray) -> int:
     ``2**SAFE_EXP``, the least shift, so that the fewest small coordinates reach the
     subnormal range (where the product would round).  Too small (largest extent below
     ``2**-SAFE_EXP``): ``e`` brings the extent to about 1, but never the magnitude
-    above ``2**SAFE_EXP``.  The extent is taken as ``hi / 2 - lo / 2``, which cannot
-    overflow.
+    above ``2**SAFE_EXP``.  The extent is ``hi - lo`` below ``2**1022`` (exact among
+    subnormals, where halving would round a 1-ulp extent ``2**-1074`` to 0) and
+    ``hi / 2 - lo / 2`` above (which cannot overflow).
     """
     if not P.size:
         return 0
@@ -54,11 +55,17 @@ def scale_exponent(P: np.ndarray) -> int:
     lo = np.array([P[:, k].min() for k in range(P.shape[1])])
     hi = np.array([P[:, k].max() for k in range(P.shape[1])])
     mag = float(np.max(np.maximum(np.abs(lo), np.abs(hi))))
-    half = float(np.max(hi * 0.5 - lo * 0.5))
-    if not (np.isfinite(mag) and half > 0):
+    if not np.isfinite(mag):
+        return 0
+    if mag < 2.0 ** 1022:                               # exact for subnormals, cannot overflow
+        ext = float(np.max(hi - lo))
+        e_ext = int(np.frexp(ext)[1])                   # extent < 2**e_ext
+    else:                                               # halves of normal values are exact
+        ext = float(np.max(hi * 0.5 - lo * 0.5))
+        e_ext = int(np.frexp(ext)[1]) + 1
+    if not ext > 0:
         return 0
     e_mag = int(np.frexp(mag)[1])                       # mag < 2**e_mag
-    e_ext = int(np.frexp(half)[1]) + 1                  # extent < 2**e_ext
     if e_mag > SAFE_EXP:
         return SAFE_EXP - e_mag
     if e_ext < -SAFE_EXP:
@@ -99,7 +106,10 @@ def build_scaled(build, pts, validate=None):
     its magnitude, the construction in the input's own (subnormal) arithmetic is tried
     instead and kept when ``validate(tri, pts)`` finds no defect: it rounds the grid
     consistently with the classification of the points, which may or may not give a
-    valid triangulation.  Otherwise the :class:`NotRepresentable` error is raised.
+    valid triangulation.  Otherwise the :class:`NotRepresentable` error is raised,
+    also when that attempt fails (a refusal, or an internal or arithmetic error of
+    constructions whose numerics assume normal values): the documented refusal is
+    the Steiner points' lack of a float64, not the attempt's failure.
     """
     work, e = prescale(pts)
     tri = build(work)
@@ -111,7 +121,7 @@ def build_scaled(build, pts, validate=None):
         exc = sys.exc_info()[1]
     try:
         native = build(pts)
-    except ValueError:
+    except (ValueError, RuntimeError, ArithmeticError):
         raise exc from None
     if not validate(native, pts):
         return native

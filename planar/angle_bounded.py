@@ -448,6 +448,13 @@ class Frame:
             S = max(S0, width / (m - 2 * mu))
         else:
             raise ValueError(f"unknown frame mode {mode!r}")
+        if not S > 0:
+            # among subnormals the side (an extent over the row length) rounds to 0:
+            # no grid of Section 3.2/3.3 exists at these coordinates
+            raise ValueError(f"points {sorted([int(i), int(j)])} are too close to separate within "
+                             "float64 resolution at these coordinates (the root squares' side rounds to 0 "
+                             f"at an extent of {max(width, height)!r}); scale the points up by a power of two "
+                             "(exact) and the result back")
         self.mu = mu
         self.S = float(S)
         self.m = max(m, 1)
