@@ -15,6 +15,10 @@ its third vertex on (or just past) its longest edge ``ab``:
 
 Rounds are vectorised; each triangle takes part in at most one repair per round.
 The result is checked again until no triangle is non-positive.
+
+Flips and drops cannot undo a Steiner point delivered onto (or across) an input point
+it is joined to: :func:`steiner_near_inputs` finds such edges in the frame, and the
+builder then uses the exact frame instead.
 """
 from __future__ import annotations
 
@@ -22,7 +26,7 @@ import numpy as np
 
 from ndtree.predicates import orient2d
 
-__all__ = ["repair_inverted"]
+__all__ = ["repair_inverted", "steiner_near_inputs"]
 
 
 def repair_inverted(points, triangles, n_input: int, max_rounds: int = 64, *, candidates=None):
@@ -94,3 +98,28 @@ def repair_inverted(points, triangles, n_input: int, max_rounds: int = 64, *, ca
         cand = np.unique(np.concatenate([bad[~go], t1, t2]))
     raise RuntimeError("could not repair triangles inverted by rounding the rotated frame; "
                        "use variant='basic' (no rotation) for this input")
+
+
+def steiner_near_inputs(work, triangles, n_input: int, margin: float, candidates) -> np.ndarray:
+    """Edges ``(input id, Steiner id)`` of the triangles ``candidates`` whose ends lie
+    within ``margin`` of each other in the construction frame ``work`` (Chebyshev
+    distance, 0 excluded: an input point at a grid position is that vertex).
+
+    ``margin`` bounds how far a vertex's output coordinates, mapped into the frame,
+    lie from its frame coordinates (:func:`planar.squares.rounding_margin`): the input
+    is kept bitwise, a Steiner point is rounded at the output's magnitude, so far from
+    the origin a grid vertex within ``margin`` of an input point can be delivered onto
+    it or past it, and no flip repairs a zero-length edge.  Such an edge has both ends
+    within ``margin`` and its triangle at most ``2 margin side`` of doubled area, below
+    :func:`planar.squares.triangulate_squares`' risk threshold: the risk candidates
+    hold every one.  Returns ``(k, 2)`` int64."""
+    T = np.asarray(triangles)[np.asarray(candidates, dtype=np.int64)]
+    a = T.ravel()
+    b = T[:, [1, 2, 0]].ravel()
+    mixed = (a < n_input) != (b < n_input)
+    a, b = a[mixed], b[mixed]
+    W = np.asarray(work)
+    d = np.max(np.abs(W[a] - W[b]), axis=1)
+    near = (d <= margin) & (d > 0)
+    e = np.stack([np.minimum(a[near], b[near]), np.maximum(a[near], b[near])], axis=1).astype(np.int64)
+    return e

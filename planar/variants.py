@@ -29,10 +29,11 @@ from ndtree._scale import build_scaled
 
 from .domain import ConvexPolygon, convex_hull_ccw
 from .flips import delaunay_flips
-from .repair import repair_inverted
+from .repair import repair_inverted, steiner_near_inputs
 from .quadtree import FrameMerges, build_square_tree
 from .result import PlanarTriangulation
-from .squares import SquareMesh, lemma1_ratio as _lemma1, triangulate_multi, triangulate_squares
+from .squares import (SquareMesh, lemma1_ratio as _lemma1, rounding_margin, triangulate_multi,
+                      triangulate_squares)
 
 __all__ = ["triangulate", "VARIANTS", "QUADTREE_VARIANTS", "lemma1_ratio"]
 
@@ -215,6 +216,19 @@ class _RepairFailed(RuntimeError):
     pass
 
 
+def _require_repaired_inputs(T, n):
+    """The repair drops a sliver only where an input point becomes a boundary vertex;
+    an input point it leaves in no triangle (rounding moved Steiner points around it
+    past what flips undo) makes the rotated frame fail: :class:`_RepairFailed`, and
+    :func:`_quadtree` tries the next tilt, then the exact frame."""
+    used = np.zeros(n, dtype=bool)
+    flat = T.ravel()
+    used[flat[flat < n]] = True
+    if not used.all():
+        raise _RepairFailed(f"the repair of the rotated frame left input points "
+                            f"{np.flatnonzero(~used)[:5].tolist()} in no triangle")
+
+
 def _quadtree_once(pts, *, aligned, truncate, variant, turn):
     n = len(pts)
     hull = _hull(pts)
@@ -231,12 +245,16 @@ def _quadtree_once(pts, *, aligned, truncate, variant, turn):
     all_used = mesh.steiner_all_used
     if rotated:
         T, risk = T
+        if len(steiner_near_inputs(mesh.work, T, n, rounding_margin(mesh), risk)):
+            raise FrameMerges(None)               # a Steiner point delivered onto an input point
         m0 = len(T)
         try:
             T = repair_inverted(mesh.points, T, n, candidates=risk)
         except RuntimeError as exc:
             raise _RepairFailed(str(exc)) from None
-        all_used &= len(T) == m0                  # a dropped sliver may leave a vertex unused
+        if len(T) < m0:                           # a dropped sliver may leave a vertex unused
+            all_used = False
+            _require_repaired_inputs(T, n)
     cycle = _row_boundary(st, mesh.work)
     if all_used:
         P = mesh.points

@@ -8,7 +8,7 @@ import re
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import planar
@@ -255,3 +255,60 @@ def test_basic_point_on_quadtree_line_just_inside_hull_edge(k, j, eps, left, dia
 def test_basic_issue_example():
     pts = np.array([[0, 1], [0.1, 0], [1, 0], [0.5, 1e-20]])
     assert not isinstance(_judge(pts, "basic"), Exception)
+
+
+# ----------------------------------------------------------------------------- Steiner points onto inputs
+
+def test_truncated_ulp_pair_at_the_root_corner():
+    """The root square's corner (max x, min y in the frame) is made of the coordinates
+    of a 1-ulp pair: delivered at the offset's rounding it lands on input 2; the exact
+    frame keeps every input point."""
+    pts = np.array([[100000.96123073048, -100000.0779677632], [100000.76770771116, -100000.77262678562],
+                    [100000.76770771116, -100000.77262678563]])
+    tri = _judge(pts, "truncated")
+    assert not isinstance(tri, Exception)
+    assert tri.stats["frame_turn"] is None
+    out = _judge(pts, "aligned")                   # the pair is too close for an untruncated tree
+    assert isinstance(out, ValueError) and "too close" in str(out)
+
+
+def test_rotated_frame_refuses_steiner_points_on_inputs():
+    from planar.quadtree import FrameMerges
+    from planar.variants import _quadtree_once
+    pts = np.array([[100000.96123073048, -100000.0779677632], [100000.76770771116, -100000.77262678562],
+                    [100000.76770771116, -100000.77262678563]])
+    with pytest.raises(FrameMerges):
+        _quadtree_once(pts, aligned=True, truncate=True, variant="truncated", turn=0.0)
+
+
+def test_steiner_near_inputs_edges():
+    from planar.repair import steiner_near_inputs
+    work = np.array([[0.0, 0.0], [1.0, 1.0], [1e-12, 0.0], [0.0, 0.0], [1.0, 0.0]])
+    T = np.array([[0, 2, 1], [3, 4, 1]])
+    assert steiner_near_inputs(work, T, 2, 1e-11, [0, 1]).tolist() == [[0, 2]]   # 3 == 0: the vertex itself
+    assert steiner_near_inputs(work, T, 2, 1e-13, [0, 1]).tolist() == []
+    assert steiner_near_inputs(work, T, 2, 1e-11, [1]).tolist() == []
+
+
+@settings(max_examples=40, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(2, 30), k=st.integers(1, 3), exp=st.integers(3, 12),
+       spread=st.sampled_from([1.0, 10.0, 1e3]), axis=st.integers(0, 2))
+@example(seed=70, n=3, k=3, exp=7, spread=1e3, axis=1)      # each lost an input point to the
+@example(seed=83, n=3, k=2, exp=6, spread=10.0, axis=0)     # rotated frame's rounding
+@example(seed=118, n=9, k=1, exp=4, spread=1.0, axis=1)
+def test_ulp_pairs_at_offsets(seed, n, k, exp, spread, axis):
+    """Random points at offsets 1e3 .. 1e12 with 1-ulp neighbours: truncated keeps every
+    point (validated); aligned triangulates them or refuses the pair as too close."""
+    rng = np.random.default_rng(seed)
+    a = rng.random((n, 2)) * spread + 10.0 ** exp * rng.choice([1.0, -1.0], size=2)
+    b = a[:min(k, n)].copy()
+    cols = [0, 1] if axis == 2 else [axis]
+    b[:, cols] = np.nextafter(b[:, cols], np.inf)
+    pts = np.concatenate([a, b])
+    if len(np.unique(pts, axis=0)) < len(pts):
+        return
+    tri = _judge(pts, "truncated")
+    assert not isinstance(tri, Exception), tri
+    out = _judge(pts, "aligned")
+    if isinstance(out, ValueError):
+        assert "too close" in str(out) and "variant='truncated'" in str(out), out
