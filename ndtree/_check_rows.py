@@ -114,3 +114,57 @@ def _search_sorted(table, q):
     pos = np.empty(len(q), dtype=np.intp)
     pos[order] = np.searchsorted(table, q[order])
     return pos
+
+
+# ----------------------------------------------------------------------------- Morton keys
+
+#: Widest Morton key used: ``d * L`` bits in a uint64, one bit to spare so that a cell's
+#: end ``key + 2**(d (L - level))`` still fits.
+MORTON_BITS = 63
+
+
+def _spread_table(d: int) -> np.ndarray:
+    """``t[v]`` = the 8 bits of ``v`` moved to bit positions ``0, d, 2d, ..., 7d``."""
+    v = np.arange(256, dtype=np.uint64)
+    t = np.zeros(256, dtype=np.uint64)
+    for b in range(8):
+        t |= ((v >> np.uint64(b)) & np.uint64(1)) << np.uint64(b * d)
+    return t
+
+
+def morton_fits(d: int, depth: int) -> bool:
+    """Whether the Morton keys of :func:`morton_keys` for depth ``depth`` fit a uint64."""
+    return d * depth <= MORTON_BITS
+
+
+def morton_keys(anchor: np.ndarray, level: np.ndarray, depth: int) -> np.ndarray:
+    """Z-order key of each cell ``(anchor, level)`` at the finest level ``depth``: the
+    bits of ``anchor[:, i] << (depth - level)`` interleaved, bit ``b`` of axis ``i`` at
+    position ``b * d + i`` (uint64; needs :func:`morton_fits`).
+
+    A cell's descendants at every level are exactly the cells whose key lies in
+    ``[key, key + 2**(d (depth - level)))`` (the Z-order curve visits a dyadic cube's
+    cells consecutively, Morton 1966), which turns nesting, tiling and neighbour lookup
+    of a linear 2^d-tree into comparisons of sorted integers.  Bits are spread a byte at
+    a time through a 256-entry table.
+    """
+    m, d = anchor.shape
+    assert morton_fits(d, depth), (d, depth)
+    table = _spread_table(d)
+    x = (anchor << (depth - level)[:, None]).astype(np.uint64)
+    key = np.zeros(m, dtype=np.uint64)
+    for j in range((depth + 7) // 8):
+        for i in range(d):
+            byte = (x[:, i] >> np.uint64(8 * j)) & np.uint64(255)
+            shift = 8 * j * d + i
+            if shift < 64:
+                key |= table[byte] << np.uint64(shift)
+    return key
+
+
+def axis_mask(d: int, depth: int, axis: int) -> np.uint64:
+    """The bits of a :func:`morton_keys` key holding coordinate ``axis``."""
+    bits = 0
+    for b in range(depth):
+        bits |= 1 << (b * d + axis)
+    return np.uint64(bits)

@@ -31,7 +31,7 @@ import numpy as np
 from ._check_claims import check_angles, check_edges, check_leaves, check_squares
 from ._check_exact import CHUNK, orientation_and_det
 from ._check_mesh import facet_pass
-from ._check_rows import _RowIndex, _group_rows, _members
+from ._check_rows import _RowIndex, _group_rows, _members, axis_mask, morton_fits, morton_keys
 
 __all__ = [
     "check", "check_tree", "assert_valid", "assert_valid_tree", "defect_codes",
@@ -539,7 +539,119 @@ def _tree_nodes(anchor: np.ndarray, level: np.ndarray):
     return internal
 
 
-def _balance_violations(tree, balance=None, internal=None):
+class _Sorted:
+    """The leaves in Z-order: ``order`` sorts them by (Morton key, level); ``key`` and
+    ``level`` are in that order, ``depth`` is the finest level (see
+    :func:`ndtree._check_rows.morton_keys`)."""
+
+    def __init__(self, anchor, level, depth):
+        key = morton_keys(anchor, level, depth)
+        self.order = np.lexsort((level, key))
+        self.key = key[self.order]
+        self.level = level[self.order]
+        self.depth = depth
+
+
+def _sorted_leaves(anchor, level):
+    """:class:`_Sorted` of the leaves, or None when their keys do not fit 64 bits."""
+    depth = int(level.max()) if level.size else 0
+    return _Sorted(anchor, level, depth) if morton_fits(anchor.shape[1], depth) else None
+
+
+def _dup_nested_sorted(srt, d):
+    """Duplicate and nested leaves from the Z-order (exact, O(m log m)).
+
+    Equal rows are adjacent.  Among distinct cells sorted by (key, level), everything
+    inside cell g's key interval ``[key, key + 2**(d (depth - level)))`` directly follows
+    g, so g contains another leaf iff the next distinct cell starts before g's end.
+    Returns ``(dup_groups, dup_members, nested)``: the number of rows listed more than
+    once, the sorted indices of their leaves, and an (m,) bool mask of leaves
+    containing another leaf.
+    """
+    k, lv, order = srt.key, srt.level, srt.order
+    m = k.size
+    same = (k[1:] == k[:-1]) & (lv[1:] == lv[:-1])
+    starts = np.flatnonzero(np.concatenate([[True], ~same]))
+    counts = np.diff(np.append(starts, m))
+    ku, lu = k[starts], lv[starts]
+    end = ku + (np.uint64(1) << (np.uint64(d) * (np.uint64(srt.depth) - lu.astype(np.uint64))))
+    nested_u = np.zeros(starts.size, dtype=bool)
+    nested_u[:-1] = ku[1:] < end[:-1]
+    nested = np.zeros(m, dtype=bool)
+    nested[order] = np.repeat(nested_u, counts)
+    dup = counts > 1
+    return int(dup.sum()), np.sort(order[np.repeat(dup, counts)]), nested
+
+
+def _balance_violations(tree, balance=None, internal=None, srt=None):
+    """Leaves with a neighbour (across a face, or touching at all for 'full') at least
+    two levels larger: ``(small, direction)`` arrays, one row per offending leaf, in
+    increasing leaf order (the rule: :func:`_balance_violations_rows`).
+
+    In Z-order (when the keys fit 64 bits) a cell H at level k - 1 is a node of a tree
+    tiling the root iff the leaf holding H's first finest cell -- one searchsorted over
+    the sorted keys -- has level >= k - 1; H's key is its parent's key moved by one
+    cell along the axes of delta, in the dilated arithmetic of interleaved bits
+    (add/subtract within an axis' bit mask).  Otherwise the exact row lookup of
+    :func:`_balance_violations_rows`.  Assumes the leaves tile the root.
+    """
+    balance = tree.balance if balance is None else balance
+    anchor = np.asarray(tree.leaf_anchor, dtype=np.int64)
+    level = np.asarray(tree.leaf_level, dtype=np.int64)
+    if srt is None:
+        srt = _sorted_leaves(anchor, level)
+    if srt is None:
+        return _balance_violations_rows(tree, balance, internal)
+    return _balance_violations_sorted(anchor, level, balance, srt)
+
+
+def _balance_violations_sorted(anchor, level, balance, srt):
+    """:func:`_balance_violations` on the Z-order ``srt`` (a :class:`_Sorted`)."""
+    d = anchor.shape[1]
+    L = srt.depth
+    sel = np.flatnonzero(srt.level >= 2)                 # candidates, in Z-order
+    if sel.size == 0:
+        return np.empty(0, np.intp), np.empty((0, d), np.int64)
+    cand = srt.order[sel]
+    a = anchor[cand]
+    lv = srt.level[sel]
+    parent = a >> 1
+    sign = np.where(a & 1, 1, -1).astype(np.int64)
+    pside = np.left_shift(np.int64(1), lv - 1)[:, None]
+    ok = np.where(sign > 0, parent + 1 < pside, parent >= 1)          # (n, d) move stays inside
+    low = np.uint64(d) * (np.uint64(L) - (lv - 1).astype(np.uint64))  # bits below level lv - 1
+    pkey = srt.key[sel] & ~((np.uint64(1) << low) - np.uint64(1))
+    fields, moved = [], []
+    for i in range(d):
+        mask = axis_mask(d, L, i)
+        unit = np.uint64(1) << (low + np.uint64(i))
+        up = ((pkey | ~mask) + unit) & mask
+        down = ((pkey & mask) - unit) & mask
+        fields.append(pkey & mask)
+        moved.append(np.where(sign[:, i] > 0, up, down))
+    if balance == "face":
+        eps = np.eye(d, dtype=np.int64)
+    else:
+        eps = np.array(list(itertools.product((0, 1), repeat=d))[1:], dtype=np.int64).reshape(-1, d)
+    found_dir = np.zeros((cand.size, d), np.int64)
+    found = np.zeros(cand.size, dtype=bool)
+    for e in eps:
+        h = np.zeros(cand.size, dtype=np.uint64)
+        inside = np.ones(cand.size, dtype=bool)
+        for i in range(d):
+            h |= moved[i] if e[i] else fields[i]
+            if e[i]:
+                inside &= ok[:, i]
+        j = np.searchsorted(srt.key, h, side="right") - 1
+        new = inside & (srt.level[j] < lv - 1) & ~found
+        found_dir[new] = sign[new] * e
+        found |= new
+    small = cand[found]
+    back = np.argsort(small)
+    return small[back], found_dir[found][back]
+
+
+def _balance_violations_rows(tree, balance=None, internal=None):
     """Leaves with a neighbour (across a face, or touching at all for 'full') at least
     two levels larger: ``(small, direction)`` arrays, one row per offending leaf.
 
@@ -639,21 +751,25 @@ def check_tree(tree, *, balance=None) -> list[str]:
         _defect(out, "tree-range", "leaf anchors outside [0, 2**level) (leaf outside the root)", bad, "leaves", m)
         return out
 
-    # duplicates
+    # duplicates, and nesting: a leaf that is an ancestor of another leaf
     rows = np.concatenate([level[:, None], anchor], axis=1)
-    order, starts, counts = _group_rows(rows)
-    dup = counts > 1
-    if dup.any():
-        _defect(out, "tree-duplicate-leaf", f"{int(dup.sum())} leaves listed more than once",
-                _members(order, counts, dup), "leaves", m)
-
-    # nesting: a leaf that is an ancestor of another leaf
-    internal = _tree_nodes(anchor, level)
-    nested = np.zeros(m, dtype=bool)
-    for lv, cells in internal.items():
-        sel = np.flatnonzero(level == lv)
-        if sel.size:
-            nested[sel] = _RowIndex(cells).find(anchor[sel]) >= 0
+    srt = _sorted_leaves(anchor, level)
+    internal = None
+    if srt is not None:
+        n_dup, dup_members, nested = _dup_nested_sorted(srt, d)
+    else:
+        order, starts, counts = _group_rows(rows)
+        dup = counts > 1
+        n_dup, dup_members = int(dup.sum()), _members(order, counts, dup)
+        internal = _tree_nodes(anchor, level)
+        nested = np.zeros(m, dtype=bool)
+        for lv, cells in internal.items():
+            sel = np.flatnonzero(level == lv)
+            if sel.size:
+                nested[sel] = _RowIndex(cells).find(anchor[sel]) >= 0
+    if n_dup:
+        _defect(out, "tree-duplicate-leaf", f"{n_dup} leaves listed more than once",
+                dup_members, "leaves", m)
     if nested.any():
         _defect(out, "tree-overlap", "leaves containing other leaves", np.flatnonzero(nested), "leaves", m)
 
@@ -669,7 +785,7 @@ def check_tree(tree, *, balance=None) -> list[str]:
 
     if out:  # balance assumes an exact tiling
         return out
-    small, direction = _balance_violations(tree, balance, internal)
+    small, direction = _balance_violations(tree, balance, internal, srt)
     if small.size:
         leaf_index = _RowIndex(rows)
         items = []

@@ -839,3 +839,73 @@ def test_convex_domain_judges_ulp_scale_boundaries_exactly(name):
     flipped = planar.PlanarTriangulation(tri.points, tri.triangles[:, ::-1], len(P), domain=tri.domain)
     assert "boundary-inward" in defect_codes(check(flipped, P)) or \
         "inverted" in " ".join(check(flipped, P))
+
+
+# ----------------------------------------------------------------------------- tree check in Z-order
+
+def _chain_tree(d, depth, rng):
+    """Refine one random child per level down to ``depth``: deep, often unbalanced."""
+    leaves = [(np.zeros(d, np.int64), 0)]
+    for _ in range(depth):
+        i = len(leaves) - 1 - int(rng.integers(min(len(leaves), 2 ** d)))
+        a, lv = leaves.pop(i)
+        leaves += children(d, a, lv)
+    perm = rng.permutation(len(leaves))
+    return [leaves[i] for i in perm]
+
+
+@pytest.mark.parametrize("d,depth", [(1, 62), (2, 31), (2, 32), (3, 21), (3, 22), (7, 9), (8, 7)])
+@pytest.mark.parametrize("balance", ["face", "full"])
+def test_tree_check_zorder_matches_rows_at_the_key_width(d, depth, balance, monkeypatch):
+    """At and just beyond 63 key bits (d * depth) the Z-order check and the row-lookup
+    check give the same defects, and the balance violations equal the brute force, on
+    valid, unbalanced and corrupted (duplicate, nested, missing leaf) trees."""
+    import importlib
+    chk = importlib.import_module("ndtree.check")
+    rng = np.random.default_rng(d * 1000 + depth)
+    for trial in range(3):
+        leaves = _chain_tree(d, depth, rng)
+        anchors = np.array([a for a, _ in leaves], np.int64)
+        levels = np.array([lv for _, lv in leaves], np.int64)
+        parent_of_0 = (anchors[0] >> 1, levels[0] - 1)
+        variants = [
+            (anchors, levels),
+            (np.concatenate([anchors, anchors[2:3]]), np.append(levels, levels[2])),
+            (np.concatenate([anchors, parent_of_0[0][None]]), np.append(levels, parent_of_0[1])),
+            (anchors[1:], levels[1:]),
+        ]
+        for a, lv in variants:
+            tree = make_tree(d, a, lv, balance=balance)
+            fast = check_tree(tree)
+            with monkeypatch.context() as mp:
+                mp.setattr(chk, "morton_fits", lambda *args: False)
+                slow = check_tree(tree)
+            assert fast == slow
+        tree = make_tree(d, anchors, levels, balance=balance)
+        small, direction = _balance_violations(tree)
+        assert np.all(np.diff(small) > 0)
+        if len(anchors) <= 200:   # the brute force is quadratic
+            assert set(small.tolist()) == brute_force_violations(tree, balance)
+
+
+def test_tree_check_time_is_a_fraction_of_the_triangulation():
+    """The validator costs a small multiple of the construction: the tree part alone
+    (Z-order keys, one sort, one searchsorted per direction) stays well below the
+    triangulation's own time on a uniform 2-D truncated input (best of 3 each)."""
+    import time
+
+    import ndtree
+    X = np.random.default_rng(5).random((60_000, 2))
+
+    def best(f):
+        ts = []
+        for _ in range(3):
+            t = time.perf_counter()
+            r = f()
+            ts.append(time.perf_counter() - t)
+        return min(ts), r
+
+    t_tri, tri = best(lambda: ndtree.triangulate(X, truncate=True))
+    t_tree, defects = best(lambda: check_tree(tri.tree))
+    assert defects == []
+    assert t_tree < 0.5 * t_tri, (t_tree, t_tri)
