@@ -5,7 +5,7 @@ import subprocess
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-for script in ["bench_triangulate.py", "bench_emst.py", "bench_planar.py"]:
+for script in ["bench_triangulate.py", "bench_emst.py", "bench_planar.py", "bench_check.py"]:
     print(f"== {script}", flush=True)
     subprocess.run([sys.executable, os.path.join(HERE, script)] + sys.argv[1:], check=True)
 print("== bench_clusters.py", flush=True)

@@ -886,26 +886,3 @@ def test_tree_check_zorder_matches_rows_at_the_key_width(d, depth, balance, monk
         assert np.all(np.diff(small) > 0)
         if len(anchors) <= 200:   # the brute force is quadratic
             assert set(small.tolist()) == brute_force_violations(tree, balance)
-
-
-def test_tree_check_time_is_a_fraction_of_the_triangulation():
-    """The validator costs a small multiple of the construction: the tree part alone
-    (Z-order keys, one sort, one searchsorted per direction) stays well below the
-    triangulation's own time on a uniform 2-D truncated input (best of 3 each)."""
-    import time
-
-    import ndtree
-    X = np.random.default_rng(5).random((60_000, 2))
-
-    def best(f):
-        ts = []
-        for _ in range(3):
-            t = time.perf_counter()
-            r = f()
-            ts.append(time.perf_counter() - t)
-        return min(ts), r
-
-    t_tri, tri = best(lambda: ndtree.triangulate(X, truncate=True))
-    t_tree, defects = best(lambda: check_tree(tri.tree))
-    assert defects == []
-    assert t_tree < 0.5 * t_tri, (t_tree, t_tri)
