@@ -137,10 +137,11 @@ def orientation_and_det(P: np.ndarray, S: np.ndarray, unit: float):
 
     def chunk(c0):                    # on threads: each chunk writes its own slice
         V = np.take(P, S[c0:c0 + CHUNK], axis=0)               # (c, d + 1, d)
-        s, det, scale = _signs(V)
+        s, det, (half, g) = _signs(V)
         sign[c0:c0 + len(V)] = s
+        mu, eu = math.frexp(unit)                 # scale / unit = (half / mu) * 2**(g - eu)
         with np.errstate(over="ignore", under="ignore", invalid="ignore"):
-            det_part[c0 // CHUNK] = float(np.sum(det)) * (scale / unit) ** d
+            det_part[c0 // CHUNK] = float(np.sum(det)) * float(np.ldexp(half / mu, g - eu)) ** d
 
     run(chunk, range(0, M, CHUNK), work=M * k)
     return sign, math.fsum(det_part.tolist())
@@ -156,8 +157,9 @@ def simplex_signs(V: np.ndarray) -> np.ndarray:
 
 
 def _signs(V):
-    """``(sign, det, scale)`` of one chunk ``V (c, d + 1, d)``: exact signs, and the
-    float determinants in units of ``scale`` (``det * scale**d`` in raw units)."""
+    """``(sign, det, (half, g))`` of one chunk ``V (c, d + 1, d)``: exact signs, and the
+    float determinants in units of ``scale = half * 2**g`` (``det * scale**d`` in raw
+    units; ``scale`` itself may exceed float64 near its largest values)."""
     d = V.shape[2]
     with np.errstate(over="ignore", invalid="ignore"):
         D = V[:, 1:, :] - V[:, :1, :]
@@ -173,7 +175,7 @@ def _signs(V):
     s = np.sign(det).astype(np.int8)
     for i in np.flatnonzero(~sure):
         s[i] = _exact_orientation(V[i])
-    return s, det, float(np.ldexp(half, g))
+    return s, det, (half, g)
 
 
 def dot_signs(a: np.ndarray, o: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -1022,8 +1022,10 @@ def _closest_pair(G, rows, base):
     if base is None or len(G) < 2 or not len(rows):
         return rows[:2].tolist()
     dist, nb = base[1].query(G[rows], k=2, p=np.inf)
+    # points that coincide in G come back in either order: the other one is the pair
+    other = np.where(nb[:, 0] == rows, nb[:, 1], nb[:, 0])
     k = int(np.argmin(dist[:, 1]))
-    return sorted([int(rows[k]), int(nb[k, 1])])
+    return sorted([int(rows[k]), int(other[k])])
 
 
 def _too_close_message(pair, max_level):

@@ -676,3 +676,8 @@ def test_too_close_names_a_pair_that_is_close(variant):
         planar.triangulate(P, variant)
     i, j = map(int, re.search(r"points \[(\d+), (\d+)\]", str(err.value)).groups())
     assert np.abs(P[i] - P[j]).max() < 1e-15
+    # two points that coincide in the grid frame: the pair is still two rows
+    Q = np.array([[0.6369616873214543, 0.2697867137638703], [0.04097352393619469, 0.016527635528529094],
+                  [0.04097352393619468, 0.01652763552852909]])
+    with pytest.raises(ValueError, match=r"points \[1, 2\] are too close"):
+        planar.triangulate(Q, variant)

@@ -276,6 +276,10 @@ def test_baselines_refuse_a_diameter_beyond_float64(build):
         build(P)
     Q = np.ldexp(P, -2)                       # the same shape, a quarter the size: fine
     assert check(build(Q), Q) == []
+    # a triangle near float64's largest values: its covered volume is judged in range
+    R = np.array([[1.63388658e+307, 1.22327589e+308], [1.42367877e+308, 1.04097833e+308],
+                  [1.23062908e+308, 7.36975599e+307]])
+    assert check(build(R), R) == []
 
 
 def test_delaunay_equals_scipy_when_nothing_needs_repair():
