@@ -568,7 +568,7 @@ class _CellIndex:
     """The sorted set of distinct cells of one level; ``find`` gives positions or -1.
 
     One packed int64 key per cell (sort-based, see :mod:`ndtree._keys`) when the
-    level allows, else the exact row hashing of :class:`ndtree.check._RowIndex`.
+    level allows, else the exact row hashing of :class:`ndtree._rows._RowIndex`.
     ``cells`` holds the distinct cells in key order.
     """
 

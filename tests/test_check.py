@@ -792,7 +792,7 @@ def test_validator_imports_no_construction_code():
     import ast
     import pathlib
     root = pathlib.Path(__file__).resolve().parents[1]
-    mine = {"check", "_check_exact", "_check_mesh", "_check_claims", "_check_rows"}
+    mine = {"check", "_check_exact", "_check_mesh", "_check_claims", "_check_rows", "_check_report", "_check_tree"}
     for name in mine:
         tree = ast.parse((root / "ndtree" / f"{name}.py").read_text())
         for node in ast.walk(tree):
@@ -806,6 +806,7 @@ def test_validator_imports_no_construction_code():
             continue
         text = path.read_text()
         for bad in ("ndtree.check import _RowIndex", "_check_exact", "_check_mesh", "_check_claims", "_check_rows",
+                    "_check_report", "_check_tree",
                     "from ndtree.check import _", "from .check import _"):
             assert bad not in text, (path.name, bad)
 
@@ -861,7 +862,7 @@ def test_tree_check_zorder_matches_rows_at_the_key_width(d, depth, balance, monk
     check give the same defects, and the balance violations equal the brute force, on
     valid, unbalanced and corrupted (duplicate, nested, missing leaf) trees."""
     import importlib
-    chk = importlib.import_module("ndtree.check")
+    chk = importlib.import_module("ndtree._check_tree")
     rng = np.random.default_rng(d * 1000 + depth)
     for trial in range(3):
         leaves = _chain_tree(d, depth, rng)
