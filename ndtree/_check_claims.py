@@ -106,7 +106,8 @@ def check_edges(tri, P, Ssorted, defect, edge_buckets=None):
             u = np.unique(mine)
             extra = np.setdiff1d(u, own, assume_unique=True)
             missing = np.setdiff1d(own, u, assume_unique=True)
-        length = float(np.sum(_lengths(P, own >> b, own & ((1 << b) - 1), unit)))
+        with np.errstate(over="ignore"):      # a total beyond float64 is inf, as claimed
+            length = float(np.sum(_lengths(P, own >> b, own & ((1 << b) - 1), unit)))
         return len(own), length, extra, missing
 
     found = run(judge, range(nb), work=len(Ssorted) if nb > 1 else 0)

@@ -290,7 +290,8 @@ class Triangulation:
             fn, self._length_fn = self._length_fn, None
             with plain_pages():
                 return float(fn())
-        return float(self.edge_lengths.sum())
+        with np.errstate(over="ignore"):      # near float64's largest values: inf
+            return float(self.edge_lengths.sum())
 
     @cached_property
     def _input_mst_length(self) -> float:

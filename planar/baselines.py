@@ -347,8 +347,9 @@ def _require_finite_diameter(P: np.ndarray, what: str) -> None:
     float64 value, so no result could state them; halving first keeps the test itself
     finite."""
     lo, hi = P.min(axis=0), P.max(axis=0)
-    half = np.hypot(*(hi * 0.5 - lo * 0.5))
-    if not np.isfinite(2.0 * half):
+    with np.errstate(over="ignore"):
+        half = np.hypot(*(hi * 0.5 - lo * 0.5))
+    if not half <= np.finfo(np.float64).max / 2:
         i = [int(np.argmin(P[:, 0])), int(np.argmax(P[:, 0])), int(np.argmin(P[:, 1])), int(np.argmax(P[:, 1]))]
         raise ValueError(f"{what}: the points' diameter (2 * {float(half):.3g}) overflows float64, "
                          f"so edge lengths have no float64 value; extreme rows {format_rows(np.unique(i))}; "
@@ -839,30 +840,45 @@ def _boundary_chain(G: _Geom, hull: np.ndarray) -> np.ndarray:
     """All points on the hull boundary (hull vertices and points inside hull edges),
     counter-clockwise from ``hull[0]``.
 
-    Each point is tested exactly against three hull edges: the one its direction from
-    an interior point ``c`` hits (by float angles) and its two neighbours -- a point
-    inside edge ``e`` has its angle strictly between those of ``e``'s ends, so float
-    error can only move it to a neighbouring sector, near a vertex.  On edge ``a b``
-    means orientation 0 and strictly between ``a`` and ``b``."""
+    Each point is tested exactly against the hull edges whose angular sector, seen
+    from an interior point ``c``, its float direction from ``c`` may fall in: the
+    sectors within the direction's error bound, and their two neighbours.  A point
+    inside edge ``e`` has its true angle strictly between those of ``e``'s ends; ulp-close
+    hull vertices give sectors narrower than any float angle resolves, so the window
+    can span several of them.  On edge ``a b`` means orientation 0 and strictly between
+    ``a`` and ``b``."""
     P, X = G.P, G.X
     n, h = len(P), len(hull)
     c = X[hull].mean(axis=0)
     ang_h = np.arctan2(X[hull, 1] - c[1], X[hull, 0] - c[0])
     start = int(np.argmin(ang_h))
     seq = np.roll(np.arange(h), -start)            # hull positions by increasing angle
-    ang = np.arctan2(X[:, 1] - c[1], X[:, 0] - c[0])
-    k = (np.searchsorted(ang_h[seq], ang, side="right") - 1) % h
-    e0 = seq[k]                                    # edge hull[e0] -> hull[e0 + 1]
+    mono = np.maximum.accumulate(ang_h[seq])       # rounding can swap ulp-close angles
     is_v = np.zeros(n, dtype=bool)
     is_v[hull] = True
     rows = np.flatnonzero(~is_v)
+    D = X[rows] - c
+    ang = np.arctan2(D[:, 1], D[:, 0])
+    # direction error: the rounding of X - c (an ulp of |X| and |c| <= 1) over the
+    # distance, plus arctan2's own, and the same again for the hull's angles
+    with np.errstate(divide="ignore"):
+        tol = 8 * _EPS / np.hypot(D[:, 0], D[:, 1]) + 8 * _EPS
+    dh = np.hypot(X[hull, 0] - c[0], X[hull, 1] - c[1])
+    tol += 8 * _EPS / float(dh.min()) + 8 * _EPS
+    ext = np.concatenate([mono - 2 * np.pi, mono, mono + 2 * np.pi])
+    k_lo = np.searchsorted(ext, ang - tol, side="right") - 2
+    k_hi = np.searchsorted(ext, ang + tol, side="right")
+    width = np.minimum(k_hi - k_lo + 1, h)
+    width[~np.isfinite(tol)] = h
+    rep = np.repeat(np.arange(rows.size), width)
+    off = np.arange(rep.size) - np.repeat(np.cumsum(width) - width, width)
+    e = seq[(k_lo[rep] + off) % h]                 # edge hull[e] -> hull[e + 1]
+    r = rows[rep]
+    a, b = hull[e], hull[(e + 1) % h]
+    on = G.orient(a, b, r) == 0
+    on[on] = _strictly_between(P, a[on], b[on], r[on])
     edge = np.full(n, -1, dtype=np.intp)
-    for de in (-1, 0, 1):
-        e = (e0[rows] + de) % h
-        a, b = hull[e], hull[(e + 1) % h]
-        on = G.orient(a, b, rows) == 0
-        on[on] = _strictly_between(P, a[on], b[on], rows[on])
-        edge[rows[on]] = e[on]
+    edge[r[on]] = e[on]
     parts = []
     for e in range(h):
         a, b = hull[e], hull[(e + 1) % h]

@@ -38,13 +38,14 @@ def convex_hull_ccw(points: np.ndarray) -> np.ndarray:
     order = np.lexsort((P[:, 1], P[:, 0]))
     if len(order) < 3:
         return order.copy()
-    cand = _hull_candidates(P, order)
-    c = P[cand].mean(axis=0)
-    mag = float(np.abs(P[cand] - c).max()) or 1.0
-    Q = np.ldexp(P - c, -int(np.frexp(mag)[1]))      # exact power-of-two scaling: |Q| <= 1
+    S = _below_overflow(P)                            # for the float filters only
+    cand = _hull_candidates(S, order)
+    c = S[cand].mean(axis=0)
+    mag = float(np.abs(S[cand] - c).max()) or 1.0
+    Q = np.ldexp(S - c, -int(np.frexp(mag)[1]))      # exact power-of-two scaling: |Q| <= 1
     bound = 16 * np.finfo(float).eps
     X, Y = Q[:, 0].tolist(), Q[:, 1].tolist()
-    PX, PY = P[:, 0].tolist(), P[:, 1].tolist()
+    PX, PY = P[:, 0].tolist(), P[:, 1].tolist()      # the exact fallback: the input itself
 
     def left_turn(i, j, k):
         cr = (X[j] - X[i]) * (Y[k] - Y[i]) - (Y[j] - Y[i]) * (X[k] - X[i])
@@ -67,6 +68,18 @@ def convex_hull_ccw(points: np.ndarray) -> np.ndarray:
     lower = chain(cand)
     upper = chain(cand[::-1])
     return np.array(lower[:-1] + upper[:-1], dtype=np.intp)
+
+
+def _below_overflow(P):
+    """``P``, or near the top of the float64 range ``P`` scaled by the power of two that
+    brings its largest magnitude into [1/8, 1/4), so that centres and differences
+    cannot overflow.  The scale can push the smallest coordinates below the normal
+    range; the bits lost are far under the float filters' bounds, and the exact
+    fallbacks read the unscaled input."""
+    big = float(np.abs(P).max())
+    if not big > 2.0 ** 1000:
+        return P
+    return np.ldexp(P, -int(np.frexp(big)[1]) - 2)
 
 
 def _hull_candidates(P, order):
@@ -96,6 +109,19 @@ def _hull_candidates(P, order):
     return order[~inside[order]]
 
 
+def _edge_vectors(V, scale):
+    """``(V[i + 1] - V[i]) / scale`` for the polygon ``V (h, 2)``, each within an ulp
+    of its own length.  Differences of the normalised vertices would carry the
+    normalisation's rounding (an ulp of the coordinates), which for an edge a few ulps
+    long is the whole vector, pointing anywhere; the raw difference of close floats is
+    exact (Sterbenz), taken here at an exact power-of-two scale so it cannot overflow."""
+    big = float(np.abs(V).max())
+    k = int(np.frexp(big)[1]) if big > 0 else 0
+    Vs = np.ldexp(V, -k)
+    D = np.roll(Vs, -1, axis=0) - Vs
+    return D * (np.ldexp(1.0, k) / scale) if k < 1000 else np.ldexp(D / scale, k)
+
+
 class PolygonDomain(Domain):
     """What every polygonal domain shares: counter-clockwise ``vertices (h, 2)``, the
     normalised frame, area, perimeter and the boundary tolerance
@@ -108,9 +134,13 @@ class PolygonDomain(Domain):
         self.vertices = V
         self.dim = 2
         self.origin = V.min(axis=0)
-        ext = float(np.ptp(V, axis=0).max())
-        self.scale = float(scale) if scale else (ext if ext > 0 else 1.0)
-        X = (V - self.origin) / self.scale
+        with np.errstate(over="ignore"):      # inf: refused by the callers (ndtree._scale)
+            ext = float(np.ptp(V, axis=0).max())
+            self.scale = float(scale) if scale else (ext if ext > 0 else 1.0)
+            X = (V - self.origin) / self.scale
+        if not (np.isfinite(ext) and np.isfinite(X).all()):
+            raise ValueError(f"{what}: its extent {ext!r} has no float64 value at the scale "
+                             f"{self.scale!r}; scale the vertices by a power of two (exact)")
         Xn = np.roll(X, -1, axis=0)
         area2 = float(np.sum(X[:, 0] * Xn[:, 1] - X[:, 1] * Xn[:, 0]))
         if not area2 > 0:
@@ -138,6 +168,7 @@ class ConvexPolygon(PolygonDomain):
     def __init__(self, vertices, scale=None):
         X = self._setup(vertices, scale, "a convex polygon")
         self._X = X
+        self._t = _edge_vectors(self.vertices, self.scale)
         self._c = X.mean(axis=0)                              # strictly inside
         ang = np.arctan2(X[:, 1] - self._c[1], X[:, 0] - self._c[0])
         self._start = np.argmin(ang)
@@ -153,22 +184,45 @@ class ConvexPolygon(PolygonDomain):
         nothing (+inf), its neighbours do, and facets on it are matched exactly
         (:meth:`ConvexPolygon._exact_edges`)."""
         a = self._X[e]
-        b = self._X[(e + 1) % len(self._X)]
-        t = b - a
+        t = self._t[e]
         L = np.hypot(t[..., 0], t[..., 1])
         cross = t[..., 0] * (X[..., 1] - a[..., 1]) - t[..., 1] * (X[..., 0] - a[..., 0])
         with np.errstate(invalid="ignore", divide="ignore"):
             return np.where(L > 0, cross / np.where(L > 0, L, 1.0), np.inf)
 
     def contains(self, points):
-        X = self._norm(points).reshape(-1, 2)
+        """Within :data:`BOUNDARY_RTOL` of the closed polygon by the float distance to
+        each edge line, or inside it exactly (a point the float test rejects is decided
+        by exact orientations against every edge: the polygon's own vertices are always
+        contained, however short and ill-directed their edges are)."""
+        raw = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        X = self._norm(raw).reshape(-1, 2)
         out = np.ones(len(X), dtype=bool)
         for e in range(len(self._X)) if len(self._X) <= 64 else []:
             out &= self._edge_dist(X, np.full(len(X), e)) >= -self.tol
         if len(self._X) > 64:
             for e in self._candidate_edges(X):
                 out &= self._edge_dist(X, e) >= -self.tol
+        rej = np.flatnonzero(~out)
+        if len(rej):
+            out[rej] = self._exactly_inside(raw[rej])
         return out
+
+    def _exactly_inside(self, Q):
+        """Is each point of ``Q (k, 2)`` (input coordinates) left of or on every edge?
+        Exact; chunked so no (k, h) block exceeds ~2^20 entries."""
+        V = self.vertices
+        h = len(V)
+        Vn = np.roll(V, -1, axis=0)
+        ok = np.ones(len(Q), dtype=bool)
+        step = max(1, (1 << 20) // h)
+        for s in range(0, len(Q), step):
+            q = Q[s:s + step]
+            tri = np.stack([np.broadcast_to(V[None], (len(q), h, 2)),
+                            np.broadcast_to(Vn[None], (len(q), h, 2)),
+                            np.broadcast_to(q[:, None], (len(q), h, 2))], axis=2)
+            ok[s:s + step] = (simplex_signs(tri.reshape(-1, 3, 2)).reshape(len(q), h) >= 0).all(axis=1)
+        return ok
 
     def _candidate_edges(self, X):
         """For each point the edge its direction from the centre hits, and both neighbours."""
@@ -192,8 +246,9 @@ class ConvexPolygon(PolygonDomain):
         edge = np.full(len(F), -1)
         for e in self._candidate_edges(mid):
             a = self._X[e]
-            t = self._X[(e + 1) % h] - a
-            s = np.einsum("ij,ij->i", mid - a, t) / np.einsum("ij,ij->i", t, t)
+            t = self._t[e]
+            with np.errstate(invalid="ignore", divide="ignore"):    # an edge of length 0
+                s = np.einsum("ij,ij->i", mid - a, t) / np.einsum("ij,ij->i", t, t)
             dist = np.maximum(np.abs(self._edge_dist(F[:, 0], e)), np.abs(self._edge_dist(F[:, 1], e)))
             ok = (dist <= self.tol) & (s >= -1e-9) & (s <= 1 + 1e-9) & (dist < best)
             best = np.where(ok, dist, best)
@@ -213,7 +268,7 @@ class ConvexPolygon(PolygonDomain):
         # as hull crossings sit within rounding of the edge line, on either side of it)
         i = np.flatnonzero(on & (exact < 0))
         if len(i):
-            t = self._X[(edge[i] + 1) % h] - self._X[edge[i]]
+            t = self._t[edge[i]]
             f0, f1 = raw_f[i, 0], raw_f[i, 1]
             fwd = np.einsum("ij,ij->i", f1 - f0, t) > 0      # raw: normalising can merge close points
             s0 = np.where(fwd[:, None], f0, f1)

@@ -141,7 +141,7 @@ def max_angle(points, tris, chunk=1 << 15, *, certified=None):
 
 def _largest(P, T, chunk, skip):
     """:func:`max_angle` over the rows of ``T`` not in ``skip`` (None: all)."""
-    inv = 1.0 / _pow2_scale(P)               # a power of two: exact
+    scale = _pow2_scale(P)                   # a power of two: dividing is exact
     rows = None
     if skip is not None:
         # the rows measured (7% of them at 10^5 uniform points), listed first in
@@ -156,7 +156,7 @@ def _largest(P, T, chunk, skip):
         if not len(t):
             return 1.0
         V = np.take(P, t, axis=0)                       # (c, 3, 2)
-        V *= inv
+        V /= scale
         # edge k: from corner k to corner k + 1
         ex = [V[:, (k + 1) % 3, 0] - V[:, k, 0] for k in range(3)]
         ey = [V[:, (k + 1) % 3, 1] - V[:, k, 1] for k in range(3)]

@@ -18,25 +18,24 @@ __all__ = ["PlanarTriangulation", "orient_triangles", "triangle_angles"]
 
 
 def _pow2_scale(P):
-    """The power of two at or above the points' largest extent (1 if none): a scale
-    that divides coordinates exactly (no overflow in the differences after it)."""
+    """A power of two above the points' largest magnitude (1 if none; at most 2^1023):
+    dividing by it is exact (no rounding, also for subnormal coordinates), and the
+    differences of the scaled coordinates are at most 4 (no overflow near the
+    float64 range).  Scale-free measures (angles) are unchanged by it."""
     if not P.size:
         return 1.0
-    # column by column: numpy reduces a (N, 2) array along axis 0 ten times slower
-    # than a strided column (0.98 s against 0.12 s for the 2.5e7 points at 10^5;
-    # 0.075 s in pieces on threads)
+    # column by column: numpy reduces a (N, 2) array along axis 0 much slower than a
+    # strided column; in pieces on threads
     piece = 1 << 20
 
     def bounds(i):
         Q = P[i:i + piece]
-        return [(Q[:, k].min(), Q[:, k].max()) for k in range(P.shape[1])]
+        return max(max(-Q[:, k].min(), Q[:, k].max()) for k in range(P.shape[1]))
 
-    parts = _threads.run(bounds, range(0, len(P), piece), work=P.size)
-    span = float(np.max([np.max([p[k][1] for p in parts]) - np.min([p[k][0] for p in parts])
-                         for k in range(P.shape[1])]))
-    if not (np.isfinite(span) and span > 0):
+    mag = float(max(_threads.run(bounds, range(0, len(P), piece), work=P.size)))
+    if not (np.isfinite(mag) and mag > 0):
         return 1.0
-    return float(np.ldexp(1.0, int(np.frexp(span)[1])))
+    return float(np.ldexp(1.0, min(int(np.frexp(mag)[1]) + 1, 1023)))
 
 
 def triangle_angles(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:

@@ -887,3 +887,18 @@ def test_tree_check_zorder_matches_rows_at_the_key_width(d, depth, balance, monk
         assert np.all(np.diff(small) > 0)
         if len(anchors) <= 200:   # the brute force is quadratic
             assert set(small.tolist()) == brute_force_violations(tree, balance)
+
+
+def test_convex_polygon_holds_its_own_vertices_across_ulp_short_edges():
+    # a thin quadrilateral with two edges one ulp long: normalising the vertices
+    # rounds those edges to arbitrary directions, whose lines cut off the far vertices
+    from planar.domain import ConvexPolygon
+    V = np.array([[0.0054576273035222824, 0.08328263276880031], [0.47067000506544227, 0.7732647882168812],
+                  [0.4706700050654423, 0.7732647882168813], [0.005457627303522283, 0.08328263276880032]])
+    dom = ConvexPolygon(V)
+    assert dom.contains(V).all()
+    assert dom.contains(V.mean(axis=0)[None]).all()
+    far = V[1] + 1e-3 * (V[1] - V[0])            # beyond the thin end: outside
+    assert not dom.contains(far[None]).any()
+    side = V.mean(axis=0) + [0.01, -0.01]        # off the long side: outside
+    assert not dom.contains(side[None]).any()

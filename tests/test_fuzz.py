@@ -184,7 +184,8 @@ def spacing_of(P, extra=0.0):
     L = P.astype(np.longdouble)
     side = (L.max(0) - L.min(0)).max()
     M = min(float(np.abs(L).max() + side + extra), float(FMAX))
-    return float(np.spacing(M))
+    with np.errstate(over="ignore"):           # the ulp of the largest float is inf
+        return float(np.spacing(M))
 
 
 def chebyshev_closest(P):
@@ -545,6 +546,15 @@ FINDINGS = {
     "aligned-offset-1e15-repair": ("aligned", OFF4),
     "delaunay-ulp": ("delaunay", ULP3),
     "greedy-ulp": ("greedy", ULP8),
+    "greedy-ulp-hull-edge-missed": ("greedy", [
+        [0.23784109669365272, 0.7628505926824719], [0.030015022037544803, 0.6826172307684143],
+        [0.02872529039184446, 0.0624950961727474], [0.0300150220375448, 0.6826172307684142],
+        [0.030015022037544806, 0.6826172307684144], [0.02872529039184446, 0.06249509617274741]]),
+    "greedy-ulp-short-hull-edges": ("greedy", [
+        [0.4706700050654423, 0.7732647882168813], [0.005457627303522283, 0.08328263276880032],
+        [0.0054576273035222824, 0.08328263276880031], [0.47067000506544227, 0.7732647882168812]]),
+    "truncated-subnormal-pair": ("truncated", [[4.3443333334e-314, 8.0675198523e-314],
+                                               [1.2236243656e-314, 8.0521205356e-314]]),
 }
 
 
