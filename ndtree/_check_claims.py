@@ -162,6 +162,12 @@ def check_leaves(tri, P, S, tree, defect):
     lv = -np.asarray(tree.leaf_level)[:, None]
     lo0 = np.asarray(tree.root_lo, dtype=np.float64)
     size = float(tree.root_size)
+    # in a frame where the root side is near 1 (an exact power-of-two scale): at the
+    # ends of float64's range the product size * fraction leaves the normal range
+    # and rounds differently from the grid the tree was built on
+    k = 0 if 2.0 ** -900 < size < 2.0 ** 900 else -int(np.frexp(size)[1])
+    if k:
+        lo0, size, P = np.ldexp(lo0, k), float(np.ldexp(size, k)), np.ldexp(P, k)
     leaf_lo = lo0 + size * np.ldexp(anchor, lv)
     anchor += 1.0
     leaf_hi = lo0 + size * np.ldexp(anchor, lv)

@@ -159,6 +159,9 @@ def unscale_tree(tree, e):
     out = copy.copy(tree)
     out.root_lo = lo
     out.root_size = float(size[0])
+    out.frame_exponent = tree.frame_exponent + e
+    for name in ("leaf_lo", "leaf_size"):
+        out.__dict__.pop(name, None)             # cached in built units
     return out
 
 

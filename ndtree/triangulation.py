@@ -51,7 +51,13 @@ class Tree:
     floor_level : int or None
         With ``truncate=True``: boxes at this level (side <= root_size / n) are
         never split and may hold several input points.
+    frame_exponent : int
+        The tree was built on the points times ``2**frame_exponent``
+        (:mod:`ndtree._scale`, near float64's ends); its grid values are those
+        of the built frame, scaled back exactly.  0 for an unscaled build.
     """
+
+    frame_exponent = 0
 
     def __init__(self, *, root_lo, root_size, leaf_anchor, leaf_level, point_leaf,
                  balance, truncate, floor_level, n_input, split_levels=None):
@@ -81,7 +87,7 @@ class Tree:
 
     @cached_property
     def leaf_size(self) -> np.ndarray:
-        return _frozen(self.root_size * np.ldexp(1.0, -self.leaf_level))
+        return _frozen(np.ldexp(self.root_size, -self.leaf_level))
 
     @cached_property
     def leaf_lo(self) -> np.ndarray:
@@ -97,6 +103,11 @@ class Tree:
         anchor = np.asarray(anchor, dtype=np.float64)
         level = np.asarray(level)
         frac = np.ldexp(anchor, -level[..., None] if level.ndim else -int(level))
+        e = self.frame_exponent
+        if e:
+            # in the built frame: at the input's magnitude the product can leave the
+            # normal range (subnormal) and round differently from the built grid
+            return np.ldexp(np.ldexp(self.root_lo, e) + np.ldexp(self.root_size, e) * frac, -e)
         return self.root_lo + self.root_size * frac
 
     def __repr__(self):

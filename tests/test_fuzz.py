@@ -553,6 +553,9 @@ FINDINGS = {
     "greedy-ulp-short-hull-edges": ("greedy", [
         [0.4706700050654423, 0.7732647882168813], [0.005457627303522283, 0.08328263276880032],
         [0.0054576273035222824, 0.08328263276880031], [0.47067000506544227, 0.7732647882168812]]),
+    "ndtree-d1-tiny-leaf-boxes": ("ndtree", [[8.085607460644256e-308], [4.778150950848353e-308],
+                                             [7.785272117800061e-308], [5.81367969934936e-308],
+                                             [5.972466531677499e-308]]),
     "truncated-subnormal-pair": ("truncated", [[4.3443333334e-314, 8.0675198523e-314],
                                                [1.2236243656e-314, 8.0521205356e-314]]),
 }
@@ -563,6 +566,11 @@ def test_fuzz_finding(name):
     entry, points = FINDINGS[name]
     CASE[0] = f"finding {name}"
     P = np.array(points, dtype=np.float64)
+    if entry == "ndtree":
+        for balance in ndtree.BALANCE_MODES:
+            tri = ndtree.triangulate(P, balance=balance)
+            assert ndtree.check(tri, P) == []
+        return
     if entry in ("delaunay", "greedy"):
         call, collinear, min_points = getattr(planar, entry), ("collinear",), 3
     else:
