@@ -1,4 +1,5 @@
-"""A named catalogue of nasty point sets, in any dimension (DESIGN.md, Tests)."""
+"""A named catalogue of nasty point sets, in any dimension: the inputs every builder is
+judged on by the validator (CONTRIBUTING.md, "Correct first")."""
 import numpy as np
 
 

@@ -74,7 +74,9 @@ def test_no_triangulation_when_interior_point_is_outside():
 
 
 def test_lemma1_assumption_centre_point_ratio():
-    """DESIGN.md: a point at the centre of a plain square gives (2 + 2 sqrt 2) / 2 per unit."""
+    """Lemma 1 neglects the squares holding input points: with a point at the centre of a
+    plain square the ratio is (2 + 2 sqrt 2) / 2 ~ 2.41 per unit, above 2.39 and no
+    contradiction (docs/construction.md, Lemma 1)."""
     sq = np.array([[[0., 0.], [1., 0.], [1., 1.], [0., 1.]]])
     _, cost = min_length_triangulations(sq, np.array([[0.5, 0.5]]))
     assert np.isclose(cost[0], 2 * np.sqrt(2))
