@@ -24,7 +24,7 @@ import numpy as np
 
 from ndtree._input import as_points, format_rows
 
-from .baselines import _Geom, mwt_polygon
+from .baselines import ExactPredicates, mwt_polygon
 from .domain import ConvexPolygon
 from .result import PlanarTriangulation
 
@@ -158,7 +158,7 @@ def theorem6_mwt(points) -> PlanarTriangulation:
     t0 = time.perf_counter()
     P = as_points(points, min_points=3, dim=2)
     n = len(P)
-    G = _Geom(P)
+    G = ExactPredicates(P)
     A = 0
     c = np.arange(1, n)
     m = n - 2                                     # chain c_0 .. c_m
@@ -255,7 +255,7 @@ def theorem8(n: int, height: float | None = None) -> np.ndarray:
     t = np.arange(n) / (n - 1)
     P = np.stack([t, 4 * h * t * (1 - t)], axis=1)
     P[-1] = (1.0, 0.0)
-    G = _Geom(P)
+    G = ExactPredicates(P)
     k = np.arange(n)
     bad = np.flatnonzero(G.orient((k - 1) % n, k, (k + 1) % n) >= 0)   # clockwise: all turns < 0
     if bad.size:
@@ -327,7 +327,7 @@ def theorem8_boundary_steiner(points) -> PlanarTriangulation:
     bad = np.flatnonzero(~(P[1:-1, 1] > P[0, 1])) + 1
     if bad.size:
         raise ValueError(f"{what}: rows {format_rows(bad)} are not strictly above the base")
-    G0 = _Geom(P)
+    G0 = ExactPredicates(P)
     k = np.arange(n)
     bad = np.flatnonzero(G0.orient((k - 1) % n, k, (k + 1) % n) >= 0)
     if bad.size:
@@ -351,7 +351,7 @@ def theorem8_boundary_steiner(points) -> PlanarTriangulation:
             else:
                 tris += [(fa, fb, a), (fb, b, a)]
     T = np.array(tris, dtype=np.intp)
-    G = _Geom(Q)
+    G = ExactPredicates(Q)
     s = G.orient(T[:, 0], T[:, 1], T[:, 2])
     if np.any(s == 0):
         raise ValueError(f"{what}: zero-area triangles {format_rows(np.flatnonzero(s == 0))}")

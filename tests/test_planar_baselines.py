@@ -18,7 +18,8 @@ from scipy.spatial import Delaunay
 import datasets
 from ndtree.check import check, defect_codes
 from planar import PlanarTriangulation, SimplePolygon, delaunay, greedy, mwt_polygon, ring
-from planar.baselines import _conflict, _Geom, _Mesh, _neighbours, _illegal_edges
+from planar.baselines import (ExactPredicates as _Geom, TriangleMesh as _Mesh, illegal_edges as _illegal_edges,
+                              segments_meet as _conflict, triangle_neighbours as _neighbours)
 from planar.domain import ConvexPolygon, convex_hull_ccw
 
 
