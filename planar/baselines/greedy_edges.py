@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import functools
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -154,16 +155,14 @@ def greedy(points, *, return_edges: bool = False):
        consecutive kept edges ``p a``, ``p b`` (float angles locate the wedge, exact
        orientations confirm it); if ``a b`` is kept and ``q`` lies strictly beyond it,
        ``p q`` crosses ``a b`` -- rejected.  This removes nearly all candidates;
-    2. the rest are tested against the kept edges met in a uniform grid (``SegmentGrid``);
+    2. the rest are tested against the kept edges met in a uniform grid
+       (:class:`~planar.baselines.grids.SegmentGrid`);
     3. the survivors (at most ``_MAX_SURVIVORS``; the batch is cut after them) are
        resolved in order among themselves: a survivor is kept unless it meets an
        earlier survivor kept in this batch.
 
     Vertices around which every wedge is an empty kept triangle ("closed") can get no
-    further edge; their candidates are dropped from the list now and then.  Measured
-    on 2 shared cores: n = 2000 in 1.3-1.9 s (uniform, clustered, grid, cocircular
-    points); inputs with a large share of points on the hull boundary are slower
-    (half of 2000 points on the sides of a square: about 12 s).
+    further edge; their candidates are dropped from the list now and then.
 
     Parameters
     ----------
@@ -178,8 +177,17 @@ def greedy(points, *, return_edges: bool = False):
     PlanarTriangulation (and edges if ``return_edges``)
         The faces of the kept edges, CCW; ``domain`` the convex hull; ``stats`` with
         ``variant="greedy"``, ``n``, ``steiner=0``, ``time``, ``edges``,
-        ``candidates_scanned``, ``batches``, ``full_tests`` (candidates that reached
-        step 2).
+        ``candidates_scanned``, ``candidates_pruned`` (dropped at closed vertices),
+        ``batches``, ``full_tests`` (candidates that reached step 2).
+
+    Raises
+    ------
+    ValueError
+        Bad input (shape, non-finite, duplicates; see ``ndtree._input.as_points``),
+        collinear points, or a diameter that overflows float64.
+    RuntimeError
+        The scan kept a number of edges other than a triangulation's (an internal
+        error).
 
     Examples
     --------
@@ -199,14 +207,26 @@ def greedy(points, *, return_edges: bool = False):
     n = len(P)
     hull = hull_or_raise(P, "greedy")
     G = ExactPredicates(P)
-    X = G.X
     chain = _boundary_chain(G, hull)
-    hb = len(chain)
-    total = 3 * n - 3 - hb
-    bd_a = chain
-    bd_b = np.roll(chain, -1)
+    scan = _scan_candidates(G, chain)
+    ka, kb = scan.kept_edges()
+    if scan.n_kept != scan.total:
+        raise RuntimeError(f"greedy: kept {scan.n_kept} edges, a triangulation has {scan.total}")
+    T = _triangles_of_triangulation(G, ka, kb, 2 * n - 2 - len(chain))
+    stats = baseline_stats("greedy", n, t0, edges=int(scan.n_kept), candidates_scanned=int(scan.scanned),
+                           candidates_pruned=int(scan.pruned), batches=scan.batches,
+                           full_tests=int(scan.full_tests))
+    tri = PlanarTriangulation(P, T, n, variant="greedy", stats=stats, domain=ConvexPolygon(P[hull]))
+    if return_edges:
+        return tri, np.stack([ka, kb], axis=1).astype(np.intp)
+    return tri
 
-    # all candidates, sorted by float squared length, ties by (i, j)
+
+def _sorted_candidates(X: np.ndarray, chain: np.ndarray):
+    """All pairs ``(I, J)``, ``I < J`` (int32), other than the hull boundary segments of
+    ``chain``, sorted by float squared length ``|X[J] - X[I]|^2``, ties by ``(I, J)``."""
+    n = len(X)
+    bd_a, bd_b = chain, np.roll(chain, -1)
     I, J = np.triu_indices(n, 1)
     I = I.astype(np.int32)
     J = J.astype(np.int32)
@@ -222,104 +242,175 @@ def greedy(points, *, return_edges: bool = False):
     ck = I.astype(np.int64) * n + J
     isb = bkey[np.minimum(np.searchsorted(bkey, ck), bkey.size - 1)] == ck
     del ck
-    I, J = I[~isb], J[~isb]
-    del isb
+    return I[~isb], J[~isb]
 
-    kept_a = [np.minimum(bd_a, bd_b).astype(np.intp)]
-    kept_b = [np.maximum(bd_a, bd_b).astype(np.intp)]
-    n_kept = hb
-    on_bd = np.zeros(n, dtype=bool)
-    on_bd[chain] = True
-    bd_next = np.full(n, -1, dtype=np.intp)
-    bd_prev = np.full(n, -1, dtype=np.intp)
-    bd_next[chain] = np.roll(chain, -1)
-    bd_prev[chain] = np.roll(chain, 1)
-    closed = np.zeros(n, dtype=bool)
+
+@dataclass
+class _Scan:
+    """The state of the greedy scan: the sorted candidates ``I, J`` not yet dropped and
+    the position ``pos`` of the next batch in them, the kept edges (lists of arrays,
+    in the order kept), the number of edges a triangulation has, and counters."""
+
+    I: np.ndarray
+    J: np.ndarray
+    kept_a: list
+    kept_b: list
+    n_kept: int
+    total: int
+    pos: int = 0
+    batch: int = 2048
+    batches: int = 0
+    full_tests: int = 0
+    scanned: int = 0
+    pruned: int = 0
+
+    def kept_edges(self):
+        """The kept edges ``(a, b)`` as two arrays (the lists are merged into one piece)."""
+        ka = np.concatenate(self.kept_a)
+        kb = np.concatenate(self.kept_b)
+        self.kept_a, self.kept_b = [ka], [kb]
+        return ka, kb
+
+
+@dataclass
+class _Closure:
+    """Which vertices are closed (no further edge can be kept at them), the hull
+    boundary chain's order (``on_bd``, ``bd_prev``, ``bd_next``) that decides the
+    outside wedge of a boundary point, the point grid for the emptiness tests, and
+    the number of closed vertices at the last pruning of the candidate list."""
+
+    closed: np.ndarray
+    on_bd: np.ndarray
+    bd_prev: np.ndarray
+    bd_next: np.ndarray
+    pgrid: PointGrid
+    closed_at_prune: int = 0
+
+    @classmethod
+    def of_chain(cls, chain: np.ndarray, n: int, pgrid: PointGrid) -> "_Closure":
+        on_bd = np.zeros(n, dtype=bool)
+        on_bd[chain] = True
+        bd_next = np.full(n, -1, dtype=np.intp)
+        bd_prev = np.full(n, -1, dtype=np.intp)
+        bd_next[chain] = np.roll(chain, -1)
+        bd_prev[chain] = np.roll(chain, 1)
+        return cls(np.zeros(n, dtype=bool), on_bd, bd_prev, bd_next, pgrid)
+
+
+def _scan_candidates(G: ExactPredicates, chain: np.ndarray) -> _Scan:
+    """The greedy scan: the hull boundary segments of ``chain`` kept first, then the
+    sorted candidates batch by batch until a triangulation's ``3n - 3 - h`` edges are
+    kept or the candidates run out."""
+    X = G.X
+    n = len(X)
+    I, J = _sorted_candidates(X, chain)
+    bd_a, bd_b = chain, np.roll(chain, -1)
+    scan = _Scan(I, J, [np.minimum(bd_a, bd_b).astype(np.intp)], [np.maximum(bd_a, bd_b).astype(np.intp)],
+                 n_kept=len(chain), total=3 * n - 3 - len(chain))
     grid = SegmentGrid(X, n)
-    pgrid = PointGrid(X, grid)
-    pos, batch, batches, full_tests, scanned, pruned = 0, 2048, 0, 0, 0, 0
-    closed_at_prune = 0
-    while n_kept < total and pos < len(I):
-        p = I[pos:pos + batch].astype(np.intp)
-        q = J[pos:pos + batch].astype(np.intp)
-        pos += len(p)
-        scanned += len(p)
-        batches += 1
-        ka = np.concatenate(kept_a)
-        kb = np.concatenate(kept_b)
-        kept_a, kept_b = [ka], [kb]
-        rot = _Rotation(G, ka, kb)
-        alive = rot.wedge_alive(p, q) & rot.wedge_alive(q, p)
-        idx = np.flatnonzero(alive)
-        full_tests += idx.size
-        if idx.size:
-            # step 2: against kept edges sharing a grid cell, piece by piece from both
-            # ends (most candidates meet a kept edge near an end and leave early)
-            idx = idx[grid.survivors(G, p[idx], q[idx], ka, kb)]
-        if idx.size > _MAX_SURVIVORS:
-            # resolve only the first survivors; the rest of the batch is scanned again,
-            # against the edges kept by then (so the order of decisions is unchanged)
-            unscanned = len(p) - idx[_MAX_SURVIVORS]
-            pos -= unscanned
-            scanned -= unscanned
-            idx = idx[:_MAX_SURVIVORS]
-        if idx.size:
-            # step 3: in order, among the survivors (all pairs with overlapping boxes)
-            sp, sq_ = p[idx], q[idx]
-            lo = np.minimum(X[sp], X[sq_])
-            hi = np.maximum(X[sp], X[sq_])
-            box = ((lo[:, None, 0] <= hi[None, :, 0]) & (lo[None, :, 0] <= hi[:, None, 0])
-                   & (lo[:, None, 1] <= hi[None, :, 1]) & (lo[None, :, 1] <= hi[:, None, 1]))
-            u, v = np.nonzero(np.triu(box, 1))
-            if u.size:
-                meet = segments_meet(G, sp[u], sq_[u], sp[v], sq_[v])
-                u, v = u[meet], v[meet]
-            o = np.argsort(v, kind="stable")
-            u, v = u[o], v[o]
-            ptr = np.searchsorted(v, np.arange(idx.size + 1)).tolist()
-            ul = u.tolist()
-            keep = [False] * idx.size
-            room = total - n_kept
-            for s in range(idx.size):
-                if room == 0:
-                    break
-                if not any(keep[w] for w in ul[ptr[s]:ptr[s + 1]]):
-                    keep[s] = True
-                    room -= 1
-            keep = np.array(keep, dtype=bool)
-            kept_a.append(sp[keep])
-            kept_b.append(sq_[keep])
-            n_kept += int(keep.sum())
-            frac = idx.size / max(len(p), 1)
-        else:
-            frac = 0.0
-        # closed vertices can get no further edge: drop their candidates now and then
-        if n_kept < total:
-            rot = _Rotation(G, np.concatenate(kept_a), np.concatenate(kept_b))
-            closed |= rot.closed_vertices(closed, on_bd, bd_prev, bd_next, pgrid)
-            nc = int(closed.sum())
-            if nc - closed_at_prune >= max(1, n // 50):
-                m = ~(closed[I[pos:]] | closed[J[pos:]])
-                pruned += int((~m).sum())
-                I, J = I[pos:][m], J[pos:][m]
-                pos = 0
-                closed_at_prune = nc
+    closure = _Closure.of_chain(chain, n, PointGrid(X, grid))
+    while scan.n_kept < scan.total and scan.pos < len(scan.I):
+        frac = _scan_batch(G, grid, scan)
+        if scan.n_kept < scan.total:
+            _prune_closed(G, scan, closure)
         # grow the batch while few candidates survive the filters (cheap batches)
         if frac < 0.02:
-            batch = min(batch * 2, 1 << 18)
+            scan.batch = min(scan.batch * 2, 1 << 18)
         elif frac > 0.2:
-            batch = max(batch // 2, 1024)
-    ka = np.concatenate(kept_a)
-    kb = np.concatenate(kept_b)
-    if n_kept != total:
-        raise RuntimeError(f"greedy: kept {n_kept} edges, a triangulation has {total}")
-    T = _triangles_of_triangulation(G, ka, kb, 2 * n - 2 - hb)
-    stats = baseline_stats("greedy", n, t0, edges=int(n_kept), candidates_scanned=int(scanned),
-                   candidates_pruned=int(pruned), batches=batches, full_tests=int(full_tests))
-    tri = PlanarTriangulation(P, T, n, variant="greedy", stats=stats, domain=ConvexPolygon(P[hull]))
-    if return_edges:
-        return tri, np.stack([ka, kb], axis=1).astype(np.intp)
-    return tri
+            scan.batch = max(scan.batch // 2, 1024)
+    return scan
+
+
+def _scan_batch(G: ExactPredicates, grid: SegmentGrid, scan: _Scan) -> float:
+    """Decide the next batch of candidates (steps 1-3 of :func:`greedy`), appending the
+    edges kept to ``scan``.  Returns the fraction of the batch that reached step 3."""
+    p = scan.I[scan.pos:scan.pos + scan.batch].astype(np.intp)
+    q = scan.J[scan.pos:scan.pos + scan.batch].astype(np.intp)
+    scan.pos += len(p)
+    scan.scanned += len(p)
+    scan.batches += 1
+    ka, kb = scan.kept_edges()
+    idx, reached = _filter_batch(G, grid, p, q, ka, kb)
+    scan.full_tests += reached
+    if idx.size > _MAX_SURVIVORS:
+        # resolve only the first survivors; the rest of the batch is scanned again,
+        # against the edges kept by then (so the order of decisions is unchanged)
+        unscanned = len(p) - idx[_MAX_SURVIVORS]
+        scan.pos -= unscanned
+        scan.scanned -= unscanned
+        idx = idx[:_MAX_SURVIVORS]
+    if not idx.size:
+        return 0.0
+    sp, sq_ = p[idx], q[idx]
+    keep = _resolve_in_order(G, sp, sq_, scan.total - scan.n_kept)
+    scan.kept_a.append(sp[keep])
+    scan.kept_b.append(sq_[keep])
+    scan.n_kept += int(keep.sum())
+    return idx.size / max(len(p), 1)
+
+
+def _filter_batch(G: ExactPredicates, grid: SegmentGrid, p, q, ka, kb):
+    """Steps 1 and 2 of :func:`greedy` for the candidates ``p q`` against the kept edges
+    ``ka kb``: the wedge filter at both endpoints, then the exact tests against the kept
+    edges sharing a grid cell.  Returns ``(idx, reached)``: the indices of the candidates
+    that meet no kept edge, and the number that passed step 1."""
+    rot = _Rotation(G, ka, kb)
+    alive = rot.wedge_alive(p, q) & rot.wedge_alive(q, p)
+    idx = np.flatnonzero(alive)
+    reached = idx.size
+    if idx.size:
+        # step 2: against kept edges sharing a grid cell, piece by piece from both
+        # ends (most candidates meet a kept edge near an end and leave early)
+        idx = idx[grid.survivors(G, p[idx], q[idx], ka, kb)]
+    return idx, reached
+
+
+def _resolve_in_order(G: ExactPredicates, sp, sq_, room: int) -> np.ndarray:
+    """Step 3 of :func:`greedy`: among the survivors ``sp sq_`` (in candidate order), keep
+    each one that meets no survivor kept before it, at most ``room`` of them.  Only
+    pairs with overlapping bounding boxes are tested (exactly).  Returns the bool mask
+    of the survivors kept."""
+    X = G.X
+    m = len(sp)
+    lo = np.minimum(X[sp], X[sq_])
+    hi = np.maximum(X[sp], X[sq_])
+    box = ((lo[:, None, 0] <= hi[None, :, 0]) & (lo[None, :, 0] <= hi[:, None, 0])
+           & (lo[:, None, 1] <= hi[None, :, 1]) & (lo[None, :, 1] <= hi[:, None, 1]))
+    u, v = np.nonzero(np.triu(box, 1))
+    if u.size:
+        meet = segments_meet(G, sp[u], sq_[u], sp[v], sq_[v])
+        u, v = u[meet], v[meet]
+    o = np.argsort(v, kind="stable")
+    u, v = u[o], v[o]
+    ptr = np.searchsorted(v, np.arange(m + 1)).tolist()
+    ul = u.tolist()
+    keep = [False] * m
+    for s in range(m):
+        if room == 0:
+            break
+        if not any(keep[w] for w in ul[ptr[s]:ptr[s + 1]]):
+            keep[s] = True
+            room -= 1
+    return np.array(keep, dtype=bool)
+
+
+def _prune_closed(G: ExactPredicates, scan: _Scan, closure: _Closure) -> None:
+    """Mark the vertices closed by the edges kept so far; once ``n / 50`` more are closed
+    than at the last pruning, drop the remaining candidates at a closed vertex (none
+    of them can be kept)."""
+    n = len(closure.closed)
+    rot = _Rotation(G, np.concatenate(scan.kept_a), np.concatenate(scan.kept_b))
+    closure.closed |= rot.closed_vertices(closure.closed, closure.on_bd, closure.bd_prev, closure.bd_next,
+                                          closure.pgrid)
+    nc = int(closure.closed.sum())
+    if nc - closure.closed_at_prune >= max(1, n // 50):
+        closed, pos = closure.closed, scan.pos
+        m = ~(closed[scan.I[pos:]] | closed[scan.J[pos:]])
+        scan.pruned += int((~m).sum())
+        scan.I, scan.J = scan.I[pos:][m], scan.J[pos:][m]
+        scan.pos = 0
+        closure.closed_at_prune = nc
+
 
 class _Rotation:
     """The kept edges around each vertex in counter-clockwise order.  The order comes
