@@ -12,14 +12,24 @@ from ndtree._input import format_rows
 
 from ..domain import convex_hull_ccw
 
-
-# ----------------------------------------------------------------------------- shared helpers
-
 def require_finite_diameter(P: np.ndarray, what: str) -> None:
     """Refuse points whose diameter overflows float64 (e.g. coordinates of opposite
     signs near 1.8e308): their triangulation's edge lengths and total length have no
     float64 value, so no result could state them; halving first keeps the test itself
-    finite."""
+    finite.
+
+    Parameters
+    ----------
+    P : (n, 2) ndarray
+        Checked, finite points.
+    what : str
+        The caller's name, for the message.
+
+    Raises
+    ------
+    ValueError
+        The diameter exceeds the largest float64; names the extreme rows.
+    """
     lo, hi = P.min(axis=0), P.max(axis=0)
     with np.errstate(over="ignore"):
         half = np.hypot(*(hi * 0.5 - lo * 0.5))
@@ -31,6 +41,26 @@ def require_finite_diameter(P: np.ndarray, what: str) -> None:
 
 
 def hull_or_raise(P: np.ndarray, what: str) -> np.ndarray:
+    """The exact convex hull of ``P``, refusing collinear points (no triangulation).
+
+    Parameters
+    ----------
+    P : (n, 2) ndarray
+        Checked, finite points.
+    what : str
+        The caller's name, for the message.
+
+    Returns
+    -------
+    (h,) ndarray
+        Row indices of the hull's vertices, counter-clockwise
+        (:func:`~planar.domain.convex_hull_ccw`).
+
+    Raises
+    ------
+    ValueError
+        All points are collinear.
+    """
     hull = convex_hull_ccw(P)
     if len(hull) < 3:
         raise ValueError(f"{what}: all {len(P)} points are collinear (the point set has no area), "
@@ -39,8 +69,27 @@ def hull_or_raise(P: np.ndarray, what: str) -> np.ndarray:
 
 
 def triangle_neighbours(T: np.ndarray, n: int) -> np.ndarray:
-    """``N (m, 3)``: triangle across the edge opposite vertex ``k`` of each CCW triangle,
-    -1 on the boundary.  Raises RuntimeError if a directed edge occurs twice."""
+    """Adjacency of a counter-clockwise triangle mesh.
+
+    Parameters
+    ----------
+    T : (m, 3) int ndarray
+        Triangles, counter-clockwise, as rows of vertex indices.
+    n : int
+        Number of vertices (indices are below ``n``).
+
+    Returns
+    -------
+    N : (m, 3) intp ndarray
+        ``N[t, k]`` the triangle across the edge opposite vertex ``T[t, k]``, -1 on the
+        boundary.
+
+    Raises
+    ------
+    RuntimeError
+        A directed edge occurs twice (the triangles are not a consistently oriented
+        mesh).
+    """
     m = len(T)
     u = np.concatenate([T[:, 1], T[:, 2], T[:, 0]]).astype(np.int64)
     v = np.concatenate([T[:, 2], T[:, 0], T[:, 1]]).astype(np.int64)
@@ -57,6 +106,25 @@ def triangle_neighbours(T: np.ndarray, n: int) -> np.ndarray:
 
 
 def baseline_stats(variant, n, t0, **more):
+    """The ``stats`` dict of a baseline's result.
+
+    Parameters
+    ----------
+    variant : str
+        The builder's name.
+    n : int
+        Number of input points.
+    t0 : float
+        ``time.perf_counter()`` at the builder's start.
+    **more
+        Builder-specific entries, appended in the order given.
+
+    Returns
+    -------
+    dict
+        ``variant``, ``n``, ``steiner`` (always 0: the baselines add no points),
+        ``time`` (seconds since ``t0``), then ``more``.
+    """
     out = {"variant": variant, "n": int(n), "steiner": 0, "time": time.perf_counter() - t0}
     out.update(more)
     return out

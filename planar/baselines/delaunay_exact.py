@@ -23,7 +23,20 @@ class TriangleMesh:
     """A mutable CCW triangle mesh (Python lists: ``T[t]`` vertices, ``N[t][k]`` the
     triangle across the edge opposite ``T[t][k]``, -1 on the hull), for the exact
     repairs of a Qhull result: flattening zero-area triangles, inserting dropped
-    points, and Lawson's edge flips to keep the Delaunay property around them."""
+    points, and Lawson's edge flips to keep the Delaunay property around them.
+
+    Parameters
+    ----------
+    G : ExactPredicates
+        The point set; every orientation and in-circle decision is exact.
+    T : (m, 3) int ndarray
+        The starting triangles, counter-clockwise.
+
+    References
+    ----------
+    C. L. Lawson, "Software for C1 surface interpolation", Mathematical Software III
+    (1977): the edge flips and their termination.
+    """
 
     def __init__(self, G: ExactPredicates, T: np.ndarray):
         self.G = G
@@ -96,6 +109,8 @@ class TriangleMesh:
                         stack.append((r[1], 1))
 
     def arrays(self):
+        """``(T, N, live)`` of the live triangles: vertices, neighbours (indices into
+        the mesh's lists) and the live triangles' indices, as intp arrays."""
         live = [t for t, a in enumerate(self.alive) if a]
         return (np.array([self.T[t] for t in live], dtype=np.intp).reshape(-1, 3),
                 np.array([self.N[t] for t in live], dtype=np.intp).reshape(-1, 3),
@@ -258,13 +273,30 @@ class TriangleMesh:
         return first
 
     def triangles(self) -> np.ndarray:
+        """The live triangles' vertices ``(m, 3)``, counter-clockwise."""
         return np.array([tri for tri, a in zip(self.T, self.alive) if a], dtype=np.intp).reshape(-1, 3)
 
 
 def illegal_edges(G: ExactPredicates, T: np.ndarray, N: np.ndarray):
     """Interior edges that are not locally Delaunay (exact): ``(t, k)`` with the far
     vertex of the triangle across the edge opposite ``T[t, k]`` strictly inside the
-    circumcircle of ``T[t]``; each edge once."""
+    circumcircle of ``T[t]``; each edge once.
+
+    Parameters
+    ----------
+    G : ExactPredicates
+        The point set.
+    T : (m, 3) int ndarray
+        Counter-clockwise triangles.
+    N : (m, 3) int ndarray
+        Their neighbours (:func:`~planar.baselines.common.triangle_neighbours`).
+
+    Returns
+    -------
+    t, k : int ndarrays
+        The illegal edges, as the edge opposite vertex ``T[t, k]`` (each interior edge
+        is listed from the lower-numbered of its two triangles).
+    """
     t, k = np.nonzero(N > np.arange(len(T))[:, None])
     if not t.size:
         return t, k
@@ -365,17 +397,15 @@ def delaunay(points) -> PlanarTriangulation:
       smaller than the extent) or that were set aside are inserted one by one, in
       Morton order: into the triangle or edge that holds them, or, outside the
       current hull, joined to the hull edges they see; each insertion is followed by
-      Lawson's flips with the exact in-circle test (the incremental algorithm).  This
-      runs in Python, a few hundred microseconds per point;
+      Lawson's flips with the exact in-circle test (the incremental algorithm);
     * finally every interior edge is tested with the exact in-circle predicate (a
       vectorised float filter, exact arithmetic where it cannot decide) and Lawson's
       flips are applied where Qhull's float decisions were wrong (rounded cocircular
       points, near-coincident points).  The result is exactly Delaunay: no point lies
       strictly inside the circumcircle of a triangle adjacent to it.
 
-    Grid points need none of this; rounded cocircular points need only flips (Qhull
-    itself is slow on many cocircular points: about 20 s for 10^4).  ``stats``
-    records what was repaired.
+    Grid points need none of this; rounded cocircular points need only flips.
+    ``stats`` records what was repaired.
 
     Parameters
     ----------
@@ -396,8 +426,19 @@ def delaunay(points) -> PlanarTriangulation:
     Raises
     ------
     ValueError
-        Bad input (shape, non-finite, duplicates; see ``ndtree._input.as_points``) or
-        collinear points.
+        Bad input (shape, non-finite, duplicates; see ``ndtree._input.as_points``),
+        collinear points, or a diameter that overflows float64.
+    RuntimeError
+        The exact repair left a triangle of non-positive orientation (an internal
+        error).
+
+    References
+    ----------
+    C. B. Barber, D. P. Dobkin, H. Huhdanpaa, "The Quickhull algorithm for convex
+    hulls", ACM Trans. Math. Software 22 (1996) -- Qhull.  C. L. Lawson, "Software for
+    C1 surface interpolation", Mathematical Software III (1977) -- the edge flips.
+    J. R. Shewchuk, "Adaptive precision floating-point arithmetic and fast robust
+    geometric predicates", Discrete Comput. Geom. 18 (1997) -- the filter bounds.
 
     Examples
     --------
@@ -420,6 +461,20 @@ def delaunay(points) -> PlanarTriangulation:
     require_finite_diameter(P, "delaunay")
     hull = hull_or_raise(P, "delaunay")
     G = ExactPredicates(P)
+    T, s, thinned = _start(G, hull)
+    T, missing, degenerate, flips = _exact_repair(G, T, s)
+    domain = ConvexPolygon(P[hull])
+    stats = baseline_stats("delaunay", n, t0, qhull_dropped=missing, degenerate_removed=degenerate,
+                           flips=flips, thinned=thinned)
+    return PlanarTriangulation(P, T, n, variant="delaunay", stats=stats, domain=domain)
+
+
+def _start(G: ExactPredicates, hull: np.ndarray):
+    """The triangulation the exact repairs start from: Qhull's on all points, else on
+    the points thinned by each separation of ``_THIN`` in turn, else the fan of the
+    exact hull.  Returns ``(T, sign, thinned)`` with ``thinned`` the separation used (0
+    for none, 1 for the hull fan)."""
+    n = len(G.P)
     res = _qhull(G, np.arange(n))
     thinned = 0.0
     for rel in _THIN:
@@ -433,6 +488,16 @@ def delaunay(points) -> PlanarTriangulation:
         thinned = 1.0
         res = _hull_fan(G, hull)
     T, s = res
+    return T, s, thinned
+
+
+def _exact_repair(G: ExactPredicates, T: np.ndarray, s: np.ndarray):
+    """Make the triangles ``T`` (exact orientations ``s``) of a subset of the points an
+    exact Delaunay triangulation of all of them: flatten the zero-area triangles,
+    insert the missing points in Morton order, and flip every edge that is not locally
+    Delaunay.  Returns ``(T, missing, degenerate, flips)``: the triangles and the
+    numbers of points inserted, zero-area triangles removed and flips made."""
+    n = len(G.P)
     used = np.zeros(n, dtype=bool)
     used[T.ravel()] = True
     missing = np.flatnonzero(~used)
@@ -457,7 +522,4 @@ def delaunay(points) -> PlanarTriangulation:
         flips = mesh.flips
         if np.any(G.orient(T[:, 0], T[:, 1], T[:, 2]) <= 0):
             raise RuntimeError("delaunay: exact repair left a non-positive triangle")
-    domain = ConvexPolygon(P[hull])
-    stats = baseline_stats("delaunay", n, t0, qhull_dropped=int(missing.size),
-                   degenerate_removed=int(degenerate.size), flips=int(flips), thinned=thinned)
-    return PlanarTriangulation(P, T, n, variant="delaunay", stats=stats, domain=domain)
+    return T, int(missing.size), int(degenerate.size), int(flips)

@@ -19,7 +19,17 @@ class SegmentGrid:
     segments that may meet.  A segment is cut into pieces of at most half a cell; each
     piece's bounding box, widened by a margin far above rounding, meets at most 2 x 2
     cells.  Two segments that meet at ``x`` both list the cell holding ``x``, so the
-    pairs found are a superset of the meeting pairs (exact tests decide the rest)."""
+    pairs found are a superset of the meeting pairs (exact tests decide the rest).
+
+    Parameters
+    ----------
+    X : (n, 2) ndarray
+        The points (the scaled coordinates ``ExactPredicates.X``); segments are given
+        as pairs of row indices.
+    cells : int
+        About how many cells: the grid has ``ceil(sqrt(cells))`` columns and rows over
+        the points' bounding square.
+    """
 
     _MARGIN = 1e-7   # in cell units; interpolation errors are ~1e-16 * G
 
@@ -109,7 +119,23 @@ class SegmentGrid:
 
 
 def cell_pairs(segA, cellA, segB, cellB, nB):
-    """Unique ``(a, b)`` with a common cell, from two ``(segment, cell)`` lists."""
+    """The pairs of segments from two lists that share a grid cell.
+
+    Parameters
+    ----------
+    segA, cellA : (k,) int64 ndarray
+        ``(segment, cell)`` pairs of the first list (:meth:`SegmentGrid.cells`).
+    segB, cellB : (l,) int64 ndarray
+        The same for the second list.
+    nB : int
+        Number of segments in the second list (``segB < nB``).
+
+    Returns
+    -------
+    a, b : int64 ndarray
+        Every pair ``(a, b)`` of a first-list and a second-list segment with a common
+        cell, once, sorted by ``(a, b)``.
+    """
     if segA.size == 0 or segB.size == 0:
         return np.empty(0, np.int64), np.empty(0, np.int64)
     ob = np.argsort(cellB, kind="stable")
@@ -122,8 +148,19 @@ def cell_pairs(segA, cellA, segB, cellB, nB):
     key = unique(a * nB + b)
     return key // nB, key % nB
 
+
 class PointGrid:
-    """The points bucketed in the cells of a :class:`SegmentGrid` (CSR by cell)."""
+    """The points bucketed in the cells of a :class:`SegmentGrid` (CSR by cell), for
+    testing triangles for points inside; ``known_empty`` remembers (as sorted keys)
+    the triangles found empty.
+
+    Parameters
+    ----------
+    X : (n, 2) ndarray
+        The points, in the grid's frame (the ``X`` the grid was built on).
+    grid : SegmentGrid
+        The grid whose cells bucket the points.
+    """
 
     def __init__(self, X, grid: SegmentGrid):
         self.grid = grid

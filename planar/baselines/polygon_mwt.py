@@ -104,7 +104,34 @@ class SimplePolygon(PolygonDomain):
 
 class CheckedPolygon:
     """A checked simple polygon: vertices made counter-clockwise, with exact turn signs,
-    convexity and the validity of every diagonal."""
+    convexity and the validity of every diagonal.
+
+    Parameters
+    ----------
+    vertices : (n, 2) array_like, n >= 3
+        The polygon's vertices in order, either orientation.
+    what : str
+        The caller's name, for messages.
+
+    Attributes
+    ----------
+    input : (n, 2) ndarray
+        The vertices as given (checked by ``ndtree._input.as_points``).
+    perm : (n,) ndarray
+        Working vertex ``w`` is input vertex ``perm[w]``; the working order is
+        counter-clockwise.
+    V, G : the working vertices and their :class:`ExactPredicates`.
+    n : int
+    turn : (n,) int8 ndarray
+        Exact turn sign at each working vertex (+1 left, 0 straight, -1 reflex).
+    convex : bool
+        No reflex vertex.
+
+    Raises
+    ------
+    ValueError
+        Bad input, a diameter that overflows float64, or a polygon that is not simple.
+    """
 
     def __init__(self, vertices, what):
         V = as_points(vertices, min_points=3, dim=2, name="vertices")
@@ -195,6 +222,8 @@ class CheckedPolygon:
         return np.where(t > 0, convex, np.where(t < 0, reflex, straight))
 
     def domain(self):
+        """The region as a domain: :class:`~planar.domain.ConvexPolygon` of the corners
+        when convex, else :class:`SimplePolygon`."""
         if self.convex:
             return ConvexPolygon(self.input[self.perm[self.turn > 0]])
         return SimplePolygon(self.input[self.perm])
@@ -261,11 +290,11 @@ def mwt_polygon(vertices) -> PlanarTriangulation:
     """Exact minimum weight triangulation of a simple polygon (no Steiner points).
 
     The O(n^3) dynamic program of Gilbert (1979) and Klincsek (1980), see
-    :func:`_mwt_dp`; its inner minimisation over ``k`` is vectorised (n = 1000 convex
-    runs in about a second).  A diagonal is valid when its relative interior lies in
-    the polygon's interior -- decided exactly, so diagonals through a vertex or along
-    collinear edges are excluded, and with them every zero-area triangle (a triangle
-    whose three sides are edges or valid diagonals has positive area).
+    :func:`_mwt_dp`; its inner minimisation over ``k`` is vectorised.  A diagonal is
+    valid when its relative interior lies in the polygon's interior -- decided
+    exactly, so diagonals through a vertex or along collinear edges are excluded, and
+    with them every zero-area triangle (a triangle whose three sides are edges or
+    valid diagonals has positive area).
 
     Parameters
     ----------
@@ -287,6 +316,15 @@ def mwt_polygon(vertices) -> PlanarTriangulation:
     ------
     ValueError
         Bad input, or a polygon that is not simple (naming two edges that meet).
+    RuntimeError
+        No valid triangulation was found (an internal error: every simple polygon has
+        one).
+
+    References
+    ----------
+    P. D. Gilbert, "New results in planar triangulations", Report R-850, Coordinated
+    Science Laboratory, University of Illinois (1979).  G. T. Klincsek, "Minimal
+    triangulations of polygonal domains", Annals of Discrete Mathematics 9 (1980).
 
     Examples
     --------
@@ -316,6 +354,25 @@ def mwt_polygon(vertices) -> PlanarTriangulation:
 
 
 def ccw_triangles(P, T):
+    """The triangles ``T`` with every clockwise one reversed (exact orientation).
+
+    Parameters
+    ----------
+    P : (n, 2) ndarray
+        The points.
+    T : (m, 3) int ndarray
+        Triangles of positive area, either orientation.  Not modified.
+
+    Returns
+    -------
+    (m, 3) ndarray
+        ``T`` with the rows of negative orientation reordered ``(0, 2, 1)``.
+
+    Raises
+    ------
+    RuntimeError
+        A triangle has zero area (an internal error of the caller).
+    """
     G = ExactPredicates(P)
     s = G.orient(T[:, 0], T[:, 1], T[:, 2])
     if np.any(s == 0):

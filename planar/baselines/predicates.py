@@ -10,8 +10,6 @@ from __future__ import annotations
 import numpy as np
 
 
-# ----------------------------------------------------------------------------- exact predicates
-
 #: Shewchuk's unit roundoff (half an ulp of 1) and his a-priori error bounds of the
 #: float evaluation of orient2d and incircle ("Adaptive Precision Floating-Point
 #: Arithmetic and Fast Robust Geometric Predicates", 1997, ccwerrboundA, iccerrboundA).
@@ -33,6 +31,25 @@ class ExactPredicates:
     in exact integer arithmetic: each coordinate is ``mantissa * 2**exponent``
     with a 53-bit integer mantissa, so ``mantissa << (exponent - min exponent)``
     is an exact integer image of the point set (a common power-of-two factor).
+
+    Parameters
+    ----------
+    P : (n, 2) float64 ndarray
+        The points; predicates take row indices into it.  Kept as ``P`` (not copied).
+
+    Attributes
+    ----------
+    P, X : (n, 2) ndarray
+        The points and their power-of-two scaled image (``X = P * 2**-exp``, or ``P``
+        itself when scaling would lose subnormal bits).
+    exp : int
+        The scaling exponent: lengths measured on ``X`` are ``2**exp`` times smaller.
+
+    References
+    ----------
+    J. R. Shewchuk, "Adaptive precision floating-point arithmetic and fast robust
+    geometric predicates", Discrete Comput. Geom. 18 (1997): the error bounds
+    ``ccwerrboundA`` and ``iccerrboundA`` of the float filter.
     """
 
     def __init__(self, P: np.ndarray):
@@ -67,6 +84,7 @@ class ExactPredicates:
         return out.reshape(-1, 2)
 
     def int_point(self, i: int) -> tuple[int, int]:
+        """Exact integer coordinates of row ``i`` (cached, for the scalar predicates)."""
         v = self._int_cache.get(i)
         if v is None:
             m0, m1 = int(self._mant[i, 0]), int(self._mant[i, 1])
@@ -173,7 +191,20 @@ class ExactPredicates:
 
 def strictly_between(P, s, t, r):
     """For ``r`` collinear with ``s, t``: is ``r`` strictly inside segment ``st``?  Exact
-    (coordinate comparisons along an axis on which ``s`` and ``t`` differ)."""
+    (coordinate comparisons along an axis on which ``s`` and ``t`` differ).
+
+    Parameters
+    ----------
+    P : (n, 2) ndarray
+        The points.
+    s, t, r : int ndarray
+        Row indices (same shape); ``P[s] != P[t]`` and ``r`` collinear with them.
+
+    Returns
+    -------
+    bool ndarray
+        Whether ``P[r]`` lies strictly between ``P[s]`` and ``P[t]``.
+    """
     xs, xt, xr = P[s, 0], P[t, 0], P[r, 0]
     ys, yt, yr = P[s, 1], P[t, 1], P[r, 1]
     bx = (np.minimum(xs, xt) < xr) & (xr < np.maximum(xs, xt))
@@ -185,7 +216,20 @@ def segments_meet(G: ExactPredicates, p, q, a, b) -> np.ndarray:
     """Do segments ``p q`` and ``a b`` (index arrays) meet in a point other than a shared
     endpoint?  True for proper crossings, for an endpoint of one lying in the relative
     interior of the other (an edge passing through a point, collinear overlaps) and for
-    identical segments.  Exact."""
+    identical segments.  Exact.
+
+    Parameters
+    ----------
+    G : ExactPredicates
+        The point set.
+    p, q, a, b : int array_like
+        Row indices of the endpoints; broadcast against each other.
+
+    Returns
+    -------
+    bool ndarray
+        Of the broadcast shape: whether ``p q`` and ``a b`` meet.
+    """
     p, q, a, b = np.broadcast_arrays(*(np.asarray(v, dtype=np.intp) for v in (p, q, a, b)))
     shape = p.shape
     p, q, a, b = p.ravel(), q.ravel(), a.ravel(), b.ravel()
