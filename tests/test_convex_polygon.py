@@ -365,7 +365,7 @@ def test_boundary_mwt_weakly_decreasing_in_nested_k():
     # and the candidates really are nested: every Steiner point for k is one for 2k + 1
     V = convex_polygon_sample("theorem8", 7, 1)
     a = mwt_boundary_steiner(V, 5)
-    from planar.convex_polygon import _lerp
+    from planar.convex_polygon.polygon import lerp as _lerp
     n = len(V)
     cand = {tuple(_lerp(V[i], V[(i + 1) % n], j / 12)) for i in range(n) for j in range(1, 12)}
     assert a.n_steiner > 0

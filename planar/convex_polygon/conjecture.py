@@ -1,0 +1,83 @@
+"""The experiment behind Section 4.3's conjecture: generated convex polygons, and the
+comparison of their MWT, the boundary-Steiner optimum and Theorem 9's construction.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .boundary_mwt import mwt_boundary_steiner
+from .theorem9 import triangulate_convex_polygon
+
+
+POLYGON_FAMILIES = ("circle", "ellipse", "regular", "theorem8")
+
+
+def convex_polygon_sample(family: str, n: int, rng=None) -> np.ndarray:
+    """A convex polygon (n, 2), counter-clockwise, of one of :data:`POLYGON_FAMILIES`:
+
+    ``circle``    n random points on the unit circle;
+    ``ellipse``   n random points on an ellipse of random aspect in [0.05, 0.5];
+    ``regular``   the regular n-gon (deterministic);
+    ``theorem8``  Theorem 8's chain: n evenly spaced points on the unit interval raised
+                  slightly -- by h x (1 - x) with h = c / n, c random in [0.05, 0.2], so
+                  every raise is far below the spacing 1 / (n - 1) -- to a convex chain,
+                  closed by the unit interval: an edge with the raised points above it.
+                  Boundary Steiner points under the raised points give weight ~3, the MWT
+                  Theta(log n).
+    """
+    rng = np.random.default_rng(rng)
+    if n < 3:
+        raise ValueError(f"a polygon needs n >= 3 vertices, got {n}")
+    if family in ("circle", "ellipse"):
+        for _ in range(100):
+            ang = np.sort(rng.uniform(0, 2 * np.pi, n))
+            if np.all(np.diff(np.append(ang, ang[0] + 2 * np.pi)) > 1e-9):
+                break
+        b = 1.0 if family == "circle" else float(rng.uniform(0.05, 0.5))
+        return np.column_stack([np.cos(ang), b * np.sin(ang)])
+    if family == "regular":
+        ang = 2 * np.pi * np.arange(n) / n
+        return np.column_stack([np.cos(ang), np.sin(ang)])
+    if family == "theorem8":
+        h = float(rng.uniform(0.05, 0.2)) / n
+        x = np.arange(n) / (n - 1)
+        chain = np.column_stack([x, h * x * (1 - x)])
+        return chain[np.concatenate([[0], np.arange(n - 1, 0, -1)])]
+    raise ValueError(f"unknown family={family!r}; expected one of {list(POLYGON_FAMILIES)}")
+
+
+def conjecture_experiment(n_polygons: int = 3, sizes=(8, 16, 32), k: int = 3, seed: int = 0,
+                          families=POLYGON_FAMILIES) -> list[dict]:
+    """Section 4.3's conjecture, measured: on generated convex polygons compare the
+    minimum weight triangulation without Steiner points (``w_mwt``, the DP with k = 0),
+    the optimum with ``k`` boundary candidates per edge (``w_boundary``) and Theorem 9's
+    construction (``w_theorem9``).
+
+    One row per polygon: ``family``, ``n``, ``index``, ``k``, the three weights, the
+    Steiner counts ``steiner_boundary`` and ``steiner_theorem9``, the ratios
+    ``boundary_over_mwt`` (<= 1: candidates only help), ``theorem9_over_boundary`` and
+    ``theorem9_over_mwt``, and the times.  ``regular`` is deterministic and gives one
+    row per size.
+    """
+    rng = np.random.default_rng(seed)
+    rows = []
+    for family in families:
+        for n in sizes:
+            for index in range(1 if family == "regular" else n_polygons):
+                V = convex_polygon_sample(family, n, rng)
+                t = time.perf_counter()
+                w0 = mwt_boundary_steiner(V, 0).stats["weight"]
+                t_mwt = time.perf_counter() - t
+                b = mwt_boundary_steiner(V, k)
+                th = triangulate_convex_polygon(V)
+                w9 = th.total_edge_length
+                wb = b.stats["weight"]
+                rows.append(dict(family=family, n=int(n), index=index, k=int(k), w_mwt=w0,
+                                 w_boundary=wb, w_theorem9=w9, steiner_boundary=b.n_steiner,
+                                 steiner_theorem9=th.n_steiner, boundary_over_mwt=wb / w0,
+                                 theorem9_over_boundary=w9 / wb, theorem9_over_mwt=w9 / w0,
+                                 time_mwt=t_mwt, time_boundary=b.stats["time"],
+                                 time_theorem9=th.stats["time"]))
+    return rows
