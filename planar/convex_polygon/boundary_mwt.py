@@ -30,7 +30,7 @@ def mwt_boundary_steiner(vertices, k: int = 0, *, max_points: int = 6000) -> Pla
     Parameters
     ----------
     vertices : (n, 2) array_like
-        A weakly convex polygon, CCW or CW (see the module docstring).
+        A weakly convex polygon, CCW or CW (see :mod:`planar.convex_polygon`).
     k : int >= 0
         Candidates per edge.
     max_points : int
@@ -43,6 +43,18 @@ def mwt_boundary_steiner(vertices, k: int = 0, *, max_points: int = 6000) -> Pla
         Only the candidates used appear as Steiner points; ``stats``: ``variant``
         ('mwt_boundary_steiner'), ``n``, ``k``, ``candidates``, ``steiner``, ``weight``
         (the optimum, total edge length including the boundary), ``time``.
+
+    Raises
+    ------
+    ValueError
+        ``k < 0``, N = n (k + 1) above ``max_points``, bad input or a polygon that is
+        not weakly convex and simple.
+
+    References
+    ----------
+    D. Eppstein, "Approximating the minimum weight Steiner triangulation", Discrete
+    Comput. Geom. 11 (1994) 163-191: Section 4.3 (boundary Steiner points of convex
+    polygons; Theorem 8 shows they can lower the weight by a factor Theta(log n)).
 
     Examples
     --------

@@ -26,6 +26,25 @@ def convex_polygon_sample(family: str, n: int, rng=None) -> np.ndarray:
                   closed by the unit interval: an edge with the raised points above it.
                   Boundary Steiner points under the raised points give weight ~3, the MWT
                   Theta(log n).
+
+    Parameters
+    ----------
+    family : str
+        One of :data:`POLYGON_FAMILIES`.
+    n : int >= 3
+        Number of vertices.
+    rng : None, int or numpy.random.Generator, optional
+        Seed or generator (``numpy.random.default_rng``); ``regular`` ignores it.
+
+    Returns
+    -------
+    (n, 2) float64 ndarray
+        The vertices, counter-clockwise.
+
+    Raises
+    ------
+    ValueError
+        ``n < 3`` or an unknown family.
     """
     rng = np.random.default_rng(rng)
     if n < 3:
@@ -60,6 +79,29 @@ def conjecture_experiment(n_polygons: int = 3, sizes=(8, 16, 32), k: int = 3, se
     ``boundary_over_mwt`` (<= 1: candidates only help), ``theorem9_over_boundary`` and
     ``theorem9_over_mwt``, and the times.  ``regular`` is deterministic and gives one
     row per size.
+
+    Parameters
+    ----------
+    n_polygons : int
+        Polygons per family and size (``regular``: one).
+    sizes : sequence of int
+        Vertex counts.
+    k : int
+        Boundary candidates per edge for ``w_boundary``.
+    seed : int
+        Seed of the generator the polygons are drawn from.
+    families : sequence of str
+        Families of :func:`convex_polygon_sample`.
+
+    Returns
+    -------
+    list of dict
+        One row per polygon, as above.
+
+    References
+    ----------
+    D. Eppstein, "Approximating the minimum weight Steiner triangulation", Discrete
+    Comput. Geom. 11 (1994) 163-191: the conjecture of Section 4.3.
     """
     rng = np.random.default_rng(seed)
     rows = []

@@ -21,7 +21,21 @@ class WeaklyConvexPolygon:
     ``V`` the input rows (bitwise), ``ids[i]`` the input row of internal vertex ``i``,
     ``P = V[ids]``; internal vertex 0 is a corner.  ``corner (n,)`` strict turns;
     sides of the strictly convex polygon are numbered by their first corner, ``side_out[i]``
-    the side of edge ``i -> i + 1``, ``side_in[i]`` the side of edge ``i - 1 -> i``.
+    the side of edge ``i -> i + 1``, ``side_in[i]`` the side of edge ``i - 1 -> i``;
+    ``r`` the number of corners, ``domain`` the :class:`~planar.domain.ConvexPolygon`
+    of the corners.
+
+    Parameters
+    ----------
+    vertices : (n, 2) array_like, n >= 3
+        A weakly convex polygon, CCW or CW (see :mod:`planar.convex_polygon`).
+
+    Raises
+    ------
+    ValueError
+        Bad input (``ndtree._input.as_points``), all vertices collinear, a reflex
+        vertex, a 180-degree reversal, or a boundary winding around more than once;
+        the message names the offending vertices.
     """
 
     def __init__(self, vertices):
@@ -75,7 +89,20 @@ def _exact_dot(p, q, r) -> Fraction:
 def lerp(A, B, t):
     """``A + t (B - A)``, evaluated from the nearer endpoint (from ``B`` with ``1 - t``, exact
     for t >= 1/2, when t > 1/2), so t = 0 and t = 1 give ``A`` and ``B`` bitwise and points
-    near an endpoint never overshoot it; monotone in ``t`` on each half."""
+    near an endpoint never overshoot it; monotone in ``t`` on each half.
+
+    Parameters
+    ----------
+    A, B : (..., 2) array_like
+        The endpoints.
+    t : array_like
+        Parameters in [0, 1], broadcast against the rows of ``A`` and ``B``.
+
+    Returns
+    -------
+    (..., 2) float64 ndarray
+        The interpolated points.
+    """
     A, B = np.asarray(A, dtype=np.float64), np.asarray(B, dtype=np.float64)
     t = np.asarray(t, dtype=np.float64)[..., None]
     return np.where(t <= 0.5, A + t * (B - A), B + (1.0 - t) * (A - B))

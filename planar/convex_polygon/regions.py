@@ -69,20 +69,37 @@ def _share_side(s1, s2, cols):
 def min_weight_dp(P, corner, required, allowed=None):
     """Minimum weight triangulation of a weakly convex polygon by interval DP.
 
-    ``P (m, 2)`` counter-clockwise, starting at a corner; ``corner (m,)`` strict corners
-    (combinatorial); ``required (m,)`` points that must be vertices (corners always are).
-    Points that are neither may be skipped -- at no cost, since the boundary they lie on
-    is straight.  Triangles with three points on one side are never formed: a chord
-    ``i -> j`` with a corner strictly between is the only kind that gets an apex, and
-    then no apex is collinear with ``i`` and ``j``.
+    Points that are neither corners nor required may be skipped -- at no cost, since
+    the boundary they lie on is straight.  Triangles with three points on one side are
+    never formed: a chord ``i -> j`` with a corner strictly between is the only kind
+    that gets an apex, and then no apex is collinear with ``i`` and ``j``.  O(m^3)
+    time, ~12 m^2 bytes.
 
-    ``allowed``, optional ``(m + 1, m + 1, m + 1)`` bool (index m is point 0 again):
-    triangles ``(i, k, j)``, i < k < j, that may be used -- for regions whose Steiner
-    points rounding has pushed off convex position (the exact orientation decides).
+    Parameters
+    ----------
+    P : (m, 2) ndarray
+        The points, counter-clockwise, starting at a corner.
+    corner : (m,) bool array_like
+        Strict corners (combinatorial).
+    required : (m,) bool array_like
+        Points that must be vertices (corners always are).
+    allowed : (m + 1, m + 1, m + 1) bool ndarray, optional
+        Triangles ``(i, k, j)``, i < k < j, that may be used (index m is point 0
+        again) -- for regions whose Steiner points rounding has pushed off convex
+        position (the exact orientation decides).
 
-    Returns ``(weight, triangles (m-2 or fewer, 3) local CCW indices)``; ``weight`` is the
-    total length of all edges, boundary included (``inf`` and no triangles when
-    ``allowed`` leaves no triangulation).  O(m^3) time, ~12 m^2 bytes.
+    Returns
+    -------
+    weight : float
+        The total length of all edges, boundary included (``inf`` when ``allowed``
+        leaves no triangulation).
+    triangles : (m - 2 or fewer, 3) intp ndarray
+        Local indices, counter-clockwise (none when ``weight`` is infinite).
+
+    References
+    ----------
+    The interval dynamic program of P. D. Gilbert (1979) and G. T. Klincsek (1980),
+    as in :func:`planar.baselines.mwt_polygon`.
     """
     m = len(P)
     N = m + 1                                        # the first point again closes the cycle
@@ -223,7 +240,32 @@ def triangulate_with_repair(regions, XY, s1, s2, n, key):
     convex region of the remaining points -- and triangulate again.  Terminates: with
     only input vertices left a region is exactly in (weak) convex position.
 
-    Returns ``(triangles, dropped Steiner ids)``.
+    Parameters
+    ----------
+    regions : list of list of int
+        Convex regions as counter-clockwise lists of point ids.
+    XY : (N, 2) ndarray
+        Coordinates of the point ids: input vertices ``0..n-1``, Steiner points after.
+    s1, s2 : (N,) int ndarray
+        The sides of the strictly convex polygon each point lies on (a vertex on two,
+        a Steiner point twice on one), which decide combinatorial straightness.
+    n : int
+        Number of input vertices (ids ``>= n`` are Steiner points).
+    key : callable
+        Boundary order of a point id (sorts a merged region counter-clockwise).
+
+    Returns
+    -------
+    triangles : (t, 3) intp ndarray
+        Point ids.
+    dropped : set of int
+        The Steiner ids left out.
+
+    Raises
+    ------
+    RuntimeError
+        A region of input vertices only has no positively oriented triangulation (an
+        internal error: such a region is in weakly convex position exactly).
     """
     done = []
     dropped: set[int] = set()

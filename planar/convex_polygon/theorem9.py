@@ -355,7 +355,7 @@ def triangulate_convex_polygon(vertices) -> PlanarTriangulation:
     Parameters
     ----------
     vertices : (n, 2) array_like
-        A weakly convex polygon, CCW or CW (see the module docstring); n >= 3.
+        A weakly convex polygon, CCW or CW (see :mod:`planar.convex_polygon`); n >= 3.
 
     Returns
     -------
@@ -363,7 +363,20 @@ def triangulate_convex_polygon(vertices) -> PlanarTriangulation:
         ``points[:n]`` the input (bitwise), Steiner points after, all on the boundary;
         ``domain`` the polygon; ``stats``: ``variant`` ('theorem9'), ``n``, ``steiner``,
         ``weight`` (total edge length), ``root_level``, ``root_squares``, ``max_depth``,
-        ``pockets``, ``regions``, ``diameter`` (input rows), ``time``.
+        ``pockets``, ``regions``, ``dropped`` (Steiner points dropped by the repair),
+        ``diameter`` (input rows), ``time``.
+
+    Raises
+    ------
+    ValueError
+        Bad input or a polygon that is not weakly convex and simple (naming the
+        offending vertices; see :mod:`planar.convex_polygon`).
+
+    References
+    ----------
+    D. Eppstein, "Approximating the minimum weight Steiner triangulation", Discrete
+    Comput. Geom. 11 (1994) 163-191: Section 4.3, Theorem 9 and its proof; Section 3's
+    aligned root row (Fig. 4, Fig. 10).
 
     Examples
     --------
