@@ -801,7 +801,7 @@ def test_validator_imports_no_construction_code():
             elif isinstance(node, (ast.Import, ast.ImportFrom)) and not getattr(node, "level", 0):
                 mods = [a.name for a in node.names] if isinstance(node, ast.Import) else [node.module]
                 assert all(m.split(".")[0] in {"numpy", "math", "itertools", "__future__"} for m in mods), mods
-    for path in list((root / "planar").glob("*.py")) + list((root / "ndtree").glob("*.py")):
+    for path in list((root / "planar").rglob("*.py")) + list((root / "ndtree").rglob("*.py")):
         if path.stem in mine or path.stem == "__init__" or path.name == "domain.py":
             continue
         text = path.read_text()
