@@ -75,9 +75,9 @@ import zlib
 
 import numpy as np
 
-from ._pool import run_tasks
-from ._progress import Progress
-from ._results import write_csv, write_json
+from .._pool import run_tasks
+from .._progress import Progress
+from .._results import write_csv, write_json
 
 __all__ = ["run_experiment", "fit", "linear_fit", "run_one", "make_points", "default_sizes",
            "format_table", "format_fits", "plot_results", "configure_parser", "main",
@@ -205,8 +205,8 @@ def run_one(d: int, dist: str, mode: str, n: int, seed: int, balance: str = "fac
     tree) gives ``status="skipped"`` with the message as ``note``; a
     ``MemoryError`` likewise.  Other exceptions propagate.
     """
-    from . import build, triangulate
-    from .emst import mst_length
+    from .. import build, triangulate
+    from ..emst import mst_length
 
     row = _empty_row(d, dist, mode, balance, n, seed, "ok", "")
     try:
@@ -409,7 +409,7 @@ def run_experiment(dims=DEFAULT_DIMS, sizes=None, dists=tuple(DISTRIBUTIONS), mo
         :data:`COLUMNS`), ``fits`` (see :func:`fit`), ``environment``,
         ``wall_time_s`` and ``files``.
     """
-    from .tree import BALANCE_MODES
+    from ..tree import BALANCE_MODES
 
     stdout = sys.stdout if stdout is None else stdout
     stderr = sys.stderr if stderr is None else stderr
