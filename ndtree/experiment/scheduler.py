@@ -1,0 +1,240 @@
+"""The size ladder of the Theorem 10 experiment: each (d, distribution, mode) walks
+its sizes upwards under the guards, on worker processes.
+
+A :class:`SizeLadder` runs its sizes in increasing order, all seeds of a size
+before the next size, so that :func:`guard_reason` can stop it before a size
+that would blow up time or memory; the skipped sizes are recorded with the
+reason.  :class:`Schedule` hands the tasks of all ladders to
+:func:`ndtree._pool.run_tasks`, costliest (highest d, then n) first.
+"""
+from __future__ import annotations
+
+from .._pool import run_tasks
+from .runs import died_row, empty_row, prior_simplices_per_leaf, run_task
+from .settings import default_sizes
+
+__all__ = ["SizeLadder", "Schedule", "guard_reason", "normalise_sizes", "execute"]
+
+
+class SizeLadder:
+    """The sizes and seeds of one (d, dist, mode), and how far its runs have got.
+
+    Parameters
+    ----------
+    d : int
+        Dimension.
+    dist, mode : str
+        Distribution and tree mode.
+    sizes : iterable of int
+        Increasing sizes.
+    seeds : iterable of int
+        Seeds run at every size.
+
+    Attributes
+    ----------
+    level : int
+        Index of the current size in ``sizes`` (``len(sizes)`` when done).
+    outstanding : int
+        Runs of the current size not finished yet.
+    current : list of dict
+        Finished records of the current size.
+    """
+
+    def __init__(self, d, dist, mode, sizes, seeds):
+        self.d, self.dist, self.mode = d, dist, mode
+        self.sizes, self.seeds = list(sizes), list(seeds)
+        self.level = 0
+        self.outstanding = 0
+        self.current = []
+
+    @property
+    def n(self):
+        """The current size."""
+        return self.sizes[self.level]
+
+
+def guard_reason(rows, n_next, time_budget, max_simplices):
+    """Why the sizes after the one of ``rows`` must be skipped, or ``None``.
+
+    Skip when a run at the current size was skipped by the pre-run guard, took
+    longer than the time budget or made more simplices than the budget, or
+    when a linear extrapolation in n of the current size's worst run predicts
+    that the next size would.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The records of every seed at the current size.
+    n_next : int
+        The next size.
+    time_budget : float or None
+        Seconds per run (triangulation plus MST); ``None``: no time guard.
+    max_simplices : int or None
+        Simplices per run; ``None``: no simplex guard.
+
+    Returns
+    -------
+    str or None
+        The reason (it becomes the ``note`` of the skipped records).
+    """
+    for r in rows:
+        if r["status"] == "skipped" and r["note"].startswith("guard:"):
+            return f"guard at n={r['n']}: {r['note'][len('guard: '):]}"
+    ok = [r for r in rows if r["status"] == "ok"]
+    if not ok:
+        return None
+    n = ok[0]["n"]
+    t = max(r["time_s"] + r["mst_time_s"] for r in ok)
+    s = max(r["n_simplices"] for r in ok)
+    if time_budget is not None and t > time_budget:
+        return f"guard: n={n} took {t:.1f}s > time budget {time_budget:g}s"
+    if max_simplices is not None and s > max_simplices:
+        return f"guard: n={n} made {s} simplices > budget {max_simplices}"
+    f = n_next / n
+    if time_budget is not None and t * f > time_budget:
+        return f"guard: predicted {t * f:.1f}s > time budget {time_budget:g}s (n={n} took {t:.1f}s)"
+    if max_simplices is not None and s * f > max_simplices:
+        return (f"guard: predicted {int(s * f)} simplices > budget {max_simplices} "
+                f"(n={n} made {s})")
+    return None
+
+
+def normalise_sizes(sizes, dims) -> dict:
+    """The sizes of every dimension, sorted and without repeats.
+
+    Parameters
+    ----------
+    sizes : None, sequence of int, or dict {d: sequence of int}
+        ``None``: :func:`~ndtree.experiment.settings.default_sizes`; a sequence
+        applies to every d; a dict gives sizes per d (missing d: the default).
+    dims : iterable of int
+        The dimensions.
+
+    Returns
+    -------
+    dict
+        ``{d: sorted list of unique sizes}``.
+
+    Raises
+    ------
+    ValueError
+        When a dimension has no size or a size below 2.
+    """
+    out = {}
+    for d in dims:
+        if sizes is None:
+            s = default_sizes(d)
+        elif isinstance(sizes, dict):
+            s = sizes.get(d, default_sizes(d))
+        else:
+            s = sizes
+        s = sorted({int(v) for v in s})
+        if not s or s[0] < 2:
+            raise ValueError(f"sizes must be integers >= 2, got {list(s)} for d={d}")
+        out[d] = s
+    return out
+
+
+class Schedule:
+    """The scheduling policy of :func:`execute`: ``pending``, ``pop`` and ``finish``
+    for :func:`ndtree._pool.run_tasks`.
+
+    Parameters
+    ----------
+    ladders : list of SizeLadder
+        Every (d, dist, mode) to run.
+    balance : str
+        Balance rule of the tree.
+    time_budget : float or None
+    max_simplices : int or None
+        The guards (:func:`guard_reason`; ``max_simplices`` also for the
+        pre-run guard of :func:`~ndtree.experiment.runs.run_one`).
+    progress : ndtree._progress.Progress
+        Advanced once per record.
+
+    Attributes
+    ----------
+    rows : list of dict
+        Every record so far, measured or skipped, in the order finished.
+    """
+
+    def __init__(self, ladders, balance, time_budget, max_simplices, progress):
+        self.balance = balance
+        self.time_budget, self.max_simplices = time_budget, max_simplices
+        self.progress = progress
+        self.rows = []
+        self.available = []  # (ladder, seed)
+        self.spl_by_d = {}   # largest measured simplices per leaf, per d (for the pre-run guard)
+        for g in ladders:
+            self.available.extend((g, s) for s in g.seeds)
+            g.outstanding = len(g.seeds)
+
+    def pending(self) -> bool:
+        """Whether a task is waiting to be handed out."""
+        return bool(self.available)
+
+    def pop(self):
+        """The costliest waiting task (highest d, then n) as ``(task, ladder)``."""
+        available = self.available
+        i = max(range(len(available)), key=lambda k: (available[k][0].d, available[k][0].n))
+        g, seed = available.pop(i)
+        spl = max(prior_simplices_per_leaf(g.d), self.spl_by_d.get(g.d, 0.0))
+        task = ((g.d, g.dist, g.mode, g.n, seed, self.balance),
+                {"max_simplices": self.max_simplices, "simplices_per_leaf": spl})
+        return task, g
+
+    def finish(self, row, g) -> None:
+        """Record ``row`` of ladder ``g``; once its size is complete, advance or stop it."""
+        self.rows.append(row)
+        g.current.append(row)
+        g.outstanding -= 1
+        if row["status"] == "ok" and row["n_leaves"]:
+            spl = row["n_simplices"] / row["n_leaves"]
+            self.spl_by_d[g.d] = max(self.spl_by_d.get(g.d, 0.0), spl)
+        info = f"d={row['d']} {row['dist']} {row['mode']} n={row['n']}"
+        if row["status"] != "ok":
+            info += f" [{row['status']}]"
+        self.progress.update(info=info)
+        if not g.outstanding:
+            self.advance(g)
+
+    def advance(self, g) -> None:
+        """Ladder ``g``'s size is complete: make its next size available, or skip
+        the rest under the guards."""
+        level_rows, g.current = g.current, []
+        g.level += 1
+        if g.level >= len(g.sizes):
+            return
+        reason = guard_reason(level_rows, g.n, self.time_budget, self.max_simplices)
+        if reason is None:
+            self.available.extend((g, s) for s in g.seeds)
+            g.outstanding = len(g.seeds)
+            return
+        for n in g.sizes[g.level:]:
+            for s in g.seeds:
+                self.rows.append(empty_row(g.d, g.dist, g.mode, self.balance, n, s, "skipped",
+                                           reason))
+                self.progress.update(info=f"d={g.d} {g.dist} {g.mode} n={n} [skipped]")
+        g.level = len(g.sizes)
+
+
+def execute(ladders, balance, jobs, time_budget, max_simplices, progress) -> list:
+    """Run every ladder; at most ``jobs`` runs at once, costliest (highest d, n) first.
+
+    Parameters
+    ----------
+    ladders : list of SizeLadder
+    balance : str
+    jobs : int
+        Worker processes (1: in this process).
+    time_budget, max_simplices, progress
+        As for :class:`Schedule`.
+
+    Returns
+    -------
+    list of dict
+        Every record, measured or skipped, in the order finished.
+    """
+    s = Schedule(ladders, balance, time_budget, max_simplices, progress)
+    run_tasks(s.pending, s.pop, s.finish, run_task, died_row, jobs)
+    return s.rows
