@@ -17,7 +17,7 @@ SUBCOMMANDS = {
     "experiment": ("ndtree.experiment",
                    "Theorem 10: tree-triangulation length vs MST length, over d, n, "
                    "distributions and modes"),
-    "compare3d": ("ndtree.compare3d",
+    "compare3d": ("ndtree.experiment.compare3d",
                   "3-D: octree triangulations vs scipy Delaunay and pytetwild (fTetWild) on a "
                   "mesh's vertices"),
 }

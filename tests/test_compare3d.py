@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import ndtree
-from ndtree import compare3d as c3
+from ndtree.experiment import compare3d as c3
 from ndtree.__main__ import build_parser, main as cli_main
 
 
