@@ -64,7 +64,8 @@ size ladder under the guards, on worker processes), :mod:`.fits` (least
 squares and the Theorem 10 fits), :mod:`.report` (text tables),
 :mod:`.plots` (PNGs), :mod:`.files` (the result files), :mod:`.theorem10`
 (:func:`run_experiment`), :mod:`.cli` (``python -m ndtree experiment``) and
-:mod:`.compare3d` (``python -m ndtree compare3d``, imported on demand).
+:mod:`.compare3d` with :mod:`.compare3d_report` (``python -m ndtree compare3d``,
+imported on demand).
 """
 from __future__ import annotations
 

@@ -34,6 +34,8 @@ circumsphere being the same sphere), ``torus`` (radii 1 and 0.3, 1024
 vertices), ``box`` (the unit cube's 8 corners), ``capsule`` (height 1,
 radius 1, 2050 vertices).  Reading files and building shapes needs trimesh
 (``mwst[mesh]``); ``.vtu``/``.msh``/``.vtk``/``.xdmf`` are read with meshio.
+
+The printed table and the PNG are drawn by :mod:`ndtree.experiment.compare3d_report`.
 """
 from __future__ import annotations
 
@@ -48,6 +50,7 @@ import numpy as np
 
 from .._progress import Progress
 from .._results import write_csv, write_json
+from .compare3d_report import format_table, header_line, plot_results
 
 __all__ = ["SHAPES", "COLUMNS", "NDTREE_VARIANTS", "make_shape", "load_points", "dihedral_angles",
            "tet_volumes", "measure", "run_compare", "format_table", "plot_results",
@@ -92,7 +95,27 @@ def _require_trimesh():
 
 
 def make_shape(name: str, subdivide: int = 0):
-    """The ``trimesh.Trimesh`` of a shape in :data:`SHAPES`, subdivided ``subdivide`` times."""
+    """The mesh of a built-in shape.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`SHAPES`.
+    subdivide : int
+        How many times every triangle is split into four.
+
+    Returns
+    -------
+    trimesh.Trimesh
+        The shape's mesh; its vertices are the point set of the comparison.
+
+    Raises
+    ------
+    ValueError
+        For an unknown shape.
+    ImportError
+        When trimesh is missing (extra ``mwst[mesh]``).
+    """
     if name not in SHAPES:
         raise ValueError(f"unknown shape {name!r}; expected one of {', '.join(SHAPES)}")
     trimesh = _require_trimesh()
@@ -135,12 +158,34 @@ def _boundary_of_cells(mesh):
 
 
 def load_points(path: str):
-    """``(points (n, 3), faces (F, 3) or None, info dict)`` of a mesh or point file.
+    """The points and surface triangles of a mesh or point file.
 
     trimesh reads meshes and point clouds (scenes are merged into one mesh);
-    :data:`_MESHIO_EXTENSIONS` are read with meshio (triangle cells, or the
-    boundary of tetra cells).  Repeated points are merged (first occurrence
-    kept, faces remapped); ``info`` says how many.
+    ``.vtu``, ``.vtk``, ``.msh``, ``.xdmf``, ``.xmf``, ``.mesh``, ``.med`` and
+    ``.inp`` files are read with meshio (triangle cells, or the boundary of
+    tetra cells).  Repeated points are merged (first occurrence kept, faces
+    remapped), since the triangulations need distinct points.
+
+    Parameters
+    ----------
+    path : str
+        The file.
+
+    Returns
+    -------
+    points : (n, 3) float64 ndarray
+        Distinct points.
+    faces : (F, 3) int ndarray or None
+        Surface triangles, ``None`` for a point cloud.
+    info : dict
+        ``source`` (absolute path) and ``merged_duplicates``.
+
+    Raises
+    ------
+    ValueError
+        When the file does not exist or its points are not 3-D.
+    ImportError
+        When trimesh or meshio is missing (extra ``mwst[mesh]``).
     """
     ext = os.path.splitext(path)[1].lower()
     if not os.path.exists(path):
@@ -170,7 +215,20 @@ def load_points(path: str):
 
 
 def tet_volumes(points, tets) -> np.ndarray:
-    """Signed volumes ``det(p1 - p0, p2 - p0, p3 - p0) / 6``, ``(m,)``."""
+    """Signed volumes of tetrahedra, ``det(p1 - p0, p2 - p0, p3 - p0) / 6``.
+
+    Parameters
+    ----------
+    points : (N, 3) array_like
+        Vertex coordinates.
+    tets : (m, 4) array_like of int
+        Vertex indices.
+
+    Returns
+    -------
+    (m,) float64 ndarray
+        Positive for positively oriented tetrahedra.
+    """
     a = np.asarray(points, dtype=np.float64)[np.asarray(tets)]
     return np.einsum("ij,ij->i", np.cross(a[:, 1] - a[:, 0], a[:, 2] - a[:, 0]),
                      a[:, 3] - a[:, 0]) / 6.0
@@ -192,6 +250,20 @@ def dihedral_angles(points, tets) -> np.ndarray:
     near 0 and 180 degrees, independent of orientation.  Coordinates are
     scaled to the unit box first (no overflow or underflow).
 
+    Parameters
+    ----------
+    points : (N, 3) array_like
+        Vertex coordinates.
+    tets : (m, 4) array_like of int
+        Vertex indices.
+
+    Returns
+    -------
+    (m, 6) float64 ndarray
+        Angles in degrees, in [0, 180].
+
+    Examples
+    --------
     >>> P = np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1.0]])  # regular
     >>> np.round(dihedral_angles(P, [[0, 1, 2, 3]]), 4).tolist()
     [[70.5288, 70.5288, 70.5288, 70.5288, 70.5288, 70.5288]]
@@ -225,7 +297,35 @@ def _exact_row_matches(a, b) -> int:
 
 
 def measure(method, points, tets, mst, time_s, *, steiner, covers, note="") -> dict:
-    """One table row for ``tets (m, 4)`` over ``points (N, 3)`` (see :data:`COLUMNS`)."""
+    """One table row: the measures of a tetrahedral mesh.
+
+    Parameters
+    ----------
+    method : str
+        Row label.
+    points : (N, 3) array_like
+        Vertex coordinates.
+    tets : (m, 4) array_like of int
+        The tetrahedra.
+    mst : float
+        Euclidean MST length of the input points (the yardstick of Theorem 10,
+        Section 5).
+    time_s : float
+        Build time.
+    steiner : int
+        Vertices that are not input points.
+    covers : str
+        What the mesh covers (``"root cube"``, ``"convex hull"``, ...).
+    note : str
+        Free text.
+
+    Returns
+    -------
+    dict
+        The keys of :data:`COLUMNS`: vertex, Steiner and tetrahedron counts,
+        total edge length and its ratio to ``mst``, the extreme dihedral
+        angles (:func:`dihedral_angles`) and the covered volume.
+    """
     from ..triangulation import edge_lengths, unique_edges
 
     P = np.asarray(points, dtype=np.float64)
@@ -433,7 +533,7 @@ def run_compare(points, faces=None, *, name="points", out=None, tetwild=True,
         "files": {},
     }
     if not quiet:
-        print(_header(inp), file=stdout)
+        print(header_line(inp), file=stdout)
         print(format_table(rows), file=stdout)
     if out is not None:
         os.makedirs(out, exist_ok=True)
@@ -467,119 +567,22 @@ def _environment(scipy):
 
 
 # ----------------------------------------------------------------------------------------
-# output
-
-
-def _header(inp) -> str:
-    parts = [f"{inp['name']}: {inp['points']} points"]
-    if inp.get("faces"):
-        parts.append(f"{inp['faces']} faces")
-    parts.append(f"MST length {inp['mst_length']:.6g}")
-    if inp.get("hull_volume") is not None:
-        parts.append(f"hull volume {inp['hull_volume']:.6g}")
-    if inp.get("surface_volume") is not None:
-        parts.append(f"surface volume {inp['surface_volume']:.6g}")
-    return ", ".join(parts)
-
-
-_TABLE = (("method", "method", "s"), ("vertices", "vertices", "d"), ("steiner", "steiner", "d"),
-          ("tets", "tetrahedra", "d"), ("length", "total_edge_length", "g"),
-          ("L/MST", "length_over_mst", "f2"), ("min dih", "min_dihedral", "g4"),
-          ("max dih", "max_dihedral", "g4"), ("volume", "volume", "g"),
-          ("covers", "covers", "s"), ("time_s", "time_s", "f3"), ("note", "note", "s"))
-
-
-def _fmt(v, kind):
-    if v is None:
-        return "-"
-    if kind == "g":
-        return f"{v:.5g}"
-    if kind == "g4":
-        return f"{v:.4g}"
-    if kind == "f2":
-        return f"{v:.2f}"
-    if kind == "f3":
-        return f"{v:.3f}"
-    return str(v)
-
-
-def format_table(rows) -> str:
-    """Aligned text table of the rows (numbers right-aligned)."""
-    head = [h for h, _, _ in _TABLE]
-    body = []
-    for r in rows:
-        cells = []
-        for _, key, kind in _TABLE:
-            v = r.get(key)
-            if key == "note" and r.get("status") != "ok":
-                v = f"{r.get('status')}: {v}"
-            if key == "note" and v:
-                v = v.splitlines()[0]
-            if key == "note" and v and len(v) > 100:
-                v = v[:97] + "..."
-            cells.append(_fmt(v, kind) if key not in ("method", "covers", "note") else (v or ""))
-        body.append(cells)
-    widths = [max([len(head[i])] + [len(b[i]) for b in body]) for i in range(len(head))]
-    left = {"method", "covers", "note"}
-
-    def line(cells):
-        return "  ".join(c.ljust(widths[i]) if head[i] in left else c.rjust(widths[i])
-                         for i, c in enumerate(cells)).rstrip()
-
-    return "\n".join([line(head), "  ".join("-" * w for w in widths)] + [line(b) for b in body])
-
-
-_PANELS = (("tetrahedra", "tetrahedra", True), ("length_over_mst", "total edge length / MST", True),
-           ("min_dihedral", "min dihedral angle (deg)", False),
-           ("max_dihedral", "max dihedral angle (deg)", False),
-           ("volume", "covered volume", False), ("time_s", "time (s)", True))
-
-
-def plot_results(rows, path, title="") -> str:
-    """Bar charts of the measured rows, one panel per figure of merit; returns ``path``.
-
-    Raises ``ImportError`` when matplotlib is missing (extra ``mwst[plot]``).
-    """
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    labels = [r["method"] for r in rows]
-    colours = ["#1f77b4" if r["method"].startswith("ndtree") else
-               ("#2ca02c" if "Delaunay" in r["method"] else "#d62728") for r in rows]
-    fig, axes = plt.subplots(2, 3, figsize=(15, 7.5), constrained_layout=True)
-    y = np.arange(len(rows))
-    for ax, (key, what, log) in zip(axes.ravel(), _PANELS):
-        vals = [r.get(key) if r.get("status") == "ok" else None for r in rows]
-        ok = [v is not None and (v > 0 or not log) for v in vals]
-        ax.barh(y[ok], [v for v, k in zip(vals, ok) if k], color=[c for c, k in zip(colours, ok)
-                                                                   if k])
-        for i, (v, k) in enumerate(zip(vals, ok)):
-            if k:
-                ax.text(v, i, f" {v:.3g}", va="center", fontsize=8)
-            else:
-                ax.text(0.02, i, rows[i].get("status", "-"), va="center", fontsize=8,
-                        transform=ax.get_yaxis_transform(), color="0.4")
-        if log and any(ok):
-            ax.set_xscale("log")
-        ax.set_yticks(y)
-        ax.set_yticklabels(labels if ax in axes[:, 0] else [""] * len(labels), fontsize=8)
-        ax.invert_yaxis()
-        ax.set_title(what, fontsize=10)
-        ax.margins(x=0.25)
-    if title:
-        fig.suptitle(f"compare3d -- {title}", fontsize=11)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
-
-
-# ----------------------------------------------------------------------------------------
 # command line
 
 
 def configure_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    """Add the ``compare3d`` options to ``p`` (a subparser of ``python -m ndtree``)."""
+    """Add the ``compare3d`` options to ``p`` (a subparser of ``python -m ndtree``).
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The subparser; its ``func`` default is set to :func:`main`.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        ``p``.
+    """
     p.description = ("Compare the octree triangulations (full and truncated tree, face and full "
                      "balance) with scipy.spatial.Delaunay and pytetwild (fTetWild) on the "
                      "vertices of a mesh: vertices, Steiner points, tetrahedra, total edge "
@@ -611,7 +614,20 @@ def configure_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 
 def main(args: argparse.Namespace) -> int:
-    """Run the comparison from parsed arguments; returns the exit status."""
+    """Run the comparison from parsed arguments.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        As parsed by the parser of :func:`configure_parser`.
+
+    Returns
+    -------
+    int
+        0; 1 when the input cannot be read or built (the message goes to
+        stderr); 2 for invalid ``--subdivide``/``--repeat``, or ``--subdivide``
+        on a file without faces.
+    """
     if args.subdivide < 0 or args.repeat < 1:
         print("compare3d: --subdivide must be >= 0 and --repeat >= 1", file=sys.stderr)
         return 2
