@@ -24,6 +24,14 @@ SUBCOMMANDS = {
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The parser of ``python -m ndtree``, one subparser per :data:`SUBCOMMANDS` entry.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        A subcommand is required; each subcommand module's ``configure_parser``
+        adds its options.
+    """
     parser = argparse.ArgumentParser(
         prog="python -m ndtree",
         description="ndtree: balanced 2^d-trees, their conforming triangulations and "
@@ -38,6 +46,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    """Parse ``argv`` and run the chosen subcommand.
+
+    Parameters
+    ----------
+    argv : list of str or None
+        The arguments after ``python -m ndtree``; ``None``: ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The subcommand's exit status.
+    """
     args = build_parser().parse_args(argv)
     return int(args.func(args) or 0)
 
