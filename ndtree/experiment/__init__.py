@@ -73,9 +73,10 @@ from .cli import configure_parser, main
 from .fits import fit, linear_fit
 from .plots import plot_results
 from .report import format_fits, format_table
-from .runs import SIMPLICES_PER_LEAF_PRIOR, run_one
+from .runs import SIMPLICES_PER_LEAF_PRIOR, run_one  # noqa: F401 (public, not in __all__)
 from .settings import (COLUMNS, DEFAULT_DIMS, DEFAULT_MAX_SIMPLICES, DEFAULT_SIZES,
-                       DEFAULT_TIME_BUDGET, DISTRIBUTIONS, MODES, default_sizes, make_points)
+                       DEFAULT_TIME_BUDGET, DISTRIBUTIONS, MODES, default_sizes,  # noqa: F401
+                       make_points)
 from .theorem10 import run_experiment
 
 __all__ = ["run_experiment", "fit", "linear_fit", "run_one", "make_points", "default_sizes",

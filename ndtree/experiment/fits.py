@@ -113,7 +113,8 @@ def fit(rows, sigmas: float = 2.0) -> dict:
     ``across_d`` : list, one per (dist, mode): ``constants`` {d: C_d} with
         ``C_d = max over n and seeds of L/(MST log2 n)``, the fit
         ``ln C_d = c d + c0`` (``c, c0, c_se, r2``), ``factor_per_dim = exp(c)``
-        and ``increments`` (ln C_{d+1} - ln C_d) / 1.
+        and ``increments``, (ln C_d' - ln C_d) / (d' - d) between consecutive measured
+        dimensions d < d'.
     ``across_d_overall`` : the same fit for the envelope (max over the
         (dist, mode) pairs at each d, using only the dimensions where every
         pair was measured, so that a missing pair cannot bend it), plus
