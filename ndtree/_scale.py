@@ -15,7 +15,11 @@ with every rounding of the construction, so the entry points build on
 * the Steiner points are multiplied by ``2**-e``; one whose value does not survive
   that exactly (it would overflow, or round to a subnormal) cannot be delivered,
   and a ``ValueError`` names it;
-* the tree's root box, a planar result's domain and frame, and edge lengths follow.
+* the tree's root box, a planar result's domain and frame, and edge lengths follow;
+* scaling down is exact only for coordinates that stay normal: where some input
+  coordinate would round (1e-300 among coordinates of 1e180), the construction runs
+  at the input's own magnitude instead, and its result is kept only when the
+  validator accepts it; otherwise a ``ValueError`` names the rows.
 
 Inputs already in the safe range are left alone (``e = 0``): their results are the
 same bitwise with and without this module.
@@ -29,8 +33,8 @@ import numpy as np
 
 from ._input import format_rows
 
-__all__ = ["SAFE_EXP", "NotRepresentable", "scale_exponent", "prescale", "build_scaled", "unscale_tree",
-           "unscale_result"]
+__all__ = ["SAFE_EXP", "NotRepresentable", "scale_exponent", "prescale", "rounded_rows", "rounding_error",
+           "build_scaled", "unscale_tree", "unscale_result"]
 
 #: Coordinates are brought to at most ``2**SAFE_EXP`` in magnitude and extents to at
 #: least ``2**-SAFE_EXP``: fourth powers (in-circle determinants, squared areas) of
@@ -98,32 +102,62 @@ class NotRepresentable(ValueError):
     """A value of the construction has no float64 at the input's magnitude."""
 
 
+def rounded_rows(P: np.ndarray, Q: np.ndarray, e: int) -> np.ndarray:
+    """Rows of ``P`` that ``Q = P * 2**e`` does not hold exactly.
+
+    Scaling down (``e < 0``) rounds a coordinate that lands below float64's normal
+    range (a point at 1e-300 among points at 1e180, scaled by 2**-472): the built
+    frame would place that point elsewhere than the caller's row, and a result mapped
+    back would not be a triangulation of the caller's points.
+    """
+    if e >= 0:
+        return np.empty(0, dtype=np.intp)
+    return np.flatnonzero((np.ldexp(Q, -e) != P).any(axis=1))
+
+
 def build_scaled(build, pts, validate=None):
     """``build(pts)`` at the exact scale of :func:`prescale`, mapped back by
     :func:`unscale_result`.
 
-    When the input is tiny (``e > 0``) and some Steiner point has no exact float64 at
-    its magnitude, the construction in the input's own (subnormal) arithmetic is tried
-    instead and kept when ``validate(tri, pts)`` finds no defect: it rounds the grid
-    consistently with the classification of the points, which may or may not give a
-    valid triangulation.  Otherwise the :class:`NotRepresentable` error is raised,
-    also when that attempt fails (a refusal, or an internal or arithmetic error of
-    constructions whose numerics assume normal values): the documented refusal is
-    the Steiner points' lack of a float64, not the attempt's failure.
+    Where the scale is not exact for every input coordinate (:func:`rounded_rows`),
+    or the input is tiny (``e > 0``) and some Steiner point has no exact float64 at
+    its magnitude, the construction in the input's own arithmetic is tried instead
+    and kept when ``validate(tri, pts)`` finds no defect.  Otherwise a
+    :class:`NotRepresentable` error is raised, also when that attempt fails (a
+    refusal, or an internal or arithmetic error of constructions whose numerics
+    assume the safe range): the documented refusal is the scale's inexactness or the
+    Steiner points' lack of a float64, not the attempt's failure.
     """
     work, e = prescale(pts)
+    lost = rounded_rows(pts, work, e)
+    if lost.size:
+        return _native_or_raise(build, pts, validate, rounding_error(pts, lost, e))
     tri = build(work)
     try:
         return unscale_result(tri, pts, e)
-    except NotRepresentable:
+    except NotRepresentable as exc:
         if e <= 0 or validate is None:
             raise
-        exc = sys.exc_info()[1]
+        return _native_or_raise(build, pts, validate, exc)
+
+
+def rounding_error(P, rows, e):
+    """The refusal for input rows the exact scale ``2**e`` would round."""
+    mag = float(np.abs(P).max())
+    return NotRepresentable(
+        f"input rows {format_rows(rows)}: the exact scale would round their coordinates "
+        f"(2**{e} times the input brings coordinates up to {mag:.3g} to a safe magnitude, "
+        "and takes these below float64's normal range), and the construction at the "
+        "input's own magnitude failed; translate the points or set such coordinates to 0")
+
+
+def _native_or_raise(build, pts, validate, exc):
+    """``build(pts)`` without scaling, if ``validate`` accepts it; else raise ``exc``."""
     try:
         native = build(pts)
     except (ValueError, RuntimeError, ArithmeticError):
         raise exc from None
-    if not validate(native, pts):
+    if validate is not None and not validate(native, pts):
         return native
     raise exc
 

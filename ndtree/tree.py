@@ -560,9 +560,15 @@ def build(points, *, truncate: bool = False, balance: str = "face", max_bytes=No
     check_option("balance", balance, BALANCE_MODES)
     if not isinstance(truncate, (bool, np.bool_)):
         raise ValueError(f"truncate must be True or False, got {truncate!r}")
-    from ._scale import NotRepresentable, prescale, unscale_tree
+    from ._scale import NotRepresentable, prescale, rounded_rows, rounding_error, unscale_tree
     work, e = prescale(pts)                   # exact 2**e near float64's ends (ndtree._scale)
     with plain_pages():                       # ndtree._memory: no huge-page faults
+        lost = rounded_rows(pts, work, e)
+        if lost.size:                         # the scale would move these rows: native
+            try:
+                return _build(pts, bool(truncate), balance, max_bytes=max_bytes)
+            except (ValueError, RuntimeError, ArithmeticError):
+                raise rounding_error(pts, lost, e) from None
         try:
             return unscale_tree(_build(work, bool(truncate), balance, max_bytes=max_bytes), e)
         except NotRepresentable:

@@ -210,6 +210,7 @@ def facts(P, planar_input=False, min_points=2):
         diam = np.sqrt(((L[:, None, :] - L[None, :, :]) ** 2).sum(axis=2)).max()
         reach = np.abs(L).max() + 4 * diam
     out["overflow"] = bool(side > FMAX or reach > FMAX)
+    out["scale_rounds"] = scale_rounds(P)
     out["subnormal"] = bool(np.abs(L).max() < np.ldexp(np.longdouble(1), -1022 + 64 + max(0, (n - 1).bit_length())))
     ulp = spacing_of(P)
     levels = max(0, (n - 1).bit_length())
@@ -222,6 +223,17 @@ def facts(P, planar_input=False, min_points=2):
         out["collinear"] = exactly_collinear(P)
         out["nearly_collinear"] = out["collinear"] or thin_hull(P)
     return out
+
+
+def scale_rounds(P):
+    """Whether bringing the largest magnitude down to 2**128 (the documented safe range)
+    takes some nonzero coordinate below float64's normal range, where it may round."""
+    mag = float(np.abs(P).max())
+    if not mag > 2.0**128:
+        return False
+    e = 128 - math.frexp(mag)[1]
+    tiny = np.abs(P[P != 0])
+    return bool(tiny.size and tiny.min() < 2.0 ** (-1022 - e))
 
 
 def exactly_collinear(P):
@@ -250,6 +262,7 @@ REFUSALS = [  # (reason, pattern) in the order messages are classified
     ("nonfinite", r"non-finite"),
     ("few", r"at least \d+ points"),
     ("memory", r"GiB|bytes|memory"),
+    ("scale_rounds", r"exact scale would round"),
     ("overflow", r"overflow|beyond float64's largest"),
     ("subnormal", r"below float64's normal range"),
     ("too_close", r"too close"),
@@ -558,6 +571,12 @@ FINDINGS = {
                                              [5.972466531677499e-308]]),
     "truncated-subnormal-pair": ("truncated", [[4.3443333334e-314, 8.0675198523e-314],
                                                [1.2236243656e-314, 8.0521205356e-314]]),
+    # 1e-300 among coordinates of 1e180: the prescale by 2**-472 rounded it to 0, the root
+    # face moved onto the point's row and two boundary facets left the domain
+    "ndtree-d3-scale-rounds-tiny-coordinate": ("ndtree", [
+        [2.64308244e+180, 1.11948417e+180, 1.70020275e+179],
+        [6.85816809e+178, 3.37467752e+180, 3.78749348e+180],
+        [1e-300, 1.11948417e+180, 1.70020275e+179]]),
 }
 
 

@@ -246,3 +246,23 @@ def test_planar_triangulate_passes_max_bytes_to_the_graded_variants():
     assert planar.check(planar.triangulate(P, "aligned", max_bytes=10 ** 9), P) == []
     with pytest.raises(ValueError, match="max_bytes must be"):
         planar.triangulate(P, "basic", max_bytes="x")
+
+
+def test_prescale_that_would_round_a_coordinate_builds_natively_or_names_the_rows():
+    """Scaling 1e180-sized points down by an exact power of two takes a coordinate of
+    1e-300 below float64's normal range: the construction runs at the input's own
+    magnitude (validated), and where that fails the refusal names the row."""
+    import planar
+    P = np.array([[2.64308244e180, 1.11948417e180, 1.70020275e179],
+                  [6.85816809e178, 3.37467752e180, 3.78749348e180],
+                  [1e-300, 1.11948417e180, 1.70020275e179]])
+    tri = ndtree.triangulate(P)
+    assert ndtree.check(tri, P) == []
+    assert ndtree.build(P).root_lo[0] == 1e-300            # the caller's minimum, not 0
+    Q = P[:, :2].copy()
+    for variant in planar.VARIANTS:
+        t = planar.triangulate(Q, variant)
+        assert planar.check(t, Q) == [], variant
+    wide = np.array([[1.7e308, 0.0], [-1.7e308, 1e-300], [0.0, 1e308]])
+    with pytest.raises(ValueError, match=r"input rows 1: the exact scale would round"):
+        ndtree.triangulate(wide)
