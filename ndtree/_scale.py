@@ -220,14 +220,19 @@ def unscale_result(tri, original: np.ndarray, e: int):
         tri.tree = None          # a planar result's root square lies beyond float64: no tree
     if getattr(tri, "_length_fn", None) is not None:
         fn = tri._length_fn
-        tri._length_fn = lambda: float(np.ldexp(fn(), -e))
+
+        def length():
+            with np.errstate(over="ignore"):     # a total beyond float64's largest is inf
+                return float(np.ldexp(fn(), -e))
+        tri._length_fn = length
     if getattr(tri, "_edges_fn", None) is not None:
         fe = tri._edges_fn
 
         def edges():
             got = fe()
             if isinstance(got, tuple):
-                return got[0], np.ldexp(got[1], -e)
+                with np.errstate(over="ignore"):
+                    return got[0], np.ldexp(got[1], -e)
             return got
         tri._edges_fn = edges
     for name in ("edge_lengths", "total_edge_length"):
