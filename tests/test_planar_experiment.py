@@ -9,6 +9,7 @@ import pytest
 
 import planar
 from planar import experiment as ex
+from planar.experiment import measurement as ex_measure
 from planar.__main__ import main as cli_main
 from planar.pointfile import read_points
 
@@ -208,14 +209,14 @@ def test_a_variant_that_rejects_the_input_is_recorded_not_fatal(tmp_path):
 
 
 def test_a_crashing_method_is_reported_and_sets_the_exit_status(tmp_path, monkeypatch):
-    real = ex._call
+    real = ex_measure.call_method
 
     def crash(method, experiment, n, P):
         if method == "aligned":
             raise RuntimeError("simulated bug")
         return real(method, experiment, n, P)
 
-    monkeypatch.setattr(ex, "_call", crash)
+    monkeypatch.setattr(ex_measure, "call_method", crash)
     status = cli_main(["experiment", "theorem8", "--sizes", "8,16", "--jobs", "1", "--quiet",
                        "--no-plot", "--out", str(tmp_path)])
     assert status == 1
@@ -244,7 +245,7 @@ def test_seeds_move_the_construction_rigidly():
     for name in ("theorem6", "theorem7", "theorem8"):
         p0 = ex.make_points(name, 40, seed=0)
         p1 = ex.make_points(name, 40, seed=1)
-        np.testing.assert_array_equal(p0, ex._construction(name, 40))
+        np.testing.assert_array_equal(p0, ex.construction(name, 40))
         np.testing.assert_array_equal(p1, ex.make_points(name, 40, seed=1))
         assert not np.allclose(p0, p1)
         d0 = np.linalg.norm(p0[:, None] - p0[None], axis=2)

@@ -1,0 +1,50 @@
+"""The named experiments of Section 4, their default sizes, seeds and guards, and the
+columns of a run record (shared by the runners, tables, reports and the CLI)."""
+from __future__ import annotations
+
+__all__ = ["EXPERIMENTS", "DEFAULT_SIZES", "QUICK_SIZES", "DEFAULT_SEEDS", "QUICK_SEEDS",
+           "DEFAULT_TIME_BUDGET", "DEFAULT_MWT_MAX", "DEFAULT_GREEDY_MAX", "RUN_COLUMNS",
+           "CONSTRUCTIONS", "REFERENCE", "BASELINES"]
+
+#: The named experiments and what each checks.
+EXPERIMENTS = {
+    "theorem6": ("Theorem 6: MWT / quadtree grows like n / log n or faster (x = y / log2 n; the "
+                 "proof's bounds give Omega(n))"),
+    "theorem7": "Theorem 7: quadtree / MST grows like log n on a circle, next to MWT / MST",
+    "theorem8": "Theorem 8: MWT / boundary-Steiner grows like log n on a flat convex chain",
+    "random": "every quadtree variant and baseline on random points",
+}
+
+#: Default sizes of each experiment (measured tables in docs/planar_experiments.md).
+DEFAULT_SIZES = {
+    "theorem6": (16, 32, 64, 128, 256, 512, 1024, 2048),
+    "theorem7": (16, 32, 64, 128, 256, 512, 1024, 2048, 4096),
+    "theorem8": (16, 32, 64, 128, 256, 512, 1024, 2048),
+    "random": (300, 1000, 3000, 10000),
+}
+#: ``--quick``: the small sizes the tests use.
+QUICK_SIZES = {
+    "theorem6": (16, 32, 64, 128, 256),
+    "theorem7": (16, 32, 64, 128, 256, 512, 1024),
+    "theorem8": (16, 32, 64, 128, 256),
+    "random": (200, 800),
+}
+DEFAULT_SEEDS = {"theorem6": (0, 1, 2), "theorem7": (0, 1, 2), "theorem8": (0, 1, 2),
+                 "random": (0, 1, 2)}
+QUICK_SEEDS = {"theorem6": (0,), "theorem7": (0,), "theorem8": (0,), "random": (0, 1)}
+
+DEFAULT_TIME_BUDGET = 15.0
+DEFAULT_MWT_MAX = 2048
+DEFAULT_GREEDY_MAX = 3000
+
+#: Columns of ``<name>_runs.csv`` (one measurement each).
+RUN_COLUMNS = ("experiment", "method", "n", "seed", "status", "length", "steiner", "triangles",
+               "min_angle", "max_angle", "time_s", "note")
+
+#: The experiments on a construction of the paper (Theorems 6, 7, 8).
+CONSTRUCTIONS = ("theorem6", "theorem7", "theorem8")
+#: Per construction, the reference methods measured once per ``n`` (seed ``None``).
+REFERENCE = {"theorem6": ("mwt",), "theorem7": ("mst", "mwt"),
+             "theorem8": ("boundary_steiner", "mwt")}
+#: The references of ``random`` and point files (the table's ratios divide by them).
+BASELINES = ("delaunay", "greedy", "mst")

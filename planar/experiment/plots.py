@@ -1,0 +1,319 @@
+"""The figure of each experiment (one plotter per experiment, chosen from
+:data:`PLOTTERS`); matplotlib is imported only when a figure is drawn."""
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from .fits import pairs
+from .tables import summary_rows
+
+__all__ = ["plot_results", "PLOTTERS"]
+
+_COLOURS = {"mwt": "black", "basic": "#1f77b4", "aligned": "#ff7f0e", "truncated": "#2ca02c",
+            "angle-bounded": "#9467bd", "nonobtuse": "#8c564b", "delaunay": "#d62728",
+            "greedy": "#e377c2", "mst": "0.5", "boundary_steiner": "#17becf"}
+_MARKERS = {"basic": "o", "aligned": "s", "truncated": "^", "angle-bounded": "D",
+            "nonobtuse": "v", "mwt": "*", "delaunay": "x", "greedy": "+", "boundary_steiner": "P"}
+_EXTRA = ["#bcbd22", "#7f7f7f", "#aec7e8", "#ffbb78"]
+
+
+#: Drawn hollow and larger: "truncated" equals "aligned" wherever no floor square holds
+#: several points (the circle, the flat chain), and must stay visible on top of it.
+_HOLLOW = {"truncated"}
+
+
+def _style(m, i=0):
+    st = {"color": _COLOURS.get(m, _EXTRA[i % len(_EXTRA)]), "marker": _MARKERS.get(m, "o")}
+    if m in _HOLLOW:
+        st.update(markerfacecolor="none", markeredgewidth=1.4)
+    return st
+
+
+def _by_x(table, xkey, ykey):
+    """Per distinct x: mean, min, max of y over the seeds."""
+    x, y = pairs(table, xkey, ykey)
+    xs = np.unique(x)
+    if not len(xs):
+        return xs, xs, xs, xs
+    m = np.array([y[x == v].mean() for v in xs])
+    lo = np.array([y[x == v].min() for v in xs])
+    hi = np.array([y[x == v].max() for v in xs])
+    return xs, m, lo, hi
+
+
+def _errplot(ax, xs, m, lo, hi, label, style, **kw):
+    yerr = np.vstack([m - lo, hi - m]) if len(xs) and np.any(hi > lo) else None
+    ax.errorbar(xs, m, yerr=yerr, label=label, capsize=2, linestyle=kw.pop("linestyle", "none"),
+                markersize=kw.pop("markersize", 5), **style, **kw)
+
+
+def _finish_axes(ax, xlabel, ylabel, title, which="major", **title_kw):
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, **title_kw)
+    ax.grid(True, which=which, alpha=0.3)
+    ax.legend(fontsize="small")
+
+
+def _seeds(result):
+    return ", ".join(map(str, result["settings"]["seeds"]))
+
+
+# ----------------------------------------------------------------------------- Theorem 6
+
+def _theorem6_ratios(a1, a3, table, fits):
+    """Panels (a), (b): MWT / quadtree against n / log2 n with its lines, and against n."""
+    for i, e in enumerate(fits["per_method"]):
+        v = e["method"]
+        st = _style(v, i)
+        xs, m, lo, hi = _by_x(table, "n_over_log2n", f"mwt_over_{v}")
+        if not len(xs):
+            continue
+        lab = v if "b" not in e else f"{v}: slope {e['b']:.3g}, R²={e['r2']:.3f}"
+        _errplot(a1, xs, m, lo, hi, lab, st)
+        xn, mn, lon, hin = _by_x(table, "n", f"mwt_over_{v}")
+        lab = v if "b" not in e else f"{v}: exponent {e['loglog_exponent_n']:.3f} against n"
+        _errplot(a3, xn, mn, lon, hin, lab, st, linestyle="-")
+        if "b" in e:
+            xx = np.linspace(0, xs.max() * 1.03, 50)
+            a1.plot(xx, e["a"] + e["b"] * xx, color=st["color"], lw=1, alpha=0.6)
+
+
+def _theorem6_growth_guides(a3, table, V):
+    """Panel (b): the curves ``~ n`` and ``~ n / log2 n`` through the first variant at the
+    largest n."""
+    xn = np.unique([t["n"] for t in table])
+    if not len(xn):
+        return
+    ref = [t for t in table if t["n"] == xn.max()]
+    for k, (f, name) in enumerate(((lambda n: n, "n"), (lambda n: n / np.log2(n), "n / log2 n"))):
+        vals = [t.get(f"mwt_over_{V[0]}") for t in ref] if V else []
+        vals = [v for v in vals if v is not None]
+        if vals:
+            c = np.mean(vals) / f(xn.max())
+            a3.plot(xn, c * f(xn), color="0.5", ls=(":", "--")[k], lw=1,
+                    label=f"~ {name} (through {V[0]} at the largest n)")
+
+
+def _theorem6_lengths(a2, table, V):
+    """Panel (c): the exact MWT and the quadtree lengths against n."""
+    xs, m, _, _ = _by_x(table, "n", "mwt")
+    if len(xs):
+        a2.plot(xs, m, "k*-", label="exact MWT", markersize=8)
+        a2.plot(xs, xs - 1.0, color="0.5", ls=":", label="(n - 1) y: the forced fan's long edges")
+    for i, v in enumerate(V):
+        xs, m, lo, hi = _by_x(table, "n", v)
+        if len(xs):
+            _errplot(a2, xs, m, lo, hi, f"{v} quadtree", _style(v, i), linestyle="-")
+
+
+def _plot_theorem6(plt, result):
+    table, fits, V = result["table"], result["fits"], result["settings"]["variants"]
+    fig, (a1, a3, a2) = plt.subplots(1, 3, figsize=(17.5, 5.4), constrained_layout=True)
+    _theorem6_ratios(a1, a3, table, fits)
+    a1.set_xlim(left=0)
+    a1.set_ylim(bottom=0)
+    _finish_axes(a1, "n / log2 n", "MWT length / quadtree length",
+                 "(a) MWT / quadtree against n / log2 n, least-squares lines", fontsize="medium")
+    _theorem6_growth_guides(a3, table, V)
+    a3.set_xscale("log", base=2)
+    a3.set_yscale("log")
+    _finish_axes(a3, "n", "MWT length / quadtree length", "(b) the same ratio against n, log-log",
+                 which="both", fontsize="medium")
+    _theorem6_lengths(a2, table, V)
+    a2.set_xscale("log", base=2)
+    a2.set_yscale("log")
+    _finish_axes(a2, "n", "total edge length (y = 1)",
+                 "(c) lengths: MWT ~ n y; quadtree O(y + x log n) = O(y)", which="both",
+                 fontsize="medium")
+    fig.suptitle(f"Theorem 6: MWT = Omega(n) MWST -- isosceles triangle, long sides y = 1, short "
+                 f"side x = 1/log2 n replaced by a concave chain of n - 1 points (quadtree: seeds "
+                 f"{_seeds(result)}, bars min..max over placements)", fontsize="medium")
+    return fig
+
+
+# ----------------------------------------------------------------------------- Theorem 7
+
+def _theorem7_method(a1, a2, table, e, i):
+    """One method's L / MST against log2 n (with its lines) and L / (MST log2 n)."""
+    m_ = e["method"]
+    key = "mwt_over_mst" if m_ == "mwt" else f"{m_}_over_mst"
+    name = "MWT" if m_ == "mwt" else m_
+    xs, m, lo, hi = _by_x(table, "log2n", key)
+    if not len(xs):
+        return
+    lab = name if "b" not in e else f"{name}/MST: {e['a']:.3g} + {e['b']:.3g} lg n, R²={e['r2']:.3f}"
+    _errplot(a1, xs, m, lo, hi, lab, _style(m_, i))
+    if "b" in e:
+        xx = np.linspace(xs.min(), xs.max(), 50)
+        a1.plot(xx, e["a"] + e["b"] * xx, color=_style(m_, i)["color"], lw=1, alpha=0.6)
+    if e.get("b_upper") is not None and e["upper_from_n"] > e["min_n"]:
+        xx = np.linspace(math.log2(e["upper_from_n"]), xs.max(), 20)
+        a1.plot(xx, e["a_upper"] + e["b_upper"] * xx, color=_style(m_, i)["color"], lw=1.2, ls="--",
+                alpha=0.8, label=f"{name}, n >= {e['upper_from_n']}: slope {e['b_upper']:.3g}")
+    _errplot(a2, 2.0 ** xs, m / xs, lo / xs, hi / xs, name, _style(m_, i), linestyle="-")
+
+
+def _plot_theorem7(plt, result):
+    table, fits = result["table"], result["fits"]
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12.5, 5.2), constrained_layout=True)
+    for i, e in enumerate(fits["per_method"]):
+        _theorem7_method(a1, a2, table, e, i)
+    _finish_axes(a1, "log2 n", "length / MST length",
+                 "(a) L / MST against log2 n; lines: all sizes (solid), upper half (dashed)")
+    a2.set_xscale("log", base=2)
+    a2.set_ylim(bottom=0)
+    _finish_axes(a2, "n", "L / (MST log2 n)", "(b) L / (MST log2 n): bounded if L = O(log n) MST",
+                 which="both")
+    fig.suptitle(f"Theorem 7: MWST = Omega(log n) MST -- n points evenly on the unit circle "
+                 f"(quadtree: seeds {_seeds(result)}, bars min..max over placements; MWT exact by the "
+                 f"convex DP)", fontsize="medium")
+    return fig
+
+
+# ----------------------------------------------------------------------------- Theorem 8
+
+def _theorem8_ratios(a1, table, e, V):
+    """Panel (a): MWT and the variants over the boundary-Steiner length, against log2 n."""
+    xs, m, lo, hi = _by_x(table, "log2n", "mwt_over_boundary_steiner")
+    if len(xs):
+        lab = "MWT / boundary-Steiner" + ("" if "b" not in e else
+                                          f": {e['a']:.3g} + {e['b']:.3g} lg n, R²={e['r2']:.4f}")
+        _errplot(a1, xs, m, lo, hi, lab, _style("mwt"), markersize=9)
+        if "b" in e:
+            xx = np.linspace(xs.min(), xs.max(), 50)
+            a1.plot(xx, e["a"] + e["b"] * xx, color="black", lw=1, alpha=0.6)
+    for i, v in enumerate(V):
+        xs, m, lo, hi = _by_x(table, "log2n", f"{v}_over_boundary_steiner")
+        if len(xs):
+            _errplot(a1, xs, m, lo, hi, f"{v} / boundary-Steiner", _style(v, i), linestyle="-")
+
+
+def _theorem8_lengths(a2, table, V):
+    """Panel (b): MWT, recurrence, boundary-Steiner and quadtree lengths against n."""
+    xs, m, _, _ = _by_x(table, "n", "mwt")
+    if len(xs):
+        a2.plot(xs, m, "k*-", markersize=8, label="exact MWT")
+    xs, m, _, _ = _by_x(table, "n", "mwt_recurrence")
+    a2.plot(xs, m, color="0.4", ls="--", label="recurrence 1 + F(n-1)/(n-1)")
+    xs, m, _, _ = _by_x(table, "n", "boundary_steiner")
+    if len(xs):
+        a2.plot(xs, m, color=_COLOURS["boundary_steiner"], marker="P", label="boundary-Steiner (proof)")
+    for i, v in enumerate(V):
+        xs, m, lo, hi = _by_x(table, "n", v)
+        if len(xs):
+            _errplot(a2, xs, m, lo, hi, f"{v} quadtree", _style(v, i), linestyle="-")
+
+
+def _plot_theorem8(plt, result):
+    table, fits, V = result["table"], result["fits"], result["settings"]["variants"]
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(12.5, 5.2), constrained_layout=True)
+    _theorem8_ratios(a1, table, fits["mwt"], V)
+    a1.set_ylim(bottom=0)
+    _finish_axes(a1, "log2 n", "length / boundary-Steiner length",
+                 "(a) MWT grows like log n; Steiner triangulations stay O(1)")
+    _theorem8_lengths(a2, table, V)
+    a2.set_xscale("log", base=2)
+    a2.set_ylim(bottom=0)
+    _finish_axes(a2, "n", "total edge length", "(b) lengths", which="both")
+    fig.suptitle(f"Theorem 8: MWST of a convex polygon = O(1/log n) MWT -- n points of [0, 1] "
+                 f"raised into a convex chain (height 1/n²; quadtree seeds {_seeds(result)})",
+                 fontsize="medium")
+    return fig
+
+
+# ----------------------------------------------------------------------------- random, files
+
+_COMPARISON_PANELS = [
+    ("over_delaunay", "length / Delaunay length", "(a) total length relative to Delaunay", False),
+    ("over_mst", "length / MST length", "(b) total length relative to the exact MST", False),
+    ("min_angle", "degrees (log scale)", "(c) smallest angle, worst over seeds", True),
+    ("time_s", "seconds", "(d) time (mean over seeds)", True)]
+
+
+def _comparison_panel(ax, summ, methods, key, ylab, title, logy):
+    from matplotlib.ticker import NullFormatter
+    single = len({t["n"] for t in summ}) == 1
+    for i, mth in enumerate(methods):
+        rs = [t for t in summ if t["method"] == mth and t[key] is not None]
+        if not rs:
+            continue
+        st = _style(mth, i)
+        ls = "none" if single else "-"
+        ax.plot([t["n"] for t in rs], [t[key] for t in rs], linestyle=ls, label=mth, **st)
+    ax.set_xscale("log")
+    ns = sorted({t["n"] for t in summ})
+    ax.set_xticks(ns)
+    ax.set_xticklabels([str(n) for n in ns])
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    if logy:
+        ax.set_yscale("log")
+    ax.set_xlabel("n")
+    ax.set_ylabel(ylab)
+    ax.set_title(title, fontsize="medium")
+    ax.grid(True, which="both", alpha=0.3)
+
+
+def _plot_comparison(plt, result):
+    s = result["settings"]
+    summ = summary_rows(result["table"])
+    methods = list(dict.fromkeys(t["method"] for t in summ))
+    fig, axes = plt.subplots(2, 2, figsize=(12.5, 8.8), constrained_layout=True)
+    for ax, panel in zip(axes.ravel(), _COMPARISON_PANELS):
+        _comparison_panel(ax, summ, methods, *panel)
+    axes[0, 0].legend(fontsize="small", ncol=2)
+    what = (f"{s.get('dist', 'uniform')} random points, seeds {_seeds(result)}"
+            if s["experiment"] == "random"
+            else f"the points of {os.path.basename(s.get('file', s['name']))}")
+    fig.suptitle(f"Quadtree variants and baselines on {what} (greedy while n <= {s['greedy_max']})",
+                 fontsize="medium")
+    return fig
+
+
+#: experiment -> ``plotter(pyplot, result) -> figure``; any other experiment (``random``,
+#: a point file) is drawn by the comparison plotter.
+PLOTTERS = {"theorem6": _plot_theorem6, "theorem7": _plot_theorem7, "theorem8": _plot_theorem8}
+
+
+def plot_results(result, path) -> str:
+    """Draw the experiment's figure to ``path`` (PNG).
+
+    Theorem 6: MWT / quadtree against ``n / log2 n`` and ``n``, and the lengths;
+    Theorem 7: ``L / MST`` against ``log2 n`` and ``L / (MST log2 n)``; Theorem 8:
+    the ratios to the boundary-Steiner triangulation and the lengths; otherwise four
+    panels (length over Delaunay and over the MST, smallest angle, time).
+
+    Parameters
+    ----------
+    result : dict
+        The result of :func:`~planar.experiment.runs.run_experiment`.
+    path : str or path
+        The PNG file to write.
+
+    Returns
+    -------
+    str or path
+        ``path``.
+
+    Raises
+    ------
+    ImportError
+        Without matplotlib (the extra ``mwst[plot]``).
+
+    References
+    ----------
+    Eppstein, Approximating the Minimum Weight Steiner Triangulation, Section 4,
+    Theorems 6, 7 and 8.
+    """
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plotter = PLOTTERS.get(result["settings"]["experiment"], _plot_comparison)
+    fig = plotter(plt, result)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,413 @@
+"""The experiment runner: every method's sizes walked upwards under the time guards,
+on worker processes, then the table, fits, text and files of the run."""
+from __future__ import annotations
+
+import math
+import os
+import platform
+import sys
+import time
+from dataclasses import dataclass
+from typing import NamedTuple, Optional
+
+import numpy as np
+
+from ndtree._pool import run_tasks
+from ndtree._progress import Progress
+from ndtree._results import write_csv, write_json
+
+from .defaults import (CONSTRUCTIONS, DEFAULT_GREEDY_MAX, DEFAULT_MWT_MAX, DEFAULT_SEEDS,
+                       DEFAULT_SIZES, DEFAULT_TIME_BUDGET, EXPERIMENTS, QUICK_SEEDS, QUICK_SIZES,
+                       REFERENCE, RUN_COLUMNS)
+from .fits import fit
+from .measurement import empty_run, run_task
+from .plots import plot_results
+from .points import DISTRIBUTIONS, placement
+from .reports import format_fits, format_markdown, format_table
+from .tables import build_table, table_columns
+
+__all__ = ["run_experiment"]
+
+#: Prior growth exponents of the running time (used by the guard until two sizes
+#: have been timed): the DP is O(n^3); greedy sorts O(n^2) candidates.
+_EXPONENT_PRIOR = {"mwt": 3.0, "greedy": 2.0}
+_EXPONENT_DEFAULT = 1.3
+
+
+# ----------------------------------------------------------------------------- scheduling
+
+class _Group:
+    """One method: its sizes, walked upwards, all seeds of a size before the next."""
+
+    def __init__(self, method, sizes, seeds, cap=None, cap_note=""):
+        self.method = method
+        self.sizes = list(sizes)
+        self.seeds = list(seeds)
+        self.cap, self.cap_note = cap, cap_note
+        self.level = 0
+        self.outstanding = 0
+        self.current = []
+        self.timed = []          # (n, worst time) of completed sizes
+
+    @property
+    def n(self):
+        return self.sizes[self.level]
+
+    def exponent(self):
+        t = [(n, s) for n, s in self.timed if s >= 0.02]
+        if len(t) >= 2:
+            (n0, t0), (n1, t1) = t[-2], t[-1]
+            return min(3.0, max(1.0, math.log(t1 / t0) / math.log(n1 / n0)))
+        return _EXPONENT_PRIOR.get(self.method, _EXPONENT_DEFAULT)
+
+
+def _guard(g, rows, budget):
+    """Why the sizes after the current one must be skipped, or ``None``."""
+    times = [r["time_s"] for r in rows if r["status"] == "ok" and r["time_s"] is not None]
+    if not times or budget is None:
+        return None
+    n, t = rows[0]["n"], max(times)
+    g.timed.append((n, t))
+    if t > budget:
+        return f"guard: n={n} took {t:.1f}s > time budget {budget:g}s"
+    n_next = g.sizes[g.level + 1] if g.level + 1 < len(g.sizes) else None
+    if n_next is None:
+        return None
+    e = g.exponent()
+    pred = t * (n_next / n) ** e
+    if pred > budget:
+        return (f"guard: predicted {pred:.1f}s > time budget {budget:g}s "
+                f"(n={n} took {t:.2f}s, time ~ n^{e:.2f})")
+    return None
+
+
+class _Scheduler:
+    """Hands out the runs of every group and records their rows (``ndtree._pool``'s
+    ``pop``/``finish``/``died`` protocol); a finished size opens the group's next one
+    unless the guard says to skip the rest."""
+
+    def __init__(self, experiment, groups, kwargs, budget, progress):
+        self.experiment = experiment
+        self.kwargs = kwargs
+        self.budget = budget
+        self.progress = progress
+        self.rows = []
+        self.available = []
+        for g in groups:
+            self.open_level(g)
+
+    def pending(self):
+        return bool(self.available)
+
+    def skip_rest(self, g, reason):
+        for n in g.sizes[g.level:]:
+            note = g.cap_note if (g.cap is not None and n > g.cap) else reason
+            for s in g.seeds:
+                self.rows.append(empty_run(self.experiment, g.method, n, s, "skipped", note))
+                self.progress.update(info=f"{g.method} n={n} [skipped]")
+        g.level = len(g.sizes)
+
+    def open_level(self, g):
+        while g.level < len(g.sizes) and g.cap is not None and g.n > g.cap:
+            self.skip_rest(g, g.cap_note)
+            return
+        if g.level < len(g.sizes):
+            self.available.extend((g, s) for s in g.seeds)
+            g.outstanding = len(g.seeds)
+
+    def finish(self, row, g):
+        self.rows.append(row)
+        g.current.append(row)
+        g.outstanding -= 1
+        info = f"{row['method']} n={row['n']}" + ("" if row["seed"] is None else f" seed={row['seed']}")
+        if row["status"] != "ok":
+            info += f" [{row['status']}]"
+        self.progress.update(info=info)
+        if g.outstanding:
+            return
+        done, g.current = g.current, []
+        reason = _guard(g, done, self.budget)
+        g.level += 1
+        if g.level >= len(g.sizes):
+            return
+        if reason is not None:
+            self.skip_rest(g, reason)
+        else:
+            self.open_level(g)
+
+    def pop(self):
+        # the costliest first (largest predicted time), so that the two workers end together
+        available = self.available
+        i = max(range(len(available)),
+                key=lambda k: available[k][0].n ** available[k][0].exponent())
+        g, seed = available.pop(i)
+        return ((self.experiment, g.method, g.n, seed), dict(self.kwargs)), g
+
+    @staticmethod
+    def died(task):
+        return empty_run(*task[0], "skipped", "worker process died (out of memory?)")
+
+
+def _execute(experiment, groups, kwargs, jobs, budget, progress):
+    sched = _Scheduler(experiment, groups, kwargs, budget, progress)
+    run_tasks(sched.pending, sched.pop, sched.finish, run_task, sched.died, jobs)
+    return sched.rows
+
+
+# ----------------------------------------------------------------------------- the run's steps
+
+class _Inputs(NamedTuple):
+    """What a run measures: the experiment, its label, sizes, seeds and a point file's points."""
+    experiment: str
+    label: str
+    sizes: list
+    seeds: list
+    points: Optional[np.ndarray]
+
+
+@dataclass
+class _Options:
+    """The options of :func:`run_experiment` that shape the run and its settings."""
+    jobs: int
+    time_budget: Optional[float]
+    mwt_max: int
+    greedy_max: int
+    dist: str
+    quick: bool
+    check: bool
+
+
+def _variants():
+    import planar
+    return tuple(planar.VARIANTS)
+
+
+def _file_label(path):
+    stem = os.path.splitext(os.path.basename(os.fspath(path)))[0]
+    safe = "".join(c if (c.isalnum() or c in "-_.") else "_" for c in stem)
+    return safe or "points"
+
+
+def _resolve(name, sizes, seeds, quick, dist) -> _Inputs:
+    """The experiment, label, sizes and seeds of ``name`` (a point file is read here)."""
+    points = None
+    if name in EXPERIMENTS:
+        experiment, label = name, name
+        sizes = list(sizes) if sizes is not None else list((QUICK_SIZES if quick else DEFAULT_SIZES)[name])
+        seeds = list(seeds) if seeds is not None else list((QUICK_SEEDS if quick else DEFAULT_SEEDS)[name])
+    elif os.path.isfile(os.fspath(name)):
+        from ..pointfile import read_points
+        points = read_points(name)
+        experiment, label = "file", _file_label(name)
+        sizes, seeds = [len(points)], [0]
+    else:
+        raise ValueError(f"unknown experiment {name!r}: expected one of {', '.join(EXPERIMENTS)} "
+                         f"or the path of a point file (no such file)")
+    sizes = sorted({int(v) for v in sizes})
+    seeds = sorted({int(s) for s in seeds})
+    if not sizes or sizes[0] < 3:
+        raise ValueError(f"sizes must be integers >= 3, got {sizes}")
+    if not seeds or seeds[0] < 0:
+        raise ValueError(f"seeds must be non-negative integers, got {seeds}")
+    if dist not in DISTRIBUTIONS:
+        raise ValueError(f"unknown distribution {dist!r}; expected one of {', '.join(DISTRIBUTIONS)}")
+    return _Inputs(experiment, label, sizes, seeds, points)
+
+
+def _make_groups(inp: _Inputs, variants, opt: _Options) -> list:
+    """The methods of the run in table order: references (or baselines), then the variants."""
+    sizes, seeds = inp.sizes, inp.seeds
+    mwt_note = f"n > --mwt-max {opt.mwt_max} (the O(n^3) dynamic program)"
+    greedy_note = f"n > --greedy-max {opt.greedy_max} (greedy needs O(n^2) memory)"
+    if inp.experiment in CONSTRUCTIONS:
+        groups = [_Group(m, sizes, [None], cap=opt.mwt_max if m == "mwt" else None, cap_note=mwt_note)
+                  for m in REFERENCE[inp.experiment]]
+    else:
+        groups = [_Group("delaunay", sizes, seeds),
+                  _Group("greedy", sizes, seeds, cap=opt.greedy_max, cap_note=greedy_note),
+                  _Group("mst", sizes, seeds)]
+    groups += [_Group(v, sizes, seeds) for v in variants]
+    return groups
+
+
+def _measure_all(inp: _Inputs, groups, opt: _Options, quiet, stderr):
+    """Every run of ``groups``, sorted by (method order, n, seed); and the wall time."""
+    kwargs = {"check": opt.check, "dist": opt.dist}
+    if inp.points is not None:
+        kwargs["points"] = inp.points
+    total = sum(len(g.sizes) * len(g.seeds) for g in groups)
+    t0 = time.perf_counter()
+    with Progress(total, label=f"planar {inp.label}", file=stderr, enabled=not quiet) as bar:
+        rows = _execute(inp.experiment, groups, kwargs, opt.jobs, opt.time_budget, bar)
+    wall = time.perf_counter() - t0
+    method_order = [g.method for g in groups]
+    rows.sort(key=lambda r: (method_order.index(r["method"]), r["n"],
+                             -1 if r["seed"] is None else r["seed"]))
+    return rows, wall
+
+
+def _timings(rows, order):
+    out = {}
+    for m in order:
+        ts = [r["time_s"] for r in rows if r["method"] == m and r["time_s"] is not None]
+        ok = [r for r in rows if r["method"] == m and r["status"] == "ok"]
+        out[m] = {"runs": len(ok), "total_s": float(sum(ts)), "max_s": float(max(ts)) if ts else None,
+                  "max_n": max((r["n"] for r in ok), default=None)}
+    return out
+
+
+def _settings(name, inp: _Inputs, variants, opt: _Options) -> dict:
+    experiment = inp.experiment
+    settings = {"name": inp.label, "experiment": experiment, "sizes": inp.sizes, "seeds": inp.seeds,
+                "variants": list(variants), "jobs": opt.jobs, "time_budget_s": opt.time_budget,
+                "mwt_max": opt.mwt_max, "greedy_max": opt.greedy_max, "quick": bool(opt.quick),
+                "check": bool(opt.check)}
+    if experiment == "random":
+        settings["dist"] = opt.dist
+    if experiment == "file":
+        settings["file"] = os.path.abspath(os.fspath(name))
+    if experiment in CONSTRUCTIONS:
+        settings["placements"] = {str(s): {"angle": placement(experiment, s)[0],
+                                           "shift": placement(experiment, s)[1].tolist()}
+                                  for s in inp.seeds}
+    return settings
+
+
+def _environment() -> dict:
+    import scipy
+    return {"python": platform.python_version(), "numpy": np.__version__,
+            "scipy": scipy.__version__, "platform": platform.platform(),
+            "cpu_count": os.cpu_count()}
+
+
+def _write_files(result, out, columns, plot, quiet, stdout) -> dict:
+    """Write CSV, runs CSV, Markdown, JSON (and PNG) of ``result`` to folder ``out``."""
+    label = result["experiment"]
+    os.makedirs(out, exist_ok=True)
+    files = {"csv": os.path.join(out, f"{label}.csv"),
+             "runs_csv": os.path.join(out, f"{label}_runs.csv"),
+             "json": os.path.join(out, f"{label}.json"),
+             "markdown": os.path.join(out, f"{label}.md")}
+    if plot:
+        try:
+            files["png"] = plot_results(result, os.path.join(out, f"{label}.png"))
+        except ImportError:
+            if not quiet:
+                print("matplotlib is not installed: no PNG; install the extra mwst[plot]",
+                      file=stdout)
+    result["files"] = files
+    write_csv(files["csv"], [c for c, _, _ in columns], result["table"])
+    write_csv(files["runs_csv"], RUN_COLUMNS, result["runs"])
+    with open(files["markdown"], "w", encoding="utf-8") as fh:
+        fh.write(format_markdown(result))
+    write_json(result, files["json"])
+    if not quiet:
+        print("", file=stdout)
+        for k, v in files.items():
+            print(f"wrote {k:9s} {v}", file=stdout)
+    return files
+
+
+def _print_status(result, stdout):
+    rows = result["runs"]
+    n_ok = sum(r["status"] == "ok" for r in rows)
+    print(f"{n_ok}/{len(rows)} runs measured; wall time {result['wall_time_s']:.1f}s with "
+          f"{result['settings']['jobs']} worker(s)", file=stdout)
+    for r in rows:
+        if r["status"] == "failed":
+            print(f"FAILED (a bug?): {r['method']} n={r['n']} seed={r['seed']}: {r['note']}",
+                  file=stdout)
+
+
+# ----------------------------------------------------------------------------- the run
+
+def run_experiment(name: str, sizes=None, seeds=None, out=None, *, quick: bool = False,
+                   plot: bool = True, jobs=None, time_budget=DEFAULT_TIME_BUDGET,
+                   mwt_max=DEFAULT_MWT_MAX, greedy_max=DEFAULT_GREEDY_MAX, dist="uniform",
+                   check: bool = False, quiet: bool = False, stdout=None, stderr=None) -> dict:
+    """Run one experiment; print the table and fits; write CSV, JSON, Markdown and PNG.
+
+    Each method walks its sizes upwards; once a run took longer than ``time_budget``
+    seconds, or is predicted to (the time extrapolated with the growth exponent
+    measured between the last two sizes), the method's larger sizes are skipped, as
+    are sizes above ``mwt_max`` (the O(n^3) dynamic program) and ``greedy_max``
+    (O(n^2) memory).  Skipped runs stay in the files with the reason.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`EXPERIMENTS` or the path of a point file.
+    sizes, seeds : sequence of int, optional
+        Default :data:`DEFAULT_SIZES` / :data:`DEFAULT_SEEDS` (with ``quick``:
+        :data:`QUICK_SIZES` / :data:`QUICK_SEEDS`).  Ignored for a point file.
+    out : path, optional
+        Output folder, default ``results/planar/<name>``; ``False`` writes nothing.
+    quick : bool
+        The small default sizes and seeds.
+    plot : bool
+        Draw the PNG (needs matplotlib).
+    jobs : int, optional
+        Worker processes (default ``min(2, cpu count)``; 1: this process).
+    time_budget : float or None
+        Seconds per run (the guard above); ``None``: no time guard.
+    mwt_max, greedy_max : int
+        Largest ``n`` for the exact MWT and for greedy.
+    dist : str
+        ``random`` only: a key of :data:`DISTRIBUTIONS`.
+    check : bool
+        Validate every triangulation with :func:`planar.check` (slower).
+    quiet : bool
+        Print nothing (files are still written).
+    stdout, stderr : file, optional
+        Where the text and the progress bar go (default ``sys.stdout``, ``sys.stderr``).
+
+    Returns
+    -------
+    dict
+        The JSON file's content: ``experiment``, ``claim``, ``settings``,
+        ``environment``, ``runs``, ``columns``, ``table``, ``fits``, ``timings``,
+        ``wall_time_s``, ``files``.
+
+    Raises
+    ------
+    ValueError
+        For an unknown experiment (and no such file), sizes below 3, negative seeds or
+        an unknown distribution.
+    """
+    stdout = sys.stdout if stdout is None else stdout
+    stderr = sys.stderr if stderr is None else stderr
+    inp = _resolve(name, sizes, seeds, quick, dist)
+    if jobs is None:
+        jobs = min(2, os.cpu_count() or 1)
+    opt = _Options(jobs=max(1, int(jobs)), time_budget=time_budget, mwt_max=mwt_max,
+                   greedy_max=greedy_max, dist=dist, quick=quick, check=check)
+    variants = _variants()
+    groups = _make_groups(inp, variants, opt)
+    rows, wall = _measure_all(inp, groups, opt, quiet, stderr)
+
+    experiment = inp.experiment
+    table = build_table(experiment, rows, inp.sizes, inp.seeds, variants)
+    columns = table_columns(experiment, variants)
+    result = {
+        "experiment": inp.label,
+        "claim": EXPERIMENTS.get(experiment, f"every quadtree variant and baseline on {inp.label}"),
+        "settings": _settings(name, inp, variants, opt),
+        "environment": _environment(),
+        "wall_time_s": wall,
+        "runs": rows,
+        "columns": [c for c, _, _ in columns],
+        "table": table,
+        "fits": fit(experiment, table, variants),
+        "timings": _timings(rows, [g.method for g in groups]),
+        "files": {},
+    }
+    if not quiet:
+        print(format_table(result), file=stdout)
+        print("", file=stdout)
+        print(format_fits(result), file=stdout)
+    if out is not False:
+        out = os.path.join("results", "planar", inp.label) if out is None else os.fspath(out)
+        _write_files(result, out, columns, plot, quiet, stdout)
+    if not quiet:
+        _print_status(result, stdout)
+    return result
