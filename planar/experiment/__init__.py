@@ -68,7 +68,8 @@ Modules: :mod:`~planar.experiment.defaults` (experiments, sizes, seeds, guards),
 :mod:`~planar.experiment.points` (the point sets), :mod:`~planar.experiment.measurement`
 (one run), :mod:`~planar.experiment.runs` (the runner), :mod:`~planar.experiment.tables`,
 :mod:`~planar.experiment.fits`, :mod:`~planar.experiment.reports` (text and Markdown),
-:mod:`~planar.experiment.plots` and :mod:`~planar.experiment.cli`.
+:mod:`~planar.experiment.plots`, :mod:`~planar.experiment.angles` (``python -m planar
+experiment angles``) and :mod:`~planar.experiment.cli`.
 """
 from .defaults import (DEFAULT_GREEDY_MAX, DEFAULT_MWT_MAX, DEFAULT_SEEDS, DEFAULT_SIZES,
                        DEFAULT_TIME_BUDGET, EXPERIMENTS, QUICK_SEEDS, QUICK_SIZES, RUN_COLUMNS)

@@ -6,7 +6,7 @@ import argparse
 import os
 import sys
 
-from ..angles import main as angles_main
+from .angles import main as angles_main
 from .defaults import (DEFAULT_GREEDY_MAX, DEFAULT_MWT_MAX, DEFAULT_SIZES, DEFAULT_TIME_BUDGET,
                        EXPERIMENTS)
 from .points import DISTRIBUTIONS
