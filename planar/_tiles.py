@@ -40,7 +40,9 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["Tile", "TILES", "tile_boundary", "tile_margins", "CANONICAL"]
+from .result import triangle_angles
+
+__all__ = ["Tile", "TILES", "tile_boundary", "tile_angles", "tile_margins", "counter_clockwise", "CANONICAL"]
 
 #: Corner order: c0 = (0, 0), c1 = (1, 0), c2 = (1, 1), c3 = (0, 1); config = sum(bit_k << k).
 CORNERS = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=np.int64)
@@ -105,7 +107,23 @@ def tile_boundary(bits):
     return np.array(pts, dtype=np.int64)
 
 
-def _orient(P, T):
+def counter_clockwise(P, T):
+    """The triangles ``T`` with every clockwise one reversed.
+
+    Parameters
+    ----------
+    P : (n, 2) ndarray
+        Vertex coordinates.
+    T : (t, 3) int ndarray
+        Triangles, indices into ``P``; none degenerate.
+
+    Returns
+    -------
+    (t, 3) int ndarray
+        A copy of ``T`` whose rows are counter-clockwise (the ndtree convention
+        for ``simplices``): a row with a negative cross product of its edge
+        vectors has its last two vertices swapped.
+    """
     V = P[T]
     cr = (V[:, 1, 0] - V[:, 0, 0]) * (V[:, 2, 1] - V[:, 0, 1]) - (V[:, 1, 1] - V[:, 0, 1]) * (V[:, 2, 0] - V[:, 0, 0])
     T = T.copy()
@@ -117,7 +135,7 @@ def _delaunay_tile(grid, interior):
     from scipy.spatial import Delaunay
     P = np.concatenate([grid / 4.0, interior])
     T = Delaunay(P).simplices.astype(np.int64)
-    return Tile(grid, interior, _orient(P, T))
+    return Tile(grid, interior, counter_clockwise(P, T))
 
 
 def _sym(k):
@@ -190,7 +208,19 @@ TILES = _build()
 
 
 def tile_angles(tile: Tile) -> np.ndarray:
-    from .result import triangle_angles
+    """The angles of a tile's triangles.
+
+    Parameters
+    ----------
+    tile : Tile
+        One entry of :data:`TILES`.
+
+    Returns
+    -------
+    (t, 3) ndarray
+        Degrees, per triangle and corner (:func:`planar.result.triangle_angles`
+        of the tile on the unit square).
+    """
     return triangle_angles(tile.points(), tile.tris)
 
 

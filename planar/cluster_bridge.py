@@ -130,7 +130,7 @@ def _build_annulus(segments):
     c = P[T].mean(axis=1)
     normals = np.stack([np.cos(np.arange(8) * math.pi / 4), np.sin(np.arange(8) * math.pi / 4)], 1)
     keep = (np.abs(c).max(axis=1) > 0.5) & np.all(c @ normals.T < apothem, axis=1)
-    T = _tiles._orient(P, T[keep])             # counter-clockwise
+    T = _tiles.counter_clockwise(P, T[keep])
     V = P[T]
     area = 0.5 * ((V[:, 1, 0] - V[:, 0, 0]) * (V[:, 2, 1] - V[:, 0, 1])
                   - (V[:, 1, 1] - V[:, 0, 1]) * (V[:, 2, 0] - V[:, 0, 0])).sum()

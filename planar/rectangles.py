@@ -30,10 +30,11 @@ outside the circle on that side (``eps (w/2 - eps) < h^2 / 4``) and its foot
 inside it, so the apex must sit almost above the half side's end -- any ``w``
 works.  ``eps = h^2 / (4 w)`` balances the two near-right angles (the apex angle
 of that triangle and the angles at the interior points in the middle pair), so
-the largest angle is about ``90 - (180 / pi) * h / (2 w)`` degrees (measured:
-76.0 for ``w = 1``, 89.857 for ``w = 100``, 89.9965 for ``w = 4096``).  Eight
-acute triangles per strip, seven Steiner points per rectangle; every angle is below 90 degrees, but angles near ``h / w`` radians
-are small -- Theorem 5 bounds the largest angle only.
+the largest angle is about ``90 - (180 / pi) * h / (2 w)`` degrees (76.0 for
+``w = 1``, 89.857 for ``w = 100``, 89.9965 for ``w = 4096``).  Eight acute
+triangles per strip, seven Steiner points per rectangle; every angle is below 90
+degrees, but angles near ``h / w`` radians are small -- Theorem 5 bounds the
+largest angle only.
 
 Precision: the near-right angles have a margin of ``~1 / (4 w)`` radians, and
 vertex coordinates carry absolute rounding of ``~M 2^-52`` (``M`` the largest
@@ -47,6 +48,8 @@ far from the origin with many squares the rectangles are narrowed to keep it
 from __future__ import annotations
 
 import numpy as np
+
+from . import _tiles
 
 __all__ = ["MergedRow", "rectangle_triangulation", "width_limit", "KEEP", "WIDTH_MAX", "ROW_CAP"]
 
@@ -218,7 +221,6 @@ class MergedRow:
         midpoints and interior points, one vertex per rectangle is appended (the
         middle line's midpoint); 14 triangles are overwritten in place and 2 per
         rectangle appended.  Returns ``(coords, tris)``."""
-        from . import _tiles
         k = len(self.spacers)
         lf = tree.leaf_of(np.zeros(k, dtype=np.int64), np.stack([self.spacers, np.zeros(k, dtype=np.int64)], 1))
         ng, ni, nt = mesh.leaf_ngrid[lf], mesh.leaf_nint[lf], mesh.leaf_ntri[lf]
