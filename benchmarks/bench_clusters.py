@@ -76,7 +76,7 @@ def plot(rows, path):
     import matplotlib.pyplot as plt
     from matplotlib.collections import PolyCollection
 
-    from planar.cluster_bridge import annulus_apothem, cluster_tile
+    from planar.nonobtuse.bridge import annulus_apothem, cluster_tile
 
     fig, axes = plt.subplots(1, 4, figsize=(16, 4.2))
     ok = [r for r in rows if "error" not in r["shortcut"] and "error" not in r["plain"]]

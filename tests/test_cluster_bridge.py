@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import planar
-from planar import cluster_bridge as cb
+from planar.nonobtuse import bridge as cb
 from planar.nonobtuse import max_angle
 
 

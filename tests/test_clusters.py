@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ndtree.check import check
-from planar.clusters import ISOLATION, find_clusters
+from planar.nonobtuse.clusters import ISOLATION, find_clusters
 from planar.nonobtuse import max_angle, nonobtuse
 
 
@@ -83,7 +83,7 @@ def test_no_cluster_test_is_sound(monkeypatch):
     """planar.clusters._no_cluster_possible (the shortcut past the spanning tree):
     where it says no cluster can exist, the full search finds none; it says so on
     uniform points, and not where a cluster sits at the isolation threshold."""
-    from planar import clusters as cl
+    from planar.nonobtuse import clusters as cl
     rng = np.random.default_rng(11)
     cases = [rng.random((n, 2)) * 10 ** rng.uniform(-4, 4) + rng.uniform(-1e3, 1e3, 2)
              for n in (3, 10, 200, 3000)]

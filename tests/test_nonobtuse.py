@@ -236,7 +236,7 @@ def test_certified_template_copies(name):
     in output coordinates, and ``max_angle`` with it is the exact maximum (with
     merged rectangles and clusters too)."""
     import planar.angle_bounded as ab
-    from planar.clusters import triangulate_with_clusters
+    from planar.nonobtuse.clusters import triangulate_with_clusters
     from planar.nonobtuse import max_angle
     P = datasets.make(name, 400, 2, seed=3)
     frame = Frame(P, "height", row_cap=None)

@@ -46,9 +46,10 @@ import numpy as np
 
 from ndtree import _threads
 
-from . import angle_bounded as _ab
-from . import cluster_bridge as _cb
-from .result import PlanarTriangulation
+from .. import angle_bounded as _ab
+from ..result import PlanarTriangulation
+from .chains import chain_size, chains
+from .templates import annulus_apothem, square_boundary
 
 __all__ = ["find_clusters", "ISOLATION", "INNER_MARGIN", "RATIO_FLOOR", "triangulate_with_clusters"]
 
@@ -237,7 +238,7 @@ def _plan(h1, extent, mag):
     :data:`RATIO_FLOOR` and the room the next bridge needs allow, while landing
     at once would leave the cluster's tree more than 4 extra levels.  Vectorised
     over the chains, a round per bridge."""
-    a8, a16 = _cb.annulus_apothem(8), _cb.annulus_apothem(16)
+    a8, a16 = annulus_apothem(8), annulus_apothem(16)
     h = np.asarray(h1, dtype=np.float64).copy()
     target = INNER_MARGIN * np.asarray(extent, dtype=np.float64)
     K = len(h)
@@ -273,78 +274,6 @@ def _plan(h1, extent, mag):
     depth[act] = 0                                 # pragma: no cover - each step shrinks h by 2^-16
     R = np.stack(cols, axis=1) if cols else np.zeros((K, 0))
     return R, depth, sigma
-
-
-def _chains(centre, h1, R, depth, link, inner_bnd, base):
-    """Vertices (grid units) and triangles of the chains of bridges.
-
-    ``centre (K, 2)``, ``h1 (K,)``: the proxies' positions and tile sides;
-    ``R, depth``: the chains' ratios (:func:`_plan`); ``link (K, 8)``: the final ids of each
-    proxy's link (counter-clockwise from 0 degrees); ``inner_bnd (K, 64)``: the
-    final ids of each last square's boundary (:func:`~planar.cluster_bridge.square_boundary`
-    order); ``base``: the first final id for new vertices.  Returns ``(points,
-    tris, sigma)`` with ``sigma (K,)`` the last squares' sides."""
-    AP, AT = _cb.annulus(8)
-    LP, LT = _cb.annulus(16)                     # the last one, around the cluster's own tree
-    a8, a16 = _cb.annulus_apothem(8), _cb.annulus_apothem(16)
-    ns8, ns16 = len(AP) - 40, len(LP) - 72
-    BP, BT = _cb._tile_block(4)
-    b_c = int(np.flatnonzero(np.all(BP == 2.0, axis=1))[0])
-    b_bnd = np.array([int(np.flatnonzero(np.all(BP == 4 * (s + 0.5), axis=1))[0]) for s in _cb.square_boundary(8)])
-    fresh = np.setdiff1d(np.setdiff1d(np.arange(len(BP)), b_bnd), [b_c])
-    star = np.any(BT == b_c, axis=1)
-    lk = np.unique(BT[star][BT[star] != b_c])
-    lk = lk[np.argsort(np.degrees(np.arctan2(BP[lk, 1] - 2.0, BP[lk, 0] - 2.0)) % 360)]
-    BT = BT[~star]
-    K = len(depth)
-    h = np.asarray(h1, dtype=np.float64).copy()
-    link = np.asarray(link).copy()
-    sigma = np.zeros(K)
-    pts, tris = [], []
-    for lv in range(int(depth.max())):
-        act = np.flatnonzero(depth > lv)
-        last = depth[act] == lv + 1
-        for grp in (act[last], act[~last]):
-            if not len(grp):
-                continue
-            is_last = bool(depth[grp[0]] == lv + 1)
-            k = len(grp)
-            eps = R[grp, lv] * h[grp]
-            sg = eps / (a16 if is_last else a8)
-            c = centre[grp]
-            ns = ns16 if is_last else ns8
-            nnew = 8 + ns + (0 if is_last else 32 + len(fresh))
-            ids0 = base + nnew * np.arange(k)
-            base += nnew * k
-            # local ids: octagon, annulus Steiner, then (not last) block boundary and block inside
-            oct_ids = ids0[:, None] + np.arange(8)
-            st_ids = ids0[:, None] + 8 + np.arange(ns)
-            tpl, tpl_t, nq = (LP, LT, 64) if is_last else (AP, AT, 32)
-            new = [c[:, None, :] + sg[:, None, None] * tpl[None, nq:]]
-            if is_last:
-                q_ids = inner_bnd[grp]
-                sigma[grp] = sg
-            else:
-                q_ids = ids0[:, None] + 8 + ns + np.arange(32)
-                f_ids = ids0[:, None] + 8 + ns + 32 + np.arange(len(fresh))
-                new.append(c[:, None, :] + sg[:, None, None] * AP[None, :32])
-                new.append(c[:, None, :] + sg[:, None, None] * (BP[fresh] / 4.0 - 0.5)[None])
-            pts.append(np.concatenate(new, axis=1).reshape(-1, 2))
-            # the bridge from the link to the octagon
-            o = np.arange(8)
-            thin = np.stack([oct_ids[:, o], oct_ids[:, (o - 1) % 8], link[grp][:, o]], axis=2)
-            fat = np.stack([oct_ids[:, o], link[grp][:, o], link[grp][:, (o + 1) % 8]], axis=2)
-            tris += [thin.reshape(-1, 3), fat.reshape(-1, 3)]
-            amap = np.concatenate([q_ids, oct_ids, st_ids], axis=1)          # annulus template ids
-            tris.append(np.take_along_axis(amap[:, None, :], tpl_t[None], axis=2).reshape(-1, 3))
-            if not is_last:
-                bmap = np.full((k, len(BP)), -1, dtype=np.int64)
-                bmap[:, b_bnd] = q_ids
-                bmap[:, fresh] = f_ids
-                tris.append(np.take_along_axis(bmap[:, None, :], BT[None], axis=2).reshape(-1, 3))
-                link[grp] = bmap[:, lk]
-                h[grp] = sg / 4
-    return np.concatenate(pts), np.concatenate(tris), sigma
 
 
 def triangulate_with_clusters(P, frame, build, *, isolation=ISOLATION):
@@ -438,11 +367,11 @@ def _attempt_shortcut(P, frame, G, groups, build, isolation):
     base = n + (No - n_out)
     # inner vertices: members keep their input ids, the others follow the chains
     is_in = orig >= 0
-    n_chain = int(_chain_size(depth).sum())
+    n_chain = int(chain_size(depth).sum())
     imap = np.empty(len(cl), dtype=np.int64)
     imap[is_in] = orig[is_in]
     imap[~is_in] = base + n_chain + np.arange(int((~is_in).sum()))
-    cpts, ctris, sigma = _chains(centre, h1, R, depth, omap[link], imap[bnd], base)
+    cpts, ctris, sigma = chains(centre, h1, R, depth, omap[link], imap[bnd], base)
     if not np.allclose(sigma, sig, rtol=1e-12, atol=0):  # pragma: no cover
         raise RuntimeError("internal error: the chains' last squares differ from the plan")
     # coordinates: inner points of cluster i: centre_i + sigma_i (u - 1/2), grid units
@@ -484,17 +413,6 @@ def _star_link(points, star_tris, centre_ids, frame):
     if not np.array_equal(np.sort(ray, axis=1), np.broadcast_to(np.arange(8), ray.shape)):  # pragma: no cover
         raise RuntimeError("internal error: a proxy's link is not on the eight rays")
     return np.take_along_axis(link, np.argsort(ray, axis=1), axis=1)
-
-
-def _chain_size(levels):
-    """New vertices of a chain of ``levels`` bridges (:func:`_chains`)."""
-    return (8 + _NS8 + 32 + _BLOCK_FRESH) * (levels - 1) + 8 + _NS16
-
-
-# a 4 x 4 block of tiles: vertices other than its boundary and its (bridged) centre
-_BLOCK_FRESH = len(_cb._tile_block(4)[0]) - 32 - 1
-# Steiner points of the two annuli
-_NS8, _NS16 = len(_cb.annulus(8)[0]) - 40, len(_cb.annulus(16)[0]) - 72
 
 
 def _inner_batch(G, groups, ids, centre, sig, bits, build, isolation, stats):
@@ -542,7 +460,7 @@ def _split_batch(tri, K):
     on = (x == 0) | (x == 1) | (y == 0) | (y == 1)
     k = 16                                             # segments a side (the ring of eighths, halved)
     bnd = np.full((K, 4 * k), -1, dtype=np.int64)
-    sq = _cb.square_boundary(k) + 0.5
+    sq = square_boundary(k) + 0.5
     code = np.rint(sq[:, 0] * k).astype(np.int64) * (k + 1) + np.rint(sq[:, 1] * k).astype(np.int64)
     slot = np.full((k + 1) ** 2, -1, dtype=np.int64)
     slot[code] = np.arange(4 * k)
