@@ -1,11 +1,11 @@
-"""Benchmark the nonobtuse cluster shortcut (Theorem 5, Figs. 7, 8(a); planar.clusters).
+"""Benchmark the nonobtuse cluster shortcut (Theorem 5, Figs. 7, 8(a); planar.nonobtuse.clusters).
 
 Plants pairs of points ``gap`` apart among ``n`` uniform points and triangulates
 them with ``planar.nonobtuse.nonobtuse`` with and without the shortcut, in the
 same run.  Prints, per gap: the pairs bridged and dissolved, the extra Steiner
 points per pair over the same uniform points alone, the largest angle and the
 time; with ``--plot FILE`` also draws the extra Steiner points per pair against
-the gap, and the chain of bridges of ``cluster_bridge.cluster_tile`` at three
+the gap, and the chain of bridges of ``planar.nonobtuse.bridge.cluster_tile`` at three
 zooms.  Asserts nothing.
 
 Examples::

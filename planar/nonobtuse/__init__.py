@@ -1,6 +1,14 @@
 """The nonobtuse quadtree triangulation (Section 3.3, Theorem 5) -- what is built, and
 how it differs from the paper.
 
+Modules: :mod:`~planar.nonobtuse.build` (:func:`nonobtuse`, :func:`max_angle`),
+:mod:`~planar.nonobtuse.clusters` (finding clusters, the shortcut),
+:mod:`~planar.nonobtuse.bridge` (the connection across a scale gap, and
+:func:`~planar.nonobtuse.bridge.cluster_tile`), :mod:`~planar.nonobtuse.chains`
+(chains of bridges) and :mod:`~planar.nonobtuse.templates` (their fixed pieces).
+The merged rectangles are :mod:`planar.rectangles`, the tiles :mod:`planar._tiles`
+(shared with :mod:`planar.angle_bounded`).
+
 What is built
 -------------
 * *Root squares* (Section 3.3, "we can do better in this problem"): the row of
@@ -8,20 +16,19 @@ What is built
   across the diagonal -- 4/3 of it, an eighth of a square of margin above and
   below (the tree refines a few levels more near the row's edges) -- not
   expanded to at most n squares as in Section 3.2, so the covered area is a
-  constant times ``diameter x height`` (measured: 2.3 to 3.6 times the hull's
-  area on fat inputs).
+  constant times ``diameter x height``.
 * *Merged rectangles* (Fig. 8(b), :mod:`planar.rectangles`; ``merge=True``, the
   default): each square holding a point and two empty squares on either side are
   kept, longer runs of empty squares become rectangles with 16 acute triangles
   and 7 Steiner points each, so thin input keeps the side proportional to its
-  height with O(n) Steiner points.  Measured: 300 points of height 1e-5 cover
-  1.4 times the hull's area (86 times with ``merge=False``, whose ``4 n`` equal
-  squares are ``diameter / (4 n)`` high); the row is capped at ``ROW_CAP = 2^20``
-  squares for float64 (height 1e-12 of the length: ratio ~10^3).  The
-  rectangles' triangles are acute with small angles (largest ``90 - 14.3 / w``
-  degrees for a rectangle ``w`` squares long, at most 89.9965), so with
-  rectangles the angle range is (0, 90); input whose row needs no merging (fat
-  input) is unchanged, bit for bit.
+  height with O(n) Steiner points (``merge=False`` uses ``4 n`` equal squares,
+  ``diameter / (4 n)`` high, whatever the height); the row is capped at
+  ``ROW_CAP = 2^20`` squares, the float64 margin of the rectangles' near-right
+  angles.  The rectangles' triangles are acute with small angles (largest
+  ``90 - 14.3 / w`` degrees for a rectangle ``w`` squares long, at most
+  89.9965), so with rectangles the angle range is (0, 90); input whose row needs
+  no merging (fat input) gets the same output as with ``merge=False``, bit for
+  bit.
 * The well-separated, fully balanced quadtree, the acute tiles and the warp of
   :mod:`planar.angle_bounded` (every tile triangle has all angles in [40.5, 75.5]
   degrees), followed by the same local optimisation of the warped vertices, so
@@ -35,34 +42,14 @@ What is built
   below): tight, isolated groups of points are bridged to their own small
   trees with a constant number of acute triangles each.
 
-Measured
---------
-Over the tests/datasets catalogue at n = 1000: max angle <= 80.0 degrees (min
->= 36.0) on every dataset except the two with clusters -- ``tiny_separation``
-(pairs 1e-12 apart: the cluster shortcut, below; with ``clusters=False`` [36.02,
-79.999], after the rounding repair of :mod:`planar.angle_bounded`) and
-``mixed_scales`` (one cluster of 500 points 1e-7 across, shortcut once: angles
-in [0.17, 89.92], 266 Steiner points per point against 275) -- and
-``collinear`` (nearly collinear: 1012 rectangles, angles in [0.007, 89.9968],
-area ratio 8.6e9 instead of 2.2e12); 212 to 550
-Steiner points per input point; with pairs 1e-12 apart 1464 (455 of the 500
-pairs bridged, angles in [0.0014, 89.99932]; 5049 with ``clusters=False``).
-Planted pairs among 1000 uniform points cost 1812 to 2678 Steiner points each
-for gaps of 1e-8 to 1e-11 (6050 to 8951 without the shortcut).  Uniform points:
-254.9 per point at 10^4 and 252.0 at 10^5 (with the fixed warp gap
-before: 311.4 and 311.1), 5.0e7 triangles; wall time best of 3 at 10^5 8.39-8.97 s
-in four runs, and 2.6 GB (session 12; see :mod:`planar.angle_bounded`, the same
-pipeline, 7.9-8.9 s; the test that no cluster exists adds 0.1 s (the cluster
-search's spanning tree, 0.3 s, runs only where it fails), the certificate 0.05 s
-and ``stats["max_angle"]`` 0.3 s, over the 7% of the triangles it does not certify).
-
 Differences from the paper (stated plainly)
 -------------------------------------------
-* **Our own connection to clusters** (Figs. 7, 8(a); :mod:`planar.clusters`,
-  :mod:`planar.cluster_bridge`), not the paper's mirrored copies, whose
+* **Our own connection to clusters** (Figs. 7, 8(a); :mod:`planar.nonobtuse.clusters`,
+  :mod:`planar.nonobtuse.bridge`), not the paper's mirrored copies, whose
   arrangement the text does not pin down.  A cluster (two or more points, of
-  any number, whose extent is at most 2^-15 of their distance to the rest;
-  found from the minimum spanning tree) is replaced by a proxy point; the
+  any number, whose extent is at most 2^-15 of their distance to the rest,
+  :data:`~planar.nonobtuse.clusters.ISOLATION`; found from the minimum spanning
+  tree) is replaced by a proxy point; the
   proxy's square moves rigidly onto it (the "local rearrangement"), so its star
   is the exact corner star of four tiles, whose link lies on the eight rays at
   multiples of 45 degrees.  The star's centre becomes a regular
@@ -70,28 +57,26 @@ Differences from the paper (stated plainly)
   isosceles triangle, acute for any scale gap.  An annulus template, and
   4 x 4 blocks of tiles bridged again, lead down to a square 8 extents across
   that holds the cluster's own tree.  So a cluster costs O(1) Steiner points
-  whatever its gap -- 1800 to 2700 for a pair, against ~950 more per decade of
-  gap without the shortcut -- and the count is O(n) as in Theorem 5, as far as
+  whatever its gap, where the ring-by-ring separation costs a ring of squares
+  per level of the gap, and the count is O(n) as in Theorem 5, as far as
   float64 reaches.  The price: the thin triangles' angles come within
   ``0.83 ratio`` radians of 90 degrees (ratio >= 2^-16: above 89.9993
   degrees), so with clusters the angle range is (0, 90).  ``clusters=False``
   restores the ring-by-ring separation (O(n + sum of log(1 / gap)) Steiner
   points, angles in [36, 80]).
 * **float64 limits the shortcut.**  A thin triangle's margin must exceed the
-  rounding of its vertices (:func:`planar.cluster_bridge.max_ratio_error`), so
+  rounding of its vertices (:func:`planar.nonobtuse.bridge.max_ratio_error`), so
   the thinnest bridge allowed grows as squares shrink, and a cluster's own tree
   gets the depth that float64 leaves below its square.  Clusters that do not
-  fit are *dissolved* into the ordinary tree (``stats["clusters_dissolved"]``):
-  on the catalogue's pairs 1e-12 apart, 52 of 500.  A cluster inside a cluster
-  needs two gaps of 2^15 or more plus its own tree's levels out of float64's 45
-  bits, so the inner one is usually dissolved (tests/test_clusters.py has such a
-  case).
+  fit are *dissolved* into the ordinary tree (``stats["clusters_dissolved"]``).
+  A cluster inside a cluster needs two gaps of 2^15 or more plus its own tree's
+  levels out of float64's 45 bits, so the inner one is usually dissolved
+  (tests/test_clusters.py has such a case).
 * **Two strips, not three** (Fig. 8(b)): our tiles carry one point (the
   midpoint) on a side, the paper's two, so a rectangle splits into two narrow
   rectangles; each gets its long sides' midpoints and two interior points, as
-  in the paper.  (An earlier version of this docstring claimed such a strip has
-  no acute triangulation; it has -- the interior points sit almost above the
-  long side's midpoint, :mod:`planar.rectangles`.)
+  in the paper (the interior points sit almost above the long side's midpoint,
+  which makes every triangle acute whatever the width, :mod:`planar.rectangles`).
 """
 from .build import max_angle, nonobtuse
 

@@ -96,12 +96,24 @@ def cluster_tile(ratio: float = 2.0 ** -12, depth: int = 1) -> PlanarTriangulati
     depth : int
         Number of bridges, >= 1.
 
+    Returns
+    -------
+    PlanarTriangulation
+        ``variant="cluster_tile"``, no input points, ``domain`` the unit square;
+        ``stats`` holds ``ratio``, ``depth``, ``scale_gap`` and
+        ``innermost_tile`` (the innermost tiles' side).
+
     Raises
     ------
     ValueError
         For a ratio outside (0, 1/16], a depth below 1, or a chain whose
         innermost octagon is too small for float64 to keep its thin triangles
         acute (:func:`max_ratio_error` above 1/64).
+
+    References
+    ----------
+    Section 3.3, Theorem 5, Figs. 7 and 8(a): the cluster connection, here
+    our octagon bridge instead of the paper's mirrored copies.
 
     Examples
     --------

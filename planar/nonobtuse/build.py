@@ -21,21 +21,50 @@ __all__ = ["nonobtuse", "max_angle"]
 
 
 def max_angle(points, tris, chunk=1 << 15, *, certified=None):
-    """The largest angle (degrees) of triangles ``points[tris]``, from the same
-    scaled coordinate differences as :func:`planar.result.triangle_angles` (a
-    power of two, exact): the smallest cosine ``a . b / (|a| |b|)`` over all corners, one
-    ``arccos`` at the end (no (T, 3) angle table; agrees with ``atan2`` to ~1e-12
-    degrees).  Each edge's difference and squared length is computed once and
-    shared by its two corners (bitwise the same cosines: ``u - v == -(v - u)`` in
-    IEEE arithmetic), in cache-sized chunks, each corner's coordinates in one
-    gather of rows (no scaled copy of the points).
+    """The largest angle (degrees) of the triangles ``points[tris]``, exactly.
 
-    ``certified = (mask, bound)`` (optional): the triangles of ``mask`` have no
-    angle above ``bound`` (the builder's template copies and the warped
-    triangles it measured below the templates' largest angle,
-    :func:`planar.angle_bounded._template_certificate`); only the others are
-    measured, and all of them if their largest angle does not exceed ``bound``,
-    so the result is the exact maximum either way."""
+    The angles come from the same scaled coordinate differences as
+    :func:`planar.result.triangle_angles` (divided by a power of two, exact): the
+    smallest cosine ``a . b / (|a| |b|)`` over all corners, one ``arccos`` at the
+    end (no (T, 3) angle table; agrees with ``atan2`` to ~1e-12 degrees).  Each
+    edge's difference and squared length is computed once and shared by its two
+    corners (bitwise the same cosines: ``u - v == -(v - u)`` in IEEE
+    arithmetic), in cache-sized chunks on threads, each corner's coordinates in
+    one gather of rows (no scaled copy of the points).
+
+    Parameters
+    ----------
+    points : (N, 2) array_like
+        Vertex coordinates.
+    tris : (T, 3) array_like of int
+        Triangles, indices into ``points``.
+    chunk : int
+        Triangles per chunk.
+    certified : tuple (mask, bound), optional
+        The triangles of ``mask`` ((T,) bool) have no angle above ``bound``
+        (the builder's template copies and the warped triangles it measured
+        below the templates' largest angle:
+        :func:`planar.angle_bounded.build_quadtree_triangulation` with
+        ``certify=True``).  Only the others are measured, and all of them if
+        their largest angle does not exceed ``bound``, so the result is the
+        exact maximum either way.
+
+    Returns
+    -------
+    float
+        The largest angle in degrees; 0.0 without triangles.
+
+    Raises
+    ------
+    ValueError
+        If ``mask`` does not have one row per triangle.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> round(max_angle(np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]), [[0, 1, 2]]), 9)
+    90.0
+    """
     P = np.ascontiguousarray(points, dtype=np.float64)
     T = np.asarray(tris)
     if not len(T):
@@ -54,8 +83,8 @@ def _largest(P, T, chunk, skip):
     scale = _pow2_scale(P)                   # a power of two: dividing is exact
     rows = None
     if skip is not None:
-        # the rows measured (7% of them at 10^5 uniform points), listed first in
-        # pieces on threads, then gathered chunk by chunk
+        # the rows measured, listed first in pieces on threads, then gathered
+        # chunk by chunk
         piece = 1 << 22
         rows = np.concatenate(_threads.run(lambda i: i + np.flatnonzero(~skip[i:i + piece]),
                                            range(0, len(skip), piece), work=len(skip)) or [np.zeros(0, np.int64)])
@@ -88,8 +117,9 @@ def _largest(P, T, chunk, skip):
 
 def nonobtuse(points, *, separation: int = _ab.SEPARATION, merge: bool = True, clusters: bool = True,
               max_bytes=None):
-    """The nonobtuse quadtree triangulation (Section 3.3; see the module docstring
-    for what differs from Theorem 5).
+    """The nonobtuse quadtree triangulation (Section 3.3, Theorem 5): every angle
+    below 90 degrees, O(n) Steiner points (:mod:`planar.nonobtuse` states what is
+    built and what differs from the paper).
 
     Parameters
     ----------
@@ -105,7 +135,7 @@ def nonobtuse(points, *, separation: int = _ab.SEPARATION, merge: bool = True, c
         squares and every angle in [36, 80].
     clusters : bool
         Shortcut tight, isolated groups of points (Figs. 7, 8(a),
-        :mod:`planar.clusters`) with a constant number of triangles each,
+        :mod:`planar.nonobtuse.clusters`) with a constant number of triangles each,
         whose thinnest angles reach within 0.0007 degrees of 90.  ``False``:
         separate them ring by ring (angles in [36, 80]).
     max_bytes : int, optional
@@ -124,6 +154,11 @@ def nonobtuse(points, *, separation: int = _ab.SEPARATION, merge: bool = True, c
     ------
     ValueError, MemoryError
         As :func:`planar.angle_bounded.angle_bounded`.
+
+    References
+    ----------
+    Section 3.3 and Theorem 5 (nonobtuse triangulation with O(n) Steiner
+    points); Figs. 7 and 8 (clusters, merged rectangles).
 
     Examples
     --------

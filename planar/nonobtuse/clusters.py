@@ -1,5 +1,5 @@
 """The cluster shortcut of the nonobtuse triangulation (Section 3.3, Theorem 5;
-Figs. 7 and 8(a)) -- built with our own connection, :mod:`planar.cluster_bridge`.
+Figs. 7 and 8(a)) -- built with our own connection, :mod:`planar.nonobtuse.bridge`.
 
 A *cluster* is a group of two or more points (not all) whose extent ``e`` (the
 longer side of its bounding box, Chebyshev) is at most ``1 /`` :data:`ISOLATION`
@@ -12,18 +12,19 @@ shortcut the quadtree separates it level by level, a ring of squares per level
 1. The cluster is replaced by one *proxy* point at its centre.  The tree keeps
    every other point :data:`~planar.angle_bounded.PROXY_BLOCK` squares away and a
    uniform block of leaves around the proxy's square wide enough for its warp
-   (:func:`~planar.angle_bounded._proxy_block`), and the warp moves the square's
-   four tiles rigidly so that their
-   common corner lands on the proxy (the "local rearrangement" that places the
-   cluster at the centre of its square): the proxy's star is the exact
-   canonical corner star (:func:`planar.cluster_bridge.corner_star`).
-2. The star is replaced by a chain of bridges (:func:`planar.cluster_bridge.bridge`,
-   :func:`~planar.cluster_bridge.annulus`): octagon, annulus, a 4 x 4 block of
+   (at most ``PROXY_BLOCK`` squares), and the warp moves the square's four tiles
+   rigidly so that their common corner lands on the proxy (the "local
+   rearrangement" that places the cluster at the centre of its square): the
+   proxy's star is the exact canonical corner star
+   (:func:`planar.nonobtuse.templates.corner_star`).
+2. The star is replaced by a chain of bridges (:func:`planar.nonobtuse.chains.chains`;
+   :func:`~planar.nonobtuse.templates.bridge`,
+   :func:`~planar.nonobtuse.templates.annulus`): octagon, annulus, a 4 x 4 block of
    tiles whose centre star is bridged again, until the square inside the last
    annulus (16 segments a side) has side ``>= INNER_MARGIN e``.  Each
    intermediate bridge shrinks the scale by ``ratio / (4 ANNULUS_APOTHEM)`` with
    208 vertices; the ratios are as small as float64 allows
-   (:func:`~planar.cluster_bridge.max_ratio_error`) but not below
+   (:func:`~planar.nonobtuse.templates.max_ratio_error`) but not below
    :data:`RATIO_FLOOR` (:func:`_plan`).
 3. The clusters inside their last squares are triangulated recursively, in
    batches of equal float64 depth limit, each batch one run of the pipeline on a
@@ -41,6 +42,7 @@ boundary, is dissolved and its points are triangulated by the ordinary tree
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -53,7 +55,21 @@ from .templates import annulus_apothem, square_boundary
 
 __all__ = ["find_clusters", "ISOLATION", "INNER_MARGIN", "RATIO_FLOOR", "triangulate_with_clusters"]
 
-#: Smallest ratio of a cluster's distance to the other points over its extent.
+#: Smallest ratio of a cluster's distance to the other points over its extent:
+#: what isolates a cluster enough to be bridged (Section 3.3, Figs. 7 and 8(a)).
+#: Why ``2^15``: one bridge must land, i.e. the proxy's tiles (side ``h1``) must
+#: hold an octagon whose last annulus (16 segments a side, apothem
+#: ``ANNULUS16_APOTHEM`` = 3.05 per unit square) surrounds a square of
+#: ``INNER_MARGIN = 8`` extents at a ratio of at most 1/16 (:func:`_plan`), so
+#: ``h1 >= 128 * 3.05 * e ~ 391 e ~ 2^8.6 e``.  The tree gives the proxy the
+#: coarsest square ``s`` whose block of ``PROXY_BLOCK = 4`` squares
+#: (:mod:`planar.angle_bounded`) is empty of other points; one level coarser it
+#: was not, so the distance ``D`` to the rest is below ``(4 + 1) 2 s``, and
+#: ``h1 = s / 2 > D / 20``: ``D >= 20 * 391 e ~ 2^12.9 e`` is needed.  ``2^15``
+#: leaves two levels of margin (other rules of the tree -- the row's edge, the
+#: crowding radius, the warp's gap -- may put the proxy a level or two finer).  A larger value finds fewer clusters, and each
+#: level of nesting spends ``log2(ISOLATION)`` of float64's 45 level bits, so
+#: clusters inside clusters would be dissolved sooner.
 ISOLATION = 2.0 ** 15
 #: The square inside the last annulus is at least this many extents across: the
 #: cluster's tree then leaves the square's ring of eighths unsplit.
@@ -63,8 +79,8 @@ RATIO_FLOOR = 2.0 ** -16
 
 
 def find_clusters(G, *, isolation=ISOLATION):
-    """Clusters of the points ``G (n, 2)``: a list of sorted index arrays, the
-    maximal ones (a cluster inside another is left to the recursion).
+    """The maximal clusters of the points ``G`` (a cluster inside another is left
+    to the recursion of :func:`triangulate_with_clusters`).
 
     A cluster ``C`` (2 to ``n - 1`` points) has extent ``e`` (its bounding box's
     longer side) with ``isolation * e`` at most the Chebyshev distance from ``C``
@@ -82,13 +98,36 @@ def find_clusters(G, *, isolation=ISOLATION):
     smaller, is then confirmed by counting the points in a ball around it, and
     computed exactly only where that ball holds other points.  Where a cheap
     test shows that no cluster can exist (:func:`_no_cluster_possible`), the
-    spanning tree is not built."""
+    spanning tree is not built.
+
+    Parameters
+    ----------
+    G : (n, 2) array_like
+        Points (grid units of the frame, or any coordinates).
+    isolation : float
+        The ratio of distance to extent that makes a cluster (:data:`ISOLATION`).
+
+    Returns
+    -------
+    list of int ndarray
+        Each cluster's point indices, sorted; the clusters in order of their
+        first index.  Empty for fewer than 3 points or coinciding points.
+
+    References
+    ----------
+    Section 3.3 and Fig. 7 (clusters of the nonobtuse triangulation).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> G = np.array([[0.0, 0.0], [1e-9, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    >>> [g.tolist() for g in find_clusters(G)]
+    [[0, 1]]
+    """
     G = np.asarray(G, dtype=np.float64)
     n = len(G)
     if n < 3 or _no_cluster_possible(G, isolation):
         return []
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
     from ndtree.emst import emst
     kd = None
@@ -110,58 +149,88 @@ def find_clusters(G, *, isolation=ISOLATION):
         k = int(np.searchsorted(L, math.ldexp(1.0, int(j))))   # the forest: edges shorter than 2^j
         if k == 0:
             continue
-        A = coo_matrix((np.ones(k, dtype=np.int8), (E[:k, 0], E[:k, 1])), shape=(n, n)).tocsr()
-        ncomp, lab = connected_components(A, directed=False)
-        # per component: the longest MST edge inside (a lower bound of sqrt(2) e) and
-        # the shortest leaving (the distance to the rest); the tree has no others
-        inner = np.zeros(ncomp)
-        np.maximum.at(inner, lab[E[:k, 0]], L[:k])
-        leave = np.full(ncomp, np.inf)
-        np.minimum.at(leave, lab[E[k:, 0]], L[k:])
-        np.minimum.at(leave, lab[E[k:, 1]], L[k:])
-        cand = np.flatnonzero((inner > 0) & (leave < np.inf) & (leave * math.sqrt(2) >= isolation * inner))
-        if not len(cand):
+        comp = _isolated_components(G, E, L, k, taken, isolation)
+        if comp is None:
             continue
-        is_cand = np.zeros(ncomp, dtype=bool)
-        is_cand[cand] = True
-        mem = np.flatnonzero(is_cand[lab] & ~taken)
-        if not len(mem):
-            continue
-        mem = mem[np.argsort(lab[mem], kind="stable")]
-        cut = np.flatnonzero(np.diff(lab[mem])) + 1
-        starts = np.concatenate([[0], cut])
-        ext = (np.maximum.reduceat(G[mem], starts) - np.minimum.reduceat(G[mem], starts)).max(axis=1)
-        comp = lab[mem[starts]]
-        sizes = np.diff(np.append(starts, len(mem)))
-        keep = np.flatnonzero((ext > 0) & (leave[comp] >= isolation * ext))
-        if not len(keep):
-            continue
-        # the Chebyshev distance: no other point in the Chebyshev ball of radius
-        # (isolation + 1/2) e around the box's centre, else exactly (the rare
-        # near misses, one by one)
         if kd is None:
             kd = cKDTree(G)
-        box_lo = np.minimum.reduceat(G[mem], starts)[keep]
-        box_hi = np.maximum.reduceat(G[mem], starts)[keep]
-        centre, rad = 0.5 * (box_lo + box_hi), (isolation + 0.5) * ext[keep]
-        alone = kd.query_ball_point(centre, rad, p=np.inf, return_length=True) == sizes[keep]
-        for i in np.flatnonzero(~alone):
-            g = mem[starts[keep[i]]:starts[keep[i]] + sizes[keep[i]]]
-            near = np.setdiff1d(kd.query_ball_point(centre[i], rad[i], p=np.inf), g)
-            alone[i] = cKDTree(G[g]).query(G[near], p=np.inf)[0].min() >= isolation * ext[keep[i]]
-        keep = keep[alone]
+        keep = comp.keep[_chebyshev_alone(G, kd, comp, isolation)]
         if not len(keep):
             continue
-        groups = np.split(mem, np.append(starts, len(mem))[1:])
+        groups = np.split(comp.members, np.append(comp.starts, len(comp.members))[1:])
         found += [np.sort(groups[s]) for s in keep]
         taken[np.concatenate([groups[s] for s in keep])] = True
     found.sort(key=lambda g: int(g[0]))
     return found
 
 
+class _Components(NamedTuple):
+    """Components of an MST forest that may be clusters (:func:`_isolated_components`)."""
+    members: np.ndarray       # the points of the candidate components, grouped by component
+    starts: np.ndarray        # first row of each component in ``members``
+    sizes: np.ndarray         # points per component
+    extent: np.ndarray        # each component's extent (bounding box's longer side)
+    keep: np.ndarray          # the components isolated by the Euclidean distance to the rest
+
+
+def _isolated_components(G, E, L, k, taken, isolation):
+    """The components of the forest of the ``k`` shortest MST edges (``E`` sorted,
+    lengths ``L``) whose shortest leaving MST edge is at least ``isolation`` times
+    their extent, among the points not ``taken`` by a coarser cluster; None if
+    there are none."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    n = len(G)
+    A = coo_matrix((np.ones(k, dtype=np.int8), (E[:k, 0], E[:k, 1])), shape=(n, n)).tocsr()
+    ncomp, lab = connected_components(A, directed=False)
+    # per component: the longest MST edge inside (a lower bound of sqrt(2) e) and
+    # the shortest leaving (the distance to the rest); the tree has no others
+    inner = np.zeros(ncomp)
+    np.maximum.at(inner, lab[E[:k, 0]], L[:k])
+    leave = np.full(ncomp, np.inf)
+    np.minimum.at(leave, lab[E[k:, 0]], L[k:])
+    np.minimum.at(leave, lab[E[k:, 1]], L[k:])
+    cand = np.flatnonzero((inner > 0) & (leave < np.inf) & (leave * math.sqrt(2) >= isolation * inner))
+    if not len(cand):
+        return None
+    is_cand = np.zeros(ncomp, dtype=bool)
+    is_cand[cand] = True
+    mem = np.flatnonzero(is_cand[lab] & ~taken)
+    if not len(mem):
+        return None
+    mem = mem[np.argsort(lab[mem], kind="stable")]
+    cut = np.flatnonzero(np.diff(lab[mem])) + 1
+    starts = np.concatenate([[0], cut])
+    ext = (np.maximum.reduceat(G[mem], starts) - np.minimum.reduceat(G[mem], starts)).max(axis=1)
+    comp = lab[mem[starts]]
+    sizes = np.diff(np.append(starts, len(mem)))
+    keep = np.flatnonzero((ext > 0) & (leave[comp] >= isolation * ext))
+    if not len(keep):
+        return None
+    return _Components(mem, starts, sizes, ext, keep)
+
+
+def _chebyshev_alone(G, kd, comp, isolation):
+    """Per kept component of ``comp``: its Chebyshev distance to every other point
+    is at least ``isolation`` times its extent.  No other point in the Chebyshev
+    ball of radius ``(isolation + 1/2) e`` around the box's centre, else exactly
+    (the rare near misses, one by one); ``kd`` is the tree of ``G``."""
+    from scipy.spatial import cKDTree
+    mem, starts, sizes, ext, keep = comp
+    box_lo = np.minimum.reduceat(G[mem], starts)[keep]
+    box_hi = np.maximum.reduceat(G[mem], starts)[keep]
+    centre, rad = 0.5 * (box_lo + box_hi), (isolation + 0.5) * ext[keep]
+    alone = kd.query_ball_point(centre, rad, p=np.inf, return_length=True) == sizes[keep]
+    for i in np.flatnonzero(~alone):
+        g = mem[starts[keep[i]]:starts[keep[i]] + sizes[keep[i]]]
+        near = np.setdiff1d(kd.query_ball_point(centre[i], rad[i], p=np.inf), g)
+        alone[i] = cKDTree(G[g]).query(G[near], p=np.inf)[0].min() >= isolation * ext[keep[i]]
+    return alone
+
+
 def _no_cluster_possible(G, isolation, max_cells=None):
     """True when ``G`` can have no cluster (a sufficient test, cheaper than the
-    spanning tree: at 10^5 uniform points 0.08 s against 0.25-0.36 s).
+    spanning tree: one nearest-neighbour query and a grid of occupied cells).
 
     Two points of a cluster lie in its bounding box, so the closest Chebyshev
     pair ``delta`` is at most its extent ``e``, and the spanning-tree edge leaving
@@ -277,10 +346,40 @@ def _plan(h1, extent, mag):
 
 
 def triangulate_with_clusters(P, frame, build, *, isolation=ISOLATION):
-    """``build(P, frame, proxy)`` (the pipeline: a PlanarTriangulation, with the
-    proxies' stars when ``proxy`` is given) with the clusters of ``P`` shortcut;
-    see the module docstring.  ``stats`` gains ``clusters``, ``bridges`` and
-    ``clusters_dissolved``."""
+    """``build(P, frame, None)`` with the clusters of ``P`` shortcut (module
+    docstring): the clusters become proxies, each proxy's star a chain of
+    bridges, each cluster its own (recursive) triangulation; clusters that do
+    not fit float64 are dissolved, up to four tries.
+
+    Parameters
+    ----------
+    P : (n, 2) ndarray
+        The input points.
+    frame : planar.angle_bounded.Frame
+        The row of root squares (grid coordinates, level bits).
+    build : callable
+        ``build(Q, frame, proxy) -> PlanarTriangulation``: the pipeline
+        (:func:`planar.angle_bounded.build_quadtree_triangulation`); with a
+        ``proxy`` mask it also returns each proxy's star, centre and tile side.
+    isolation : float
+        The cluster threshold (:data:`ISOLATION`).
+
+    Returns
+    -------
+    PlanarTriangulation
+        The triangulation; ``stats`` gains ``clusters`` (shortcut), ``bridges``
+        and ``clusters_dissolved``.
+
+    Raises
+    ------
+    ValueError
+        As ``build``.
+
+    References
+    ----------
+    Section 3.3, Theorem 5, Figs. 7 and 8(a); the connection is ours
+    (:mod:`planar.nonobtuse.bridge`).
+    """
     G = frame.to_grid(P)
     groups = find_clusters(G, isolation=isolation)
     dissolved = 0

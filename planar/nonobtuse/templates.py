@@ -58,16 +58,40 @@ def _turns(P):
 
 
 def octagon(apothem):
-    """Vertices of the regular octagon with edges perpendicular to the rays at
-    multiples of 45 degrees, counter-clockwise from the one at 22.5 degrees."""
+    """The regular octagon whose edges are perpendicular to the rays at multiples
+    of 45 degrees (edge ``k`` faces the ray at ``45 k`` degrees, the link vertex
+    of a corner star on it).
+
+    Parameters
+    ----------
+    apothem : float
+        Distance from the centre (the origin) to each edge.
+
+    Returns
+    -------
+    (8, 2) ndarray
+        The vertices, counter-clockwise from the one at 22.5 degrees.
+    """
     a = math.pi / 8 + np.arange(8) * math.pi / 4
     r = apothem / math.cos(math.pi / 8)
     return np.stack([r * np.cos(a), r * np.sin(a)], axis=1)
 
 
 def square_boundary(k=8):
-    """The ``4 k`` boundary points of ``[-1/2, 1/2]^2`` with ``k`` equal segments a
-    side, counter-clockwise from ``(-1/2, -1/2)``."""
+    """The boundary points of the square ``[-1/2, 1/2]^2`` with ``k`` equal
+    segments a side.
+
+    Parameters
+    ----------
+    k : int
+        Segments per side (8: a 4 x 4 block of tiles; 16: a cluster's square
+        whose ring of eighths is unsplit, each side with its midpoint).
+
+    Returns
+    -------
+    (4 k, 2) ndarray
+        Counter-clockwise from ``(-1/2, -1/2)``.
+    """
     t = np.arange(k) / k - 0.5
     o = np.full(k, -0.5)
     return np.concatenate([np.stack([t, o], 1), np.stack([-o, t], 1), np.stack([-t, -o], 1), np.stack([o, -t], 1)])
@@ -95,19 +119,46 @@ _ANNULI = {k: _build_annulus(k) for k in _TEMPLATES}
 
 
 def annulus_apothem(segments=8):
-    """The octagon's apothem of the annulus with ``segments`` (8 or 16) per side of
-    the unit square."""
+    """The octagon's apothem of an annulus template, for the unit square.
+
+    Parameters
+    ----------
+    segments : {8, 16}
+        Segments per side of the square.
+
+    Returns
+    -------
+    float
+        :data:`ANNULUS_APOTHEM` or :data:`ANNULUS16_APOTHEM`.
+    """
     return _TEMPLATES[segments][0]
 
 
 def annulus(segments=8):
-    """The annulus template between the unit square ``[-1/2, 1/2]^2`` with
-    ``segments`` (8 or 16) equal segments a side and the octagon of apothem
-    :func:`annulus_apothem`: ``(points, tris)``; ``points[:4 segments]`` are the
-    square's boundary (:func:`square_boundary`), the next 8 the octagon's
-    vertices (:func:`octagon`), the rest the Steiner points; ``tris``
-    counter-clockwise.
+    """The annulus template: an acute triangulation between the unit square
+    ``[-1/2, 1/2]^2`` and the octagon of apothem :func:`annulus_apothem` around it.
 
+    The Steiner points have four-fold rotational symmetry (a stored quarter,
+    turned); the triangles are the Delaunay triangulation of all the points,
+    restricted to the region between square and octagon (checked by area at
+    import).
+
+    Parameters
+    ----------
+    segments : {8, 16}
+        Equal segments per side of the square.
+
+    Returns
+    -------
+    points : ndarray
+        ``points[:4 segments]`` the square's boundary (:func:`square_boundary`),
+        the next 8 the octagon's vertices (:func:`octagon`), the rest the Steiner
+        points.
+    tris : (t, 3) int ndarray
+        Counter-clockwise.
+
+    Examples
+    --------
     >>> P, T = annulus()
     >>> P.shape, T.shape
     ((112, 2), (184, 3))
@@ -117,8 +168,20 @@ def annulus(segments=8):
 
 
 def annulus_margins(segments=8):
-    """``(min angle, max angle)`` of an annulus template, degrees.
+    """The angle range of an annulus template.
 
+    Parameters
+    ----------
+    segments : {8, 16}
+        Segments per side of the square.
+
+    Returns
+    -------
+    (float, float)
+        Smallest and largest angle, degrees.
+
+    Examples
+    --------
     >>> lo, hi = annulus_margins()
     >>> bool(hi < 82.0)
     True
@@ -128,11 +191,19 @@ def annulus_margins(segments=8):
 
 
 def corner_star():
-    """The corner star of four all-coarse tiles of side 1 around the origin:
-    ``(points, tris, link)`` with ``points[0]`` the centre, the tiles' points and
-    counter-clockwise triangles, and ``link`` the eight link vertices of the
-    centre in counter-clockwise order from the ray at 0 degrees (at 0, 45, ...,
-    315 degrees exactly; an internal check)."""
+    """The corner star of four all-coarse tiles of side 1 around the origin.
+
+    Returns
+    -------
+    points : (V, 2) ndarray
+        ``points[0]`` the centre, then the four tiles' other points.
+    tris : (T, 3) int ndarray
+        The tiles' triangles, counter-clockwise.
+    link : (8,) int ndarray
+        The centre's link vertices, counter-clockwise from the ray at 0 degrees;
+        they lie on the rays at 0, 45, ..., 315 degrees exactly (an internal
+        check), which is what lets :func:`octagon` face them.
+    """
     P, T = tile_block(2)
     P = P - 1.0
     c = int(np.flatnonzero(np.all(P == 0.0, axis=1))[0])
@@ -149,8 +220,22 @@ def corner_star():
 
 
 def tile_block(k):
-    """A ``k x k`` block of all-coarse tiles of side 1 on ``[0, k]^2``: ``(points,
-    tris)``, shared grid vertices merged by their exact quarter-grid keys."""
+    """A ``k x k`` block of all-coarse tiles (:data:`planar._tiles.TILES` ``[0]``).
+
+    Parameters
+    ----------
+    k : int
+        Tiles per side.
+
+    Returns
+    -------
+    points : (V, 2) ndarray
+        On ``[0, k]^2`` (tiles of side 1): first the grid vertices, shared
+        between neighbouring tiles (merged by their exact quarter-grid keys),
+        then each tile's interior vertices.
+    tris : (T, 3) int ndarray
+        Counter-clockwise.
+    """
     t = _tiles.TILES[0]
     ij = np.stack(np.meshgrid(np.arange(k), np.arange(k), indexing="xy"), -1).reshape(-1, 2)
     g = (4 * ij[:, None, :] + t.grid[None]).reshape(-1, 2)                 # quarter units
@@ -167,12 +252,28 @@ def tile_block(k):
 def bridge(link, octagon_ids):
     """Triangles that join a corner star's link to the octagon replacing its centre.
 
-    ``link`` (8,) : the link vertices, counter-clockwise from the ray at 0 degrees
-    (:func:`corner_star`); ``octagon_ids`` (8,) : the octagon's vertices in
-    :func:`octagon`'s order (vertex ``k`` at ``22.5 + 45 k`` degrees).  Returns
-    (16, 3) counter-clockwise triangles: the thin one on edge ``k`` (facing link
-    vertex ``k``) and the one at octagon vertex ``k`` with link vertices ``k``
-    and ``k + 1``."""
+    Parameters
+    ----------
+    link : (8,) array_like of int
+        The link vertices, counter-clockwise from the ray at 0 degrees
+        (:func:`corner_star`).
+    octagon_ids : (8,) array_like of int
+        The octagon's vertices in :func:`octagon`'s order (vertex ``k`` at
+        ``22.5 + 45 k`` degrees).
+
+    Returns
+    -------
+    (16, 3) int ndarray
+        Counter-clockwise: first the thin triangle on octagon edge ``k``
+        (facing link vertex ``k``; isosceles, base angles ``90 - O(apothem /
+        h)`` degrees for tiles of side ``h``), then the one at octagon vertex
+        ``k`` with link vertices ``k`` and ``k + 1``.
+
+    References
+    ----------
+    Section 3.3, Figs. 7 and 8(a) (the paper's connection to clusters; this one
+    is ours, :mod:`planar.nonobtuse.bridge`).
+    """
     link = np.asarray(link)
     o = np.asarray(octagon_ids)
     k = np.arange(8)
@@ -182,12 +283,28 @@ def bridge(link, octagon_ids):
 
 
 def max_ratio_error(ratio, scale, magnitude):
-    """How far float64 rounding may move the thin triangles' base angles
-    (radians) for an octagon of apothem ``ratio * scale`` in coordinates of size
-    ``magnitude``, relative to their margin below 90 degrees (about ``0.83
-    ratio`` radians): the rounding of a vertex (half an ulp of ``magnitude``,
-    twice for the three vertices involved) over the octagon's edge.  Below 1/64
-    every triangle stays acute with room to spare."""
+    """How far float64 rounding may move the thin triangles' base angles,
+    relative to their margin below 90 degrees.
+
+    The margin is about ``0.83 ratio`` radians; the rounding of a vertex (half an
+    ulp of ``magnitude``, twice for the three vertices involved) over the
+    octagon's edge moves the angles by at most ``2 ulp / edge``.  Below 1/64
+    every triangle stays acute with room to spare.
+
+    Parameters
+    ----------
+    ratio : float or ndarray
+        Octagon apothem over the side of the tiles around it.
+    scale : float or ndarray
+        Side of those tiles.
+    magnitude : float
+        Size of the coordinates (their largest absolute value).
+
+    Returns
+    -------
+    float or ndarray
+        The rounding over the margin.
+    """
     edge = 2 * _T225 * ratio * scale
     err = 2.0 * np.spacing(float(magnitude)) / edge
     return err / (0.83 * ratio)
