@@ -1,6 +1,6 @@
 """Exact grouping and lookup of int64 rows (cell anchors, mesh keys) for the constructions.
 
-:func:`_group_rows` groups equal rows and :class:`_RowIndex` finds rows in a fixed
+:func:`group_rows` groups equal rows and :class:`RowIndex` finds rows in a fixed
 table; both sort by a 64-bit hash of each row and fall back to an exact sort when two
 different rows share a hash, so the result never depends on the hash being
 collision-free.  (The validator, :mod:`ndtree.check`, has its own exact grouping and
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["_RowIndex", "_group_rows", "_members"]
+__all__ = ["RowIndex", "group_rows", "members"]
 
 
 _H0 = np.uint64(0x243F6A8885A308D3)
@@ -35,7 +35,7 @@ def _void_rows(rows: np.ndarray) -> np.ndarray:
     return rows.view(np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))).ravel()
 
 
-def _group_rows(rows: np.ndarray):
+def group_rows(rows: np.ndarray):
     """Group equal rows of an (n, c) int64 array.
 
     Returns ``(order, starts, counts)``: ``rows[order]`` has equal rows contiguous,
@@ -59,13 +59,13 @@ def _group_rows(rows: np.ndarray):
     return order, starts, counts
 
 
-def _members(order, counts, sel):
+def members(order, counts, sel):
     """Row indices belonging to the groups selected by the bool mask ``sel``
-    (``order``, ``counts`` as returned by :func:`_group_rows`), sorted."""
+    (``order``, ``counts`` as returned by :func:`group_rows`), sorted."""
     return np.sort(order[np.repeat(sel, counts)])
 
 
-class _RowIndex:
+class RowIndex:
     """Exact lookup of int64 rows in a fixed table: ``find(q)`` gives a matching table
     row index or -1.  Hash + searchsorted, with a void-sort fallback on collisions."""
 

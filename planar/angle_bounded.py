@@ -111,7 +111,7 @@ import numpy as np
 from ndtree import _budget, _memory, _threads
 from ndtree._input import as_points
 from ndtree._keys import argsort as _argsort, dilate, dilated_add, ranges as _ranges, undilate, unique as _unique
-from ndtree._rows import _RowIndex, _group_rows
+from ndtree._rows import RowIndex, group_rows
 
 from . import _tiles, rectangles
 from .quadtree import diameter_pair
@@ -568,7 +568,7 @@ class _CellIndex:
     """The sorted set of distinct cells of one level; ``find`` gives positions or -1.
 
     One packed int64 key per cell (sort-based, see :mod:`ndtree._keys`) when the
-    level allows, else the exact row hashing of :class:`ndtree._rows._RowIndex`.
+    level allows, else the exact row hashing of :class:`ndtree._rows.RowIndex`.
     ``cells`` holds the distinct cells in key order.
     """
 
@@ -590,7 +590,7 @@ class _CellIndex:
             self.cells = np.stack([self.keys >> yb, self.keys & ((1 << yb) - 1)], axis=1)
         else:
             if len(c):
-                order, starts, cnt = _group_rows(c)
+                order, starts, cnt = group_rows(c)
                 u = c[order[starts]]
                 o = np.lexsort((u[:, 1], u[:, 0]))
                 self.cells, cnt = u[o], cnt[o]
@@ -600,7 +600,7 @@ class _CellIndex:
                 self.cells, cnt = c, np.zeros(0, dtype=np.int64)
                 self.first = np.zeros(0, dtype=np.int64)
             self.counts = cnt if counts else None
-            self.index = _RowIndex(self.cells)
+            self.index = RowIndex(self.cells)
 
     def __len__(self):
         return len(self.cells)
@@ -1129,7 +1129,7 @@ class _VertexIndex:
                 self.ids = _argsort(self.keys)
                 self.keys = self.keys[self.ids]
         else:
-            self.index = _RowIndex(rows)
+            self.index = RowIndex(rows)
 
     def find(self, X, Y):
         X = np.asarray(X, dtype=np.int64)
@@ -1146,11 +1146,11 @@ class _VertexIndex:
 
 def _sorted_unique_rows(K):
     """``(unique rows sorted, inverse)`` for int64 rows (X, Y) too wide to pack."""
-    order, starts, counts = _group_rows(K)
+    order, starts, counts = group_rows(K)
     uid = np.empty(len(K), dtype=np.int64)
     uid[order] = np.repeat(np.arange(len(starts)), counts)
     u = K[order[starts]]
-    # _group_rows groups by hash; sort the groups lexicographically for determinism
+    # group_rows groups by hash; sort the groups lexicographically for determinism
     o = np.lexsort((u[:, 1], u[:, 0]))
     rank = np.empty(len(o), dtype=np.int64)
     rank[o] = np.arange(len(o))
