@@ -138,7 +138,7 @@ def test_near_pairs_are_complete_and_linear_beside_a_dense_cluster():
     """_near_pairs finds every pair that could overlap at full size (brute force), and
     beside a dense cluster its output stays O(n): one search radius for all levels
     paired a coarse point's radius with every cluster point (148 s at 2e4 points)."""
-    from planar.angle_bounded import _near_pairs
+    from planar.angle_bounded.supports import _near_pairs
     rng = np.random.default_rng(3)
     P = np.concatenate([rng.random((3000, 2)) * 1e-4 + 0.5, rng.random((10, 2))])
     fr = Frame(P)
@@ -201,7 +201,8 @@ def test_adaptive_warp_supports_are_disjoint_and_gentle(name):
 def test_warp_supports_are_disjoint(name):
     """The gap rule: support squares (radius 1 square around each point's vertex)
     of different points never overlap, so no vertex gets two displacements."""
-    from planar.angle_bounded import _leaf_tris, tile_mesh, warp
+    from planar.angle_bounded import tile_mesh, warp
+    from planar.angle_bounded.mesh import leaf_tris as _leaf_tris
     P = _catalogue(name, 300, seed=1)
     fr = Frame(P)
     G = fr.to_grid(P)
@@ -229,7 +230,8 @@ def test_warp_supports_are_disjoint(name):
 def test_star_leaves_are_the_leaves_whose_tiles_hold_a_vertex(name):
     """Mesh.star_leaves (the local optimisation's shortcut to a vertex's star) gives
     exactly the leaves whose tiles have the vertex, for every vertex of the mesh."""
-    from planar.angle_bounded import _leaf_vertices, tile_mesh
+    from planar.angle_bounded import tile_mesh
+    from planar.angle_bounded.warping import _leaf_vertices
     P = _catalogue(name, 200, seed=2)
     fr = Frame(P)
     tree = separated_tree(fr.to_grid(P), fr.m, gap=gap_for(1.0))
@@ -255,7 +257,8 @@ def test_star_leaves_are_the_leaves_whose_tiles_hold_a_vertex(name):
 def test_vertex_keys_and_cell_index_are_exact_in_every_mode(D, m):
     """Z-order, packed and row keys (deep trees) round-trip, keep distinct
     vertices distinct, and find exactly the stored ones."""
-    from planar.angle_bounded import _CellIndex, _VertexIndex, _VertexKeys
+    from planar.angle_bounded.cells import CellIndex as _CellIndex
+    from planar.angle_bounded.mesh import _VertexIndex, _VertexKeys
     rng = np.random.default_rng(D)
     X = rng.integers(0, (m << D) + 1, 500, dtype=np.int64)
     Y = rng.integers(0, (1 << D) + 1, 500, dtype=np.int64)
@@ -293,7 +296,7 @@ def test_owner_rule_grid_ids_match_sorted_keys(name, monkeypatch):
     """With Z-order keys tile_mesh names each grid vertex by the leaf owning it
     (no sort of keys); with packed x-major keys it sorts them all.  Both must give
     the same triangles, vertex for vertex."""
-    import planar.angle_bounded as ab
+    import planar.angle_bounded.mesh as ab
     P = _catalogue(name, 300, seed=2)
     fr = Frame(P)
     tree = separated_tree(fr.to_grid(P), fr.m, gap=gap_for(1.0))
@@ -319,7 +322,7 @@ def test_owner_rule_grid_ids_match_sorted_keys(name, monkeypatch):
 def test_balance_is_closed():
     """The incremental balance of separated_tree leaves a split set that a full
     balance from scratch does not change."""
-    from planar.angle_bounded import _balance_full
+    from planar.angle_bounded.tree import balance_full as _balance_full
     P = _catalogue("clustered", 400, seed=5)
     fr = Frame(P)
     tree = separated_tree(fr.to_grid(P), fr.m, gap=gap_for(1.0))
@@ -443,7 +446,8 @@ def test_bad_options_raise():
 def test_local_optimisation_never_worsens_and_never_inverts():
     """improve_angles moves independent sets only, so the worst angle of the mesh can
     only improve and no triangle can turn over -- checked on a deliberately jittered mesh."""
-    from planar.angle_bounded import _tri_violation, improve_angles, tile_mesh
+    from planar.angle_bounded import improve_angles, tile_mesh
+    from planar.angle_bounded.optimise import tri_violation as _tri_violation
     P = _catalogue("uniform", 30, seed=9)
     fr = Frame(P)
     tree = separated_tree(fr.to_grid(P), fr.m)
@@ -629,7 +633,7 @@ def test_distinct_search_equals_rank_table(packed, monkeypatch):
     """_distinct: the packed-flag ranks (few values; without numpy 2's
     bitwise_count, a search among the used ids) and the rank table (many) give
     np.unique's values and inverse, int32 ids too, at word edges too."""
-    from planar.angle_bounded import _distinct
+    from planar.angle_bounded.optimise import _distinct
     if not packed:
         monkeypatch.delattr(np, "bitwise_count", raising=False)
     elif not hasattr(np, "bitwise_count"):
@@ -651,7 +655,7 @@ def test_warp_does_not_depend_on_its_chunks(chunk, wave, monkeypatch):
     """warp() runs in waves of chunks of points; any sizes (a wave that is not a
     whole number of chunks too) give the same displaced vertices, also in place
     (where a later wave reads what an earlier one wrote)."""
-    import planar.angle_bounded as ab
+    import planar.angle_bounded.warping as ab
     P = _catalogue("uniform", 400, seed=4)
     fr = Frame(P)
     G = fr.to_grid(P)
