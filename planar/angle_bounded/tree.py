@@ -5,6 +5,7 @@ separation), over a row of root squares.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -136,18 +137,59 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
                    proxy=None, min_level=0):
     """The well-separated, fully balanced quadtree of BEG on grid points ``G (n, 2)``.
 
-    Steps 2 and 3 of the module docstring.  ``max_level`` bounds the depth
-    (float64 resolution); points still crowded there raise ValueError.  With
-    ``radius`` (the warp's largest support, in squares) the supports are the
-    adaptive ones of :func:`warp_candidates` and a point whose support meets
-    another's is split further (:func:`support_conflicts`), instead of the fixed
-    ``gap`` rule; the tree then records each point's support (``warp_index``,
-    ``warp_vertex``, ``warp_radius``).  ``proxy`` (a mask, optional, with
-    ``radius``): points standing for clusters (:mod:`planar.clusters`): every other
-    point is :data:`PROXY_BLOCK` squares away, the block of :func:`proxy_block`
-    squares around the proxy's square is uniform, and the support is
-    :func:`warp_supports`'.  ``min_level``: every leaf is
-    at least this deep (a cluster's own tree, :mod:`planar.clusters`).
+    Steps 2 and 3 of :mod:`planar.angle_bounded`: each point's square is split until
+    no other point lies in its block and (with ``radius``) its warp support meets no
+    other's; the split sets are closed under the strengthened balance rule, and
+    every point's block is kept uniform (its cells leaves of the point's size), to a
+    fixpoint; finally each point's square is split once more for the warp.
+
+    Parameters
+    ----------
+    G : (n, 2) float64
+        The points in grid units (:meth:`Frame.to_grid`).
+    m : int
+        Number of root squares.
+    separation : int
+        Crowding radius R: a point is alone in the (2R+1)^2 block of cells around
+        its square.
+    uniform : int
+        Radius of the uniform block around a point's square (:data:`UNIFORM`).
+    gap : float
+        The fixed gap rule (:func:`gap_for`), used without ``radius``: every other
+        point at Chebyshev distance ``>= gap`` squares.
+    max_level : int, optional
+        Depth limit (float64 resolution); default
+        ``MAX_LEVEL_BITS - ceil(log2 m)``.
+    radius : float, optional
+        The warp's largest support, in squares: the supports are then the adaptive
+        ones of :func:`~planar.angle_bounded.supports.warp_candidates`, and a point
+        whose support meets another's is split further
+        (:func:`~planar.angle_bounded.supports.support_conflicts`).
+    proxy : (n,) bool, optional
+        With ``radius``: points standing for clusters (:mod:`planar.clusters`):
+        every other point is :data:`PROXY_BLOCK` squares away, the block of
+        :func:`~planar.angle_bounded.supports.proxy_block` squares around the
+        proxy's square is uniform, and the support is
+        :func:`~planar.angle_bounded.supports.warp_supports`'.
+    min_level : int
+        Every leaf is at least this deep (a cluster's own tree, :mod:`planar.clusters`).
+
+    Returns
+    -------
+    SeparatedTree
+        With ``radius`` it also records each point's support (``warp_index``,
+        ``warp_vertex``, ``warp_radius``); ``proxy`` is the mask (None without proxies).
+
+    Raises
+    ------
+    ValueError
+        Points still crowded at ``max_level`` ("too close", naming the closest pair),
+        or proxies without ``radius``.
+
+    References
+    ----------
+    Section 3.2 (well separation, strengthened balance, the warp's square);
+    Bern, Eppstein and Gilbert's well-separated quadtree.
     """
     n = len(G)
     if proxy is not None:
@@ -161,210 +203,284 @@ def separated_tree(G, m, *, separation=SEPARATION, uniform=UNIFORM, gap=0.0, max
         # (1/8 of a leaf) are under ~16 ulps across and rounding alone moves
         # their angles by degrees, so such inputs are refused, not mis-meshed
         max_level = MAX_LEVEL_BITS - int(np.ceil(np.log2(max(m, 1))))
-    point_level = np.full(n, -1, dtype=np.int64)
-    point_cell = np.zeros((n, 2), dtype=np.int64)
-    split = []
-    blocks = block_offsets(uniform)
-    crowd = block_offsets(separation)
-    # the gap rule: a point's square of side s needs its nearest other point at
-    # Chebyshev distance >= gap * s (first level where that holds, per point)
-    need = np.zeros(n, dtype=np.int64)
-    # each point's nearest other point (Chebyshev): brackets the crowding test
-    dnn = np.full(n, np.inf)
-    base = None                   # (G, its cKDTree): the support searches reuse it
-    if n > 1:
-        from scipy.spatial import cKDTree
-        base = (G, cKDTree(G))
-        dnn = base[1].query(G, k=2, p=np.inf, workers=_threads.threads())[0][:, 1]
-    if gap > 0 and n > 1:
-        with np.errstate(divide="ignore"):
-            need = np.ceil(np.log2(gap / dnn)).clip(0, max_level + 1).astype(np.int64)
-    active = np.arange(n)
-    level = 0
-    while active.size:
-        if level > max_level:
-            raise ValueError(_too_close_message(_closest_pair(G, active, base), max_level))
-        c = np.floor(G[active] * 2.0 ** level).astype(np.int64)
-        W, H = m << level, 1 << level
-        u = uniform
-        if proxy is not None:
-            u = np.full(len(c), uniform, dtype=np.int64)
-            pa = np.flatnonzero(proxy[active])
-            u[pa] = proxy_block(G[active[pa]], np.full(len(pa), level), c[pa])
-        # a proxy's block may widen (in squares) as it moves down later, to at most
-        # PROXY_BLOCK squares of the finer level: inside the row if the widest is now
-        w = u if proxy is None else np.where(proxy[active], PROXY_BLOCK, u)
-        inside = ((c[:, 0] - w >= 0) & (c[:, 0] + w < W) & (c[:, 1] - w >= 0) & (c[:, 1] + w < H))
-        sep = inside & (need[active] <= level)
-        if sep.any():
-            # the (2R+1)^2 block reaches from R to R + 1 squares around the point: a
-            # nearest point closer than R squares is in it, one R + 1 or more away
-            # is not (with a margin for rounding), and only the others are looked up
-            s_l = math.ldexp(1.0, -level)
-            dn = dnn[active]
-            crowded = dn < separation * s_l * (1 - 1e-9)
-            look = np.flatnonzero(sep & ~crowded & (dn < (separation + 1) * s_l * (1 + 1e-9)))
-            total = np.where(crowded, 2, 1)
-            if len(look):
-                idx = CellIndex(c, level, m, counts=True)
-                tl = np.zeros(len(look), dtype=np.int64)
-                for off in crowd:
-                    hit = idx.find(c[look] + off)
-                    tl += np.where(hit >= 0, idx.counts[np.maximum(hit, 0)], 0)
-                total[look] = tl
-            sep &= total == 1
-            if proxy is not None and (sep & proxy[active]).any():
-                # a proxy's block must be empty of every other point, also of those
-                # separated a level or two above; checked at the widest radius, which
-                # holds every block the proxy may get further down (its squares then
-                # stay empty, so the final split of the points' squares keeps it uniform)
-                pr = np.flatnonzero(sep & proxy[active])
-                every = CellIndex(np.floor(G * 2.0 ** level).astype(np.int64), level, m, counts=True)
-                total = np.zeros(len(pr), dtype=np.int64)
-                for off in block_offsets(PROXY_BLOCK):
-                    hit = every.find(c[pr] + off)
-                    total += np.where(hit >= 0, every.counts[np.maximum(hit, 0)], 0)
-                sep[pr] &= total == 1
-        done = active[sep]
-        point_level[done] = level
-        point_cell[done] = c[sep]
-        split.append(CellIndex(c[~sep], level, m).cells)
-        active = active[~sep]
-        level += 1
-    split.append(np.zeros((0, 2), dtype=np.int64))
+    base, dnn = _nearest_other(G)
+    pts = _Placement(G=G, m=m, proxy=proxy, blocks=block_offsets(uniform), max_level=max_level, base=base,
+                     point_level=np.full(n, -1, dtype=np.int64), point_cell=np.zeros((n, 2), dtype=np.int64))
+    split = _separate_points(pts, dnn, separation, uniform, gap)
     while len(split) < min_level + 1:
         split.append(np.zeros((0, 2), dtype=np.int64))
     for lv in range(min_level):
         every = np.stack(np.meshgrid(np.arange(m << lv), np.arange(1 << lv), indexing="ij"), -1).reshape(-1, 2)
         split[lv] = cells_union(lv, m, split[lv], every)
-    def block_groups(rows):
-        """``rows`` grouped by block: (rows, offsets) pairs (proxies by radius)."""
-        if proxy is None:
-            return [(rows, blocks)]
-        out = [(rows[~proxy[rows]], blocks)]
-        pr = rows[proxy[rows]]
-        b = proxy_block(G[pr], point_level[pr], point_cell[pr])
-        out += [(pr[b == r], block_offsets(int(r))) for r in np.unique(b)]
-        return [(sel, off) for sel, off in out if len(sel)]
-
-    def block_parents(split, rows=None):
-        rows = np.arange(n) if rows is None else rows
-        for sel, off in block_groups(rows):
-            _add_block_parents(split, point_level[sel], point_cell[sel], off, m)
-
-    block_parents(split)
+    pts.block_parents(split)
     balanced = False                # split closed under balance
     if radius is not None:
         # disjoint supports first, on the points alone (cheap rounds, no balancing):
         # a point whose support meets another's moves one level down
-        reach = radius if proxy is None else max(radius, PROXY_BLOCK + 0.5)
-
-        def cap(level):                            # the largest support: radius x the square
-            return reach * np.ldexp(1.0, -np.asarray(level))
-
-        support = warp_supports(G, point_level, point_cell, radius, proxy)
-
-        def separate_supports():
-            """The split cells that moving the points down adds, per level."""
-            added = [np.zeros((0, 2), dtype=np.int64) for _ in split]
-            rows = np.flatnonzero(support_conflicts(support[1], support[2], point_level, cap, base=base))
-            while len(rows):        # ends: every round moves a point down, and depth is bounded
-                for lv in np.unique(point_level[rows]):
-                    sel = rows[point_level[rows] == lv]
-                    added[lv] = cells_union(lv, m, added[lv], point_cell[sel])     # its square splits
-                point_level[rows] += 1
-                _refuse_too_deep(point_level, max_level, G, base)
-                point_cell[rows] = np.floor(G[rows] * np.ldexp(1.0, point_level[rows])[:, None]).astype(np.int64)
-                while len(added) <= int(point_level.max()) + 1:
-                    added.append(np.zeros((0, 2), dtype=np.int64))
-                block_parents(added, rows)
-                update_supports(support, rows, G, point_level, point_cell, radius, proxy)
-                rows = np.flatnonzero(support_conflicts(support[1], support[2], point_level, cap, rows, base))
-            return added
-
-        # (the split cells so far are balanced on one thread meanwhile: the closure
-        # of the union is the closure of the first set plus the added cells)
-        added, split = _threads.run(lambda job: job(), (separate_supports, lambda: balance_full(split, m)))
-        for lst in (split, added):
-            while len(lst) < max(len(split), len(added)):
-                lst.append(np.zeros((0, 2), dtype=np.int64))
-        split = balance_full(split, m, added)
+        pts.radius = radius
+        pts.reach = radius if proxy is None else max(radius, PROXY_BLOCK + 0.5)
+        pts.support = warp_supports(G, pts.point_level, pts.point_cell, radius, proxy)
+        split = _separate_supports(pts, split)
         balanced = True
-    # Step 3: balance, then keep each point's 3 x 3 block uniform, to a fixpoint.
+    split = _uniform_blocks(pts, split, balanced)
+    return _finish_tree(pts, split)
+
+
+@dataclass
+class _Placement:
+    """The points' squares while :func:`separated_tree` builds the tree: the leaf
+    level and cell of each point (updated in place as points move down), their
+    blocks, and with ``radius`` their warp supports (``(index, vertex, radius)`` of
+    :func:`~planar.angle_bounded.supports.warp_supports`)."""
+
+    G: np.ndarray
+    m: int
+    proxy: np.ndarray | None
+    blocks: np.ndarray                      # offsets of the uniform block
+    max_level: int
+    base: tuple | None                      # (G, cKDTree(G)) for the support searches, or None
+    point_level: np.ndarray
+    point_cell: np.ndarray
+    radius: float | None = None
+    reach: float = 0.0                      # the largest support, in squares
+    support: tuple | None = None
+
+    def cap(self, level):
+        """The largest support at ``level``: ``reach`` times the square."""
+        return self.reach * np.ldexp(1.0, -np.asarray(level))
+
+    def block_groups(self, rows):
+        """``rows`` grouped by block: (rows, offsets) pairs (proxies by radius)."""
+        if self.proxy is None:
+            return [(rows, self.blocks)]
+        out = [(rows[~self.proxy[rows]], self.blocks)]
+        pr = rows[self.proxy[rows]]
+        b = proxy_block(self.G[pr], self.point_level[pr], self.point_cell[pr])
+        out += [(pr[b == r], block_offsets(int(r))) for r in np.unique(b)]
+        return [(sel, off) for sel, off in out if len(sel)]
+
+    def block_parents(self, split, rows=None):
+        """The parents of the blocks of points ``rows`` (default: all) split."""
+        rows = np.arange(len(self.G)) if rows is None else rows
+        for sel, off in self.block_groups(rows):
+            _add_block_parents(split, self.point_level[sel], self.point_cell[sel], off, self.m)
+
+    def move_down(self, rows, added):
+        """Points ``rows`` move one level down: their squares join ``added`` (split
+        cells per level, extended to the new depth) and their blocks' parents too."""
+        for lv in np.unique(self.point_level[rows]):
+            sel = rows[self.point_level[rows] == lv]
+            added[lv] = cells_union(lv, self.m, added[lv], self.point_cell[sel])     # its square splits
+        self.point_level[rows] += 1
+        _refuse_too_deep(self.point_level, self.max_level, self.G, self.base)
+        self.point_cell[rows] = np.floor(self.G[rows] * np.ldexp(1.0, self.point_level[rows])[:, None]).astype(
+            np.int64)
+        while len(added) <= int(self.point_level.max()) + 1:
+            added.append(np.zeros((0, 2), dtype=np.int64))
+        self.block_parents(added, rows)
+
+    def conflicts(self, rows=None):
+        """Points whose support meets another's (among pairs with an end in ``rows``)."""
+        s = self.support
+        return support_conflicts(s[1], s[2], self.point_level, self.cap, rows, self.base)
+
+
+def _nearest_other(G):
+    """``(base, dnn)``: ``(G, cKDTree(G))`` (None for a single point) and each point's
+    Chebyshev distance to its nearest other point (inf alone), which brackets the
+    crowding test."""
+    n = len(G)
+    if n < 2:
+        return None, np.full(n, np.inf)
+    from scipy.spatial import cKDTree
+    base = (G, cKDTree(G))
+    return base, base[1].query(G, k=2, p=np.inf, workers=_threads.threads())[0][:, 1]
+
+
+def _separate_points(pts, dnn, separation, uniform, gap):
+    """Step 2 level by level: a point's cell is split while another point is in its
+    (2 ``separation`` + 1)^2 block, its block leaves the row, or the gap rule fails;
+    sets ``pts.point_level`` and ``pts.point_cell``; returns the split cells per level."""
+    G, m, max_level = pts.G, pts.m, pts.max_level
+    n = len(G)
+    # the gap rule: a point's square of side s needs its nearest other point at
+    # Chebyshev distance >= gap * s (first level where that holds, per point)
+    need = np.zeros(n, dtype=np.int64)
+    if gap > 0 and n > 1:
+        with np.errstate(divide="ignore"):
+            need = np.ceil(np.log2(gap / dnn)).clip(0, max_level + 1).astype(np.int64)
+    crowd = block_offsets(separation)
+    split = []
+    active = np.arange(n)
+    level = 0
+    while active.size:
+        if level > max_level:
+            raise ValueError(_too_close_message(_closest_pair(G, active, pts.base), max_level))
+        c = np.floor(G[active] * 2.0 ** level).astype(np.int64)
+        sep = _block_inside(pts, c, active, level, uniform) & (need[active] <= level)
+        if sep.any():
+            sep &= _alone(c, level, m, dnn[active], sep, separation, crowd)
+            if pts.proxy is not None and (sep & pts.proxy[active]).any():
+                pr = np.flatnonzero(sep & pts.proxy[active])
+                sep[pr] &= _proxy_alone(G, c[pr], level, m)
+        done = active[sep]
+        pts.point_level[done] = level
+        pts.point_cell[done] = c[sep]
+        split.append(CellIndex(c[~sep], level, m).cells)
+        active = active[~sep]
+        level += 1
+    split.append(np.zeros((0, 2), dtype=np.int64))
+    return split
+
+
+def _block_inside(pts, c, active, level, uniform):
+    """Points ``active`` (cells ``c`` at ``level``) whose block lies inside the row."""
+    W, H = pts.m << level, 1 << level
+    u = uniform
+    if pts.proxy is not None:
+        u = np.full(len(c), uniform, dtype=np.int64)
+        pa = np.flatnonzero(pts.proxy[active])
+        u[pa] = proxy_block(pts.G[active[pa]], np.full(len(pa), level), c[pa])
+    # a proxy's block may widen (in squares) as it moves down later, to at most
+    # PROXY_BLOCK squares of the finer level: inside the row if the widest is now
+    w = u if pts.proxy is None else np.where(pts.proxy[active], PROXY_BLOCK, u)
+    return (c[:, 0] - w >= 0) & (c[:, 0] + w < W) & (c[:, 1] - w >= 0) & (c[:, 1] + w < H)
+
+
+def _alone(c, level, m, dn, sep, separation, crowd):
+    """Among the cells ``c`` of ``level`` (``sep``: those still candidates), the ones
+    whose (2R+1)^2 block (``crowd``) holds no other point; ``dn``: each point's
+    nearest other point's distance."""
+    # the (2R+1)^2 block reaches from R to R + 1 squares around the point: a
+    # nearest point closer than R squares is in it, one R + 1 or more away
+    # is not (with a margin for rounding), and only the others are looked up
+    s_l = math.ldexp(1.0, -level)
+    crowded = dn < separation * s_l * (1 - 1e-9)
+    look = np.flatnonzero(sep & ~crowded & (dn < (separation + 1) * s_l * (1 + 1e-9)))
+    total = np.where(crowded, 2, 1)
+    if len(look):
+        idx = CellIndex(c, level, m, counts=True)
+        tl = np.zeros(len(look), dtype=np.int64)
+        for off in crowd:
+            hit = idx.find(c[look] + off)
+            tl += np.where(hit >= 0, idx.counts[np.maximum(hit, 0)], 0)
+        total[look] = tl
+    return total == 1
+
+
+def _proxy_alone(G, cp, level, m):
+    """Proxies (cells ``cp`` at ``level``) whose block is empty of every other point,
+    also of those separated a level or two above; checked at the widest radius,
+    which holds every block the proxy may get further down (its squares then stay
+    empty, so the final split of the points' squares keeps it uniform)."""
+    every = CellIndex(np.floor(G * 2.0 ** level).astype(np.int64), level, m, counts=True)
+    total = np.zeros(len(cp), dtype=np.int64)
+    for off in block_offsets(PROXY_BLOCK):
+        hit = every.find(cp + off)
+        total += np.where(hit >= 0, every.counts[np.maximum(hit, 0)], 0)
+    return total == 1
+
+
+def _separate_supports(pts, split):
+    """Move points down until their supports are disjoint (cheap rounds on the points
+    alone), while the split cells so far are balanced on a second thread (the closure
+    of the union is the closure of the first set plus the added cells); returns the
+    balanced split cells."""
+    def separate():
+        """The split cells that moving the points down adds, per level."""
+        added = [np.zeros((0, 2), dtype=np.int64) for _ in split]
+        rows = np.flatnonzero(pts.conflicts())
+        while len(rows):        # ends: every round moves a point down, and depth is bounded
+            pts.move_down(rows, added)
+            update_supports(pts.support, rows, pts.G, pts.point_level, pts.point_cell, pts.radius, pts.proxy)
+            rows = np.flatnonzero(pts.conflicts(rows))
+        return added
+
+    added, split = _threads.run(lambda job: job(), (separate, lambda: balance_full(split, pts.m)))
+    for lst in (split, added):
+        while len(lst) < max(len(split), len(added)):
+            lst.append(np.zeros((0, 2), dtype=np.int64))
+    return balance_full(split, pts.m, added)
+
+
+def _uniform_blocks(pts, split, balanced):
+    """Step 3: balance, then keep each point's block uniform (a point whose block
+    meets a split cell moves down), to a fixpoint; with supports, they stay disjoint
+    as points move (searched on a second thread while the first balances)."""
     new = None                      # after the first round only new split cells propagate
     moved = None                    # the points moved down in the round before
     for _ in range(256):
-        def balance_and_blocks(split=split, new=new, moved=moved):
-            """Balance, then the points whose blocks meet a split cell."""
-            if new is not None or not balanced:
-                split = balance_full(split, m, new)
-            bad = np.zeros(n, dtype=bool)
-            if new is None or proxy is not None:
-                check = np.ones(n, dtype=bool)          # every point's block, against every split cell
-            else:
-                # the blocks were clear of the split cells of the round before, and split
-                # sets only grow: only the moved points, and the points whose blocks meet
-                # a cell split in this round (``new``, with what balance added), can fail
-                check = np.zeros(n, dtype=bool)
-                check[moved] = True
-                _blocks_meeting(check, new, point_level, point_cell, blocks, m)
-            for lv in np.unique(point_level[check]):
-                rows = np.flatnonzero(check & (point_level == lv))
-                if len(split[lv]):
-                    idx = CellIndex(split[lv], lv, m)
-                    if proxy is None:
-                        q = (point_cell[rows][:, None, :] + blocks[None]).reshape(-1, 2)
-                        bad[rows] = (idx.find(q) >= 0).reshape(len(rows), -1).any(axis=1)
-                    else:
-                        for sel, off in block_groups(rows):
-                            q = (point_cell[sel][:, None, :] + off[None]).reshape(-1, 2)
-                            bad[sel] = (idx.find(q) >= 0).reshape(len(sel), -1).any(axis=1)
-            return split, bad
+        def blocks_and_balance(split=split, new=new, moved=moved):
+            return _balance_and_blocks(pts, split, new, moved, balanced)
 
-        if radius is not None and moved is not None:
-            # supports must stay disjoint as points move down (only the moved ones
-            # change): searched on a second thread while the first balances
+        if pts.radius is not None and moved is not None:
             def conflicts(moved=moved):
-                update_supports(support, moved, G, point_level, point_cell, radius, proxy)
-                return support_conflicts(support[1], support[2], point_level, cap, moved, base)
+                update_supports(pts.support, moved, pts.G, pts.point_level, pts.point_cell, pts.radius,
+                                pts.proxy)
+                return pts.conflicts(moved)
 
-            (split, bad), more = _threads.run(lambda job: job(), (balance_and_blocks, conflicts))
+            (split, bad), more = _threads.run(lambda job: job(), (blocks_and_balance, conflicts))
             bad |= more
         else:
-            split, bad = balance_and_blocks()
+            split, bad = blocks_and_balance()
         if not bad.any():
-            break
+            return split
         rows = moved = np.flatnonzero(bad)
         new = [np.zeros((0, 2), dtype=np.int64) for _ in split]
-        for lv in np.unique(point_level[rows]):
-            sel = rows[point_level[rows] == lv]
-            new[lv] = cells_union(lv, m, point_cell[sel])
-        point_level[rows] += 1
-        point_cell[rows] = np.floor(G[rows] * np.ldexp(1.0, point_level[rows])[:, None]).astype(np.int64)
-        while len(split) <= int(point_level.max()) + 1:
+        pts.move_down(rows, new)
+        while len(split) < len(new):
             split.append(np.zeros((0, 2), dtype=np.int64))
-            new.append(np.zeros((0, 2), dtype=np.int64))
-        _refuse_too_deep(point_level, max_level, G, base)
-        block_parents(new, rows)
-    else:  # pragma: no cover - the fixpoint is reached in a few rounds
-        raise RuntimeError("internal error: well-separation did not converge")
-    # one more split of each point's square: the warp picks its vertex among four
-    # half-size tiles (the block around it is uniform, so balance still holds)
+    raise RuntimeError("internal error: well-separation did not converge")  # pragma: no cover
+
+
+def _balance_and_blocks(pts, split, new, moved, balanced):
+    """Balance (``new``: only the cells split since the last, closed round), then
+    the points whose blocks meet a split cell: ``(split, bad)``."""
+    m, point_level, point_cell = pts.m, pts.point_level, pts.point_cell
+    if new is not None or not balanced:
+        split = balance_full(split, m, new)
+    n = len(point_level)
+    bad = np.zeros(n, dtype=bool)
+    if new is None or pts.proxy is not None:
+        check = np.ones(n, dtype=bool)          # every point's block, against every split cell
+    else:
+        # the blocks were clear of the split cells of the round before, and split
+        # sets only grow: only the moved points, and the points whose blocks meet
+        # a cell split in this round (``new``, with what balance added), can fail
+        check = np.zeros(n, dtype=bool)
+        check[moved] = True
+        _blocks_meeting(check, new, point_level, point_cell, pts.blocks, m)
+    for lv in np.unique(point_level[check]):
+        rows = np.flatnonzero(check & (point_level == lv))
+        if not len(split[lv]):
+            continue
+        idx = CellIndex(split[lv], lv, m)
+        for sel, off in pts.block_groups(rows):
+            q = (point_cell[sel][:, None, :] + off[None]).reshape(-1, 2)
+            bad[sel] = (idx.find(q) >= 0).reshape(len(sel), -1).any(axis=1)
+    return split, bad
+
+
+def _finish_tree(pts, split):
+    """One more split of each point's square (the warp picks its vertex among four
+    half-size tiles; the block around it is uniform, so balance still holds), the
+    leaves listed on one thread while the supports grow on the other."""
+    point_level, m = pts.point_level, pts.m
     for lv in np.unique(point_level):
         rows = np.flatnonzero(point_level == lv)
-        split[lv] = cells_union(lv, m, split[lv], point_cell[rows])
+        split[lv] = cells_union(lv, m, split[lv], pts.point_cell[rows])
     while len(split) > 1 and not len(split[-1]):
         split.pop()
-    jobs = [lambda: SeparatedTree(m, split, point_level, point_cell)]
-    if radius is not None:
+    jobs = [lambda: SeparatedTree(m, split, point_level, pts.point_cell)]
+    support = pts.support
+    if pts.radius is not None:
         grow = None
-        if proxy is not None:            # proxies keep their radius, the others grow to a square
-            grow = np.where(proxy, support[2], radius * np.ldexp(1.0, -point_level))
-        # (the leaves are listed on one thread while the supports grow on the other)
-        jobs.append(lambda: expand_supports(support[1], support[2], point_level, cap, grow, base))
+        if pts.proxy is not None:            # proxies keep their radius, the others grow to a square
+            grow = np.where(pts.proxy, support[2], pts.radius * np.ldexp(1.0, -point_level))
+        jobs.append(lambda: expand_supports(support[1], support[2], point_level, pts.cap, grow, pts.base))
     tree, *grown = _threads.run(lambda job: job(), jobs)
-    tree.proxy = proxy
-    if radius is not None:
+    tree.proxy = pts.proxy
+    if pts.radius is not None:
         tree.warp_index, tree.warp_vertex, _ = support
         tree.warp_radius = grown[0]
     return tree
