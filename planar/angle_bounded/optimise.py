@@ -6,6 +6,8 @@ measure it optimises.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -13,6 +15,7 @@ from ndtree import _threads
 from ndtree._keys import argsort as _argsort, ranges as _ranges
 
 from .cells import take_rows
+from .frame import ANGLE_BOUNDS
 from .mesh import LEAF_PIECE, id_dtype, leaf_tris
 
 __all__ = ["improve_angles", "tri_violation", "tri_violation_idx", "violating_tris"]
@@ -167,9 +170,9 @@ def tri_violation_idx(X, T, lo, hi, chunk=1 << 16):
     return out
 
 
-def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0, look=None, check=None,
-                   changed=None, report=None, inplace=False, star_tris=None):
-    """Local optimisation after the warp (a vectorised pattern search).
+def improve_angles(coords, tris, movable, lo=ANGLE_BOUNDS[0], hi=ANGLE_BOUNDS[1], *, iters=200, seed=0, look=None,
+                   check=None, changed=None, report=None, inplace=False, star_tris=None):
+    """Local optimisation after the warp (step 6; a vectorised pattern search).
 
     Vertices in ``movable`` that belong to a triangle with an angle outside
     ``[lo, hi]`` -- and their neighbours -- are moved to improve the worst angle of
@@ -181,20 +184,54 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
     independent vertices makes every accepted move an exact improvement of the
     stars involved, so the worst angle never gets worse and no triangle inverts.
     Works on the compacted sub-mesh of the stars involved, and each round only on
-    the stars around triangles still outside the bounds.  ``look`` (triangle ids,
-    optional) says where violations can be and must contain the whole star of
-    every movable vertex; by default every triangle is examined.  ``check``
-    (optional, a subset of ``look``) narrows where violations are searched;
-    ``changed`` (optional, a vertex mask) narrows it to the triangles of ``look``
-    with a changed vertex.  ``report`` (a dict, optional) receives
-    ``"unrepaired"``: the number of triangles still outside ``[lo, hi]`` at the
-    end, ``"rounds"``: the rounds that moved vertices, and ``"stars"``: the ids
-    of the triangles at every vertex that may have moved (the sub-meshes'
-    triangles; no other triangle changes).  ``inplace=True``
-    moves the vertices of ``coords`` itself.  ``star_tris`` (optional): a function
-    of vertex ids giving triangle ids of ``look`` that hold every triangle of
-    ``look`` at those vertices, in ``look``'s order; the stars of the few
-    candidate vertices are then read from there instead of scanning ``look``.
+    the stars around triangles still outside the bounds; the neighbours of the
+    bad triangles' vertices join (the sub-mesh is rebuilt around what is left)
+    once the count of bad triangles stops falling or drops below 1/64 of the
+    first count.
+
+    Parameters
+    ----------
+    coords : (V, 2) float64
+        Vertex coordinates.
+    tris : (T, 3) int
+        Counter-clockwise triangles.
+    movable : (V,) bool
+        The vertices that may move.
+    lo, hi : float
+        The angle bounds in degrees (default :data:`ANGLE_BOUNDS`).
+    iters : int
+        Largest number of rounds.
+    seed : int
+        Seed of the random priorities.
+    look : (k,) int, optional
+        Triangle ids where violations can be; must contain the whole star of every
+        movable vertex.  Default: every triangle.
+    check : (j,) int, optional
+        A subset of ``look`` that narrows where violations are searched.
+    changed : (V,) bool, optional
+        Narrows the search to the triangles of ``look`` with a changed vertex.
+    report : dict, optional
+        Receives ``"unrepaired"`` (the number of triangles still outside
+        ``[lo, hi]`` at the end), ``"rounds"`` (the rounds that moved vertices) and
+        ``"stars"`` (the ids of the triangles at every vertex that may have moved:
+        the sub-meshes' triangles; no other triangle changes).
+    inplace : bool
+        Move the vertices of ``coords`` itself.
+    star_tris : callable, optional
+        A function of vertex ids giving triangle ids of ``look`` that hold every
+        triangle of ``look`` at those vertices, in ``look``'s order; the stars of
+        the few candidate vertices are then read from there instead of scanning
+        ``look``.
+
+    Returns
+    -------
+    (V, 2) float64
+        The moved coordinates (``coords`` itself with ``inplace=True``).
+
+    References
+    ----------
+    Not in the paper: it restores the tile angles of Theorem 4 (Section 3.2) that
+    the warp distorts.
     """
     report = {} if report is None else report
     report["unrepaired"] = 0
@@ -204,35 +241,115 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
     if look is None:
         # (with star_tris and check, ``look`` is never read: no list of every triangle)
         look = np.zeros(0, dtype=np.int64) if star_tris is not None and check is not None else np.arange(len(tris))
-    look = np.asarray(look)
-    chunk = _LOOK_CHUNK
+    prob = _Problem(X, tris, movable, np.asarray(look), star_tris, lo, hi, [])
+    bad = prob.violating(check, changed)
+    report["unrepaired"] = int(len(bad))
+    if not len(bad):
+        return X
+    # (flags over the vertices, reused: fresh pages cost their page faults)
+    prob.scratch = [np.zeros(-(-len(X) // 64) * 64, dtype=bool) for _ in range(2)]
+    mov_bad = np.take(movable, take_rows(tris, bad))
+    stuck = int((~(mov_bad[:, 0] | mov_bad[:, 1] | mov_bad[:, 2])).sum())     # no movable vertex at all
+    if not mov_bad.any():
+        return X
+    # first the stars of the bad triangles' own vertices; their neighbours join
+    # only where the bad triangles stop decreasing
+    s = prob.search(bad, ring=False)
+    moved_sets = [s.ids]
+    n_first = int((s.tv > 0).sum())
+    rounds = 0
+    n_bad = len(s.tv) + 1
+    for it in range(iters):
+        badt = np.flatnonzero(s.tv > 0)
+        if not len(badt):
+            break
+        rounds = it + 1
+        if not s.ringed and (len(badt) >= n_bad or 64 * len(badt) < n_first):
+            # a stall in the first sub-mesh (no neighbours yet), or falling below
+            # 1/64 of the first count (the first sub-mesh's per-round passes would
+            # dominate the long tail): rebuilt around the bad triangles, with their
+            # vertices' neighbours
+            s.write_back(X)
+            s = prob.search(s.ids[badt], ring=True)
+            moved_sets.append(s.ids)
+            badt = np.flatnonzero(s.tv > 0)
+            n_bad = len(badt) + 1
+        a = s.active(badt, n_bad)
+        if not len(a):
+            break
+        n_bad = len(badt)
+        _move_round(s, s.independent(a, rng), it, lo, hi)
+    s.write_back(X)
+    report["unrepaired"] = stuck + int((s.tv > 0).sum())
+    report["rounds"] = rounds
+    report["stars"] = np.concatenate(moved_sets)
+    return X
 
-    def touches(mask, T):
-        """Rows of T with a vertex in ``mask``."""
-        B = np.take(mask, T)
-        return B[:, 0] | B[:, 1] | B[:, 2]
 
-    def look_rows(mask, violating=False):
+#: the eight move directions of :func:`improve_angles` (diagonal and axis-parallel ones alternate)
+_DIRS = np.stack([np.cos(np.linspace(0, 2 * np.pi, 8, endpoint=False)),
+                  np.sin(np.linspace(0, 2 * np.pi, 8, endpoint=False))], 1)
+
+#: first step of a vertex, in units of its star's mean edge (:func:`improve_angles`)
+_STEP0 = 0.06
+
+
+def _touches(mask, T):
+    """Rows of T with a vertex in ``mask``."""
+    B = np.take(mask, T)
+    return B[:, 0] | B[:, 1] | B[:, 2]
+
+
+@dataclass
+class _Problem:
+    """What :func:`improve_angles` works on: the coordinates ``X`` (moved in place),
+    the triangles, the movable vertices, the triangles ``look`` where violations can
+    be (``star_tris``: a shortcut to the stars of a few vertices), the bounds, and
+    two reusable vertex masks."""
+
+    X: np.ndarray
+    tris: np.ndarray
+    movable: np.ndarray
+    look: np.ndarray
+    star_tris: object
+    lo: float
+    hi: float
+    scratch: list
+
+    def violating(self, check, changed):
+        """Ids of the triangles outside the bounds: among ``check`` if given, else
+        among the triangles of ``look`` (with a vertex in ``changed`` if given)."""
+        X, tris, lo, hi = self.X, self.tris, self.lo, self.hi
+        if check is None and changed is None:
+            return self.look[tri_violation_idx(X, take_rows(tris, self.look), lo, hi) > 0]
+        if changed is None:
+            check = np.asarray(check)
+            return check[tri_violation_idx(X, take_rows(tris, check), lo, hi) > 0]
+        # the rows of ``look`` with a changed vertex that violate the bounds
+        return self.look_rows(changed, violating=True)
+
+    def look_rows(self, mask, violating=False):
         """The triangles of ``look`` with a vertex in ``mask``: (ids, rows), by chunks
         of ``look`` (cache-sized gathers, no copy of all its rows; 16 chunks a task on
         threads, results in order).  ``violating=True``: only the ids of those outside
-        ``[lo, hi]``."""
+        the bounds."""
+        look = self.look
+        if self.star_tris is not None and not violating:
+            look = self.star_tris(np.flatnonzero(mask))       # a superset of the rows wanted, in order
+        tris, X, lo, hi, chunk = self.tris, self.X, self.lo, self.hi, _LOOK_CHUNK
+
         def task(i0):
             ids, rows = [], []
             for i in range(i0, min(len(look), i0 + 16 * chunk), chunk):
                 Tc = take_rows(tris, look[i:i + chunk])
-                r = np.flatnonzero(touches(mask, Tc))
+                r = np.flatnonzero(_touches(mask, Tc))
                 if violating:
                     r = r[tri_violation(take_rows(X, Tc[r]), lo, hi) > 0]
                 ids.append(look[i + r])
                 rows.append(Tc[r])
             return ids, rows
-        nonlocal look
-        full = look
-        if star_tris is not None and not violating:
-            look = star_tris(np.flatnonzero(mask))       # a superset of the rows wanted, in order
+
         parts = _threads.run(task, range(0, len(look), 16 * chunk), work=len(look))
-        look = full
         ids = [a for p in parts for a in p[0]]
         if violating:
             return np.concatenate(ids) if ids else np.zeros(0, dtype=np.int64)
@@ -240,38 +357,18 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
             return np.zeros(0, dtype=np.int64), np.zeros((0, 3), dtype=tris.dtype)
         return np.concatenate(ids), np.concatenate([a for p in parts for a in p[1]])
 
-    if check is None and changed is None:
-        bad = look[tri_violation_idx(X, take_rows(tris, look), lo, hi) > 0]
-    elif changed is None:
-        check = np.asarray(check)
-        bad = check[tri_violation_idx(X, take_rows(tris, check), lo, hi) > 0]
-    else:
-        # the rows of ``look`` with a changed vertex that violate the bounds
-        bad = look_rows(changed, violating=True)
-    report["unrepaired"] = int(len(bad))
-    if not len(bad):
-        return X
-    # (flags over the vertices, reused: a fresh 25 MB at 10^5 points costs its page faults)
-    scratch = [np.zeros(-(-len(X) // 64) * 64, dtype=bool) for _ in range(2)]
-    mov_bad = np.take(movable, take_rows(tris, bad))
-    stuck = int((~(mov_bad[:, 0] | mov_bad[:, 1] | mov_bad[:, 2])).sum())     # no movable vertex at all
-    ang = np.linspace(0, 2 * np.pi, 8, endpoint=False)
-    dirs = np.stack([np.cos(ang), np.sin(ang)], 1)
-
-    def submesh(bad, ring):
-        """The compacted stars of the movable vertices of triangles ``bad`` (global
-        ids) and, with ``ring``, of their neighbours: global triangle ids, local
-        triangles, vertex ids and coordinates, candidate flags, and a CSR over
-        (vertex, triangle) slots sorted by vertex, with the slot's other two corners
-        in counter-clockwise order."""
-        cand = scratch[0][:len(X)]
+    def search(self, bad, ring):
+        """The :class:`_Search` on the compacted stars of the movable vertices of
+        triangles ``bad`` (global ids) and, with ``ring``, of their neighbours."""
+        X, tris = self.X, self.tris
+        cand = self.scratch[0][:len(X)]
         cand.fill(False)
         cand[take_rows(tris, bad).ravel()] = True
         if ring:
-            cand[look_rows(cand)[1].ravel()] = True       # neighbours make room
-        cand &= movable                     # (``look`` holds the whole star of each)
-        ids, rows = look_rows(cand)
-        used, Tl = _distinct(rows, len(X), mark=scratch[1])
+            cand[self.look_rows(cand)[1].ravel()] = True       # neighbours make room
+        cand &= self.movable                # (``look`` holds the whole star of each)
+        ids, rows = self.look_rows(cand)
+        used, Tl = _distinct(rows, len(X), mark=self.scratch[1])
         cl = cand[used]
         flat = Tl.ravel()
         keep = cl[flat]
@@ -282,136 +379,170 @@ def improve_angles(coords, tris, movable, lo=36.0, hi=80.0, *, iters=200, seed=0
         order = _argsort(fv)
         fv, ft, o1, o2 = _threads.run(lambda v: np.take(v, order), (fv, ft, o1, o2), work=4 * len(order))
         nslot = np.bincount(fv, minlength=len(used))
-        return ids, Tl, used, X[used, 0], X[used, 1], cl, fv, ft, o1, o2, nslot, np.cumsum(nslot) - nslot
+        xl, yl = X[used, 0], X[used, 1]
+        return _Search(ids=ids, Tl=Tl, used=used, xl=xl, yl=yl, cl=cl, fv=fv, ft=ft, o1=o1, o2=o2, nslot=nslot,
+                       sstart=np.cumsum(nslot) - nslot, tv=_violations(Tl, xl, yl, self.lo, self.hi),
+                       step=np.full(len(xl), _STEP0), pr=np.full(len(xl), -1.0), ringed=ring)
 
-    def violations(Tl, xl, yl):
-        tv = np.empty(len(Tl))
 
-        def task(i0):             # on threads: disjoint slices of tv
-            for i in range(i0, min(len(Tl), i0 + 16 * chunk), _PIECE):
-                Tc = Tl[i:i + _PIECE]
-                tv[i:i + len(Tc)] = _violation_piece(*(np.take(c, Tc[:, k]) for k in range(3) for c in (xl, yl)),
-                                                     lo, hi)
+@dataclass
+class _Search:
+    """One compacted sub-mesh of :func:`improve_angles`: global triangle ids, local
+    triangles ``Tl``, vertex ids ``used`` and coordinates ``xl, yl``, candidate flags
+    ``cl``, and a CSR over (vertex, triangle) slots sorted by vertex (``fv`` the
+    vertex, ``ft`` the triangle, ``o1, o2`` the slot's other two corners in
+    counter-clockwise order; ``nslot, sstart`` per vertex); per triangle its
+    violation ``tv``, per vertex its step ``step`` and priority ``pr`` (-1: inactive);
+    ``ringed``: the neighbours are in."""
 
-        _threads.run(task, range(0, len(Tl), 16 * chunk), work=len(Tl))
-        return tv
+    ids: np.ndarray
+    Tl: np.ndarray
+    used: np.ndarray
+    xl: np.ndarray
+    yl: np.ndarray
+    cl: np.ndarray
+    fv: np.ndarray
+    ft: np.ndarray
+    o1: np.ndarray
+    o2: np.ndarray
+    nslot: np.ndarray
+    sstart: np.ndarray
+    tv: np.ndarray
+    step: np.ndarray
+    pr: np.ndarray
+    ringed: bool
 
-    # first the stars of the bad triangles' own vertices; their neighbours join
-    # only where the bad triangles stop decreasing (at 10^5 points: the last one
-    # or two of ~110000)
-    ringed = False
-    if not mov_bad.any():
-        return X
-    ids, Tl, used, xl, yl, cl, fv, ft, o1, o2, nslot, sstart = submesh(bad, ringed)
-    moved_sets = [ids]
-    tv_all = violations(Tl, xl, yl)
-    n_first = int((tv_all > 0).sum())
-    step = np.full(len(xl), 0.06)          # per vertex, in units of its star's mean edge
-    pr = np.full(len(xl), -1.0)
-
-    def stars(vs):
+    def stars(self, vs):
         """(vertex, triangle) slot ids of the stars of candidate vertices ``vs``."""
-        return _ranges(sstart[vs], nslot[vs])
+        return _ranges(self.sstart[vs], self.nslot[vs])
 
-    take = np.take
-    rounds = 0
-    n_bad = len(tv_all) + 1
-    for it in range(iters):
-        badt = np.flatnonzero(tv_all > 0)
-        if not len(badt):
-            break
-        rounds = it + 1
-        # active: the candidates of bad triangles; after a round that did not reduce
-        # the bad triangles, also the candidates around them (one ring: neighbours
-        # make room).  A stall in the first sub-mesh (no neighbours yet) first
-        # rebuilds it around what is left, with the neighbours; so does falling
-        # below 1/64 of the first count (the first sub-mesh is ~30 times the
-        # second: its per-round passes dominate the long tail).  At 10^5 points:
-        # the ring every round took 88 rounds and 8.1 s, only after a stall 38
-        # rounds and 5.1 s, with the first sub-mesh without neighbours 53 rounds
-        # and 3.1-3.5 s, and rebuilt at 1/64 42 rounds and ~0.2 s less (0
-        # unrepaired each time).
-        if not ringed and (len(badt) >= n_bad or 64 * len(badt) < n_first):
-            # the sub-mesh is rebuilt around the bad triangles, with their vertices' neighbours
-            X[used, 0] = xl
-            X[used, 1] = yl
-            ringed = True
-            ids, Tl, used, xl, yl, cl, fv, ft, o1, o2, nslot, sstart = submesh(ids[badt], ringed)
-            moved_sets.append(ids)
-            tv_all = violations(Tl, xl, yl)
-            step = np.full(len(xl), 0.06)
-            pr = np.full(len(xl), -1.0)
-            badt = np.flatnonzero(tv_all > 0)
-            n_bad = len(badt) + 1
-        a = _distinct(take_rows(Tl, badt), len(xl), inverse=False)
-        a = a[take(cl, a)]
-        if not len(a):
-            break
-        if len(badt) >= n_bad:
-            a = _distinct(take_rows(Tl, take(ft, stars(a))), len(xl), inverse=False)
-            a = a[take(cl, a)]
-        n_bad = len(badt)
-        # an independent set: a vertex moves if it has the top priority in every
-        # triangle of its star among the active vertices there
+    def write_back(self, X):
+        """The sub-mesh's coordinates into ``X``."""
+        X[self.used, 0] = self.xl
+        X[self.used, 1] = self.yl
+
+    def active(self, badt, n_bad):
+        """The candidate vertices of the bad triangles ``badt``; after a round that did
+        not reduce the bad triangles (``n_bad``: their count before it), also the
+        candidates around them (one ring: neighbours make room)."""
+        take = np.take
+        a = _distinct(take_rows(self.Tl, badt), len(self.xl), inverse=False)
+        a = a[take(self.cl, a)]
+        if len(a) and len(badt) >= n_bad:
+            a = _distinct(take_rows(self.Tl, take(self.ft, self.stars(a))), len(self.xl), inverse=False)
+            a = a[take(self.cl, a)]
+        return a
+
+    def independent(self, a, rng):
+        """An independent set of the active vertices ``a``: a vertex moves if it has
+        the top random priority in every triangle of its star among the active
+        vertices there."""
+        take, pr = np.take, self.pr
         pr[a] = rng.random(len(a))                   # -1 for the inactive
-        sl = stars(a)
-        # (np.take: 1-D gathers ~1.5x faster than fancy indexing in numpy 2.4)
-        Pt = np.maximum(np.maximum(take(pr, take(fv, sl)), take(pr, take(o1, sl))), take(pr, take(o2, sl)))
-        na = take(nslot, a)
+        sl = self.stars(a)
+        # (np.take: 1-D gathers, faster than fancy indexing)
+        Pt = np.maximum(np.maximum(take(pr, take(self.fv, sl)), take(pr, take(self.o1, sl))),
+                        take(pr, take(self.o2, sl)))
+        na = take(self.nslot, a)
         win = np.logical_and.reduceat(np.repeat(take(pr, a), na) >= Pt, np.cumsum(na) - na)
         pr[a] = -1.0
-        sv = a[win]
-        rows = stars(sv)
-        tt = take(ft, rows)
-        r1, r2 = take(o1, rows), take(o2, rows)
-        x1, y1 = take(xl, r1), take(yl, r1)
-        x2, y2 = take(xl, r2), take(yl, r2)
-        nrow = take(nslot, sv)
-        first = np.cumsum(nrow) - nrow
-        xs, ys = take(xl, sv), take(yl, sv)
-        x0, y0 = np.repeat(xs, nrow), np.repeat(ys, nrow)
-        best_v = np.maximum.reduceat(take(tv_all, tt), first)
-        best_x = np.zeros(len(sv))
-        best_y = np.zeros(len(sv))
-        # the centroid of the link (each link vertex is in two star triangles)
-        cen_x = np.add.reduceat(x1 + x2, first) / (2 * nrow) - xs
-        cen_y = np.add.reduceat(y1 + y2, first) / (2 * nrow) - ys
-        # step unit: the mean edge length of the star
-        el = (np.hypot(x1 - x0, y1 - y0) + np.hypot(x2 - x1, y2 - y1) + np.hypot(x0 - x2, y0 - y2)) / 3
-        hs = np.add.reduceat(el, first) / nrow * take(step, sv)
-        # the centroid of the link and four of the eight directions (alternating
-        # diagonal and axis-parallel rounds)
-        moves = [(cen_x, cen_y)] + [(ux * hs, uy * hs) for ux, uy in dirs[(it % 2)::2]]
+        return a[win]
 
-        own = np.repeat(np.arange(len(sv)), nrow)
 
-        def worst(move):          # on threads: each move's star worst violations, by pieces
-            dx, dy = move
-            v = np.empty(len(x0))
-            for i in range(0, len(x0), _PIECE):
-                sl = slice(i, i + _PIECE)
-                o = own[sl]
-                v[sl] = _violation_piece(x0[sl] + take(dx, o), y0[sl] + take(dy, o), x1[sl], y1[sl], x2[sl], y2[sl],
-                                         lo, hi)
-            return np.maximum.reduceat(v, first)
+class _Stars(NamedTuple):
+    """The stars of the moving vertices ``sv`` in a round of :func:`improve_angles`:
+    per slot its triangle ``tt``, the vertex ``(x0, y0)`` and the other corners, and
+    the slot's star ``own``; per star its slot count ``nrow`` and first slot ``first``."""
 
-        for (dx, dy), ww in zip(moves, _threads.run(worst, moves, work=5 * len(x0))):
-            better = ww < best_v - 1e-9
-            best_v = np.where(better, ww, best_v)
-            best_x = np.where(better, dx, best_x)
-            best_y = np.where(better, dy, best_y)
-        xl[sv] += best_x
-        yl[sv] += best_y
-        moved = (best_x != 0) | (best_y != 0)
-        # refresh the violations of the triangles around moved vertices
-        mt = tt[np.repeat(moved, nrow)]
-        Tm = take_rows(Tl, mt)
-        tv_all[mt] = _violation_xy(*(take(c, Tm[:, k]) for k in range(3) for c in (xl, yl)), lo, hi)
-        step[sv[moved]] = np.minimum(step[sv[moved]] * 1.5, 0.25)
-        step[sv[~moved]] *= 0.5
-    X[used, 0] = xl
-    X[used, 1] = yl
-    report["unrepaired"] = stuck + int((tv_all > 0).sum())
-    report["rounds"] = rounds
-    report["stars"] = np.concatenate(moved_sets)
-    return X
+    tt: np.ndarray
+    x0: np.ndarray
+    y0: np.ndarray
+    x1: np.ndarray
+    y1: np.ndarray
+    x2: np.ndarray
+    y2: np.ndarray
+    nrow: np.ndarray
+    first: np.ndarray
+    own: np.ndarray
+
+
+def _move_round(s, sv, it, lo, hi):
+    """Round ``it`` for the independent vertices ``sv`` of :class:`_Search` ``s``: each
+    tries the centroid of its link and four moves of its step (diagonal or
+    axis-parallel, alternating) and keeps the best that improves its star's worst
+    violation; the violations around moved vertices are refreshed and the steps
+    grow after a success and halve after a failure."""
+    take, xl, yl = np.take, s.xl, s.yl
+    rows = s.stars(sv)
+    r1, r2 = take(s.o1, rows), take(s.o2, rows)
+    nrow = take(s.nslot, sv)
+    xs, ys = take(xl, sv), take(yl, sv)
+    st = _Stars(tt=take(s.ft, rows), x0=np.repeat(xs, nrow), y0=np.repeat(ys, nrow), x1=take(xl, r1),
+                y1=take(yl, r1), x2=take(xl, r2), y2=take(yl, r2), nrow=nrow, first=np.cumsum(nrow) - nrow,
+                own=np.repeat(np.arange(len(sv)), nrow))
+    best_x, best_y = _best_moves(st, _moves(st, xs, ys, take(s.step, sv), it),
+                                 np.maximum.reduceat(take(s.tv, st.tt), st.first), lo, hi)
+    xl[sv] += best_x
+    yl[sv] += best_y
+    moved = (best_x != 0) | (best_y != 0)
+    # refresh the violations of the triangles around moved vertices
+    mt = st.tt[np.repeat(moved, nrow)]
+    Tm = take_rows(s.Tl, mt)
+    s.tv[mt] = _violation_xy(*(take(c, Tm[:, k]) for k in range(3) for c in (xl, yl)), lo, hi)
+    s.step[sv[moved]] = np.minimum(s.step[sv[moved]] * 1.5, 0.25)
+    s.step[sv[~moved]] *= 0.5
+
+
+def _moves(st, xs, ys, step, it):
+    """The moves tried in round ``it``: the centroid of each link (each link vertex
+    is in two star triangles) and four of the eight directions, of the vertex's step
+    in units of its star's mean edge length."""
+    x0, y0, x1, y1, x2, y2, nrow, first = st.x0, st.y0, st.x1, st.y1, st.x2, st.y2, st.nrow, st.first
+    cen_x = np.add.reduceat(x1 + x2, first) / (2 * nrow) - xs
+    cen_y = np.add.reduceat(y1 + y2, first) / (2 * nrow) - ys
+    el = (np.hypot(x1 - x0, y1 - y0) + np.hypot(x2 - x1, y2 - y1) + np.hypot(x0 - x2, y0 - y2)) / 3
+    hs = np.add.reduceat(el, first) / nrow * step
+    return [(cen_x, cen_y)] + [(ux * hs, uy * hs) for ux, uy in _DIRS[(it % 2)::2]]
+
+
+def _best_moves(st, moves, best_v, lo, hi):
+    """Per star the move (``(dx, dy)``, zero for none) whose star's worst violation is
+    lowest and below ``best_v`` (the current one) by more than 1e-9; the moves'
+    stars are measured on threads, by pieces."""
+    take, own, first = np.take, st.own, st.first
+    x0, y0, x1, y1, x2, y2 = st.x0, st.y0, st.x1, st.y1, st.x2, st.y2
+
+    def worst(move):
+        dx, dy = move
+        v = np.empty(len(x0))
+        for i in range(0, len(x0), _PIECE):
+            sl = slice(i, i + _PIECE)
+            o = own[sl]
+            v[sl] = _violation_piece(x0[sl] + take(dx, o), y0[sl] + take(dy, o), x1[sl], y1[sl], x2[sl], y2[sl],
+                                     lo, hi)
+        return np.maximum.reduceat(v, first)
+
+    best_x = np.zeros(len(first))
+    best_y = np.zeros(len(first))
+    for (dx, dy), ww in zip(moves, _threads.run(worst, moves, work=5 * len(x0))):
+        better = ww < best_v - 1e-9
+        best_v = np.where(better, ww, best_v)
+        best_x = np.where(better, dx, best_x)
+        best_y = np.where(better, dy, best_y)
+    return best_x, best_y
+
+
+def _violations(Tl, xl, yl, lo, hi):
+    """:func:`tri_violation` of the local triangles ``Tl`` (coordinates ``xl, yl``),
+    in pieces on threads."""
+    tv = np.empty(len(Tl))
+    chunk = _LOOK_CHUNK
+
+    def task(i0):             # on threads: disjoint slices of tv
+        for i in range(i0, min(len(Tl), i0 + 16 * chunk), _PIECE):
+            Tc = Tl[i:i + _PIECE]
+            tv[i:i + len(Tc)] = _violation_piece(*(np.take(c, Tc[:, k]) for k in range(3) for c in (xl, yl)),
+                                                 lo, hi)
+
+    _threads.run(task, range(0, len(Tl), 16 * chunk), work=len(Tl))
+    return tv
