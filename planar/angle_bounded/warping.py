@@ -4,6 +4,8 @@ tent-shaped displacement.
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from ndtree import _threads
@@ -36,9 +38,7 @@ def _leaf_vertices(mesh, leaf):
 
 
 #: points per chunk of :func:`warp` (~66000 (point, vertex) pairs: the chunk's
-#: temporaries stay in cache; 2048 points took 1.2-1.8 s at 10^5 points, 256 1.0 s
-#: in session 10; in session 12, alternating, 512 and 1024 took 1.26-1.52 s and
-#: 256 1.39-1.66 s: half as many numpy calls, each holding the lock for a while)
+#: temporaries stay in cache, and each numpy call holds the lock for a while)
 _WARP_CHUNK = 512
 
 #: points per wave of chunks in :func:`warp` (the moves held at once)
@@ -49,39 +49,109 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
     """Step 5: move, for every point, the nearest tile vertex of its square onto it.
 
     The point's separated square C (level ``point_level``) was split once more
-    (``separated_tree``), so the candidates are the vertices of four half-size
-    tiles: the nearest is within ``REACH`` (Chebyshev, 0.125 measured) of C's
-    side.  Vertices within Chebyshev distance ``R`` of the moved vertex follow
-    the tent displacement ``(p - v0) * (1 - dist / R)``.  With a tree built with
-    ``radius`` (the default) the vertex and ``R`` are the ones
-    :func:`separated_tree` chose and made disjoint (:func:`warp_candidates`);
-    with a ``gap`` tree the vertex is the Euclidean-nearest and ``R = radius``
-    squares (:func:`gap_for`, built with the same ``radius``).  Either way the
-    supports of different points are disjoint, so displacements never add up,
-    and lie in the 3 x 3 block around C.  The block's vertices come from its
-    leaves' tiles (no searches).
+    (:func:`~planar.angle_bounded.tree.separated_tree`), so the candidates are the
+    vertices of four half-size tiles: the nearest is within ``REACH`` (Chebyshev)
+    of C's side.  Vertices within Chebyshev distance ``R`` of the moved vertex
+    follow the tent displacement ``(p - v0) * (1 - dist / R)``.  With a tree built
+    with ``radius`` (the default) the vertex and ``R`` are the ones
+    ``separated_tree`` chose and made disjoint
+    (:func:`~planar.angle_bounded.supports.warp_candidates`); with a ``gap`` tree
+    the vertex is the Euclidean-nearest and ``R = radius`` squares
+    (:func:`~planar.angle_bounded.frame.gap_for`, built with the same ``radius``).
+    Either way the supports of different points are disjoint, so displacements
+    never add up, and lie in the 3 x 3 block around C.  The block's vertices come
+    from its leaves' tiles (no searches).  Cluster proxies (``tree.proxy``) move
+    their square's four tiles rigidly (:func:`_warp_proxies`).
 
-    Returns ``(v0, coords, movable, inner, v0_tris, block_leaves)``:
-    the vertex each point takes, the displaced grid coordinates of all vertices,
-    which Steiner vertices the warp moved, which lie strictly inside some point's
-    3 x 3 block, the triangles of the leaves whose tiles have a point's vertex
-    (every triangle at a ``v0``), and the blocks' leaves (ascending; their
-    triangles, ``leaf_tris(mesh, block_leaves)``, are half the mesh at 10^5
-    uniform points and are never listed all at once).  ``inplace=True``
-    displaces ``mesh.coords`` itself.  Chunks of points run on threads.
+    Parameters
+    ----------
+    mesh : Mesh
+        The tile mesh of ``tree`` (:func:`~planar.angle_bounded.mesh.tile_mesh`).
+    tree : SeparatedTree
+    G : (n, 2) float64
+        The points in grid units.
+    radius : float
+        The support radius in squares, for a ``gap`` tree.
+    inplace : bool
+        Displace ``mesh.coords`` itself.
+
+    Returns
+    -------
+    v0 : (n,) int
+        The vertex each point takes.
+    coords : (V, 2) float64
+        The displaced grid coordinates of all vertices.
+    movable : (V,) bool
+        The Steiner vertices the warp moved.
+    inner : (V,) bool
+        The vertices strictly inside some point's 3 x 3 block.
+    v0_tris : (k,) int
+        The triangles of the leaves whose tiles have a point's vertex (every
+        triangle at a ``v0``).
+    block_leaves : (b,) int
+        The blocks' leaves, ascending (their triangles,
+        ``leaf_tris(mesh, block_leaves)``, are a large part of the mesh and are
+        never listed all at once).
+
+    References
+    ----------
+    Section 3.2, last bullet (warping the points' squares).
     """
     n_all = len(G)
-    G_all = G
     # points in Z order of their squares: the vertex lookups below then walk the
-    # sorted key table nearly in order (much faster than in input order)
+    # sorted key table nearly in order
     zo = z_order(tree.point_cell, tree.point_level, tree.m)
     proxy = getattr(tree, "proxy", None)
     if proxy is not None:
         zo = zo[~proxy[zo]]                 # proxies: _warp_proxies below
+    t = _warp_targets(mesh, tree, G[zo], zo, radius)
+    coords = mesh.coords if inplace else mesh.coords.copy()
+    movable = np.zeros(len(coords), dtype=bool)
+    inner = np.zeros(len(coords), dtype=bool)
+    v0_leaves = _tent_moves(mesh, t, coords, movable, inner)
+    v0 = t.v0
+    coords[v0] = t.G
+    movable[v0] = False
+    inner[v0] = False
+    blk_leaves = t.blk.ravel()
+    blk_leaves = [blk_leaves[blk_leaves >= 0]]
+    v0_in = np.empty(n_all, dtype=np.int64)
+    v0_in[zo] = v0                                      # back to input order
+    if proxy is not None:
+        rows = np.flatnonzero(proxy)
+        pv0, pleaves, pblock = _warp_proxies(mesh, tree, G, rows, coords, movable, inner)
+        v0_in[rows] = pv0
+        v0_leaves.append(pleaves)
+        blk_leaves.append(pblock)
+    v0_tris = leaf_tris(mesh, _unique(np.concatenate(v0_leaves)))
+    block_leaves = _unique(np.concatenate(blk_leaves))           # blocks may overlap
+    return v0_in, coords, movable, inner, v0_tris, block_leaves
+
+
+class _WarpTargets(NamedTuple):
+    """The points of :func:`warp` (in Z order): grid positions ``G``, levels ``lv``
+    and cells ``c`` of their squares, the vertex ``v0`` each takes, at ``ref0``
+    (unwarped) with displacement ``disp``, ``inv`` the inverse support radius, and
+    ``blk`` the leaves of each 3 x 3 block (eight neighbours, then the square's four
+    children)."""
+
+    G: np.ndarray
+    lv: np.ndarray
+    c: np.ndarray
+    v0: np.ndarray
+    ref0: np.ndarray
+    disp: np.ndarray
+    inv: np.ndarray
+    blk: np.ndarray
+
+
+def _warp_targets(mesh, tree, G, zo, radius):
+    """:class:`_WarpTargets` of the points ``zo`` (positions ``G``): the vertex is the
+    one :func:`~planar.angle_bounded.tree.separated_tree` chose (adaptive supports)
+    or the Euclidean-nearest among the vertices of the square's four child tiles."""
     n = len(zo)
     lv = tree.point_level[zo]
     c = tree.point_cell[zo]
-    G = G[zo]
     s = np.ldexp(1.0, -lv)
     kids = np.array([[0, 0], [1, 0], [0, 1], [1, 1]], dtype=np.int64)
     child = (2 * c[:, None, :] + kids[None]).reshape(-1, 2)
@@ -104,27 +174,31 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
     disp = G - ref0
     if np.any(np.abs(disp).max(axis=1) > REACH * s):  # pragma: no cover - see REACH
         raise RuntimeError("internal error: a point is farther than REACH from its nearest tile vertex")
-    # the warp support: vertices of the 3 x 3 block around C, as (point, vertex)
-    # pairs grouped by point, a chunk of points at a time (cache-sized
-    # temporaries); every read is of the unwarped coordinates, the moves are
-    # written after the loop
+    # the warp support: vertices of the 3 x 3 block around C
     offs = block_offsets(1)
     offs = offs[np.any(offs != 0, axis=1)]
     nleaf = tree.leaf_of(np.repeat(lv, 8), (c[:, None, :] + offs[None]).reshape(-1, 2)).reshape(n, 8)
     blk = np.concatenate([nleaf, cleaf], axis=1)
     with np.errstate(divide="ignore"):                        # 1 / support radius (inf: no support)
         inv = 1.0 / tree.warp_radius[zo] if adaptive else np.ldexp(1.0, lv) / radius
-    sc = np.ldexp(1.0, lv)
-    v0_zo = v0
+    return _WarpTargets(G=G, lv=lv, c=c, v0=v0, ref0=ref0, disp=disp, inv=inv, blk=blk)
 
+
+def _tent_moves(mesh, t, coords, movable, inner):
+    """The tent displacements of the targets ``t`` (:class:`_WarpTargets`) written
+    into ``coords``, with ``movable`` and ``inner`` set; returns, per chunk, the
+    leaves whose tiles have a point's vertex.
+
+    The support's vertices are read as (point, vertex) pairs grouped by point, a
+    chunk of points at a time (cache-sized temporaries), from the unwarped
+    coordinates; the moves are written after each wave of chunks."""
+    n = len(t.v0)
+    sc = np.ldexp(1.0, t.lv)
     flat_xy = mesh.coords.reshape(-1)
-    ref_x, ref_y = np.ascontiguousarray(ref0[:, 0]), np.ascontiguousarray(ref0[:, 1])
-    disp_x, disp_y = np.ascontiguousarray(disp[:, 0]), np.ascontiguousarray(disp[:, 1])
-    cx, cy = np.ascontiguousarray(c[:, 0]), np.ascontiguousarray(c[:, 1])
-
-    coords = mesh.coords if inplace else mesh.coords.copy()
-    movable = np.zeros(len(coords), dtype=bool)
-    inner = np.zeros(len(coords), dtype=bool)
+    ref_x, ref_y = np.ascontiguousarray(t.ref0[:, 0]), np.ascontiguousarray(t.ref0[:, 1])
+    disp_x, disp_y = np.ascontiguousarray(t.disp[:, 0]), np.ascontiguousarray(t.disp[:, 1])
+    cx, cy = np.ascontiguousarray(t.c[:, 0]), np.ascontiguousarray(t.c[:, 1])
+    inv, v0_zo, blk = t.inv, t.v0, t.blk
 
     def chunk(span):              # on threads: reads only coordinates; the moves are written after
         p0, p1 = span
@@ -162,8 +236,7 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
     # a vertex another point moved stays outside this point's support (the moved
     # vertex is within R_q of v_q, and separated_tree keeps |v_p - v_q| >=
     # (R_p + R_q)(1 + 1e-9)) and is inner through its own point, so the result is
-    # that of reading the unwarped mesh throughout (identical on the catalogue),
-    # without holding all moves at once (0.16 GB and 45000 page faults at 10^5)
+    # that of reading the unwarped mesh throughout, without holding all moves at once
     v0_leaves = []
     for w0 in range(0, n, _WARP_WAVE):
         w1 = min(n, w0 + _WARP_WAVE)             # (a chunk ends with its wave)
@@ -171,22 +244,7 @@ def warp(mesh: Mesh, tree: SeparatedTree, G: np.ndarray, radius: float = 1.0, *,
         for amv, xy, v0l in _threads.run(chunk, spans, work=12 * n):
             set_rows(coords, amv, xy)
             v0_leaves.append(v0l)
-    coords[v0] = G
-    movable[v0] = False
-    inner[v0] = False
-    blk_leaves = blk.ravel()
-    blk_leaves = [blk_leaves[blk_leaves >= 0]]
-    v0_in = np.empty(n_all, dtype=np.int64)
-    v0_in[zo] = v0                                      # back to input order
-    if proxy is not None:
-        rows = np.flatnonzero(proxy)
-        pv0, pleaves, pblock = _warp_proxies(mesh, tree, G_all, rows, coords, movable, inner)
-        v0_in[rows] = pv0
-        v0_leaves.append(pleaves)
-        blk_leaves.append(pblock)
-    v0_tris = leaf_tris(mesh, _unique(np.concatenate(v0_leaves)))
-    block_leaves = _unique(np.concatenate(blk_leaves))           # blocks may overlap
-    return v0_in, coords, movable, inner, v0_tris, block_leaves
+    return v0_leaves
 
 
 def _warp_proxies(mesh, tree, G, rows, coords, movable, inner):
