@@ -4,6 +4,8 @@ with grid vertices shared exactly through integer keys.
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from ndtree import _memory, _threads
@@ -312,71 +314,113 @@ def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
     each tile's grid vertex (the layout of :func:`tile_mesh`'s pass 1), the
     coordinate array (grid vertices filled in, ``n_interior`` rows left after
     them), and a function giving the grid vertices' integer coordinates as rows."""
-    a, lv, m = tree.leaf_anchor, tree.leaf_level, tree.m
-    shift2 = 2 * (D - _SUB - lv)
-    # (the two axes on threads; ``a + 1`` by a dilated add, three operations)
-    zx0, zy0 = _threads.run(lambda k: dilate(a[:, k], 2), (0, 1), work=2 * len(a))
-    zx = [zx0, dilated_add(zx0, np.int64(1), 2)]
-    zy = [zy0 << 1, dilated_add(zy0, np.int64(1), 2) << 1]
-    del zx0, zy0
-    scale = np.ldexp(1.0, -lv)
-
-    def zq(q):
-        return dilate(q[:, 0], 2) | (dilate(q[:, 1], 2) << 1)
-
-    def keys(rows, q):
-        """Z keys of the offsets ``q (k, 2)`` (quarter grid, 0..4) of leaves ``rows``."""
-        out = np.empty((len(rows), len(q)), dtype=np.int64)
-        d, r = q >> 2, q & 3
-        low = zq(r)
-        for dx, dy in {(int(x), int(y)) for x, y in d}:
-            cols = np.flatnonzero((d[:, 0] == dx) & (d[:, 1] == dy))
-            za = (zx[dx][rows] | zy[dy][rows]) << 4
-            out[:, cols] = (za[:, None] | low[cols][None]) << shift2[rows][:, None]
-        return out
-
-    # the row's top and right edges: their vertices are nobody's own
-    top_leaf = a[:, 1] + 1 == np.left_shift(1, lv)
-    right_leaf = a[:, 0] + 1 == m << lv
-    edge = []
-    for cfg, rows in groups:
-        q = tiles[cfg].grid
-        sel = rows[top_leaf[rows] | right_leaf[rows]]
-        if len(sel):
-            on = ((q[None, :, 1] == 4) & top_leaf[sel][:, None]) | ((q[None, :, 0] == 4) & right_leaf[sel][:, None])
-            edge.append(keys(sel, q)[on])
-    ekeys = _unique(np.concatenate(edge)) if edge else np.zeros(0, dtype=np.int64)
-    own_pos, n_own = {}, np.zeros(len(a), dtype=np.int64)
-    for cfg, rows in groups:
-        q = tiles[cfg].grid
-        pos = np.flatnonzero((q[:, 0] < 4) & (q[:, 1] < 4))
-        own_pos[cfg] = pos[np.argsort(zq(q[pos]))]
-        n_own[rows] = len(pos)
-    ostart = np.cumsum(n_own) - n_own
-    N1 = int(n_own.sum())
+    z = _ZGrid(tree, D)
+    ekeys = z.edge_keys(groups, tiles)
+    own = _owned_offsets(z, groups, tiles, len(tree.leaf_anchor))
+    N1 = int(own.count.sum())
     nb = N1 + len(ekeys)
     coords = np.empty((nb + n_interior, 2))
     allkeys = np.empty(nb, dtype=np.int64)      # keys by id: the owned ones, then the edge ones
-    okeys = allkeys[:N1]
     uid = np.empty(nkey, dtype=id_dtype(nkey + n_interior))       # (nb <= nkey)
     for (cfg, rows), g0 in zip(groups, g0s):
-        pos = own_pos[cfg]
+        pos = own.pos[cfg]
         uid[g0:g0 + len(rows) * len(tiles[cfg].grid)].reshape(len(rows), -1)[:, pos] = \
-            ostart[rows][:, None] + np.arange(len(pos))
-    # the owned vertices' keys and coordinates, by chunks of leaves in Z order: each
-    # chunk's writes stay in one small window of the id range (cache-local scatters)
-    cfg_of = np.empty(len(a), dtype=np.int64)
+            own.start[rows][:, None] + np.arange(len(pos))
+    _write_owned(z, tree, tiles, own, allkeys[:N1], coords)
+    coords[N1:nb] = np.ldexp(codec.decode(ekeys).astype(np.float64), -D)
+    allkeys[N1:] = ekeys
+    _other_ids(z, groups, g0s, tiles, own, ekeys, allkeys, uid)
+    rows_fn = lambda: codec.decode(allkeys)       # noqa: E731
+    rows_fn.allkeys, rows_fn.leaf_key = allkeys, z.leaf_key
+    return nb, uid, coords, rows_fn
+
+
+class _ZGrid:
+    """Z keys of the quarter-grid offsets of the leaves of ``tree`` at key level
+    ``D`` (:func:`_grid_ids_z`): the dilated anchors ``zx, zy`` (and of ``a + 1``),
+    each leaf's key shift and its own lowest key ``leaf_key`` (ascending: the leaves
+    are in Z order), and which leaves touch the row's top and right edges."""
+
+    def __init__(self, tree, D):
+        a, lv, m = tree.leaf_anchor, tree.leaf_level, tree.m
+        self.shift2 = 2 * (D - _SUB - lv)
+        # (the two axes on threads; ``a + 1`` by a dilated add, three operations)
+        zx0, zy0 = _threads.run(lambda k: dilate(a[:, k], 2), (0, 1), work=2 * len(a))
+        self.zx = [zx0, dilated_add(zx0, np.int64(1), 2)]
+        self.zy = [zy0 << 1, dilated_add(zy0, np.int64(1), 2) << 1]
+        self.top_leaf = a[:, 1] + 1 == np.left_shift(1, lv)
+        self.right_leaf = a[:, 0] + 1 == m << lv
+        self.leaf_key = ((self.zx[0] | self.zy[0]) << 4) << self.shift2
+
+    @staticmethod
+    def zq(q):
+        """Z keys of quarter-grid offsets ``q (k, 2)`` below 4."""
+        return dilate(q[:, 0], 2) | (dilate(q[:, 1], 2) << 1)
+
+    def keys(self, rows, q):
+        """Z keys of the offsets ``q (k, 2)`` (quarter grid, 0..4) of leaves ``rows``."""
+        out = np.empty((len(rows), len(q)), dtype=np.int64)
+        d, r = q >> 2, q & 3
+        low = self.zq(r)
+        for dx, dy in {(int(x), int(y)) for x, y in d}:
+            cols = np.flatnonzero((d[:, 0] == dx) & (d[:, 1] == dy))
+            za = (self.zx[dx][rows] | self.zy[dy][rows]) << 4
+            out[:, cols] = (za[:, None] | low[cols][None]) << self.shift2[rows][:, None]
+        return out
+
+    def edge_keys(self, groups, tiles):
+        """The distinct keys of the vertices on the row's top and right edges
+        (nobody's own)."""
+        top_leaf, right_leaf = self.top_leaf, self.right_leaf
+        edge = []
+        for cfg, rows in groups:
+            q = tiles[cfg].grid
+            sel = rows[top_leaf[rows] | right_leaf[rows]]
+            if len(sel):
+                on = ((q[None, :, 1] == 4) & top_leaf[sel][:, None]) | ((q[None, :, 0] == 4) & right_leaf[sel][:, None])
+                edge.append(self.keys(sel, q)[on])
+        return _unique(np.concatenate(edge)) if edge else np.zeros(0, dtype=np.int64)
+
+
+class _Owned(NamedTuple):
+    """The leaves' own grid vertices (:func:`_grid_ids_z`): per configuration the
+    tile's owned offsets in Z order (``pos``); per leaf their number, its first id,
+    and its configuration."""
+
+    pos: dict
+    count: np.ndarray
+    start: np.ndarray
+    cfg_of: np.ndarray
+
+
+def _owned_offsets(z, groups, tiles, n_leaves):
+    """:class:`_Owned` of the leaves."""
+    own_pos, n_own = {}, np.zeros(n_leaves, dtype=np.int64)
+    cfg_of = np.empty(n_leaves, dtype=np.int64)
     for cfg, rows in groups:
+        q = tiles[cfg].grid
+        pos = np.flatnonzero((q[:, 0] < 4) & (q[:, 1] < 4))
+        own_pos[cfg] = pos[np.argsort(z.zq(q[pos]))]
+        n_own[rows] = len(pos)
         cfg_of[rows] = cfg
+    return _Owned(pos=own_pos, count=n_own, start=np.cumsum(n_own) - n_own, cfg_of=cfg_of)
+
+
+def _write_owned(z, tree, tiles, own, okeys, coords):
+    """The owned vertices' keys (``okeys``, in id order) and coordinates, by chunks
+    of leaves in Z order: each chunk's writes stay in one small window of the id
+    range (cache-local scatters), on threads (disjoint id ranges)."""
+    a, lv = tree.leaf_anchor, tree.leaf_level
+    scale = np.ldexp(1.0, -lv)
+    ostart, n_own, shift2, leaf_key = own.start, own.count, z.shift2, z.leaf_key
     # per (config, rank of an owned offset): the offset and its Z key
-    n_tab = max(len(p) for p in own_pos.values())
+    n_tab = max(len(p) for p in own.pos.values())
     QX, QY, ZQ = (np.zeros((16, n_tab), dtype=np.int64) for _ in range(3))
-    for cfg, pos in own_pos.items():
+    for cfg, pos in own.pos.items():
         q = tiles[cfg].grid[pos]
-        QX[cfg, :len(pos)], QY[cfg, :len(pos)], ZQ[cfg, :len(pos)] = q[:, 0], q[:, 1], zq(q)
+        QX[cfg, :len(pos)], QY[cfg, :len(pos)], ZQ[cfg, :len(pos)] = q[:, 0], q[:, 1], z.zq(q)
     QX, QY, ZQ = QX.ravel(), QY.ravel(), ZQ.ravel()
-    cfg_tab = cfg_of * n_tab                             # each leaf's row in the flat tables
-    leaf_key = ((zx[0] | zy[0]) << 4) << shift2          # ascending: the leaves are in Z order
+    cfg_tab = own.cfg_of * n_tab                         # each leaf's row in the flat tables
     # (contiguous: np.take from a strided column would copy the whole column each call)
     ax, ay = np.ascontiguousarray(a[:, 0]), np.ascontiguousarray(a[:, 1])
 
@@ -392,25 +436,30 @@ def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
         coords[s0:s1, 0] = (np.take(ax, lf) + np.take(QX, slot) / 4.0) * sc
         coords[s0:s1, 1] = (np.take(ay, lf) + np.take(QY, slot) / 4.0) * sc
 
-    # (on threads: the chunks write disjoint id ranges)
+    N1 = len(okeys)
     _threads.run(lambda l0: own_chunk(l0, min(len(a), l0 + (1 << 14))), range(0, len(a), 1 << 14), work=N1)
-    if N1 > 1 and np.any(okeys[1:] <= okeys[:-1]):  # pragma: no cover - see the docstring
+    if N1 > 1 and np.any(okeys[1:] <= okeys[:-1]):  # pragma: no cover - see _grid_ids_z
         raise RuntimeError("internal error: owned grid vertices are not in Z order")
-    coords[N1:nb] = np.ldexp(codec.decode(ekeys).astype(np.float64), -D)
-    allkeys[N1:] = ekeys
-    # the other references: the owner is the leaf whose Z range holds the key (one
-    # search among the leaves' keys, a table ten times smaller than the vertices'),
-    # and the id is the owner's first id plus the rank of the offset among its own
+
+
+def _other_ids(z, groups, g0s, tiles, own, ekeys, allkeys, uid):
+    """The ids of the other references (``uid``, in place): the owner is the leaf
+    whose Z range holds the key (one search among the leaves' keys, a table ten
+    times smaller than the vertices'), and the id is the owner's first id plus the
+    rank of the offset among its own; edge vertices are searched among ``ekeys``."""
+    ostart, shift2, leaf_key, cfg_of = own.start, z.shift2, z.leaf_key, own.cfg_of
+    top_leaf, right_leaf = z.top_leaf, z.right_leaf
+    N1 = len(allkeys) - len(ekeys)
     rank_tab = np.full((16, 16), -1, dtype=np.int64)       # (config, Z of an owned offset) -> rank
     for cfg, rows in groups:
-        rank_tab[cfg, zq(tiles[cfg].grid[own_pos[cfg]])] = np.arange(len(own_pos[cfg]))
+        rank_tab[cfg, z.zq(tiles[cfg].grid[own.pos[cfg]])] = np.arange(len(own.pos[cfg]))
     rank_tab = rank_tab.ravel()                            # (flat: row config << 4)
     for (cfg, rows), g0 in zip(groups, g0s):
         q = tiles[cfg].grid
-        other = np.setdiff1d(np.arange(len(q)), own_pos[cfg])
+        other = np.setdiff1d(np.arange(len(q)), own.pos[cfg])
         if not len(other):
             continue
-        other = other[np.argsort(zq(q[other]))]
+        other = other[np.argsort(z.zq(q[other]))]
         qo = q[other]
         top_col, right_col = qo[:, 1] == 4, qo[:, 0] == 4
         ug = uid[g0:g0 + len(rows) * len(q)].reshape(len(rows), -1)
@@ -419,7 +468,7 @@ def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
             """Leaves ``rows[r0:]`` (a cache-sized piece, on threads): the ids of their
             other references; False if one has no owner."""
             rr = rows[r0:r0 + _OTHER_PIECE]
-            k = keys(rr, qo)
+            k = z.keys(rr, qo)
             kf = k.reshape(-1)    # row by row: a leaf's neighbours are near in Z order
             o = np.searchsorted(leaf_key, kf, side="right") - 1
             zr = np.minimum((kf - np.take(leaf_key, o)) >> np.take(shift2, o), 15)   # (row-edge keys: any)
@@ -434,9 +483,6 @@ def _grid_ids_z(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
 
         if not all(_threads.run(search, range(0, len(rows), _OTHER_PIECE), work=len(rows) * len(qo))):
             raise RuntimeError("internal error: a tile's grid vertex has no owner")  # pragma: no cover
-    rows_fn = lambda: codec.decode(allkeys)       # noqa: E731
-    rows_fn.allkeys, rows_fn.leaf_key = allkeys, leaf_key
-    return nb, uid, coords, rows_fn
 
 
 def tile_mesh(tree: SeparatedTree, tiles=None):
