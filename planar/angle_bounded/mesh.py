@@ -497,100 +497,59 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
     configuration (16 groups), each group by broadcasting its tile over its leaves
     (in the tree's Z order, which keeps the lookups cache-friendly) and writing
     contiguous runs.
+
+    Parameters
+    ----------
+    tree : SeparatedTree
+        The balanced tree (:func:`~planar.angle_bounded.tree.separated_tree`).
+    tiles : sequence of tiles, optional
+        The 16 tiles by corner configuration (default :data:`planar._tiles.TILES`).
+
+    Returns
+    -------
+    Mesh
+        In grid units; its triangles are written on a thread of their own (reading
+        ``mesh.tris`` waits for them).
+
+    Raises
+    ------
+    MemoryError
+        When the mesh's predicted peak (56 bytes per triangle) exceeds the memory
+        available (:func:`ndtree._memory.ensure_fits`).
+
+    References
+    ----------
+    Section 3.2 and Fig. 6 (the tiles of the angle-bounded quadtree).
     """
     tiles = _tiles.TILES if tiles is None else tiles
-    a, lv = tree.leaf_anchor, tree.leaf_level
+    a = tree.leaf_anchor
     D = tree.depth + _SUB
     bits = corner_bits(tree)
     config = bits[:, 0] * 1 + bits[:, 1] * 2 + bits[:, 2] * 4 + bits[:, 3] * 8
     groups = [(cfg, np.flatnonzero(config == cfg)) for cfg in range(16)]
     groups = [(cfg, rows) for cfg, rows in groups if len(rows)]
     codec = _VertexKeys(D, tree.m)
-    packed = codec.mode != "rows"
     # each group writes one contiguous run of keys, interior vertices and triangles
     # (its leaves in Z order); per leaf the start of its run pieces
     sizes = np.array([[len(rows) * len(tiles[cfg].grid), len(rows) * len(tiles[cfg].interior),
                        len(rows) * len(tiles[cfg].tris)] for cfg, rows in groups]).reshape(-1, 3)
     gstart = np.cumsum(sizes, axis=0) - sizes
     n_tri = int(sizes[:, 2].sum())
-    # measured peak: 51-52 bytes per triangle at 10^5 points (the triangles, 24 bytes
-    # at the end, half of them widened during the local optimisation; the vertices,
-    # about half as many; the warp's and the local optimisation's work arrays), 56
-    # with a margin
+    # the peak per triangle: the triangles (24 bytes at the end, half of them widened
+    # during the local optimisation), the vertices (about half as many), and the
+    # warp's and the local optimisation's work arrays; 56 bytes leaves a margin
     _memory.ensure_fits(56 * n_tri, f"the tile mesh ({n_tri:.3g} triangles, {len(a):.3g} leaves)")
     # pass 1: grid-vertex keys of every tile, deduplicated exactly
     nkey = int(sizes[:, 0].sum())
     n_int = int(sizes[:, 1].sum())
-    if codec.mode == "z":
-        nb, uid, coords, rows_fn = _grid_ids_z(tree, groups, tiles, gstart[:, 0], nkey, codec, D, n_int)
-    else:
-        K = np.empty(nkey, dtype=np.int64) if packed else np.empty((nkey, 2), dtype=np.int64)
-        for (cfg, rows), g0 in zip(groups, gstart[:, 0]):
-            qb = tiles[cfg].grid
-            shift = (D - _SUB - lv[rows])[:, None]
-            X = ((4 * a[rows, 0])[:, None] + qb[None, :, 0]) << shift
-            Y = ((4 * a[rows, 1])[:, None] + qb[None, :, 1]) << shift
-            if packed:
-                K[g0:g0 + X.size] = codec.encode(X, Y).ravel()
-            else:
-                K[g0:g0 + X.size] = np.stack([X.ravel(), Y.ravel()], axis=1)
-        if packed:
-            u = _unique(K)
-            uid = np.searchsorted(u, K)
-            ukeys = codec.decode(u)
-            del u
-        else:
-            ukeys, uid = _sorted_unique_rows(K)
-        del K
-        nb = len(ukeys)
-        rows_fn = ukeys
-        coords = np.empty((nb + n_int, 2))
-        coords[:nb] = np.ldexp(ukeys.astype(np.float64), -D)          # exact: integers < 2^53
+    grid_ids = _grid_ids_z if codec.mode == "z" else _grid_ids_sorted
+    nb, uid, coords, rows_fn = grid_ids(tree, groups, tiles, gstart[:, 0], nkey, codec, D, n_int)
     # pass 2: interior vertices and triangles (int32 ids in the first half of the
     # int64 output buffer while the vertices allow, see Mesh.tris_intp)
     idt = id_dtype(nb + n_int)
     tris_buf = np.empty((n_tri, 3), dtype=np.int64)
     tris = tris_buf if idt is np.int64 else tris_buf.reshape(-1).view(idt)[:3 * n_tri].reshape(n_tri, 3)
-    # per configuration: the runs' starts and the tile's sizes; per leaf its rank in its group
-    start_tab, size_tab = np.zeros((3, 16), dtype=np.int64), np.zeros((3, 16), dtype=np.int64)
-    rank = np.empty(len(a), dtype=np.int64)
-    writers = []                  # per group: its triangles' writer and its number of leaves
-    for (cfg, rows), (g0, i0, t0) in zip(groups, gstart):
-        t = tiles[cfg]
-        g, k, nt = len(t.grid), len(t.interior), len(t.tris)
-        scale = np.ldexp(1.0, -lv[rows])
-        i0 += nb
-        ci = coords[i0:i0 + len(rows) * k].reshape(len(rows), k, 2)      # written in place
-
-        def interior(r0, ci=ci, rows=rows, scale=scale, t=t):
-            r1 = min(len(rows), r0 + (1 << 14))
-            np.add(a[rows[r0:r1]][:, None, :], t.interior[None], out=ci[r0:r1])
-            ci[r0:r1] *= scale[r0:r1, None, None]
-
-        _threads.run(interior, range(0, len(rows), 1 << 14), work=len(rows) * k * 2)
-        # per block of leaves: their vertex ids, then the triangles by a 1-D take
-        # with a fixed flat pattern (all cache-resident; several times faster than
-        # ``np.take(ids, t.tris, axis=1)`` over the whole group)
-        B = min(len(rows), 4096)
-        pattern = (np.arange(0, B * (g + k), g + k, dtype=np.int64)[:, None] + t.tris.ravel()[None]).ravel()
-        local = np.arange(B * k, dtype=idt).reshape(-1, k)
-        tg = tris[t0:t0 + len(rows) * nt].reshape(-1)
-        ug = uid[g0:g0 + len(rows) * g]
-
-        def blocks(r_lo, r_hi, B=B, g=g, k=k, nt=nt, i0=i0, pattern=pattern, local=local, tg=tg, ug=ug):
-            ids = np.empty((B, g + k), dtype=idt)
-            for r0 in range(r_lo, r_hi, B):
-                b = min(B, r_hi - r0)
-                ids[:b, :g] = ug[r0 * g:(r0 + b) * g].reshape(-1, g)
-                np.add(local[:b], i0 + r0 * k, out=ids[:b, g:])        # interior ids of the block
-                # (mode="clip": with the default mode numpy writes through a fresh buffer)
-                np.take(ids.reshape(-1), pattern[:b * nt * 3], out=tg[r0 * nt * 3:(r0 + b) * nt * 3], mode="clip")
-
-        writers.append((blocks, len(rows)))
-        del tg, ug
-        start_tab[:, cfg] = i0, g0, t0
-        size_tab[:, cfg] = k, g, nt
-        rank[rows] = np.arange(len(rows))
+    writers, start_tab, size_tab, rank = _interior_and_writers(tree, groups, gstart, tiles, coords, uid, tris, nb)
     # each leaf's interior vertices, grid references and triangles: start and count
     # (table lookups by configuration: one scatter instead of six per group)
     cf = config.astype(np.intp)
@@ -613,6 +572,95 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
     mesh.leaf_tri, mesh.leaf_ntri = leaf_tri, leaf_ntri
     mesh.grid_ids, mesh.leaf_grid, mesh.leaf_ngrid = uid, leaf_grid, leaf_ngrid
     return mesh
+
+
+def _grid_ids_sorted(tree, groups, tiles, g0s, nkey, codec, D, n_interior):
+    """:func:`_grid_ids_z` for keys that are not Z order (deep trees): every tile's
+    grid-vertex keys, deduplicated exactly by a sort (packed keys) or by row hashing
+    (``codec.mode == "rows"``); the grid vertices' rows are returned as an array."""
+    a, lv = tree.leaf_anchor, tree.leaf_level
+    packed = codec.mode != "rows"
+    K = np.empty(nkey, dtype=np.int64) if packed else np.empty((nkey, 2), dtype=np.int64)
+    for (cfg, rows), g0 in zip(groups, g0s):
+        qb = tiles[cfg].grid
+        shift = (D - _SUB - lv[rows])[:, None]
+        X = ((4 * a[rows, 0])[:, None] + qb[None, :, 0]) << shift
+        Y = ((4 * a[rows, 1])[:, None] + qb[None, :, 1]) << shift
+        if packed:
+            K[g0:g0 + X.size] = codec.encode(X, Y).ravel()
+        else:
+            K[g0:g0 + X.size] = np.stack([X.ravel(), Y.ravel()], axis=1)
+    if packed:
+        u = _unique(K)
+        uid = np.searchsorted(u, K)
+        ukeys = codec.decode(u)
+        del u
+    else:
+        ukeys, uid = _sorted_unique_rows(K)
+    del K
+    nb = len(ukeys)
+    coords = np.empty((nb + n_interior, 2))
+    coords[:nb] = np.ldexp(ukeys.astype(np.float64), -D)          # exact: integers < 2^53
+    return nb, uid, coords, ukeys
+
+
+def _interior_and_writers(tree, groups, gstart, tiles, coords, uid, tris, nb):
+    """Pass 2 of :func:`tile_mesh`: each group's interior vertices written into
+    ``coords`` (on threads), and its triangles' writer (run later, on a thread of
+    its own).  Returns ``(writers, start_tab, size_tab, rank)``: per group the writer
+    and its number of leaves; per configuration the runs' starts and the tile's
+    sizes (interior, grid, triangles); per leaf its rank in its group."""
+    a, lv = tree.leaf_anchor, tree.leaf_level
+    start_tab, size_tab = np.zeros((3, 16), dtype=np.int64), np.zeros((3, 16), dtype=np.int64)
+    rank = np.empty(len(a), dtype=np.int64)
+    writers = []
+    for (cfg, rows), (g0, i0, t0) in zip(groups, gstart):
+        t = tiles[cfg]
+        g, k, nt = len(t.grid), len(t.interior), len(t.tris)
+        i0 += nb
+        ci = coords[i0:i0 + len(rows) * k].reshape(len(rows), k, 2)      # written in place
+        _write_interior(ci, a, rows, np.ldexp(1.0, -lv[rows]), t)
+        writers.append((_triangle_writer(t, len(rows), i0, tris[t0:t0 + len(rows) * nt].reshape(-1),
+                                         uid[g0:g0 + len(rows) * g]), len(rows)))
+        start_tab[:, cfg] = i0, g0, t0
+        size_tab[:, cfg] = k, g, nt
+        rank[rows] = np.arange(len(rows))
+    return writers, start_tab, size_tab, rank
+
+
+def _write_interior(ci, a, rows, scale, t):
+    """The interior vertices of tile ``t`` in the leaves ``rows`` (anchors ``a``,
+    sides ``scale``) into ``ci (len(rows), k, 2)``, in pieces on threads."""
+    def interior(r0):
+        r1 = min(len(rows), r0 + (1 << 14))
+        np.add(a[rows[r0:r1]][:, None, :], t.interior[None], out=ci[r0:r1])
+        ci[r0:r1] *= scale[r0:r1, None, None]
+
+    _threads.run(interior, range(0, len(rows), 1 << 14), work=len(rows) * len(t.interior) * 2)
+
+
+def _triangle_writer(t, n_rows, i0, tg, ug):
+    """The writer of the triangles ``tg`` (flat) of ``n_rows`` leaves with tile ``t``:
+    ``blocks(r_lo, r_hi)`` writes leaves ``r_lo .. r_hi``.  Per block of leaves it
+    lists their vertex ids (grid ids from ``ug``, interior ids from ``i0``), then the
+    triangles by a 1-D take with a fixed flat pattern (all cache-resident, instead
+    of ``np.take(ids, t.tris, axis=1)`` over the whole group)."""
+    g, k, nt = len(t.grid), len(t.interior), len(t.tris)
+    idt = tg.dtype
+    B = min(n_rows, 4096)
+    pattern = (np.arange(0, B * (g + k), g + k, dtype=np.int64)[:, None] + t.tris.ravel()[None]).ravel()
+    local = np.arange(B * k, dtype=idt).reshape(-1, k)
+
+    def blocks(r_lo, r_hi):
+        ids = np.empty((B, g + k), dtype=idt)
+        for r0 in range(r_lo, r_hi, B):
+            b = min(B, r_hi - r0)
+            ids[:b, :g] = ug[r0 * g:(r0 + b) * g].reshape(-1, g)
+            np.add(local[:b], i0 + r0 * k, out=ids[:b, g:])        # interior ids of the block
+            # (mode="clip": with the default mode numpy writes through a fresh buffer)
+            np.take(ids.reshape(-1), pattern[:b * nt * 3], out=tg[r0 * nt * 3:(r0 + b) * nt * 3], mode="clip")
+
+    return blocks
 
 
 def leaf_tris(mesh, leaf):
