@@ -14,7 +14,7 @@ from ndtree._keys import argsort as _argsort
 from .. import rectangles
 from ..result import PlanarTriangulation
 from .cells import take_rows
-from .frame import MAX_LEVEL_BITS, SEPARATION, Frame
+from .frame import ANGLE_BOUNDS, MAX_LEVEL_BITS, SEPARATION, Frame
 from .mesh import leaf_tris, tile_mesh
 from .optimise import improve_angles, violating_tris
 from .rounding import TEMPLATE_MAX_ANGLE, repair_rounding, template_certificate, touched_tris
@@ -95,21 +95,119 @@ def assemble(P, frame, mesh, v0, coords, tree, *, variant, stats, domain, v0_tri
 def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius=1.0,
                                  variant="angle-bounded", improve=True, merge=False, proxy=None,
                                  certify=False):
-    """Steps 2-5 on the rotated frame ``frame``, then the local optimisation of the
-    warped vertices; shared by :func:`angle_bounded` and :func:`planar.nonobtuse.nonobtuse`.
-    ``merge=True``: runs of empty root squares become acute rectangles
-    (Section 3.3, Fig. 8(b); :mod:`planar.rectangles`).  ``proxy`` (a mask of the
-    points, optional): cluster proxies (:mod:`planar.clusters`); the result then
-    carries ``proxy_stars`` ((k, 8) ids of the triangles at each proxy, whose
-    vertex is the proxy's output vertex), ``proxy_centre`` (that vertex in grid
-    units) and ``proxy_tile`` (the side of the four tiles around it, grid units).
-    ``certify=True``: the result also carries ``template_angles``, see
-    :func:`template_certificate`."""
+    """Steps 2-7 on the rotated frame ``frame``: tree, tiles, warp, local optimisation
+    of the warped vertices, output; shared by :func:`angle_bounded` and
+    :func:`planar.nonobtuse.nonobtuse`.
+
+    Parameters
+    ----------
+    P : (n, 2) float64
+        The input points.
+    frame : Frame
+        The rotated frame and root squares (or a cluster's batch frame,
+        :mod:`planar.clusters`).
+    separation : int
+        Crowding radius R (step 2).
+    warp_radius : float
+        The warp's largest support, in squares (step 5).
+    variant : str
+        The result's ``variant``.
+    improve : bool
+        Run the local optimisation (step 6).
+    merge : bool
+        Runs of empty root squares become acute rectangles (Section 3.3,
+        Fig. 8(b); :mod:`planar.rectangles`).
+    proxy : (n,) bool, optional
+        Cluster proxies (:mod:`planar.clusters`); the result then carries
+        ``proxy_stars`` ((k, 8) ids of the triangles at each proxy, whose vertex is
+        the proxy's output vertex), ``proxy_centre`` (that vertex in grid units)
+        and ``proxy_tile`` (the side of the four tiles around it, grid units).
+    certify : bool
+        The result also carries ``template_angles``
+        (:func:`~planar.angle_bounded.rounding.template_certificate`).
+
+    Returns
+    -------
+    PlanarTriangulation
+        Input points first (bitwise), Steiner points after; ``stats`` as listed in
+        :mod:`planar.angle_bounded`.
+
+    Raises
+    ------
+    ValueError
+        Pairs of points closer than float64 can separate.
+    MemoryError
+        When the tile mesh's predicted peak exceeds the memory available.
+
+    References
+    ----------
+    Section 3.2 and Theorem 4 (the angle-bounded quadtree); Section 3.3 (rectangles).
+    """
     t0 = time.perf_counter()
+    tree, G, row = _tree_on_row(P, frame, separation, warp_radius, merge, proxy)
+    t1 = time.perf_counter()
+    mesh = tile_mesh(tree)
+    _memory.trim()                # (ndtree._memory.trim: the threads' freed pieces back between stages)
+    t2 = time.perf_counter()
+    v0, coords, movable, inner, v0_tris, block_leaves = warp(mesh, tree, G, warp_radius, inplace=True)
+    _memory.trim()
+    output = _OutputIds(mesh, len(P), v0, enabled=row is None)
+    t3 = time.perf_counter()
+    rep_, blocked = {}, None
+    if improve:
+        coords, blocked = _optimise(mesh, tree, coords, v0, movable, inner, block_leaves, certify, rep_, output)
+    output.begin()
+    if certify:
+        # the blocks' triangles the warp changed to an angle above the templates' or
+        # with a vertex the local optimisation moved: the others are copies of their
+        # templates or below their largest angle (template_certificate)
+        if not improve or blocked is None:
+            movable[v0] = True
+            blocked = touched_tris(mesh, block_leaves, movable)
+        if improve:
+            blocked[rep_["stars"]] = True
+    t4 = time.perf_counter()
+    stats = {"m": frame.m, "depth": tree.depth, "leaves": int(len(tree.leaf_level)),
+             "root_size": frame.S, "n": len(P),
+             "time_tree": t1 - t0, "time_tiles": t2 - t1, "time_warp": t3 - t2, "time_improve": t4 - t3,
+             # triangles the local optimisation left outside ANGLE_BOUNDS (grid units)
+             "unrepaired": rep_["unrepaired"] if improve else None,
+             "improve_rounds": rep_.get("rounds", 0) if improve else None}
+    if row is not None:
+        coords, mesh.tris = row.substitute(mesh, row.to_real(coords), tree)
+        stats.update({"rectangles": int(len(row.spacers)), "merged_squares": int(row.width[row.spacers].sum()),
+                      "kept_squares": int(row.m_c - len(row.spacers))})
+    stars = None
+    if tree.proxy is not None:
+        stars, centres = _proxy_stars(mesh, tree, coords, v0, v0_tris)
+    tri = assemble(P, frame, mesh, v0, coords, tree, variant=variant, stats=stats, domain=frame.domain(),
+                   v0_tris=v0_tris, repair=row is None and tree.proxy is None and frame.output,
+                   renumbering=output.renumbering)
+    tri.stats["steiner"] = tri.n_steiner
+    if certify:
+        spacers = np.zeros(0, dtype=np.int64)
+        if row is not None:
+            k = len(row.spacers)
+            spacers = tree.leaf_of(np.zeros(k, dtype=np.int64), np.stack([row.spacers, np.zeros(k, dtype=np.int64)], 1))
+        tri.template_angles = template_certificate(mesh, tree, blocked, spacers, tri.points, frame.S,
+                                                   len(tri.simplices))
+    if stars is not None:
+        tri.proxy_stars = stars
+        tri.proxy_centre = centres
+        tri.proxy_tile = np.ldexp(1.0, -(tree.point_level[tree.proxy] + 1))
+    return tri
+
+
+def _tree_on_row(P, frame, separation, warp_radius, merge, proxy):
+    """Steps 2-3 on the frame's row, or (``merge``) on the row with runs of empty
+    squares merged (:class:`planar.rectangles.MergedRow`), keeping more squares
+    while balance reaches a spacer.  Returns ``(tree, G, row)``: the tree, the
+    points in its grid units, and the merged row (None if nothing merged)."""
     G = frame.to_grid(P)
     # float64 resolution is set by the real row (and the coordinates' magnitude),
     # whatever the tree is built on
     max_level = MAX_LEVEL_BITS - frame.level_bits
+    min_level = getattr(frame, "min_level", 0)
     row = None
     keep = rectangles.KEEP
     # the widest rectangle whose near-right angles survive the output's rounding
@@ -121,111 +219,76 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
             break
         Gc = row.compress(G)
         tree = separated_tree(Gc, row.m_c, separation=separation, radius=warp_radius, max_level=max_level,
-                              proxy=proxy, min_level=getattr(frame, "min_level", 0))
+                              proxy=proxy, min_level=min_level)
         if row.spacers_ok(tree):
-            G = Gc
-            break
+            return tree, Gc, row
         keep += 1                      # balance reached a spacer: keep more squares
-    if row is None:
-        tree = separated_tree(G, frame.m, separation=separation, radius=warp_radius, max_level=max_level,
-                              proxy=proxy, min_level=getattr(frame, "min_level", 0))
-    t1 = time.perf_counter()
-    mesh = tile_mesh(tree)
-    _memory.trim()                # (ndtree._memory.trim: the threads' freed pieces back between stages)
-    t2 = time.perf_counter()
-    v0, coords, movable, inner, v0_tris, block_leaves = warp(mesh, tree, G, warp_radius, inplace=True)
-    _memory.trim()
-    renumbering = None
+    tree = separated_tree(G, frame.m, separation=separation, radius=warp_radius, max_level=max_level,
+                          proxy=proxy, min_level=min_level)
+    return tree, G, None
 
-    def begin_output():
-        # the output's triangles: widened to intp and renumbered on a thread of their
-        # own while the local optimisation (one thread) reads the tile mesh's ids
-        nonlocal renumbering
-        if row is None and renumbering is None:
-            renumbering = _renumbering(len(P), v0)
-            mesh.begin_output(renumbering[2])
-    t3 = time.perf_counter()
-    blocked = None
-    if improve:
-        # only the warp distorts tiles, so violations are in the points' blocks, at
-        # the vertices it changed; every Steiner vertex strictly inside a block may
-        # move (also beyond the warp's support: a triangle straddling its edge
-        # needs both sides to give)
-        changed = movable
-        changed[v0] = True
-        rep_ = {}
-        if mesh.star_leaves([]) is not None:
-            # stars read from the leaves holding the vertices (Z-order keys)
-            in_block = np.zeros(len(tree.leaf_level), dtype=bool)
-            in_block[block_leaves] = True
 
-            def star_tris(v):
-                lf = mesh.star_leaves(v)
-                return leaf_tris(mesh, lf[in_block[lf]])
+class _OutputIds:
+    """The output's renumbering (:func:`_renumbering`), begun at most once: the
+    triangles are then widened to intp and renumbered on a thread of their own
+    (:meth:`Mesh.begin_output`) while the local optimisation (one thread) reads the
+    tile mesh's ids.  Not ``enabled`` for merged rows (their triangles change)."""
 
-            # (with ``certify``: the blocks' triangles the warp changed to an angle above
-            # the templates', marked in the same pass)
-            blocked = np.zeros(len(mesh.tris), dtype=bool) if certify else None
-            bad0 = violating_tris(mesh, coords, block_leaves, changed, 36.0, 80.0,
-                                   None if blocked is None else (blocked, TEMPLATE_MAX_ANGLE))
-            begin_output()
-            coords = improve_angles(coords, mesh.tris, inner, check=bad0, report=rep_, inplace=True,
-                                    star_tris=star_tris)
-        else:
-            coords = improve_angles(coords, mesh.tris, inner, look=leaf_tris(mesh, block_leaves), changed=changed,
-                                    report=rep_, inplace=True)
-    begin_output()
-    if certify:
-        # the blocks' triangles the warp changed to an angle above the templates' or
-        # with a vertex the local optimisation moved: the others are copies of their
-        # templates or below their largest angle (:func:`template_certificate`)
-        if not improve or blocked is None:
-            movable[v0] = True
-            blocked = touched_tris(mesh, block_leaves, movable)
-        if improve:
-            blocked[rep_["stars"]] = True
-    t4 = time.perf_counter()
-    stats = {"m": frame.m, "depth": tree.depth, "leaves": int(len(tree.leaf_level)),
-             "root_size": frame.S, "n": len(P),
-             "time_tree": t1 - t0, "time_tiles": t2 - t1, "time_warp": t3 - t2, "time_improve": t4 - t3,
-             # triangles the local optimisation left outside [36, 80] (grid units)
-             "unrepaired": rep_["unrepaired"] if improve else None,
-             "improve_rounds": rep_.get("rounds", 0) if improve else None}
-    if row is not None:
-        coords, mesh.tris = row.substitute(mesh, row.to_real(coords), tree)
-        stats.update({"rectangles": int(len(row.spacers)), "merged_squares": int(row.width[row.spacers].sum()),
-                      "kept_squares": int(row.m_c - len(row.spacers))})
-    stars = None
-    if tree.proxy is not None:
-        # the eight triangles at each proxy's vertex (their order survives assemble)
-        rows = np.flatnonzero(tree.proxy)
-        T0 = take_rows(mesh.tris, v0_tris)
-        pos = np.full(len(coords), -1, dtype=np.int64)
-        pos[v0[rows]] = np.arange(len(rows))
-        at = np.take(pos, T0)
-        r, c = np.nonzero(at >= 0)
-        owner = at[r, c]
-        order = np.argsort(owner, kind="stable")
-        if not np.array_equal(np.bincount(owner, minlength=len(rows)), np.full(len(rows), 8)):  # pragma: no cover
-            raise RuntimeError("internal error: a proxy's star is not the eight triangles of a corner star")
-        stars = v0_tris[r[order]].reshape(len(rows), 8)
-        centres = coords[v0[rows]].copy()            # grid units of the real row (assemble overwrites coords)
-    tri = assemble(P, frame, mesh, v0, coords, tree, variant=variant, stats=stats, domain=frame.domain(),
-                   v0_tris=v0_tris, repair=row is None and tree.proxy is None and frame.output,
-                   renumbering=renumbering)
-    tri.stats["steiner"] = tri.n_steiner
-    if certify:
-        spacers = np.zeros(0, dtype=np.int64)
-        if row is not None:
-            k = len(row.spacers)
-            spacers = tree.leaf_of(np.zeros(k, dtype=np.int64), np.stack([row.spacers, np.zeros(k, dtype=np.int64)], 1))
-        tri.template_angles = template_certificate(mesh, tree, blocked, spacers, tri.points, frame.S,
-                                                    len(tri.simplices))
-    if stars is not None:
-        tri.proxy_stars = stars
-        tri.proxy_centre = centres
-        tri.proxy_tile = np.ldexp(1.0, -(tree.point_level[tree.proxy] + 1))
-    return tri
+    def __init__(self, mesh, n, v0, enabled):
+        self.mesh, self.n, self.v0, self.enabled = mesh, n, v0, enabled
+        self.renumbering = None
+
+    def begin(self):
+        if self.enabled and self.renumbering is None:
+            self.renumbering = _renumbering(self.n, self.v0)
+            self.mesh.begin_output(self.renumbering[2])
+
+
+def _optimise(mesh, tree, coords, v0, movable, inner, block_leaves, certify, report, output):
+    """Step 6 on the warped mesh: ``(coords, blocked)``.  Only the warp distorts
+    tiles, so violations are in the points' blocks, at the vertices it changed
+    (``movable``, which gains ``v0``); every Steiner vertex strictly inside a block
+    (``inner``) may move (also beyond the warp's support: a triangle straddling its
+    edge needs both sides to give).  With Z-order keys the stars are read from the
+    leaves holding the vertices, the output's renumbering begins once the
+    violations are listed, and (``certify``) ``blocked`` marks in the same pass the
+    blocks' triangles the warp changed to an angle above the templates'."""
+    changed = movable
+    changed[v0] = True
+    if mesh.star_leaves([]) is None:
+        coords = improve_angles(coords, mesh.tris, inner, look=leaf_tris(mesh, block_leaves), changed=changed,
+                                report=report, inplace=True)
+        return coords, None
+    in_block = np.zeros(len(tree.leaf_level), dtype=bool)
+    in_block[block_leaves] = True
+
+    def star_tris(v):
+        lf = mesh.star_leaves(v)
+        return leaf_tris(mesh, lf[in_block[lf]])
+
+    blocked = np.zeros(len(mesh.tris), dtype=bool) if certify else None
+    bad0 = violating_tris(mesh, coords, block_leaves, changed, *ANGLE_BOUNDS,
+                          None if blocked is None else (blocked, TEMPLATE_MAX_ANGLE))
+    output.begin()
+    coords = improve_angles(coords, mesh.tris, inner, check=bad0, report=report, inplace=True, star_tris=star_tris)
+    return coords, blocked
+
+
+def _proxy_stars(mesh, tree, coords, v0, v0_tris):
+    """``(stars, centres)``: the eight triangles at each proxy's vertex (their order
+    survives :func:`assemble`) and the vertex in grid units of the real row."""
+    rows = np.flatnonzero(tree.proxy)
+    T0 = take_rows(mesh.tris, v0_tris)
+    pos = np.full(len(coords), -1, dtype=np.int64)
+    pos[v0[rows]] = np.arange(len(rows))
+    at = np.take(pos, T0)
+    r, c = np.nonzero(at >= 0)
+    owner = at[r, c]
+    order = np.argsort(owner, kind="stable")
+    if not np.array_equal(np.bincount(owner, minlength=len(rows)), np.full(len(rows), 8)):  # pragma: no cover
+        raise RuntimeError("internal error: a proxy's star is not the eight triangles of a corner star")
+    stars = v0_tris[r[order]].reshape(len(rows), 8)
+    return stars, coords[v0[rows]].copy()            # (assemble overwrites coords)
 
 
 def angle_bounded(points, *, separation: int = SEPARATION, warp_radius: float = 1.0,
