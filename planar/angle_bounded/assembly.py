@@ -48,7 +48,7 @@ def assemble(P, frame, mesh, v0, coords, tree, *, variant, stats, domain, v0_tri
     only ids below ``n`` are searched among all triangles (a comparison, no
     gather, fused with the widening to ``intp``: :meth:`Mesh.tris_intp`).
     ``repair``: every triangle is a tile's (no merged rectangles, no proxies),
-    so :func:`repair_rounding` may restore [36, 80] in output coordinates."""
+    so :func:`repair_rounding` may restore :data:`ANGLE_BOUNDS` in output coordinates."""
     n = len(P)
     V = len(coords)
     src, dst, low = _renumbering(n, v0) if renumbering is None else renumbering

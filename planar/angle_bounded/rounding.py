@@ -11,6 +11,7 @@ from ndtree import _threads
 
 from .. import _tiles
 from .cells import take_rows
+from .frame import ANGLE_BOUNDS
 from .mesh import LEAF_PIECE, leaf_tris
 from .optimise import improve_angles, tri_violation_idx
 
@@ -30,9 +31,24 @@ TEMPLATE_MAX_ANGLE = max(float(_tiles.tile_angles(t).max()) for t in _tiles.TILE
 
 
 def touched_tris(mesh, leaves, touched):
-    """Mask over the mesh's triangles: those of ``leaves`` with a vertex in
-    ``touched`` (a vertex mask), piece by piece of leaves on threads (the blocks'
-    2.6e7 triangle ids at 10^5 points are never listed at once)."""
+    """Mask over the mesh's triangles: those of ``leaves`` with a vertex in ``touched``.
+
+    Piece by piece of leaves on threads, so the blocks' triangle ids are never
+    listed at once.
+
+    Parameters
+    ----------
+    mesh : Mesh
+    leaves : (k,) int
+        Leaf ids.
+    touched : (V,) bool
+        A vertex mask.
+
+    Returns
+    -------
+    (T,) bool
+        Over the mesh's triangles.
+    """
     out = np.zeros(len(mesh.tris), dtype=bool)
 
     def piece(l0):                # on threads: the pieces' triangles are disjoint
@@ -45,13 +61,13 @@ def touched_tris(mesh, leaves, touched):
 
 
 def template_certificate(mesh, tree, blocked, exclude, X, S, n_tris):
-    """``(mask (n_tris,) bool, bound)``: the triangles that are exact copies of their
-    leaf's template, and a bound on their angles in the output coordinates ``X``.
+    """The triangles that are exact copies of their leaf's template, and a bound on
+    their angles in the output coordinates ``X``.
 
     A triangle of a tile not in ``blocked`` -- the triangles of the points' blocks
     (the supports, the optimisation's vertices and the points' stars all lie in
     blocks) that the warp left with an angle above :data:`TEMPLATE_MAX_ANGLE` or
-    outside [36, 80], measured in grid units (:func:`violating_tris`), or that
+    outside :data:`ANGLE_BOUNDS`, measured in grid units (:func:`violating_tris`), or that
     the local optimisation's sub-meshes hold; without the measurement every
     triangle the warp changed (:func:`touched_tris`) -- of a leaf not in
     ``exclude`` (merged rectangles' spacers) and not small (edges of
@@ -60,10 +76,36 @@ def template_certificate(mesh, tree, blocked, exclude, X, S, n_tris):
     triangle, or a warped one measured below the template's largest angle,
     scaled and translated in grid units, then rotated; so its angles are at most
     :data:`TEMPLATE_MAX_ANGLE` + 1e-5.
-    :func:`planar.nonobtuse.max_angle` then measures only the other triangles
-    (7% of them at 10^5 uniform points; 51% with the blocks left out whole, 36%
-    with every triangle the warp changed), and everything where the result
-    does not exceed the bound."""
+    :func:`planar.nonobtuse.max_angle` then measures only the other triangles,
+    and everything where the result does not exceed the bound.
+
+    Parameters
+    ----------
+    mesh : Mesh
+    tree : SeparatedTree
+    blocked : (T,) bool or None
+        The triangles that are not copies (overwritten: it becomes the mask); None:
+        every triangle of a large enough leaf is certified.
+    exclude : (k,) int
+        Leaves left out (merged rectangles' spacers).
+    X : (V, 2) float64
+        The output coordinates.
+    S : float
+        The root squares' side.
+    n_tris : int
+        The output's number of triangles (those past the tiles' are never certified).
+
+    Returns
+    -------
+    mask : (n_tris,) bool
+        The certified triangles.
+    bound : float
+        :data:`TEMPLATE_MAX_ANGLE` + 1e-5, a bound on their angles in degrees.
+
+    References
+    ----------
+    Section 3.2 and Fig. 6: the tiles' angles are those of the stored templates.
+    """
     lv = tree.leaf_level
     M = _abs_max(X)
     big = np.ldexp(S, -np.arange(int(lv.max()) + 1)) / 16 >= np.ldexp(np.spacing(M), CERTIFY_BITS)
@@ -73,7 +115,7 @@ def template_certificate(mesh, tree, blocked, exclude, X, S, n_tris):
     if blocked is None:
         mask = np.ones(n_tris, dtype=bool)
     elif len(blocked) == n_tris:
-        mask = np.logical_not(blocked, out=blocked)   # (its pages: a fresh 50 MB cost 0.2 s)
+        mask = np.logical_not(blocked, out=blocked)   # (its pages reused: fresh ones cost page faults)
     else:
         mask = np.ones(n_tris, dtype=bool)
         k = min(len(blocked), n_tris)
@@ -99,7 +141,7 @@ def _abs_max(X):
     return max((max(p) for p in parts), default=0.0)
 
 
-def repair_rounding(X, T, n, stats, mesh, tree, lo=36.0, hi=80.0):
+def repair_rounding(X, T, n, stats, mesh, tree, lo=ANGLE_BOUNDS[0], hi=ANGLE_BOUNDS[1]):
     """The local optimisation once more, in output coordinates, where float64
     rounding of the rotated Steiner points can leave angles outside ``[lo, hi]``
     (tiles a few hundred ulps across: pairs 1e-12 apart, or deep trees far from
@@ -108,9 +150,24 @@ def repair_rounding(X, T, n, stats, mesh, tree, lo=36.0, hi=80.0):
     coordinate are checked; :func:`improve_angles` then moves the Steiner points
     around the violating ones, with the input points and the domain's boundary
     fixed (their stars lie in leaves at most two levels coarser, by the
-    strengthened balance).  ``stats`` gains ``rounding_violations`` (found) and
-    ``rounding_unrepaired`` (left).  Moves points of ``X`` (output coordinates,
-    ``n`` input points first) in place."""
+    strengthened balance).
+
+    Parameters
+    ----------
+    X : (V, 2) float64
+        Output coordinates, ``n`` input points first; Steiner points are moved in place.
+    T : (T, 3) int
+        The triangles.
+    n : int
+        Number of input points (fixed).
+    stats : dict
+        Reads ``root_size``; gains ``rounding_violations`` (found) and
+        ``rounding_unrepaired`` (left) when small tiles exist.
+    mesh : Mesh
+    tree : SeparatedTree
+    lo, hi : float
+        The angle bounds in degrees (default :data:`ANGLE_BOUNDS`).
+    """
     lv = tree.leaf_level
     M = _abs_max(X)
     # per level (ldexp over all leaves is slow): the levels whose tiles are small
