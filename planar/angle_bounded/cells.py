@@ -13,8 +13,20 @@ __all__ = ["CellIndex", "cells_union", "z_order", "in_row", "block_offsets", "NE
 
 
 def take_rows(A, idx):
-    """``A[idx]`` for a 2-D ``A`` through ``np.take`` (several times faster than
-    fancy indexing of rows in numpy 2.4)."""
+    """``A[idx]`` for a 2-D ``A`` through ``np.take`` (a gather of whole rows,
+    cheaper than numpy's fancy indexing of rows).
+
+    Parameters
+    ----------
+    A : (k, ...) array
+    idx : int array
+        Row indices, any shape.
+
+    Returns
+    -------
+    array
+        Of shape ``idx.shape + A.shape[1:]``.
+    """
     idx = np.asarray(idx)
     return np.take(A, idx.ravel(), axis=0).reshape(idx.shape + A.shape[1:])
 

@@ -22,9 +22,9 @@ ANGLE_BOUNDS = (36.0, 80.0)
 
 #: Crowding radius R of step 2: a point is alone in the (2R+1)^2 block of cells
 #: around its square.  R = 1 (the 3 x 3 block the warp works in); the disjointness
-#: of warps comes from the gap rule (:func:`gap_for`), not from R.  (R = 2 alone
-#: allowed warp centres 1.75 squares apart, less than the 2 two supports need,
-#: and costs 7% more Steiner points.)
+#: of warps comes from the supports (or the gap rule, :func:`gap_for`), not from R:
+#: R = 2 alone would allow warp centres 1.75 squares apart, less than the 2 that
+#: two supports need, and costs more Steiner points.
 SEPARATION = 1
 
 #: Chebyshev distance, in units of a point's square, within which the warp finds
@@ -36,20 +36,36 @@ REACH = 0.13
 
 #: Depth limit of the tree below a unit root square, for a row of ``m <= 2``
 #: squares (one level less per doubling of ``m``): pairs about 1e-13 of the
-#: diameter apart need it; closer ones raise ValueError ("too close").  At the
-#: limit float64 rounding moves angles by up to ~1 degree (tests/datasets'
-#: ``tiny_separation``, pairs 1e-12 apart, 43 levels: [35.96, 80.69]).
+#: diameter apart need it; closer ones raise ValueError ("too close").  Near the
+#: limit float64 rounding alone moves angles by up to about a degree, which the
+#: rounding repair undoes (:func:`~planar.angle_bounded.rounding.repair_rounding`).
 MAX_LEVEL_BITS = 45
 
 
 def gap_for(warp_radius=1.0):
-    """The fixed gap rule (step 2 before the adaptive supports; ``separated_tree(gap=...)``
-    with :func:`warp`'s fixed ``radius``): a point's square of side ``s`` needs every other
-    point at Chebyshev distance ``>= 2 (warp_radius + REACH) s``; then the warp
-    supports (radius ``warp_radius`` squares around vertices within ``REACH``
-    squares of their points) of any two points are disjoint, whatever their
-    levels (``|v_p - v_q| >= 2 (r + REACH) max(s_p, s_q) - REACH (s_p + s_q)
-    >= r (s_p + s_q)``)."""
+    """The fixed gap rule, the alternative to the adaptive supports of step 2.
+
+    Used as ``separated_tree(gap=gap_for(r))`` with the fixed ``radius`` ``r`` of
+    :func:`~planar.angle_bounded.warping.warp`: a point's square of side ``s`` needs
+    every other point at Chebyshev distance ``>= 2 (r + REACH) s``; then the warp
+    supports (radius ``r`` squares around vertices within ``REACH`` squares of their
+    points) of any two points are disjoint, whatever their levels (``|v_p - v_q| >= 2 (r + REACH) max(s_p, s_q)
+    - REACH (s_p + s_q) >= r (s_p + s_q)``).
+
+    Parameters
+    ----------
+    warp_radius : float
+        The warp's support radius ``r``, in squares.
+
+    Returns
+    -------
+    float
+        The gap, in squares.
+
+    References
+    ----------
+    Section 3.2, last bullet (the warp's squares must not interact).
+    """
     return 2.0 * (warp_radius + REACH)
 
 

@@ -218,8 +218,8 @@ class Mesh:
         overwrite an entry not yet read; each such range is converted in pieces
         on threads.  The first range is the buffer's second half, which
         :meth:`begin_output` fills while the local optimisation still reads the
-        int32 ids (at 10^5 points the peak is then 0.3 GB higher, 2.6 GB, than
-        widening after it, and ~0.5 s are off the critical path)."""
+        int32 ids, off the critical path (at the cost of a higher peak than
+        widening after it)."""
         widening = getattr(self, "_widening", None)
         if widening is not None:
             low = self._low
@@ -289,8 +289,19 @@ _WIDEN_PIECE = 1 << 18
 
 
 def id_dtype(n_ids):
-    """int32 for fewer than 2^30 vertices (half the memory of the 5e7-triangle mesh
-    at 10^5 points; flat coordinate indices ``2 id + 1`` fit too), else int64."""
+    """The dtype of vertex ids: int32 for fewer than 2^30 vertices (half the memory
+    of int64 ids; flat coordinate indices ``2 id + 1`` fit too), else int64.
+
+    Parameters
+    ----------
+    n_ids : int
+        Number of vertices.
+
+    Returns
+    -------
+    type
+        ``np.int32`` or ``np.int64``.
+    """
     return np.int32 if n_ids < 2 ** 30 else np.int64
 
 

@@ -24,8 +24,7 @@ __all__ = ["improve_angles", "tri_violation", "tri_violation_idx", "violating_tr
 def violating_tris(mesh, X, leaves, changed, lo, hi, above=None):
     """Ids of the triangles of ``leaves`` with a vertex in ``changed`` and an angle
     outside ``[lo, hi]`` (coordinates ``X``), in the leaves' order: piece by piece
-    of leaves on threads, so the 2.6e7 triangle ids of the blocks at 10^5 points
-    are never listed at once (0.2 GB and ~0.9 s less than listing them).
+    of leaves on threads, so the blocks' triangle ids are never listed at once.
     ``above = (mask, angle)`` (optional; ``mask`` over the mesh's triangles, all
     False): set where a triangle with a vertex in ``changed`` has an angle above
     ``angle`` or one outside ``[lo, hi]``."""
@@ -65,7 +64,7 @@ def tri_violation(V, lo, hi, cmin=False):
 
 #: elements per piece of the elementwise kernels: their temporaries (64 KB) stay in
 #: cache and below glibc's mmap threshold, so they are reused instead of being
-#: fresh pages (page clearing is most of this machine's system time)
+#: fresh pages (whose clearing is costly)
 _PIECE = 1 << 13
 
 #: rows of ``look`` per gather in :func:`improve_angles`
@@ -139,8 +138,8 @@ def _distinct(T, V, inverse=True, mark=None):
     if 2 * T.size < V:
         # fewer values than ids: each value's rank is the count of flags below it, from
         # the flags packed 64 to a word (a table V / 8 bytes long, instead of a rank
-        # table of V entries whose pages would all be touched: at 10^5 points
-        # 0.5 s, a search among the distinct values 0.16 s, this 0.07 s)
+        # table of V entries whose pages would all be touched, or a search among
+        # the distinct values)
         words = np.packbits(mark, bitorder="little").view(np.uint64)
         del mark
         cnt = np.bitwise_count(words)

@@ -109,7 +109,7 @@ def _near_pairs(v, level, cap, rows=None, base=None):
 def _pairs_within(Q, kd, r):
     """Pairs ``(i, j)``: the points ``kd.data[j]`` within Chebyshev distance ``r`` of
     ``Q[i]``; many queries in two halves on threads (scipy's pair search holds
-    no lock: at 10^5 points 0.125 -> 0.086 s a call)."""
+    no lock)."""
     from scipy.spatial import cKDTree
 
     def pairs(lo_hi):
