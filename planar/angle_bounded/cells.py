@@ -32,21 +32,55 @@ def take_rows(A, idx):
 
 
 def set_rows(A, idx, V):
-    """``A[idx] = V`` for a C-contiguous (k, 2) ``A``, as two 1-D scatters."""
+    """``A[idx] = V`` for a C-contiguous (k, 2) ``A``, as two 1-D scatters.
+
+    Parameters
+    ----------
+    A : (k, 2) array, C-contiguous
+        Written in place.
+    idx : (j,) int
+        Rows of ``A``.
+    V : (j, 2) array
+        The values.
+    """
     flat = A.reshape(-1)
     flat[2 * idx] = V[:, 0]
     flat[2 * idx + 1] = V[:, 1]
 
 
 def block_offsets(r):
+    """The offsets of the ``(2r + 1)^2`` block of cells around a cell, x-major.
+
+    Parameters
+    ----------
+    r : int
+        The block's radius, in cells.
+
+    Returns
+    -------
+    ((2r + 1)^2, 2) int64
+    """
     a = np.arange(-r, r + 1)
     return np.stack(np.meshgrid(a, a, indexing="ij"), axis=-1).reshape(-1, 2).astype(np.int64)
 
 
+#: The eight same-size neighbours of a cell, as offsets.
 NEIGHBOURS = np.array([[-1, -1], [-1, 0], [-1, 1], [0, -1], [0, 1], [1, -1], [1, 0], [1, 1]], dtype=np.int64)
 
 
 def in_row(c, level, m):
+    """Which cells ``c (k, 2)`` of ``level`` lie in the row of ``m`` root squares.
+
+    Parameters
+    ----------
+    c : (k, 2) int
+    level : int
+    m : int
+
+    Returns
+    -------
+    (k,) bool
+    """
     return (c[:, 0] >= 0) & (c[:, 0] < (m << level)) & (c[:, 1] >= 0) & (c[:, 1] < (1 << level))
 
 
@@ -61,6 +95,18 @@ class CellIndex:
     One packed int64 key per cell (sort-based, see :mod:`ndtree._keys`) when the
     level allows, else the exact row hashing of :class:`ndtree._rows.RowIndex`.
     ``cells`` holds the distinct cells in key order.
+
+    Parameters
+    ----------
+    cells : (k, 2) int
+        Cells of ``level`` (repeats allowed).
+    level : int
+    m : int
+        Number of root squares.
+    counts : bool
+        Keep each distinct cell's multiplicity (``counts``).
+    first : bool
+        Keep the input row of each distinct cell (``first``).
     """
 
     def __init__(self, cells, level, m, counts=False, first=False):
@@ -109,7 +155,20 @@ class CellIndex:
 
 
 def cells_union(level, m, *parts):
-    """Distinct cells of ``level`` among the arrays ``parts`` (key order)."""
+    """Distinct cells of ``level`` among the arrays ``parts`` (key order).
+
+    Parameters
+    ----------
+    level : int
+    m : int
+        Number of root squares.
+    *parts : (k_i, 2) int arrays
+
+    Returns
+    -------
+    (u, 2) int64
+        The distinct cells, in :class:`CellIndex`'s key order.
+    """
     c = np.concatenate([np.asarray(p, dtype=np.int64).reshape(-1, 2) for p in parts])
     return CellIndex(c, level, m).cells
 
@@ -117,7 +176,21 @@ def cells_union(level, m, *parts):
 def z_order(anchor, level, m):
     """Permutation sorting cells (any levels) by the Z order of their lowest corner
     (ties, which nested cells cannot have among leaves, by level); x-major order
-    where the finest grid needs more than 31 bits."""
+    where the finest grid needs more than 31 bits.
+
+    Parameters
+    ----------
+    anchor : (k, 2) int
+        The cells' anchors at their levels.
+    level : (k,) int
+    m : int
+        Number of root squares.
+
+    Returns
+    -------
+    (k,) int64
+        The permutation.
+    """
     if not len(anchor):
         return np.zeros(0, dtype=np.int64)
     D = int(level.max())

@@ -675,7 +675,19 @@ def _triangle_writer(t, n_rows, i0, tg, ug):
 
 
 def leaf_tris(mesh, leaf):
-    """Ids of the triangles of leaves ``leaf`` (each leaf's triangles are contiguous)."""
+    """Ids of the triangles of leaves ``leaf`` (each leaf's triangles are contiguous).
+
+    Parameters
+    ----------
+    mesh : Mesh
+    leaf : (k,) int
+        Leaf ids.
+
+    Returns
+    -------
+    (t,) int
+        The triangle ids, leaf by leaf.
+    """
     return _ranges(mesh.leaf_tri[leaf], mesh.leaf_ntri[leaf])
 
 

@@ -27,7 +27,27 @@ def violating_tris(mesh, X, leaves, changed, lo, hi, above=None):
     of leaves on threads, so the blocks' triangle ids are never listed at once.
     ``above = (mask, angle)`` (optional; ``mask`` over the mesh's triangles, all
     False): set where a triangle with a vertex in ``changed`` has an angle above
-    ``angle`` or one outside ``[lo, hi]``."""
+    ``angle`` or one outside ``[lo, hi]``.
+
+    Parameters
+    ----------
+    mesh : Mesh
+    X : (V, 2) float64
+        The coordinates.
+    leaves : (k,) int
+        Leaf ids.
+    changed : (V,) bool
+        The vertices that changed.
+    lo, hi : float
+        The bounds in degrees.
+    above : (mask, angle), optional
+        Also marks, in ``mask``, the triangles with an angle above ``angle``.
+
+    Returns
+    -------
+    (b,) int
+        The violating triangles' ids.
+    """
     tris = mesh.tris
     if above is not None:
         flag, c_above = above[0], math.cos(math.radians(above[1]))
@@ -57,6 +77,20 @@ def tri_violation(V, lo, hi, cmin=False):
     Computed from cosines (no arctan): ``(cos t - cos lo) / sin lo`` and
     ``(cos hi - cos t) / sin hi`` are first-order exact near the bounds, where the
     comparisons of the local optimisation happen, and monotone in ``t`` everywhere.
+
+    Parameters
+    ----------
+    V : (..., 3, 2) float64
+        The triangles' corners.
+    lo, hi : float
+        The bounds in degrees (:data:`~planar.angle_bounded.frame.ANGLE_BOUNDS`).
+    cmin : bool
+        Also return the cosine of each triangle's largest angle.
+
+    Returns
+    -------
+    (...) float64, or a pair of them with ``cmin``
+        The violation in degrees (to first order near the bounds).
     """
     return _violation_xy(V[..., 0, 0], V[..., 0, 1], V[..., 1, 0], V[..., 1, 1], V[..., 2, 0], V[..., 2, 1],
                          lo, hi, cmin)
@@ -162,7 +196,21 @@ def _distinct(T, V, inverse=True, mark=None):
 
 
 def tri_violation_idx(X, T, lo, hi, chunk=1 << 16):
-    """:func:`tri_violation` of triangles ``X[T]``, in cache-sized chunks."""
+    """:func:`tri_violation` of triangles ``X[T]``, in cache-sized chunks.
+
+    Parameters
+    ----------
+    X : (V, 2) float64
+    T : (t, 3) int
+    lo, hi : float
+        The bounds in degrees.
+    chunk : int
+        Triangles per chunk.
+
+    Returns
+    -------
+    (t,) float64
+    """
     out = np.empty(len(T))
     for i in range(0, len(T), chunk):
         out[i:i + chunk] = tri_violation(take_rows(X, T[i:i + chunk]), lo, hi)

@@ -131,8 +131,32 @@ def support_conflicts(v, R, level, cap, rows=None, base=None):
     """Points whose warp support (open Chebyshev ball of radius ``R <= cap`` around
     ``v``) meets another's: of each overlapping pair (``|v_p - v_q| < R_p + R_q``),
     the one with the larger radius (both on a tie).  With ``rows``: among the pairs
-    with an end in ``rows`` (the others are known disjoint); ``base``: see
-    :func:`_near_pairs`."""
+    with an end in ``rows`` (the others are known disjoint).
+
+    Parameters
+    ----------
+    v : (n, 2) float64
+        The support centres (the warp's vertices), grid units.
+    R : (n,) float64
+        The support radii.
+    level : (n,) int
+        The points' levels.
+    cap : callable
+        The largest radius at a level (non-increasing).
+    rows : (k,) int, optional
+        Only pairs with an end in ``rows``.
+    base : tuple, optional
+        ``(G, cKDTree(G))``, see :func:`_near_pairs`.
+
+    Returns
+    -------
+    (n,) bool
+        The points to move down a level.
+
+    References
+    ----------
+    Section 3.2, last bullet: the warps of different points must not interact.
+    """
     bad = np.zeros(len(v), dtype=bool)
     p, q = _near_pairs(v, level, cap, rows, base)
     hit = np.abs(v[p] - v[q]).max(axis=1) < (R[p] + R[q]) * (1 + 1e-9)
@@ -148,9 +172,21 @@ def expand_supports(v, R, level, cap, grow=None, base=None):
     less.  Every pair that could meet at full size splits the slack
     ``|v_p - v_q| - R_p - R_q >= 0`` in proportion to the room each has
     (``cap - R``), so the grown radii still sum to at most the distance; each
-    point keeps its smallest share.  ``grow`` (optional, per point): the caps to grow
-    to, when they are not ``cap(level)`` (proxies keep their radius); ``base``:
-    see :func:`_near_pairs`."""
+    point keeps its smallest share.
+
+    Parameters
+    ----------
+    v, R, level, cap, base
+        As for :func:`support_conflicts` (the supports ``R`` disjoint).
+    grow : (n,) float64, optional
+        The caps to grow to, when they are not ``cap(level)`` (proxies keep their
+        radius).
+
+    Returns
+    -------
+    (n,) float64
+        The grown radii, still pairwise disjoint.
+    """
     c = cap(level) if grow is None else grow
     out = c.copy()
     p, q = _near_pairs(v, level, cap, base=base)
@@ -176,8 +212,23 @@ def _proxy_offset(G, level, cell):
 
 
 def proxy_block(G, level, cell):
-    """Block radius (squares) of proxies: the support ``(1/2 + d / GRADIENT) s``
-    (:func:`warp_supports`) fits in the block's ``b + 1/2`` squares."""
+    """Block radius of cluster proxies: the support ``(1/2 + d / GRADIENT) s``
+    (:func:`warp_supports`) fits in the block's ``b + 1/2`` squares.
+
+    Parameters
+    ----------
+    G : (k, 2) float64
+        The proxies, grid units.
+    level : (k,) int
+        Their levels.
+    cell : (k, 2) int
+        Their squares at those levels.
+
+    Returns
+    -------
+    (k,) int64
+        The block radius ``b >= 1``, in squares.
+    """
     return np.maximum(np.ceil(_proxy_offset(G, level, cell) / GRADIENT), 1).astype(np.int64)
 
 
@@ -185,7 +236,26 @@ def warp_supports(G, level, cell, radius, proxy=None):
     """:func:`warp_candidates`, except for proxies (``proxy``, a mask, optional):
     their vertex is the centre of their square (the common corner of its four
     tiles) and their support radius ``s / 2 + d / GRADIENT`` (the square moves
-    rigidly by ``d <= s / 2``, the taper beyond has slope ``GRADIENT``)."""
+    rigidly by ``d <= s / 2``, the taper beyond has slope ``GRADIENT``).
+
+    Parameters
+    ----------
+    G : (n, 2) float64
+        The points, grid units.
+    level : (n,) int
+        Their levels.
+    cell : (n, 2) int
+        Their squares.
+    radius : float
+        The largest support, in squares.
+    proxy : (n,) bool, optional
+        Cluster proxies.
+
+    Returns
+    -------
+    (index, vertex, radius)
+        As :func:`warp_candidates`.
+    """
     col, v, R = warp_candidates(G, level, cell, radius)
     if proxy is not None and proxy.any():
         i = np.flatnonzero(proxy)
@@ -204,7 +274,17 @@ CENTRE_COL = int(np.flatnonzero(np.all(_tiles.TILES[0].grid == 4, axis=1))[0])
 
 
 def update_supports(support, rows, G, level, cell, radius, proxy=None):
-    """Recompute :func:`warp_supports` in place for the points ``rows``."""
+    """Recompute :func:`warp_supports` in place for the points ``rows``.
+
+    Parameters
+    ----------
+    support : (index, vertex, radius)
+        Arrays over all points, updated in place.
+    rows : (k,) int
+        The points to update.
+    G, level, cell, radius, proxy
+        As for :func:`warp_supports`, over all points.
+    """
     if len(rows):
         for out, val in zip(support, warp_supports(G[rows], level[rows], cell[rows], radius,
                                                None if proxy is None else proxy[rows])):

@@ -27,9 +27,16 @@ class SeparatedTree:
     split : list of (k, 2) int64
         Split cells per level (distinct, key order).
     leaf_anchor : (L, 2) int64, leaf_level : (L,) int64
-        Leaves, level by level.
+        Leaves, in Z order of their lowest corner.
     point_level : (n,) int64, point_cell : (n, 2) int64
         The leaf holding each point (half-open cells).
+    index : list of CellIndex
+        The split cells of each level.
+    leaf_index : dict of int to CellIndex
+        Per level with leaves, their cells; ``first`` maps a cell's position to
+        its leaf id.
+    proxy : (n,) bool or None
+        Cluster proxies (:func:`separated_tree`).
     """
 
     def __init__(self, m, split, point_level, point_cell):
@@ -117,8 +124,25 @@ def balance_full(split, m, new=None):
     """Close split sets under the strengthened balance rule (Section 3.2), bottom-up:
     a split cell's eight same-size neighbours must exist, so their parents split.
 
-    ``new`` (optional, per level): cells to add to a split set that is already
-    closed; only they are propagated, then merged in (``new`` is consumed)."""
+    Parameters
+    ----------
+    split : list of (k, 2) int64
+        Split cells per level (modified in place).
+    m : int
+        Number of root squares.
+    new : list of (k, 2) int64, optional
+        Per level, cells to add to a split set that is already closed; only they
+        are propagated, then merged in (``new`` is consumed).
+
+    Returns
+    -------
+    list of (k, 2) int64
+        ``split``, closed.
+
+    References
+    ----------
+    Section 3.2, first bullet (strengthened balance).
+    """
     if new is None:
         for lv in range(len(split) - 1, 0, -1):
             if len(split[lv]):
