@@ -38,9 +38,19 @@ def _void_rows(rows: np.ndarray) -> np.ndarray:
 def group_rows(rows: np.ndarray):
     """Group equal rows of an (n, c) int64 array.
 
-    Returns ``(order, starts, counts)``: ``rows[order]`` has equal rows contiguous,
-    group ``g`` is ``order[starts[g]:starts[g] + counts[g]]``.  Exact: sorting is by
-    a hash, and if two different rows share a hash we fall back to a lexicographic sort.
+    Exact: sorting is by a hash, and if two different rows share a hash we fall back
+    to a lexicographic sort.
+
+    Parameters
+    ----------
+    rows : (n, c) int64
+
+    Returns
+    -------
+    order : (n,) intp
+        ``rows[order]`` has equal rows contiguous.
+    starts, counts : (g,) intp
+        Group ``g`` is ``order[starts[g]:starts[g] + counts[g]]``.
     """
     n = rows.shape[0]
     if n == 0:
@@ -60,14 +70,31 @@ def group_rows(rows: np.ndarray):
 
 
 def members(order, counts, sel):
-    """Row indices belonging to the groups selected by the bool mask ``sel``
-    (``order``, ``counts`` as returned by :func:`group_rows`), sorted."""
+    """Row indices belonging to the groups selected by the bool mask ``sel``, sorted.
+
+    Parameters
+    ----------
+    order, counts : (n,), (g,) intp
+        As returned by :func:`group_rows`.
+    sel : (g,) bool
+        The groups wanted.
+
+    Returns
+    -------
+    (k,) intp
+    """
     return np.sort(order[np.repeat(sel, counts)])
 
 
 class RowIndex:
     """Exact lookup of int64 rows in a fixed table: ``find(q)`` gives a matching table
-    row index or -1.  Hash + searchsorted, with a void-sort fallback on collisions."""
+    row index or -1.  Hash + searchsorted, with a void-sort fallback on collisions.
+
+    Parameters
+    ----------
+    table : (m, c) int64
+        The rows to find (distinct).
+    """
 
     def __init__(self, table: np.ndarray):
         self.table = np.ascontiguousarray(table, dtype=np.int64)
