@@ -220,6 +220,9 @@ def facts(P, planar_input=False, min_points=2):
     out["too_close"] = out["closest"] < 2.0**12 * ulp * factor
     out["too_small"] = float(side) < 2.0 ** (12 + levels) * ulp
     if planar_input:
+        # planar's Steiner points on the hull are rounded by ulps of the magnitude: where
+        # 64 of them exceed 2**-30 of the extent the result is validated, and refused
+        out["far"] = bool(64 * float(np.spacing(float(np.abs(L).max()))) > 2.0**-30 * float(side))
         out["collinear"] = exactly_collinear(P)
         out["nearly_collinear"] = out["collinear"] or thin_hull(P)
     return out
@@ -263,6 +266,7 @@ REFUSALS = [  # (reason, pattern) in the order messages are classified
     ("few", r"at least \d+ points"),
     ("memory", r"GiB|bytes|memory"),
     ("scale_rounds", r"exact scale would round"),
+    ("far", r"too far from the origin for their extent"),
     ("overflow", r"overflow|beyond float64's largest"),
     ("subnormal", r"below float64's normal range"),
     ("too_close", r"too close"),
@@ -573,6 +577,16 @@ FINDINGS = {
                                                [1.2236243656e-314, 8.0521205356e-314]]),
     # 1e-300 among coordinates of 1e180: the prescale by 2**-472 rounded it to 0, the root
     # face moved onto the point's row and two boundary facets left the domain
+    # two ulp-close pairs became cluster proxies that float64 cannot separate: the
+    # refusal named rows of the proxies' point set ([2, 3], 1 apart), not the input's
+    "nonobtuse-proxies-too-close-wrong-rows": ("nonobtuse", [
+        [0.6369616873214543, 0.2697867137638703], [0.04097352393619469, 0.016527635528529094],
+        [1.0, 1.0], [1.0, 0.0], [1.0000000000000002, 5e-324], [1.0000000000000002, 1.0000000000000002],
+        [1.0000000000000002, 1.0000100000000003]]),
+    # an extent of 9e-8 at an offset of 1e5: the refusal ("too far from the origin")
+    # is documented, and the aligned variants triangulate it
+    "basic-far-offset-refusal": ("basic", [[100000.00000006, 100000.00000003], [100000.0, 100000.0],
+                                           [100000.00000008, 100000.00000009]]),
     "ndtree-d3-scale-rounds-tiny-coordinate": ("ndtree", [
         [2.64308244e+180, 1.11948417e+180, 1.70020275e+179],
         [6.85816809e+178, 3.37467752e+180, 3.78749348e+180],

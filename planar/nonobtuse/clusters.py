@@ -418,7 +418,14 @@ def _attempt_shortcut(P, frame, G, groups, build, isolation):
     P_out = np.concatenate([P[free], frame.to_world(centre_g)])
     proxy = np.zeros(len(P_out), dtype=bool)
     proxy[len(free):] = True
-    outer = build(P_out, frame, proxy)
+    try:
+        outer = build(P_out, frame, proxy)
+    except ValueError as err:
+        if "too close" not in str(err):
+            raise
+        # float64 cannot separate the proxies from the rest: dissolve every cluster, so
+        # the plain build decides, and a refusal names rows of P, not of P_out
+        return list(range(K))
     centre = outer.proxy_centre
     h1 = outer.proxy_tile
     mag = 2.0 ** frame.level_bits
