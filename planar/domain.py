@@ -17,7 +17,7 @@ import numpy as np
 from ndtree._check_exact import simplex_signs
 from ndtree.check import Domain
 
-__all__ = ["ConvexPolygon", "PolygonDomain", "BOUNDARY_RTOL", "convex_hull_ccw"]
+__all__ = ["ConvexPolygon", "PolygonDomain", "BOUNDARY_RTOL", "convex_hull_ccw", "hull_candidates"]
 
 #: Relative distance (to max(|coordinates|, extent)) within which a point counts as on
 #: the boundary: interpolated crossings carry a few ulps of error, rotated coordinates
@@ -39,7 +39,7 @@ def convex_hull_ccw(points: np.ndarray) -> np.ndarray:
     if len(order) < 3:
         return order.copy()
     S = _below_overflow(P)                            # for the float filters only
-    cand = _hull_candidates(S, order)
+    cand = hull_candidates(S, order)
     c = S[cand].mean(axis=0)
     mag = float(np.abs(S[cand] - c).max()) or 1.0
     Q = np.ldexp(S - c, -int(np.frexp(mag)[1]))      # exact power-of-two scaling: |Q| <= 1
@@ -82,13 +82,25 @@ def _below_overflow(P):
     return np.ldexp(P, -int(np.frexp(big)[1]) - 2)
 
 
-def _hull_candidates(P, order):
+def hull_candidates(P, order):
     """Points of ``order`` not clearly inside the polygon of the extreme points in
     x, y, x+y and x-y (Akl-Toussaint prefilter), still in lexicographic order.
 
     A point is dropped only when the float cross product puts it inside every edge
     by more than its rounding error, so no hull vertex is ever dropped; the exact
-    chain decides the rest.
+    chain of :func:`convex_hull_ccw` decides the rest.
+
+    Parameters
+    ----------
+    P : (n, 2) float64
+        The points (scaled below overflow, see :func:`convex_hull_ccw`).
+    order : (k,) int
+        Row indices into ``P``, lexicographically sorted.
+
+    Returns
+    -------
+    (k',) int
+        The entries of ``order`` that may be hull vertices, in the same order.
     """
     ext = np.unique(np.array([np.argmin(P[:, 0]), np.argmin(P[:, 0] + P[:, 1]), np.argmin(P[:, 1]),
                               np.argmax(P[:, 0] - P[:, 1]), np.argmax(P[:, 0]),

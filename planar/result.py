@@ -14,18 +14,31 @@ from ndtree import _threads
 from ndtree.predicates import simplex_orientation
 from ndtree.triangulation import Triangulation
 
-__all__ = ["PlanarTriangulation", "orient_triangles", "triangle_angles"]
+__all__ = ["PlanarTriangulation", "orient_triangles", "triangle_angles", "pow2_scale"]
 
 
-def _pow2_scale(P):
-    """A power of two above the points' largest magnitude (1 if none; at most 2^1023):
-    dividing by it is exact (no rounding, also for subnormal coordinates), and the
+def pow2_scale(P: np.ndarray) -> float:
+    """A power of two above the points' largest magnitude.
+
+    Dividing by it is exact (no rounding, also for subnormal coordinates), and the
     differences of the scaled coordinates are at most 4 (no overflow near the
-    float64 range).  Scale-free measures (angles) are unchanged by it."""
+    float64 range); scale-free measures such as angles are unchanged by it.
+
+    Parameters
+    ----------
+    P : (N, d) float64
+        Coordinates.
+
+    Returns
+    -------
+    float
+        ``2**k`` with ``|P| < 2**k``, k at most 1023; 1.0 for no points or when the
+        magnitude is zero or not finite.
+    """
     if not P.size:
         return 1.0
-    # column by column: numpy reduces a (N, 2) array along axis 0 much slower than a
-    # strided column; in pieces on threads
+    # column by column (a strided column reduces faster than an (N, 2) array along
+    # axis 0), in pieces on threads
     piece = 1 << 20
 
     def bounds(i):
@@ -36,6 +49,10 @@ def _pow2_scale(P):
     if not (np.isfinite(mag) and mag > 0):
         return 1.0
     return float(np.ldexp(1.0, min(int(np.frexp(mag)[1]) + 1, 1023)))
+
+
+#: Former private name of :func:`pow2_scale` (still imported by :mod:`planar.nonobtuse`).
+_pow2_scale = pow2_scale
 
 
 def triangle_angles(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
@@ -50,7 +67,7 @@ def triangle_angles(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     T = np.asarray(triangles)
     if len(T) == 0:
         return np.zeros((0, 3))
-    V = P[T] / _pow2_scale(P)                             # (m, 3, 2), exact
+    V = P[T] / pow2_scale(P)                             # (m, 3, 2), exact
     out = np.empty((len(T), 3))
     for i in range(3):
         a = V[:, (i + 1) % 3] - V[:, i]
@@ -87,7 +104,35 @@ class PlanarTriangulation(Triangulation):
     stats : dict
         ``variant``, ``n``, ``steiner``, ``time`` (seconds) and builder-specific
         figures; :meth:`summary` adds lengths and angles.
+
+    and the optional fields below, which the builders named set and every other
+    result leaves at None.
     """
+
+    #: ``(k,) intp``: the boundary vertices of the aligned root row (Section 3,
+    #: Fig. 4), counter-clockwise from its lowest corner (aligned, truncated); the
+    #: edges are then extracted without a sort (:func:`ndtree.triangulation.disk_edges`).
+    boundary_cycle = None
+    #: :class:`planar.quadtree.Frame`: the rigid motion into the frame the tree lives
+    #: in (Section 3's rotation making the diameter horizontal; aligned, truncated).
+    frame = None
+    #: ``(q,) intp``: the tree leaves that were triangulated, the aligned root row's
+    #: squares (Section 3: the rest of the tree "can be ignored"; aligned, truncated).
+    square_leaves = None
+    #: :class:`planar.quadtree.lemma1.Lemma1Squares`: what :func:`planar.lemma1_ratio`
+    #: measures (Section 2.3, Lemma 1; basic, aligned, truncated).
+    lemma1 = None
+    #: ``(mask (m,) bool, bound float)``: triangles whose angles are certified by
+    #: their template and the bound they meet (Theorems 4-5; angle-bounded with
+    #: ``certify=True``, consumed by the nonobtuse builder).
+    template_angles = None
+    #: ``(k, 8) intp``: the triangles at each proxy point of the angle-bounded
+    #: construction (Theorem 4), whose shared vertex is the proxy's output vertex.
+    proxy_stars = None
+    #: ``(k, 2)``: the proxies' output vertices in grid units (Theorem 4).
+    proxy_centre = None
+    #: ``(k,)``: the side of the four tiles around each proxy, in grid units (Theorem 4).
+    proxy_tile = None
 
     def __init__(self, points, simplices, n_input, tree=None, *, variant="planar", stats=None,
                  domain=None, edges_fn=None, copy=True):

@@ -274,7 +274,7 @@ def test_truncated_ulp_pair_at_the_root_corner():
 
 def test_rotated_frame_refuses_steiner_points_on_inputs():
     from planar.quadtree import FrameMerges
-    from planar.variants import _quadtree_once
+    from planar.quadtree.aligned import build_in_frame as _quadtree_once
     pts = np.array([[100000.96123073048, -100000.0779677632], [100000.76770771116, -100000.77262678562],
                     [100000.76770771116, -100000.77262678563]])
     with pytest.raises(FrameMerges):

@@ -232,7 +232,7 @@ def test_rounding_risk_flags_cover_every_inverted_triangle():
     from ndtree.predicates import orient2d
     from planar.quadtree import build_square_tree
     from planar.squares import SquareMesh, triangulate_squares
-    from planar.variants import _hull
+    from planar.quadtree.shared import hull_indices as _hull
 
     def squares(pts):
         st = build_square_tree(pts, aligned=True, truncate=True, hull=_hull(pts))

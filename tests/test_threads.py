@@ -38,7 +38,7 @@ def test_bad_settings(monkeypatch, restore_threads):
 
 def test_planar_output_independent_of_threads(restore_threads, monkeypatch):
     import planar
-    import planar.squares as squares
+    import planar.quadtree.squares as squares
     monkeypatch.setattr(squares, "CHUNK", 1 << 9)       # many pieces even at this size
     pts = np.random.default_rng(7).random((30000, 2))
     out = []
