@@ -21,6 +21,7 @@ removed, as are the exterior portions of squares crossed by the boundary."
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -190,58 +191,115 @@ def _clip_pieces(mesh, H, hull, pe, pleaf):
     """Triangles of the pieces square ∩ hull of the crossed squares, and the new
     crossing points (numbered after ``mesh.points``).
 
-    Vectorised over the (hull edge, square) pairs: every step below is one numpy
-    pass over all crossed squares at once.  Labels are bitmasks of the lines a
-    piece vertex lies on: bits 0-3 the square's sides, bit 4 + r the square's r-th
-    crossing hull edge; the dynamic program never forms a triangle of three vertices
-    sharing a line.
+    Vectorised over the (hull edge, square) pairs: every step is one numpy pass over
+    all crossed squares at once.  Labels are bitmasks of the lines a piece vertex
+    lies on: bits 0-3 the square's sides, bit 4 + r the square's r-th crossing hull
+    edge; the dynamic program never forms a triangle of three vertices sharing a line.
     """
-    P = mesh.points
-    N0 = len(P)
-    h = len(H)
-    tree = mesh.st.tree
     if not len(pe):
         return np.zeros((0, 2)), np.zeros((0, 3), dtype=np.int64)
-    # pairs sorted by (leaf, edge), unique; group g = crossed square, r = rank in group
-    key = pleaf.astype(np.int64) * h + pe
-    key = unique(key)
-    pleaf, pe = key // h, key % h
-    K = len(pe)
-    gstart = np.flatnonzero(np.r_[True, pleaf[1:] != pleaf[:-1]])
-    cl = pleaf[gstart]                                     # crossed leaves
-    Lc = len(cl)
-    g_of = np.repeat(np.arange(Lc), np.diff(np.r_[gstart, K]))
-    r_of = np.arange(K) - gstart[g_of]
-    if r_of.max() > 58:  # pragma: no cover - a square meets a handful of hull edges
-        raise RuntimeError("internal error: a square meets more than 59 hull edges")
-    ebit = np.left_shift(np.int64(1), 4 + r_of)
-    Ea, Eb = H[pe], H[(pe + 1) % h]
-    pres, V = mesh.slot_table(cl)                          # (Lc, 16)
-    # 1. side of every slot vertex w.r.t. every crossing edge of its square (exact)
-    kk, ss = np.nonzero(pres[g_of])
-    side = np.zeros((K, N_SLOTS), dtype=np.int64)
-    side[kk, ss] = orient2d(Ea[kk], Eb[kk], P[V[g_of[kk], ss]])
-    keep = np.minimum.reduceat(np.where(pres[g_of], side, 1), gstart, axis=0) >= 0      # (Lc, 16)
-    onbits = np.bitwise_or.reduceat(np.where(side == 0, ebit[:, None], 0), gstart, axis=0)
-    rows_g, rows_v, rows_lab = [], [], []
-    rg, rs = np.nonzero(pres & keep)
-    rows_g.append(rg)
-    rows_v.append(V[rg, rs])
-    rows_lab.append(SLOT_SIDES[rs] | onbits[rg, rs])
-    # 2. proper crossings of cycle edges (slot s -> next present slot) with hull edges
+    cr = _Crossed.of(mesh, H, pe, pleaf)
+    rows = _PieceRows()
+    _kept_slot_vertices(cr, rows)
+    XY = _edge_crossings(cr, rows)
+    _hull_vertices_inside(mesh, cr, H, hull, rows)
+    allP = np.concatenate([mesh.points, XY])
+    ip, has = _interior_points(mesh, cr, H, hull, rows)
+    pieces = _ordered_pieces(rows, allP, cr.Lc)
+    return XY, _triangulate_pieces(pieces, allP, mesh.points, ip, has)
+
+
+@dataclass
+class _Crossed:
+    """The (hull edge, crossed square) pairs, sorted by (leaf, edge): pair k joins
+    hull edge ``pe[k]`` (from ``Ea[k]`` to ``Eb[k]``) and square ``g_of[k]`` (leaf
+    ``cl[g]``, pairs ``gstart[g]`` on), the square's ``ebit[k]``-labelled crossing
+    edge; ``pres, V (Lc, 16)`` the squares' slot tables and ``side (K, 16)`` the exact
+    side of each slot vertex of edge k."""
+
+    P: np.ndarray
+    h: int
+    pe: np.ndarray
+    gstart: np.ndarray
+    cl: np.ndarray
+    Lc: int
+    g_of: np.ndarray
+    ebit: np.ndarray
+    Ea: np.ndarray
+    Eb: np.ndarray
+    pres: np.ndarray
+    V: np.ndarray
+    side: np.ndarray
+
+    @classmethod
+    def of(cls, mesh, H, pe, pleaf):
+        P = mesh.points
+        h = len(H)
+        # pairs sorted by (leaf, edge), unique; group g = crossed square, r = rank in group
+        key = pleaf.astype(np.int64) * h + pe
+        key = unique(key)
+        pleaf, pe = key // h, key % h
+        K = len(pe)
+        gstart = np.flatnonzero(np.r_[True, pleaf[1:] != pleaf[:-1]])
+        cl = pleaf[gstart]                                     # crossed leaves
+        Lc = len(cl)
+        g_of = np.repeat(np.arange(Lc), np.diff(np.r_[gstart, K]))
+        r_of = np.arange(K) - gstart[g_of]
+        if r_of.max() > 58:  # pragma: no cover - a square meets a handful of hull edges
+            raise RuntimeError("internal error: a square meets more than 59 hull edges")
+        ebit = np.left_shift(np.int64(1), 4 + r_of)
+        Ea, Eb = H[pe], H[(pe + 1) % h]
+        pres, V = mesh.slot_table(cl)                          # (Lc, 16)
+        # side of every slot vertex w.r.t. every crossing edge of its square (exact)
+        kk, ss = np.nonzero(pres[g_of])
+        side = np.zeros((K, N_SLOTS), dtype=np.int64)
+        side[kk, ss] = orient2d(Ea[kk], Eb[kk], P[V[g_of[kk], ss]])
+        return cls(P, h, pe, gstart, cl, Lc, g_of, ebit, Ea, Eb, pres, V, side)
+
+
+@dataclass
+class _PieceRows:
+    """Piece vertices as they are found: square, vertex id, line labels."""
+
+    g: list = field(default_factory=list)
+    v: list = field(default_factory=list)
+    lab: list = field(default_factory=list)
+
+    def add(self, g, v, lab):
+        self.g.append(g)
+        self.v.append(v)
+        self.lab.append(lab)
+
+
+def _kept_slot_vertices(cr: _Crossed, rows: _PieceRows):
+    """Step 1: the square's boundary vertices inside the hull (left of or on every
+    crossing edge), labelled with their sides and the edges they lie on."""
+    keep = np.minimum.reduceat(np.where(cr.pres[cr.g_of], cr.side, 1), cr.gstart, axis=0) >= 0      # (Lc, 16)
+    onbits = np.bitwise_or.reduceat(np.where(cr.side == 0, cr.ebit[:, None], 0), cr.gstart, axis=0)
+    rg, rs = np.nonzero(cr.pres & keep)
+    rows.add(rg, cr.V[rg, rs], SLOT_SIDES[rs] | onbits[rg, rs])
+
+
+def _edge_crossings(cr: _Crossed, rows: _PieceRows) -> np.ndarray:
+    """Step 2: proper crossings of the squares' cycle edges (slot s -> next present
+    slot) with hull edges.  A crossing is identified by (hull edge, axis, line,
+    value) -- one formula for both squares beside a quadtree segment -- and numbered
+    after the mesh's points.  Returns the new points' coordinates."""
+    P, pres, V, side = cr.P, cr.pres, cr.V, cr.side
+    N0 = len(P)
     cyc = np.argsort(~pres, axis=1, kind="stable")         # present slots first, in order
     cnt = pres.sum(axis=1)
     pos = np.empty_like(cyc)
-    np.put_along_axis(pos, cyc, np.arange(N_SLOTS)[None, :].repeat(Lc, 0), axis=1)
+    np.put_along_axis(pos, cyc, np.arange(N_SLOTS)[None, :].repeat(cr.Lc, 0), axis=1)
     nxt = np.take_along_axis(cyc, (pos + 1) % cnt[:, None], axis=1)                     # (Lc, 16)
-    ks, js = np.nonzero(pres[g_of])
-    gs = g_of[ks]
+    ks, js = np.nonzero(pres[cr.g_of])
+    gs = cr.g_of[ks]
     jn = nxt[gs, js]
     su, sw = side[ks, js], side[ks, jn]
     cross = su * sw < 0
     ks, js, jn, gs = ks[cross], js[cross], jn[cross], gs[cross]
     u, w = P[V[gs, js]], P[V[gs, jn]]
-    a, b = Ea[ks], Eb[ks]
+    a, b = cr.Ea[ks], cr.Eb[ks]
     horiz = u[:, 1] == w[:, 1]
     c_line = np.where(horiz, u[:, 1], u[:, 0])             # the quadtree line's coordinate
     ax_ = np.where(horiz, 1, 0)                            # the axis the line fixes
@@ -254,12 +312,12 @@ def _clip_pieces(mesh, H, hull, pe, pleaf):
     val = np.clip(val, np.minimum(u_free, w_free), np.maximum(u_free, w_free))
     ks, js, jn, gs, ax_, c_line, val, u_free, w_free = (x[straddle] for x in
                                                         (ks, js, jn, gs, ax_, c_line, val, u_free, w_free))
-    lab = (SLOT_SIDES[js] & SLOT_SIDES[jn] & 0xF) | ebit[ks]
+    lab = (SLOT_SIDES[js] & SLOT_SIDES[jn] & 0xF) | cr.ebit[ks]
     at_u, at_w = val == u_free, val == w_free
     vid = np.where(at_u, V[gs, js], np.where(at_w, V[gs, jn], -1))
     new = vid < 0
     # crossing identity: (hull edge, axis, line, value) -- one formula for both squares
-    ck = np.stack([pe[ks[new]], ax_[new], c_line[new].view(np.int64), val[new].view(np.int64)], axis=1)
+    ck = np.stack([cr.pe[ks[new]], ax_[new], c_line[new].view(np.int64), val[new].view(np.int64)], axis=1)
     XY = np.zeros((0, 2))
     if len(ck):
         order = np.lexsort(ck.T[::-1])
@@ -273,20 +331,28 @@ def _clip_pieces(mesh, H, hull, pe, pleaf):
         cx = np.where(ax_[new][rep] == 0, c_line[new][rep], val[new][rep])
         cy = np.where(ax_[new][rep] == 0, val[new][rep], c_line[new][rep])
         XY = np.stack([cx, cy], axis=1)
-    rows_g.append(gs)
-    rows_v.append(vid)
-    rows_lab.append(lab)
-    # 3. hull vertices inside the closed square
-    lo, hi = _box(tree, tree.leaf_anchor[cl], tree.leaf_level[cl])
-    for end in (pe, (pe + 1) % h):
+    rows.add(gs, vid, lab)
+    return XY
+
+
+def _hull_vertices_inside(mesh, cr: _Crossed, H, hull, rows: _PieceRows):
+    """Step 3: the hull vertices inside each crossed square's closed box."""
+    tree = mesh.st.tree
+    lo, hi = _box(tree, tree.leaf_anchor[cr.cl], tree.leaf_level[cr.cl])
+    for end in (cr.pe, (cr.pe + 1) % cr.h):
         q = H[end]
-        inside = np.all((q >= lo[g_of]) & (q <= hi[g_of]), axis=1)
-        rows_g.append(g_of[inside])
-        rows_v.append(hull[end[inside]])
-        rows_lab.append(ebit[inside])
-    allP = np.concatenate([P, XY])
-    # 4. the square's own interior point: on a crossing hull edge line it is a boundary vertex
-    ip = mesh.interior_pid[cl]
+        inside = np.all((q >= lo[cr.g_of]) & (q <= hi[cr.g_of]), axis=1)
+        rows.add(cr.g_of[inside], hull[end[inside]], cr.ebit[inside])
+
+
+def _interior_points(mesh, cr: _Crossed, H, hull, rows: _PieceRows):
+    """Step 4: the square's own input point, a boundary vertex of its piece when it
+    lies on a crossing hull edge's line (exactly) or within rounding of the edge
+    (:data:`NEAR_HULL_ULPS`: nearly collinear hull points, e.g. a rotated grid's rows,
+    whose crossings beside it are rounded by as much).  Returns ``(ip, has)``: each
+    square's point and whether it stays an interior point of the piece."""
+    P, g_of, Ea, Eb = cr.P, cr.g_of, cr.Ea, cr.Eb
+    ip = mesh.interior_pid[cr.cl]
     is_hull_vertex = np.zeros(mesh.n, dtype=bool)
     is_hull_vertex[hull] = True
     has = ip >= 0
@@ -294,8 +360,6 @@ def _clip_pieces(mesh, H, hull, pe, pleaf):
     kp = np.flatnonzero(has[g_of])
     q = P[ip[g_of[kp]]]
     on_line = orient2d(Ea[kp], Eb[kp], q) == 0
-    # within rounding of the hull edge (nearly collinear hull points, e.g. a rotated grid's
-    # rows): also a boundary vertex -- the crossings beside it are rounded by as much
     ext = float(np.ptp(H, axis=0).max())                   # normalise: no under/overflow
     t = (Eb[kp] - Ea[kp]) / ext
     dq = (q - Ea[kp]) / ext
@@ -305,14 +369,30 @@ def _clip_pieces(mesh, H, hull, pe, pleaf):
     mag = float(np.abs(H).max())
     on_line |= (dist <= NEAR_HULL_ULPS * np.spacing(mag) / ext) & (along > 0) & (along < 1)
     kp = kp[on_line]
-    rows_g.append(g_of[kp])
-    rows_v.append(ip[g_of[kp]])
-    rows_lab.append(ebit[kp])
+    rows.add(g_of[kp], ip[g_of[kp]], cr.ebit[kp])
     has[g_of[kp]] = False
-    # 5. dedupe (square, vertex), OR the labels; order each piece counter-clockwise
-    G_ = np.concatenate(rows_g)
-    Vv = np.concatenate(rows_v).astype(np.int64)
-    Lb = np.concatenate(rows_lab).astype(np.int64)
+    return ip, has
+
+
+@dataclass
+class _Pieces:
+    """The pieces' boundary cycles, counter-clockwise: vertex ``Vv[gst[g] + i]`` (with
+    labels ``Lb``) is vertex i of square g's piece of ``cntg[g]``; ``good`` marks the
+    pieces with area (the others only touch the hull)."""
+
+    Vv: np.ndarray
+    Lb: np.ndarray
+    cntg: np.ndarray
+    gst: np.ndarray
+    good: np.ndarray
+
+
+def _ordered_pieces(rows: _PieceRows, allP, Lc) -> _Pieces:
+    """Step 5: dedupe (square, vertex), OR the labels; order each piece
+    counter-clockwise around its centre (:func:`_exact_angular_order`)."""
+    G_ = np.concatenate(rows.g)
+    Vv = np.concatenate(rows.v).astype(np.int64)
+    Lb = np.concatenate(rows.lab).astype(np.int64)
     o = np.lexsort((Vv, G_))
     G_, Vv, Lb = G_[o], Vv[o], Lb[o]
     firsts = np.flatnonzero(np.r_[True, (G_[1:] != G_[:-1]) | (Vv[1:] != Vv[:-1])])
@@ -329,15 +409,20 @@ def _clip_pieces(mesh, H, hull, pe, pleaf):
     common = np.full(Lc, -1, dtype=np.int64)
     np.bitwise_and.at(common, G_, Lb)
     good = (cntg >= 3) & (common == 0)          # else the square only touches the hull
-    # 6. minimum-length triangulations, batched by (size, interior point)
+    return _Pieces(Vv, Lb, cntg, gst, good)
+
+
+def _triangulate_pieces(pc: _Pieces, allP, P, ip, has) -> np.ndarray:
+    """Step 6: minimum-length triangulations of the pieces, batched by (size,
+    interior point); counter-clockwise, zero-area triangles dropped."""
     out = []
-    for m in np.unique(cntg[good]):
+    for m in np.unique(pc.cntg[pc.good]):
         for hp in (False, True):
-            sel = np.flatnonzero(good & (cntg == m) & (has == hp))
+            sel = np.flatnonzero(pc.good & (pc.cntg == m) & (has == hp))
             if not len(sel):
                 continue
-            idx = gst[sel][:, None] + np.arange(m)[None, :]
-            Vm, Lm = Vv[idx], Lb[idx]
+            idx = pc.gst[sel][:, None] + np.arange(m)[None, :]
+            Vm, Lm = pc.Vv[idx], pc.Lb[idx]
             if m == 3 and not hp:
                 out.append(Vm)
                 continue
@@ -353,4 +438,4 @@ def _clip_pieces(mesh, H, hull, pe, pleaf):
         T = T[s != 0]
         s = s[s != 0]
         T[s < 0] = T[s < 0][:, [0, 2, 1]]
-    return XY, T
+    return T

@@ -22,7 +22,9 @@ midpoint configurations of an empty square, computed once by the same program.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from functools import lru_cache
+from itertools import combinations, product
 
 import numpy as np
 
@@ -85,6 +87,9 @@ def min_length_triangulations(P: np.ndarray, interior: np.ndarray | None = None,
                               labels: np.ndarray | None = None, exact_boundary: bool = True):
     """Minimum-length triangulations of a batch of polygons with m vertices each.
 
+    The interval dynamic program of Gilbert and Klincsek, vectorised over the batch;
+    with an interior point, a fan around it whose pockets the same program solves.
+
     Parameters
     ----------
     P : (G, m, 2) float64
@@ -109,6 +114,16 @@ def min_length_triangulations(P: np.ndarray, interior: np.ndarray | None = None,
         Total length of the diagonals (edges not on the polygon boundary); inf
         where no triangulation with positive triangles exists.
 
+    Raises
+    ------
+    ValueError
+        For polygons of fewer than 3 vertices.
+
+    References
+    ----------
+    Eppstein, Section 2.1: "We simply triangulate each square with the minimum
+    length triangulation of those O(1) points, in constant time per square."
+
     Examples
     --------
     >>> import numpy as np
@@ -130,7 +145,21 @@ def min_length_triangulations(P: np.ndarray, interior: np.ndarray | None = None,
     ext = np.abs(P - P[:, :1]).max(axis=(1, 2))
     e = np.frexp(np.where(ext > 0, ext, 1.0))[1]
     L = _lengths(np.ldexp(Q - P[:, :1], -e[:, None, None]))
-    trip, col = _chain_triples(m)
+    ok = _admissible_triples(Q, m, labels, exact_boundary)
+    Wc, Kc = _chain_program(L, ok, m, G)
+    if not has_p:
+        cost = np.ldexp(Wc[0, m - 1], e)                   # back from the normalised unit
+        tris = _unfold(Kc, m, G, np.zeros(G, dtype=np.intp), np.full(G, m - 1, dtype=np.intp))
+        return tris, cost
+    fan = _fan_program(Q, L, Wc, m)
+    return _fan_triangles(Kc, fan, m), np.ldexp(fan.cost, e)
+
+
+def _admissible_triples(Q, m, labels, exact_boundary):
+    """``ok (T, G)``: which chain triples of :func:`_chain_triples` may be triangles --
+    not three vertices on one labelled line, and (where decided exactly) positive."""
+    G = Q.shape[0]
+    trip, _ = _chain_triples(m)
     ok = np.ones((len(trip), G), dtype=bool)                 # (T, G)
     if labels is not None:
         lab = np.broadcast_to(np.asarray(labels, dtype=np.int64), (G, m)).T
@@ -139,12 +168,17 @@ def min_length_triangulations(P: np.ndarray, interior: np.ndarray | None = None,
         sel = np.flatnonzero(ok.any(axis=1))
         if len(sel):
             ok[sel] &= (_orient_all(Q, trip[sel]) > 0).T
-    INF = np.inf
-    # Wc[:, a, g]: cost of the diagonals inside the chain a .. a+g (mod m), chord excluded
-    Wc = np.full((m, m, G), INF)
+    return ok
+
+
+def _chain_program(L, ok, m, G):
+    """The interval program over the boundary chains: ``Wc[a, g]`` the cost of the
+    diagonals inside the chain a .. a+g (mod m), chord excluded (inf: no positive
+    triangulation), ``Kc[a, g]`` the split offset of its apex triangle."""
+    _, col = _chain_triples(m)
+    Wc = np.full((m, m, G), np.inf)
     Kc = np.zeros((m, m, G), dtype=np.intp)
     Wc[:, 1] = 0.0
-    ar = np.arange(G)
     for g in range(2, m):
         for a in range(m):
             b = (a + g) % m
@@ -156,65 +190,92 @@ def min_length_triangulations(P: np.ndarray, interior: np.ndarray | None = None,
                     c = c + L[a, k]
                 if g - j >= 2:
                     c = c + L[k, b]
-                c[~ok[col[(a, k, b)]]] = INF
+                c[~ok[col[(a, k, b)]]] = np.inf
                 cands.append(c)
             C = np.stack(cands)
             best = np.argmin(C, axis=0)
             Wc[a, g] = np.take_along_axis(C, best[None], 0)[0]
             Kc[a, g] = best + 1
-    if not has_p:
-        cost = np.ldexp(Wc[0, m - 1], e)                   # back from the normalised unit
-        tris = _unfold(Kc, m, G, np.zeros(G, dtype=np.intp), np.full(G, m - 1, dtype=np.intp))
-        return tris, cost
-    # fan around the interior point p = m: p's neighbours a_1 < ... < a_k around the cycle;
-    # triangle (a_i, a_{i+1}, p) must be positive; the pocket a_i .. a_{i+1} is a chain.
+    return Wc, Kc
+
+
+@dataclass
+class _Fan:
+    """The cheapest fan around the interior point (local vertex m) of each polygon."""
+
+    cost: np.ndarray            # (G,) in the normalised unit; inf: none
+    start: np.ndarray           # (G,) the first fan neighbour
+    back: np.ndarray            # (G, m + 1) back pointers of the fan program
+
+
+def _fan_program(Q, L, Wc, m) -> _Fan:
+    """The fan around the interior point p = m: p's neighbours a_1 < ... < a_k around
+    the cycle; triangle (a_i, a_{i+1}, p) must be positive; the pocket a_i .. a_{i+1}
+    is a chain (cost ``Wc``).  Tried from every start vertex."""
+    G = Q.shape[0]
     pidx = m
     fan_ok = np.zeros((m, m, G), dtype=bool)        # fan_ok[a, g]: triangle (a, a+g, p) positive
     pairs = np.array([(a, (a + g) % m, pidx) for a in range(m) for g in range(1, m)], dtype=np.intp)
     s = _orient_all(Q, pairs).T.reshape(m, m - 1, G) > 0
     fan_ok[:, 1:] = s
-    best_cost = np.full(G, INF)
+    best_cost = np.full(G, np.inf)
     best_start = np.zeros(G, dtype=np.intp)
     best_back = np.zeros((G, m + 1), dtype=np.intp)
     for s0 in range(m):
-        F = np.full((m + 1, G), INF)
-        B = np.zeros((m + 1, G), dtype=np.intp)
-        F[0] = L[pidx, s0]
-        for t in range(1, m + 1):
-            b = (s0 + t) % m
-            cands = []
-            for u in range(t):
-                a = (s0 + u) % m
-                g = t - u
-                if g >= m:                   # one pocket around the whole cycle: not a fan
-                    cands.append(np.full(G, INF))
-                    continue
-                c = F[u] + Wc[a, g]
-                if g >= 2:
-                    c = c + L[a, b]
-                if t < m:
-                    c = c + L[pidx, b]
-                c[~fan_ok[a, g]] = INF
-                cands.append(c)
-            C = np.stack(cands)
-            bu = np.argmin(C, axis=0)
-            F[t] = np.take_along_axis(C, bu[None], 0)[0]
-            B[t] = bu
+        F, B = _fan_from(s0, L, Wc, fan_ok, m, G)
         better = F[m] < best_cost
         best_cost = np.where(better, F[m], best_cost)
         best_start = np.where(better, s0, best_start)
         best_back[better] = B.T[better]
-    # walk the fan back: pairs (u, t) per polygon, then unfold the pockets
+    return _Fan(best_cost, best_start, best_back)
+
+
+def _fan_from(s0, L, Wc, fan_ok, m, G):
+    """The fan program from start vertex ``s0``: ``F[t]`` the cheapest fan over the
+    cycle s0 .. s0+t, ``B[t]`` the previous fan neighbour's offset."""
+    pidx = m
+    F = np.full((m + 1, G), np.inf)
+    B = np.zeros((m + 1, G), dtype=np.intp)
+    F[0] = L[pidx, s0]
+    for t in range(1, m + 1):
+        b = (s0 + t) % m
+        cands = []
+        for u in range(t):
+            a = (s0 + u) % m
+            g = t - u
+            if g >= m:                   # one pocket around the whole cycle: not a fan
+                cands.append(np.full(G, np.inf))
+                continue
+            c = F[u] + Wc[a, g]
+            if g >= 2:
+                c = c + L[a, b]
+            if t < m:
+                c = c + L[pidx, b]
+            c[~fan_ok[a, g]] = np.inf
+            cands.append(c)
+        C = np.stack(cands)
+        bu = np.argmin(C, axis=0)
+        F[t] = np.take_along_axis(C, bu[None], 0)[0]
+        B[t] = bu
+    return F, B
+
+
+def _fan_triangles(Kc, fan: _Fan, m):
+    """Triangles ``(G, m, 3)`` of the fans: walk the fan back (pairs (u, t) per
+    polygon), then unfold the pockets; rows of -1 where no fan exists."""
+    G = len(fan.cost)
+    ar = np.arange(G)
+    pidx = m
     fan_tris, pockets = [], []
     t = np.full(G, m, dtype=np.intp)
-    alive = np.isfinite(best_cost)
+    alive = np.isfinite(fan.cost)
     for _ in range(m):
         if not (alive & (t > 0)).any():
             break
         go = alive & (t > 0)
-        u = np.where(go, best_back[ar, np.maximum(t, 0)], 0)
-        a = (best_start + u) % m
-        b = (best_start + t) % m
+        u = np.where(go, fan.back[ar, np.maximum(t, 0)], 0)
+        a = (fan.start + u) % m
+        b = (fan.start + t) % m
         fan_tris.append(np.where(go[:, None], np.stack([a, b, np.full(G, pidx)], axis=1), -1))
         pockets.append((np.where(go, a, -1), np.where(go, (t - u), 0)))
         t = np.where(go, u, t)
@@ -237,7 +298,7 @@ def min_length_triangulations(P: np.ndarray, interior: np.ndarray | None = None,
             out[idx[v], fill[idx[v]]] = row[v]
             fill[idx[v]] += 1
     out[~alive] = -1
-    return out, np.ldexp(best_cost, e)
+    return out
 
 
 def _unfold(Kc, m, G, a, b, chain_len=None):
@@ -408,74 +469,108 @@ def square_point_candidates(config: int):
     left of the chord ``a_i -> a_i+1``.  Pocket triangles are fixed shapes, positive
     unless their three vertices share a side (those are left out).
 
-    Returns ``(tris (K, m, 3), fan (K, m), const (K,), lines (J, 2), need (K, J))``:
-    the triangles, the fan neighbours (0/1), the length of the boundary-only
-    diagonals of the unit square, the chords whose side of ``p`` varies (not on one
-    side line), and the sign ``p`` must have with respect to each (+1 left, -1
-    right, 0 no condition).
+    Parameters
+    ----------
+    config : int
+        Midpoint configuration, 0..15 (bit i: side i has a midpoint).
+
+    Returns
+    -------
+    tris : (K, m, 3) intp
+        The candidate triangulations (local indices, ``m`` the interior point).
+    fan : (K, m) float64
+        The fan neighbours (0/1).
+    const : (K,) float64
+        The length of the boundary-only diagonals in the unit square.
+    lines : (J, 2) intp
+        The chords whose side of ``p`` varies (not on one side line).
+    need : (K, J) int64
+        The sign ``p`` must have with respect to each chord (+1 left, -1 right, 0 no
+        condition).
+
+    References
+    ----------
+    Eppstein, Section 2.1 (the minimum-length triangulation of each square).
     """
     cyc = square_cycle(config)
     m = len(cyc)
     lab = tuple(_side_labels(cyc))
     xy = np.array(cyc, dtype=np.float64) / 2.0
     dist = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)).tolist()
-    centre = np.array([0.5, 0.5])
-
-    def fixed_sign(a, b):            # p's side of a -> b when a and b share a side line
-        d = (xy[b] - xy[a]) @ np.array([[0.0, 1.0], [-1.0, 0.0]]) @ (centre - xy[a])
-        return 1 if d > 0 else -1
-
     lines = [(a, b) for a in range(m) for b in range(a + 1, m) if not (lab[a] & lab[b])]
     line_col = {ab: j for j, ab in enumerate(lines)}
     tris, fans, consts, needs = [], [], [], []
-    from itertools import combinations, product
-    for k in range(3, m + 1):
-        for A in combinations(range(m), k):
-            need = np.zeros(len(lines), dtype=np.int64)
-            ok = True
-            pockets = []
-            for i in range(k):
-                x, y = A[i], A[(i + 1) % k]
-                a, b, sgn = (x, y, 1) if x < y else (y, x, -1)   # (x, y, p) > 0 <=> sgn * side(a -> b) > 0
-                if lab[a] & lab[b]:
-                    if fixed_sign(a, b) != sgn:
-                        ok = False
-                        break
-                else:
-                    need[line_col[(a, b)]] = sgn
-                chain = tuple((x + j) % m for j in range((y - x) % m + 1))
-                tri = _chain_triangulations(chain, lab)
-                if not tri:
-                    ok = False
-                    break
-                pockets.append((chain, tri))
-            if not ok:
-                continue
-            fan_tris = [(A[i], A[(i + 1) % k], m) for i in range(k)]
-            chords = sum(dist[c[0]][c[-1]] for c, _ in pockets if len(c) > 2)
-            f = np.zeros(m)
-            f[list(A)] = 1.0
-            for choice in product(*[t for _, t in pockets]):
-                inner = [tr for part in choice for tr in part]
-                # a pocket of g + 1 vertices has g - 2 diagonals of its own: the triangle
-                # edges that are neither cycle sides nor the pocket's closing chord
-                extra = 0.0
-                for (c, _), part in zip(pockets, choice):
-                    ends = {c[0], c[-1]}
-                    for a_, b_, c_ in part:
-                        for u, v in ((a_, b_), (b_, c_), (c_, a_)):
-                            if (v - u) % m not in (1, m - 1) and {u, v} != ends:
-                                extra += dist[u][v] / 2      # each inner diagonal is in two triangles
-                tris.append(fan_tris + inner)
-                fans.append(f)
-                consts.append(chords + extra)
-                needs.append(need)
+    for A in (A for k in range(3, m + 1) for A in combinations(range(m), k)):
+        fan = _fan_pockets(A, lab, line_col, xy)
+        if fan is None:
+            continue
+        need, pockets = fan
+        k = len(A)
+        fan_tris = [(A[i], A[(i + 1) % k], m) for i in range(k)]
+        chords = sum(dist[c[0]][c[-1]] for c, _ in pockets if len(c) > 2)
+        f = np.zeros(m)
+        f[list(A)] = 1.0
+        for choice in product(*[t for _, t in pockets]):
+            tris.append(fan_tris + [tr for part in choice for tr in part])
+            fans.append(f)
+            consts.append(chords + _pocket_diagonals(pockets, choice, dist, m))
+            needs.append(need)
     T = np.array(tris, dtype=np.intp)
     out = (T, np.array(fans), np.array(consts), np.array(lines, dtype=np.intp).reshape(-1, 2),
            np.array(needs, dtype=np.int64).reshape(len(T), len(lines)))
     for a in out:
         a.setflags(write=False)
     return out
+
+
+def _fixed_sign(xy, a, b):
+    """p's side of ``a -> b`` when a and b share a side line (the square's centre's)."""
+    centre = np.array([0.5, 0.5])
+    d = (xy[b] - xy[a]) @ np.array([[0.0, 1.0], [-1.0, 0.0]]) @ (centre - xy[a])
+    return 1 if d > 0 else -1
+
+
+def _fan_pockets(A, lab, line_col, xy):
+    """For the fan neighbours ``A`` (increasing cycle indices): ``(need, pockets)``
+    with ``need (J,)`` the side ``p`` must have of each chord and ``pockets`` the
+    ``(chain, triangulations)`` between consecutive neighbours; None when no ``p``
+    inside the square makes the fan valid or a pocket has no triangulation."""
+    m = len(lab)
+    k = len(A)
+    need = np.zeros(len(line_col), dtype=np.int64)
+    pockets = []
+    for i in range(k):
+        x, y = A[i], A[(i + 1) % k]
+        a, b, sgn = (x, y, 1) if x < y else (y, x, -1)   # (x, y, p) > 0 <=> sgn * side(a -> b) > 0
+        if not lab[a] & lab[b]:
+            need[line_col[(a, b)]] = sgn
+        elif _fixed_sign(xy, a, b) != sgn:
+            return None
+        chain = tuple((x + j) % m for j in range((y - x) % m + 1))
+        tri = _chain_triangulations(chain, lab)
+        if not tri:
+            return None
+        pockets.append((chain, tri))
+    return need, pockets
+
+
+def _pocket_diagonals(pockets, choice, dist, m):
+    """Length of the pockets' own diagonals in the triangulations ``choice``: a pocket
+    of g + 1 vertices has g - 2 of them, the triangle edges that are neither cycle
+    sides nor the pocket's closing chord (each counted from both its triangles, half
+    each time)."""
+    extra = 0.0
+    for (chain, _), part in zip(pockets, choice):
+        for u, v in _inner_edges(chain, part, m):
+            extra += dist[u][v] / 2
+    return extra
+
+
+def _inner_edges(chain, part, m):
+    """Edges of the triangles ``part`` of the pocket ``chain`` that are diagonals of it."""
+    ends = {chain[0], chain[-1]}
+    return [(u, v) for a, b, c in part for u, v in ((a, b), (b, c), (c, a))
+            if (v - u) % m not in (1, m - 1) and {u, v} != ends]
 
 
 #: Up to this many chords, the valid candidates of every sign pattern come from a table.

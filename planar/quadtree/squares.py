@@ -38,6 +38,9 @@ ones away; the validator checks the delivered result.
 """
 from __future__ import annotations
 
+import functools
+from dataclasses import dataclass
+
 import numpy as np
 
 from ndtree import _threads
@@ -187,43 +190,82 @@ def cycle_columns(config: int) -> np.ndarray:
 
 
 def triangulate_squares(mesh: SquareMesh, rows: np.ndarray, *, risk: bool = False, tail=None):
-    """Triangles (global vertex ids, counter-clockwise in the construction frame) of
-    the squares ``rows`` holding at most one point.
+    """Triangles of the squares ``rows`` holding at most one point (Section 2.1).
 
-    Squares are grouped by (midpoint configuration, interior point) with one counting
-    sort; the groups are written straight into the output.  With ``risk=True`` also
-    returns the indices of the triangles whose orientation could change when the
-    output maps the Steiner points back from Section 3's rotated frame (see
-    :func:`planar.quadtree.repair.repair_inverted`): every other triangle has at least
-    :func:`_risk_threshold` of (doubled) area in the frame.  ``tail``: more triangles
-    (the multi-point squares') to append, all of them counted at risk.
+    Each square gets the minimum-length triangulation of its boundary points and its
+    input point.  Squares are grouped by (midpoint configuration, interior point)
+    with one counting sort and the groups are written straight into the output, in
+    pieces of at most :data:`CHUNK` squares on threads (the layout does not depend
+    on the chunking); squares with input points inside their sides go through the
+    dynamic program.
+
+    Parameters
+    ----------
+    mesh : SquareMesh
+        The squares and their vertices.
+    rows : (k,) int
+        Rows of ``mesh``; those holding several points are skipped
+        (:func:`triangulate_multi` triangulates them).
+    risk : bool
+        Also return the indices of the triangles whose orientation could change when
+        the output maps the Steiner points back from Section 3's rotated frame (see
+        :func:`planar.quadtree.repair.repair_inverted`): every other triangle has at
+        least :func:`_risk_threshold` of (doubled) area in the frame.
+    tail : (t, 3) int, optional
+        More triangles (the multi-point squares') to append, all of them counted at risk.
+
+    Returns
+    -------
+    T : (m, 3) intp
+        Global vertex ids, counter-clockwise in the construction frame.
+    risk : (r,) intp
+        Only with ``risk=True`` (then the result is the pair ``(T, risk)``).
+
+    References
+    ----------
+    Eppstein, Section 2.1 ("triangulate each square with the minimum length
+    triangulation of those O(1) points"), Section 3.
     """
-    P = mesh.work
     rows = np.asarray(rows, dtype=np.intp)
     rows = rows[mesh.count[rows] < 2]
     odd = mesh.has_odd[rows]
     irr = rows[odd]
     reg = rows[~odd]
+    order, counts, per = _group_regular(mesh, reg)
+    irregular = _Irregular.of(mesh, irr)
+    n_tail = 0 if tail is None else len(tail)
+    T = np.empty((int((counts * per).sum()) + irregular.n_triangles + n_tail, 3), dtype=np.intp)
+    job = _PieceJob(mesh, T, reg, order, per, risk, rounding_margin(mesh) if risk else 0.0,
+                    mesh.st.tree.root_size * np.ldexp(1.0, -np.arange(128)))
+    tasks, start = _piece_tasks(counts, per)
+    flagged = [f for f in _threads.run(functools.partial(_run_piece, job), tasks) if f is not None]
+    start = irregular.write(mesh, T, start, flagged)
+    if n_tail:
+        T[start:] = tail
+        flagged.append(np.arange(start, len(T)))
+        start = len(T)
+    assert start == len(T)
+    if not risk:
+        return T
+    return T, (np.concatenate(flagged) if flagged else np.zeros(0, dtype=np.intp))
+
+
+def _group_regular(mesh, reg):
+    """Counting sort of the squares ``reg`` by code ``config | has_point << 4``:
+    ``(order, counts (32,), per (32,))``, ``per[c]`` the triangles per square of code c."""
     ip_reg = mesh.interior_pid[reg]
     code = mesh.config[reg] | ((ip_reg >= 0).astype(np.uint8) << 4)
     order = np.argsort(code, kind="stable")                   # a radix sort on uint8
     counts = np.bincount(code, minlength=32)
-    bounds = np.r_[0, np.cumsum(counts)]
     pop = np.array([bin(c & 15).count("1") for c in range(32)])
     per = 4 + pop - np.where(np.arange(32) >= 16, 0, 2)       # triangles per square
-    if len(irr):
-        pres_irr, sv_irr = mesh.slot_table(irr)
-        m_irr = pres_irr.sum(axis=1)
-        n_irr = int((m_irr - 2 + 2 * (mesh.interior_pid[irr] >= 0)).sum())
-    else:
-        n_irr = 0
-    n_tail = 0 if tail is None else len(tail)
-    T = np.empty((int((counts * per).sum()) + n_irr + n_tail, 3), dtype=np.intp)
-    E = rounding_margin(mesh) if risk else 0.0
-    level = mesh.level
-    side_of_level = mesh.st.tree.root_size * np.ldexp(1.0, -np.arange(128))
-    # pieces of at most CHUNK squares of one group each, written to their own slices of
-    # T on threads (ndtree._threads); the layout does not depend on the chunking
+    return order, counts, per
+
+
+def _piece_tasks(counts, per):
+    """Pieces ``(code, lo, hi, start)`` of at most :data:`CHUNK` squares of one code
+    each, ``start`` the first output row of the piece; and the rows they fill."""
+    bounds = np.r_[0, np.cumsum(counts)]
     tasks = []
     start = 0
     for c in np.flatnonzero(counts):
@@ -232,72 +274,134 @@ def triangulate_squares(mesh: SquareMesh, rows: np.ndarray, *, risk: bool = Fals
             hi = min(lo + CHUNK, int(bounds[c + 1]))
             tasks.append((c, lo, hi, start))
             start += (hi - lo) * int(per[c])
+    return tasks, start
 
-    def piece(task):
-        c, lo, hi, start = task
-        sel = reg[order[lo:hi]]
-        G = len(sel)
-        config, has_p = c & 15, c >= 16
-        cols = cycle_columns(config)
-        m = len(cols)
-        out = T[start:start + G * int(per[c])].reshape(G, -1, 3)
-        R8 = np.take(mesh.vid, sel, axis=0)                         # (G, 8) global ids
-        small = None
-        if risk:
-            side = np.take(side_of_level, np.take(level, sel))
-            thr = _risk_threshold(side, E)
-        if not has_p:                                               # an empty square: the table
-            _, local = empty_square_table(config)
-            out.reshape(G, -1)[:] = R8[:, cols[local].ravel()]
-            if risk:
-                # triangles of grid positions have area >= s**2 / 8 (half-side legs)
-                with np.errstate(over="ignore"):    # an overflowed area is larger still
-                    small = np.flatnonzero(~(side * side / 4 > thr))
-            return None if small is None else (start + small[:, None] * out.shape[1] + np.arange(out.shape[1])).ravel()
-        pid = mesh.interior_pid[sel]
-        if m == 4:
-            # a plain square around an interior point: the 4-fan is always minimal (any
-            # other triangulation trades an edge |p c| for a diagonal, and |p c| < the
-            # diagonal for p inside); its triangles are positive since p is strictly inside
-            o = out.reshape(G, 12)
-            o[:, [0, 1, 3, 4, 6, 7, 9, 10]] = R8[:, [0, 2, 2, 4, 4, 6, 6, 0]]
-            o[:, 2::3] = pid[:, None]
-            if risk:
-                # triangle i has doubled area s * (distance of p to side i)
-                lo = np.take(P, R8[:, 0], axis=0)
-                p = np.take(P, pid, axis=0)
-                d = np.minimum(np.minimum(p[:, 0] - lo[:, 0], p[:, 1] - lo[:, 1]),
-                               np.minimum(lo[:, 0] + side - p[:, 0], lo[:, 1] + side - p[:, 1]))
-                with np.errstate(over="ignore"):
-                    small = np.flatnonzero(~(side * d > thr))
-            return None if small is None else (start + small[:, None] * 4 + np.arange(4)).ravel()
-        V = R8[:, cols]
-        Q = np.take(P, V, axis=0)
-        ip = np.take(P, pid, axis=0)
-        # midpoints and a point: the cheapest valid candidate (closed form, the same
-        # optimum as the dynamic program of Section 2.1's "minimum length triangulation")
-        tris, cost, margin = min_length_square_point(Q, ip, config)
-        if not np.all(np.isfinite(cost)):  # pragma: no cover - a convex square always has one
-            bad = sel[~np.isfinite(cost)]
-            raise RuntimeError(f"internal error: no triangulation of squares {bad[:5].tolist()}")
-        Vp = np.concatenate([V, pid[:, None]], axis=1)
-        out[:] = np.take(Vp.ravel(), tris + ((m + 1) * np.arange(G))[:, None, None])
-        if risk:
-            # triangles at p have doubled area >= margin; the others are grid-shaped
-            with np.errstate(over="ignore"):
-                small = np.flatnonzero(~((margin > thr) & (side * side / 4 > thr)))
-        return None if small is None else (start + small[:, None] * m + np.arange(m)).ravel()
 
-    flagged = [f for f in _threads.run(piece, tasks) if f is not None]
-    if len(irr):
-        # input points inside sides: the dynamic program over the 16-slot cycles, with
-        # every boundary orientation decided exactly; all their triangles are checked
-        ip = mesh.interior_pid[irr]
-        key = m_irr * 2 + (ip >= 0)
+@dataclass
+class _PieceJob:
+    """What every threaded piece of :func:`triangulate_squares` reads, and ``T``, the
+    output it writes its own rows of."""
+
+    mesh: SquareMesh
+    T: np.ndarray
+    reg: np.ndarray             # the squares without input points inside their sides
+    order: np.ndarray           # reg sorted by code
+    per: np.ndarray             # triangles per square of each code
+    risk: bool
+    E: float                    # rounding_margin(mesh) when risk
+    side_of_level: np.ndarray   # square side at each level
+
+
+def _run_piece(job: _PieceJob, task):
+    """Triangulate one piece ``(code, lo, hi, start)``; returns its triangles at risk
+    (output rows) or None."""
+    c, lo, hi, start = task
+    sel = job.reg[job.order[lo:hi]]
+    G = len(sel)
+    config, has_p = c & 15, c >= 16
+    out = job.T[start:start + G * int(job.per[c])].reshape(G, -1, 3)
+    R8 = np.take(job.mesh.vid, sel, axis=0)                     # (G, 8) global ids
+    side = thr = None
+    if job.risk:
+        side = np.take(job.side_of_level, np.take(job.mesh.level, sel))
+        thr = _risk_threshold(side, job.E)
+    if not has_p:
+        small = _empty_piece(out, R8, config, side, thr)
+    elif len(cycle_columns(config)) == 4:
+        small = _fan_piece(out, R8, job.mesh.work, job.mesh.interior_pid[sel], side, thr)
+    else:
+        small = _point_piece(out, R8, job.mesh.work, job.mesh.interior_pid[sel], config, side, thr, sel)
+    k = out.shape[1]
+    return None if small is None else (start + small[:, None] * k + np.arange(k)).ravel()
+
+
+def _empty_piece(out, R8, config, side, thr):
+    """Empty squares: the per-configuration table (Section 2.1).  Returns the squares
+    whose triangles are at risk, or None without risk."""
+    G = len(R8)
+    _, local = empty_square_table(config)
+    out.reshape(G, -1)[:] = R8[:, cycle_columns(config)[local].ravel()]
+    if thr is None:
+        return None
+    # triangles of grid positions have area >= s**2 / 8 (half-side legs)
+    with np.errstate(over="ignore"):    # an overflowed area is larger still
+        return np.flatnonzero(~(side * side / 4 > thr))
+
+
+def _fan_piece(out, R8, P, pid, side, thr):
+    """Plain squares around an interior point: the 4-fan, always minimal (any other
+    triangulation trades an edge ``|p c|`` for a diagonal, and ``|p c|`` is shorter
+    than the diagonal for p inside); its triangles are positive since p is strictly
+    inside.  Returns the squares at risk, or None without risk."""
+    G = len(R8)
+    o = out.reshape(G, 12)
+    o[:, [0, 1, 3, 4, 6, 7, 9, 10]] = R8[:, [0, 2, 2, 4, 4, 6, 6, 0]]
+    o[:, 2::3] = pid[:, None]
+    if thr is None:
+        return None
+    # triangle i has doubled area s * (distance of p to side i)
+    lo = np.take(P, R8[:, 0], axis=0)
+    p = np.take(P, pid, axis=0)
+    d = np.minimum(np.minimum(p[:, 0] - lo[:, 0], p[:, 1] - lo[:, 1]),
+                   np.minimum(lo[:, 0] + side - p[:, 0], lo[:, 1] + side - p[:, 1]))
+    with np.errstate(over="ignore"):
+        return np.flatnonzero(~(side * d > thr))
+
+
+def _point_piece(out, R8, P, pid, config, side, thr, sel):
+    """Squares with midpoints around an interior point: the cheapest valid candidate
+    (closed form, the same optimum as the dynamic program of Section 2.1's "minimum
+    length triangulation").  Returns the squares at risk, or None without risk."""
+    G = len(R8)
+    cols = cycle_columns(config)
+    m = len(cols)
+    V = R8[:, cols]
+    Q = np.take(P, V, axis=0)
+    ip = np.take(P, pid, axis=0)
+    tris, cost, margin = min_length_square_point(Q, ip, config)
+    if not np.all(np.isfinite(cost)):  # pragma: no cover - a convex square always has one
+        bad = sel[~np.isfinite(cost)]
+        raise RuntimeError(f"internal error: no triangulation of squares {bad[:5].tolist()}")
+    Vp = np.concatenate([V, pid[:, None]], axis=1)
+    out[:] = np.take(Vp.ravel(), tris + ((m + 1) * np.arange(G))[:, None, None])
+    if thr is None:
+        return None
+    # triangles at p have doubled area >= margin; the others are grid-shaped
+    with np.errstate(over="ignore"):
+        return np.flatnonzero(~((margin > thr) & (side * side / 4 > thr)))
+
+
+@dataclass
+class _Irregular:
+    """Squares with input points strictly inside their sides (odd slots)."""
+
+    rows: np.ndarray
+    pres: np.ndarray | None = None          # (k, 16) slot table
+    sv: np.ndarray | None = None
+    m: np.ndarray | None = None             # (k,) boundary vertices per square
+    n_triangles: int = 0
+
+    @classmethod
+    def of(cls, mesh, irr):
+        if not len(irr):
+            return cls(irr)
+        pres, sv = mesh.slot_table(irr)
+        m = pres.sum(axis=1)
+        return cls(irr, pres, sv, m, int((m - 2 + 2 * (mesh.interior_pid[irr] >= 0)).sum()))
+
+    def write(self, mesh, T, start, flagged):
+        """The dynamic program over the 16-slot cycles, with every boundary orientation
+        decided exactly, written to ``T[start:]``; all these triangles are flagged (at
+        risk).  Returns the next free row."""
+        if not len(self.rows):
+            return start
+        P = mesh.work
+        ip = mesh.interior_pid[self.rows]
+        key = self.m * 2 + (ip >= 0)
         for c in unique(key):
             g = np.flatnonzero(key == c)
-            sel, has_p = irr[g], bool(c & 1)
-            pres, sv = pres_irr[g], sv_irr[g]
+            sel, has_p = self.rows[g], bool(c & 1)
+            pres, sv = self.pres[g], self.sv[g]
             slots = np.nonzero(pres)[1].reshape(len(g), -1)                        # (G, m) in cycle order
             V = np.take_along_axis(sv, slots, axis=1)
             tris, cost = min_length_triangulations(P[V], P[ip[g]] if has_p else None,
@@ -309,14 +413,7 @@ def triangulate_squares(mesh: SquareMesh, rows: np.ndarray, *, risk: bool = Fals
             T[start:start + len(res)] = res
             flagged.append(np.arange(start, start + len(res)))
             start += len(res)
-    if n_tail:
-        T[start:] = tail
-        flagged.append(np.arange(start, len(T)))
-        start = len(T)
-    assert start == len(T)
-    if not risk:
-        return T
-    return T, (np.concatenate(flagged) if flagged else np.zeros(0, dtype=np.intp))
+        return start
 
 
 def triangulate_multi(mesh: SquareMesh, rows: np.ndarray):

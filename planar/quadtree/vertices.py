@@ -9,6 +9,7 @@ tree coordinates.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -107,8 +108,7 @@ class GridVertices:
 
 
 def square_vertices(st: SquareTree, offset: int = 0) -> GridVertices:
-    """Grid vertex ids of the squares ``st.leaves``, without a global sort when the tree
-    is at most :data:`MORTON_DEPTH` deep.
+    """Grid vertex ids of the squares ``st.leaves`` (Section 2.1).
 
     The leaves tile the root square and come in Morton order, each covering one
     interval of Morton codes of the finest grid, so the leaf holding a grid point
@@ -121,11 +121,93 @@ def square_vertices(st: SquareTree, offset: int = 0) -> GridVertices:
     the leaf beyond the right (top) side's lower (left) end is deeper, and for the
     left (bottom) side the leaf on the left (below) finds this square beyond its
     right (top) side being shallower.  Ids: the leaves' lowest corners, then the
-    bottom midpoints, the left midpoints and the root-side positions.
+    bottom midpoints, the left midpoints and the root-side positions.  Trees deeper
+    than :data:`MORTON_DEPTH` sort the grid keys instead.
+
+    Parameters
+    ----------
+    st : SquareTree
+        The tree and the leaves to describe.
+    offset : int
+        The first id (the builders number the input points first).
+
+    Returns
+    -------
+    GridVertices
+        The midpoints that are vertices, the ids around each square, and the
+        coordinates of every id.
+
+    References
+    ----------
+    Eppstein, Section 2.1 (the balanced quadtree's squares and their vertices).
     """
     t = st.tree
     if t.depth > MORTON_DEPTH:
         return _square_vertices_sorted(st, offset)
+    M = getattr(t, "_leaf_key", None)                           # the build's sorted Morton keys
+    F = t.leaf_anchor << (t.depth - t.leaf_level)[:, None]      # lowest corners, finest grid
+    if M is None:
+        M = _morton(F[:, 0], F[:, 1])
+    if len(M) > 1 and not np.all(M[1:] > M[:-1]):               # pragma: no cover - ndtree sorts leaves
+        return _square_vertices_sorted(st, offset)
+    nb = _neighbours(st, M, F)
+    mids = _midpoints(nb)
+    names = _midpoint_names(nb, mids, t.n_leaves, offset)
+    gid = _grid_ids(nb, mids, names, M, offset)
+    bpos = _root_side_ids(nb, gid, names.base_bd, np.int64(1) << t.depth)
+    N, n_b, n_l = t.n_leaves, names.n_b, names.n_l
+    depth, anchor, lv_all = t.depth, t.leaf_anchor, t.leaf_level
+    hb, hl = np.flatnonzero(names.has_b), np.flatnonzero(names.has_l)
+
+    def fill(out):               # coordinates, in id order
+        grid_float(t, anchor, lv_all, out=out[:N])
+        half = np.concatenate([2 * anchor[hb] + np.array([1, 0]), 2 * anchor[hl] + np.array([0, 1])])
+        grid_float(t, half, np.concatenate([lv_all[hb], lv_all[hl]]) + 1, out=out[N:N + n_b + n_l])
+        grid_float(t, bpos, np.full(len(bpos), depth), out=out[N + n_b + n_l:])
+
+    return GridVertices(mids, gid, names.base_bd - offset + len(bpos), fill)
+
+
+def _locate(M, key):
+    """The leaf holding each finest-grid point of Morton key ``key`` (half-open)."""
+    return np.searchsorted(M, key, side="right") - 1
+
+
+@dataclass
+class _Neighbours:
+    """The leaves around each square of :func:`square_vertices` (row r: leaf ``L[r]``
+    of side ``S[r]`` in finest-grid units, lowest corner ``(X[r], Y[r])``): ``R``
+    beyond the right side's lower end, ``U`` beyond the top side's left end, ``D``
+    beyond the upper right corner, valid where ``okx`` / ``oky`` / ``okd`` (inside
+    the root square), with their levels."""
+
+    L: np.ndarray
+    full_row: bool              # st.leaves is every leaf
+    row_of: np.ndarray | None   # leaf -> row, -1 outside st.leaves (None when full_row)
+    anc: np.ndarray             # (q, 2) leaf anchors
+    X: np.ndarray
+    Y: np.ndarray
+    S: np.ndarray
+    sh: np.ndarray              # depth - level
+    okx: np.ndarray
+    oky: np.ndarray
+    okd: np.ndarray
+    KR: np.ndarray              # Morton keys of (x + s, y) and (x, y + s)
+    KU: np.ndarray
+    R: np.ndarray
+    U: np.ndarray
+    D: np.ndarray
+    in_row_U: np.ndarray        # U is one of st.leaves (the row's top borders the ignored tree)
+    lv: np.ndarray              # int8 levels of L, R, U, D
+    lvR: np.ndarray
+    lvU: np.ndarray
+    lvD: np.ndarray
+
+
+def _neighbours(st: SquareTree, M: np.ndarray, F: np.ndarray) -> _Neighbours:
+    """The :class:`_Neighbours` of ``st.leaves`` by Morton-order search among the
+    leaves' first keys ``M`` (lowest corners ``F`` on the finest grid)."""
+    t = st.tree
     depth = t.depth
     N = t.n_leaves
     L = st.leaves
@@ -133,17 +215,7 @@ def square_vertices(st: SquareTree, offset: int = 0) -> GridVertices:
     full_row = q == N
     lv_all = t.leaf_level
     sh_all = depth - lv_all
-    F = t.leaf_anchor << sh_all[:, None]                        # lowest corners, finest grid
-    M = getattr(t, "_leaf_key", None)                           # the build's sorted Morton keys
-    if M is None:
-        M = _morton(F[:, 0], F[:, 1])
-    if len(M) > 1 and not np.all(M[1:] > M[:-1]):               # pragma: no cover - ndtree sorts leaves
-        return _square_vertices_sorted(st, offset)
     W = np.int64(1) << depth
-
-    def locate(key):
-        return np.searchsorted(M, key, side="right") - 1
-
     if full_row:
         K, X, Y, sh = M, F[:, 0], F[:, 1], sh_all
     else:
@@ -156,6 +228,7 @@ def square_vertices(st: SquareTree, offset: int = 0) -> GridVertices:
     KR = _add_x(K, one << (2 * sh + 1))                         # (x + s, y): beyond the right side
     KU = _add_y(K, one << (2 * sh))                             # (x, y + s): beyond the top
     KD = (KR & _XBITS) | (KU & _YBITS)                          # (x + s, y + s)
+    locate = functools.partial(_locate, M)
     R, D = _threads.run(locate, [KR, KD], work=2 * len(KR))     # garbage where not ok (masked)
     # Morton order visits the children (x, y) of a cell as (0, 0), (0, 1), (1, 0), (1, 1)
     # and the first leaf below a cell holds its lowest corner: a bottom child's upper
@@ -173,66 +246,117 @@ def square_vertices(st: SquareTree, offset: int = 0) -> GridVertices:
     lv8 = lv_all.astype(np.int8)                                # levels <= 53: small gathers
     lv = lv8 if full_row else lv8[L]
     lvR, lvU, lvD = np.take(lv8, R), np.take(lv8, U), np.take(lv8, D)
-    mids = np.zeros((q, 4), dtype=bool)
-    mids[:, 1] = okx & (lvR > lv)
-    mids[:, 2] = oky & (lvU > lv) & in_row_U
-    a = np.take(R, np.flatnonzero(okx & (lvR < lv)))            # a smaller leaf left of R[a]
-    mids[a if full_row else row_of[a], 3] = True
-    a = np.take(U, np.flatnonzero(oky & (lvU < lv) & in_row_U))  # a smaller leaf below U[a]
-    mids[a if full_row else row_of[a], 0] = True
+    anc = t.leaf_anchor if full_row else t.leaf_anchor[L]
+    return _Neighbours(L, full_row, row_of, anc, X, Y, S, sh, okx, oky, okd, KR, KU, R, U, D, in_row_U,
+                       lv, lvR, lvU, lvD)
+
+
+def _midpoints(nb: _Neighbours) -> np.ndarray:
+    """``(q, 4)`` bool: side i's midpoint is a vertex (the neighbour across is smaller)."""
+    mids = np.zeros((len(nb.L), 4), dtype=bool)
+    mids[:, 1] = nb.okx & (nb.lvR > nb.lv)
+    mids[:, 2] = nb.oky & (nb.lvU > nb.lv) & nb.in_row_U
+    a = np.take(nb.R, np.flatnonzero(nb.okx & (nb.lvR < nb.lv)))            # a smaller leaf left of R[a]
+    mids[a if nb.full_row else nb.row_of[a], 3] = True
+    a = np.take(nb.U, np.flatnonzero(nb.oky & (nb.lvU < nb.lv) & nb.in_row_U))  # a smaller leaf below U[a]
+    mids[a if nb.full_row else nb.row_of[a], 0] = True
+    return mids
+
+
+@dataclass
+class _MidpointNames:
+    """How the corners beyond each square are named when they are not a leaf's lowest
+    corner (rows ``r_mid``, ``u_mid``: on R's left / U's bottom side; ``d_lmid``,
+    ``d_bmid``: on D's left / bottom side), which leaves' bottom / left midpoints are
+    vertices, and the ids of those (``rank_b``, ``rank_l``, per leaf)."""
+
+    r_mid: np.ndarray
+    u_mid: np.ndarray
+    d_lmid: np.ndarray
+    d_bmid: np.ndarray
+    has_b: np.ndarray
+    has_l: np.ndarray
+    n_b: int
+    n_l: int
+    rank_b: np.ndarray
+    rank_l: np.ndarray
+    base_bd: int                # the first id of the root-side positions
+
+
+def _midpoint_names(nb: _Neighbours, mids: np.ndarray, N: int, offset: int) -> _MidpointNames:
+    """The :class:`_MidpointNames` of the squares (``N`` leaves, ids from ``offset``)."""
+    one = np.int64(1)
     # how the corners beyond are named: a lowest corner, else a left / bottom midpoint.
     # The corner (x + s, y) lies on R's left side; R is at most one level shallower
     # (balance), and then it starts at y exactly when this square is a bottom child.
     # Likewise for U; D (corner to corner) is at most two levels shallower: the four
     # leaves around the corner are face neighbours in turn
-    anc = t.leaf_anchor if full_row else t.leaf_anchor[L]
+    anc, lv = nb.anc, nb.lv
     bx, by = (anc[:, 0] & 1).astype(bool), (anc[:, 1] & 1).astype(bool)
-    r_mid = np.flatnonzero(okx & (lvR < lv) & by)
-    u_mid = np.flatnonzero(oky & (lvU < lv) & bx)
-    ds = np.flatnonzero(okd & (lvD < lv))
-    span = (one << (lv[ds] - lvD[ds]).astype(np.int64)) - 1
+    r_mid = np.flatnonzero(nb.okx & (nb.lvR < lv) & by)
+    u_mid = np.flatnonzero(nb.oky & (nb.lvU < lv) & bx)
+    ds = np.flatnonzero(nb.okd & (nb.lvD < lv))
+    span = (one << (lv[ds] - nb.lvD[ds]).astype(np.int64)) - 1
     xd_off = ((anc[ds, 0] + 1) & span) != 0                     # x + s inside D's bottom side
     yd_off = ((anc[ds, 1] + 1) & span) != 0
     d_lmid = ds[~xd_off & yd_off]                               # on D's left side
     d_bmid = ds[xd_off]                                         # on D's bottom side
     own_b, own_l = np.flatnonzero(mids[:, 0]), np.flatnonzero(mids[:, 3])
     has_b = np.zeros(N, dtype=bool)                             # leaves whose bottom midpoint is a vertex
-    has_b[np.take(L, own_b)] = True
-    has_b[np.take(U, u_mid)] = True
-    has_b[np.take(D, d_bmid)] = True
+    has_b[np.take(nb.L, own_b)] = True
+    has_b[np.take(nb.U, u_mid)] = True
+    has_b[np.take(nb.D, d_bmid)] = True
     has_l = np.zeros(N, dtype=bool)
-    has_l[np.take(L, own_l)] = True
-    has_l[np.take(R, r_mid)] = True
-    has_l[np.take(D, d_lmid)] = True
+    has_l[np.take(nb.L, own_l)] = True
+    has_l[np.take(nb.R, r_mid)] = True
+    has_l[np.take(nb.D, d_lmid)] = True
     n_b, n_l = int(has_b.sum()), int(has_l.sum())
     rank_b = np.cumsum(has_b)                                   # ids of the bottom midpoints
     rank_b += offset + N - 1
     rank_l = np.cumsum(has_l)                                   # and of the left midpoints
     rank_l += offset + N + n_b - 1
-    base_bd = offset + N + n_b + n_l
-    dtype = np.int32 if base_bd + 3 * q < np.iinfo(np.int32).max else np.int64
+    return _MidpointNames(r_mid, u_mid, d_lmid, d_bmid, has_b, has_l, n_b, n_l, rank_b, rank_l,
+                          offset + N + n_b + n_l)
+
+
+def _grid_ids(nb: _Neighbours, mids: np.ndarray, names: _MidpointNames, M: np.ndarray, offset: int):
+    """``gid (q, 8)``: corner i of square r in column 2 i, the midpoint of side i (or
+    -1) in column 2 i + 1; the root-side positions are left for :func:`_root_side_ids`."""
+    L, R, U, D = nb.L, nb.R, nb.U, nb.D
+    q = len(L)
+    one = np.int64(1)
+    dtype = np.int32 if names.base_bd + 3 * q < np.iinfo(np.int32).max else np.int64
     gid = np.empty((q, 8), dtype=dtype)
     gid[:, 0] = L + offset
     c = gid[:, 2]
     np.add(R, offset, out=c)
-    c[r_mid] = np.take(rank_l, np.take(R, r_mid))
+    c[names.r_mid] = np.take(names.rank_l, np.take(R, names.r_mid))
     c = gid[:, 6]
     np.add(U, offset, out=c)
-    c[u_mid] = np.take(rank_b, np.take(U, u_mid))
+    c[names.u_mid] = np.take(names.rank_b, np.take(U, names.u_mid))
     c = gid[:, 4]
     np.add(D, offset, out=c)
-    c[d_lmid] = np.take(rank_l, np.take(D, d_lmid))
-    c[d_bmid] = np.take(rank_b, np.take(D, d_bmid))
+    c[names.d_lmid] = np.take(names.rank_l, np.take(D, names.d_lmid))
+    c[names.d_bmid] = np.take(names.rank_b, np.take(D, names.d_bmid))
     gid[:, 1::2] = -1
-    gid[own_b, 1] = np.take(rank_b, np.take(L, own_b))
-    gid[own_l, 7] = np.take(rank_l, np.take(L, own_l))
+    own_b, own_l = np.flatnonzero(mids[:, 0]), np.flatnonzero(mids[:, 3])
+    gid[own_b, 1] = np.take(names.rank_b, np.take(L, own_b))
+    gid[own_l, 7] = np.take(names.rank_l, np.take(L, own_l))
+    sh = nb.sh
     r = np.flatnonzero(mids[:, 1])                              # lowest corner of the upper right neighbour
-    gid[r, 3] = locate(_add_y(KR[r], one << (2 * sh[r] - 2))) + offset
+    gid[r, 3] = _locate(M, _add_y(nb.KR[r], one << (2 * sh[r] - 2))) + offset
     r = np.flatnonzero(mids[:, 2])                              # lowest corner of the right upper neighbour
-    gid[r, 5] = locate(_add_x(KU[r], one << (2 * sh[r] - 1))) + offset
-    # the root's right and top sides: positions named by a sort of those few
+    gid[r, 5] = _locate(M, _add_x(nb.KU[r], one << (2 * sh[r] - 1))) + offset
+    return gid
+
+
+def _root_side_ids(nb: _Neighbours, gid: np.ndarray, base_bd: int, W) -> np.ndarray:
+    """Name the corners on the root's right and top sides (no leaf lies beyond) by a
+    sort of those few, from ``base_bd`` on, in ``gid``; returns their positions
+    ``(k, 2)`` on the finest grid (``W`` its size)."""
+    X, Y, S = nb.X, nb.Y, nb.S
     bx = []
-    for col, ok, dx, dy in ((2, okx, 1, 0), (4, okd, 1, 1), (6, oky, 0, 1)):
+    for col, ok, dx, dy in ((2, nb.okx, 1, 0), (4, nb.okd, 1, 1), (6, nb.oky, 0, 1)):
         rb = np.flatnonzero(~ok)
         bx.append((col, rb, X[rb] + dx * S[rb], Y[rb] + dy * S[rb]))
     bkey = np.concatenate([x * (W + 1) + y for _, _, x, y in bx])
@@ -244,16 +368,7 @@ def square_vertices(st: SquareTree, offset: int = 0) -> GridVertices:
             gid[rb, col] = base_bd + inv[start:start + len(rb)]
             start += len(rb)
         bpos = np.stack([ukey // (W + 1), ukey % (W + 1)], axis=1)
-    anchor = t.leaf_anchor
-    hb, hl = np.flatnonzero(has_b), np.flatnonzero(has_l)
-
-    def fill(out):               # coordinates, in id order
-        grid_float(t, anchor, lv_all, out=out[:N])
-        half = np.concatenate([2 * anchor[hb] + np.array([1, 0]), 2 * anchor[hl] + np.array([0, 1])])
-        grid_float(t, half, np.concatenate([lv_all[hb], lv_all[hl]]) + 1, out=out[N:N + n_b + n_l])
-        grid_float(t, bpos, np.full(len(bpos), depth), out=out[N + n_b + n_l:])
-
-    return GridVertices(mids, gid, base_bd - offset + len(bpos), fill)
+    return bpos
 
 
 def _square_vertices_sorted(st: SquareTree, offset: int = 0) -> GridVertices:
