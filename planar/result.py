@@ -62,6 +62,18 @@ def triangle_angles(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     on coordinates scaled by a power of two (exact: the edge vectors are the
     rounded differences of the coordinates themselves, also for triangles a few
     ulps across far from the origin).
+
+    Parameters
+    ----------
+    points : (N, 2) float64
+        The vertices.
+    triangles : (m, 3) int
+        The triangles.
+
+    Returns
+    -------
+    (m, 3) float64
+        The angles in degrees.
     """
     P = np.asarray(points, dtype=np.float64)
     T = np.asarray(triangles)
@@ -81,7 +93,22 @@ def triangle_angles(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
 def orient_triangles(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """Return ``triangles`` with every row counter-clockwise (decided exactly).
 
-    Raises ``ValueError`` naming the rows whose three vertices are collinear.
+    Parameters
+    ----------
+    points : (N, 2) float64
+        The vertices.
+    triangles : (m, 3) int
+        The triangles, either orientation.
+
+    Returns
+    -------
+    (m, 3) intp
+        A copy, each row counter-clockwise.
+
+    Raises
+    ------
+    ValueError
+        Naming the rows whose three vertices are collinear.
     """
     T = np.array(triangles, dtype=np.intp, copy=True).reshape(-1, 3)
     s = simplex_orientation(np.asarray(points, dtype=np.float64)[T])

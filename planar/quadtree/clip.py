@@ -78,8 +78,31 @@ def _segment_meets_box(a, b, lo, hi):
 
 
 def hull_cells(tree, hull_pts):
-    """(edge, leaf) pairs: hull edge ``e`` (from ``hull_pts[e]`` to ``hull_pts[e+1]``)
-    meets the closed box of ``leaf``."""
+    """The (hull edge, leaf) pairs whose closed sets meet: step 1 of the clipping.
+
+    Descends the tree with every hull edge at once (vectorised per level), keeping
+    the (edge, cell) pairs whose closed boxes the edge meets -- an exact
+    separating-axis test.
+
+    Parameters
+    ----------
+    tree : ndtree.Tree
+        The quadtree.
+    hull_pts : (h, 2) float64
+        The convex hull's vertices, counter-clockwise; edge ``e`` runs from
+        ``hull_pts[e]`` to ``hull_pts[e + 1]``.
+
+    Returns
+    -------
+    edge : (k,) int
+        Hull edge of each pair.
+    leaf : (k,) int
+        Leaf of each pair.
+
+    References
+    ----------
+    Eppstein, Section 2.1 (cutting the quadtree by the convex hull).
+    """
     h = len(hull_pts)
     A = hull_pts
     B = np.roll(hull_pts, -1, axis=0)
@@ -111,7 +134,34 @@ def hull_cells(tree, hull_pts):
 
 
 def basic(pts) -> PlanarTriangulation:
-    """Section 2.1: the quadtree triangulation clipped to the convex hull."""
+    """Section 2.1's basic variant: the quadtree triangulation clipped to the convex hull.
+
+    Squares inside the hull are triangulated whole (:func:`triangulate_squares`);
+    squares the hull crosses become the convex pieces square ∩ hull, with Steiner
+    points where the hull crosses quadtree segments, triangulated by the
+    minimum-length program.
+
+    Parameters
+    ----------
+    pts : (n, 2) float64
+        Distinct input points (validated by :func:`planar.triangulate`).
+
+    Returns
+    -------
+    PlanarTriangulation
+        Covering exactly the hull (``domain``); ``lemma1`` set.
+
+    Raises
+    ------
+    ValueError
+        For collinear points (the hull has no area), and for hulls thinner than
+        :data:`MIN_RELATIVE_WIDTH` of their diameter.
+
+    References
+    ----------
+    Eppstein, Section 2.1: "We next cut the quadtree by adding the boundary of the
+    convex hull of the input point set."
+    """
     t0 = time.perf_counter()
     n = len(pts)
     hull = hull_indices(pts)

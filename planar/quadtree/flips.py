@@ -26,8 +26,23 @@ _TINY = 1e-250
 
 
 def incircle(a, b, c, d) -> np.ndarray:
-    """Exact signs: > 0 when ``d`` lies strictly inside the circle through the
-    counter-clockwise triangle ``(a, b, c)`` (arrays ``(k, 2)``)."""
+    """Exact in-circle signs: > 0 when ``d`` lies strictly inside the circle through
+    the counter-clockwise triangle ``(a, b, c)``.
+
+    A float filter with Shewchuk's error bound, rational arithmetic where it cannot
+    decide; each test is scaled by a power of two (exact) to keep the degree-4
+    products in range.
+
+    Parameters
+    ----------
+    a, b, c, d : (k, 2) array_like
+        The triangles' vertices and the points tested.
+
+    Returns
+    -------
+    (k,) int
+        +1 inside, 0 on the circle, -1 outside.
+    """
     a, b, c, d = (np.asarray(x, dtype=np.float64) for x in (a, b, c, d))
     adx, ady = a[:, 0] - d[:, 0], a[:, 1] - d[:, 1]
     bdx, bdy = b[:, 0] - d[:, 0], b[:, 1] - d[:, 1]
@@ -63,16 +78,35 @@ def incircle(a, b, c, d) -> np.ndarray:
 def delaunay_flips(points, triangles, triangle_group, max_rounds: int = 10_000):
     """Flip to the Delaunay triangulation constrained to each group (square).
 
+    Lawson's algorithm in vectorised rounds: every edge whose opposite vertex lies
+    strictly inside the circumcircle is found at once, and a set of flips sharing no
+    triangle is applied together.
+
     Parameters
     ----------
     points : (N, 2) float64
-    triangles : (M, 3) int, counter-clockwise
+        The vertices.
+    triangles : (M, 3) int
+        Counter-clockwise triangles.
     triangle_group : (M,) int
         Edges between triangles of different groups, and boundary edges, stay.
+    max_rounds : int
+        Safety bound on the rounds (Lawson's algorithm terminates).
 
     Returns
     -------
-    (M, 3) int64 triangles, counter-clockwise.
+    (M, 3) int64
+        The flipped triangles, counter-clockwise.
+
+    Raises
+    ------
+    RuntimeError
+        When ``max_rounds`` rounds do not reach the Delaunay triangulation
+        (internal error).
+
+    References
+    ----------
+    Eppstein, Section 3.1, Theorem 3 (the truncated squares holding several points).
     """
     P = np.asarray(points, dtype=np.float64)
     T = np.array(triangles, dtype=np.int64, copy=True)

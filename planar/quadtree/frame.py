@@ -17,24 +17,35 @@ __all__ = ["Frame", "diameter_pair", "aligned_frame"]
 
 @dataclass(frozen=True)
 class Frame:
-    """A rigid motion: frame coordinates ``y = (x - origin) @ R.T``; back ``x = origin + y @ R``."""
+    """A rigid motion: frame coordinates ``y = (x - origin) @ R.T``; back ``x = origin + y @ R``.
+
+    Attributes
+    ----------
+    origin : (2,) float64
+        The input point that the frame's origin is.
+    R : (2, 2) float64
+        The rotation (rows: the frame's axes in input coordinates).
+    """
 
     origin: np.ndarray
     R: np.ndarray
 
     @classmethod
     def identity(cls):
+        """The exact frame: no motion (nothing is rounded)."""
         return cls(np.zeros(2), np.eye(2))
 
     @property
     def is_identity(self) -> bool:
+        """Whether this is the exact frame (the identity)."""
         return bool(np.all(self.origin == 0) and np.all(self.R == np.eye(2)))
 
     def to_frame(self, x):
+        """Frame coordinates of the points ``x (..., 2)`` (``x`` itself for the identity)."""
         if self.is_identity:
             return x
         d = np.asarray(x) - self.origin
-        R = self.R        # written out: a (k, 2) @ (2, 2) matmul is slow in numpy
+        R = self.R        # written out: numpy's matmul of a (k, 2) by a (2, 2) costs more
         return np.stack([d[..., 0] * R[0, 0] + d[..., 1] * R[0, 1],
                          d[..., 0] * R[1, 0] + d[..., 1] * R[1, 1]], axis=-1)
 
@@ -67,6 +78,23 @@ def diameter_pair(points: np.ndarray, hull: np.ndarray) -> tuple[int, int]:
     vertices around it are tried with both ends of e (rounding of the angles only
     shifts the answer by one).  Distances are compared in float64: only near-equal
     diameters could be confused.
+
+    Parameters
+    ----------
+    points : (n, 2) float64
+        The points.
+    hull : (h,) int
+        Indices of their convex hull vertices, counter-clockwise.
+
+    Returns
+    -------
+    (int, int)
+        The two row indices, the smaller first.
+
+    References
+    ----------
+    Eppstein, Section 3: the quadtree is aligned with the longest segment between
+    two input points.
     """
     H = points[hull]
     h = len(H)
@@ -94,14 +122,30 @@ def diameter_pair(points: np.ndarray, hull: np.ndarray) -> tuple[int, int]:
 
 
 def aligned_frame(points: np.ndarray, hull: np.ndarray, turn: float = 0.0) -> Frame:
-    """Section 3: rotate so that the diameter is horizontal (origin at its first endpoint).
+    """Section 3's frame: rotated so that the diameter is horizontal, the origin at its
+    first endpoint.
 
-    ``turn`` (radians) tilts the frame slightly off the diameter: used only to retry
-    when the exact frame puts input points within rounding of square sides and corners
-    in ways the repair cannot undo (rotated grids); the proof of Theorem 2 "is not
-    sensitive to the exact alignment of the quadtree box positions" (Section 3.2).
-    ``turn=None``: the exact frame (the identity), for input that any rounded rotation
-    would merge (:func:`build_square_tree`).
+    Parameters
+    ----------
+    points : (n, 2) float64
+        The input points.
+    hull : (h,) int
+        Indices of their convex hull vertices, counter-clockwise.
+    turn : float or None
+        Tilt (radians) of the frame off the diameter: used only to retry when the
+        rotated frame puts input points within rounding of square sides and corners
+        in ways the repair cannot undo (rotated grids); the proof of Theorem 2 "is not
+        sensitive to the exact alignment of the quadtree box positions" (Section
+        3.2).  None: the exact frame (the identity), for input that any rounded
+        rotation would merge (:func:`~planar.quadtree.build_square_tree`).
+
+    Returns
+    -------
+    Frame
+
+    References
+    ----------
+    Eppstein, Section 3 (Fig. 4) and Section 3.2.
     """
     if turn is None:
         return Frame.identity()

@@ -41,7 +41,19 @@ SQUARE_CORNERS = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=np.int64)
 
 def square_cycle(config: int) -> list[tuple[int, int]]:
     """Boundary cycle of an empty square in half-units: corners and the midpoints of the
-    sides whose bit is set in ``config``, counter-clockwise from (0, 0)."""
+    sides whose bit is set in ``config``, counter-clockwise from (0, 0).
+
+    Parameters
+    ----------
+    config : int
+        Midpoint configuration, 0..15 (bit i: side i -- bottom, right, top, left --
+        has a midpoint).
+
+    Returns
+    -------
+    list of (int, int)
+        The cycle's points, in half-units of the side.
+    """
     out = []
     for i in range(4):
         c, n = SQUARE_CORNERS[i] * 2, SQUARE_CORNERS[(i + 1) % 4] * 2
@@ -340,9 +352,26 @@ def _slots(fill, rows):
 @lru_cache(maxsize=None)
 def empty_square_table(config: int):
     """Minimum-length triangulation of the empty unit square with midpoint configuration
-    ``config`` (bit i: side i has a midpoint): ``(cycle, triangles)`` with ``cycle`` the
-    boundary points in half-units and ``triangles (t, 3)`` indices into it.
-    Ties (the two diagonals of a plain square) are broken by the lowest split index."""
+    ``config``: Section 2.1's per-configuration table, computed once by the dynamic
+    program.  Ties (the two diagonals of a plain square) are broken by the lowest
+    split index.
+
+    Parameters
+    ----------
+    config : int
+        Midpoint configuration, 0..15 (bit i: side i has a midpoint).
+
+    Returns
+    -------
+    cycle : tuple of (int, int)
+        The boundary points in half-units (:func:`square_cycle`).
+    triangles : (t, 3) intp, read-only
+        Indices into ``cycle``, counter-clockwise.
+
+    References
+    ----------
+    Eppstein, Section 2.1.
+    """
     cyc = square_cycle(config)
     P = np.array(cyc, dtype=np.float64)[None] / 2.0
     tris, cost = min_length_triangulations(P)
@@ -357,10 +386,22 @@ def empty_square_table(config: int):
 
 def exhaustive_min_length(P: np.ndarray, interior=None) -> float:
     """Minimum total diagonal length over ALL triangulations of one polygon (plus an
-    optional interior point), by brute-force enumeration: the slow oracle for tests.
+    optional interior point), by brute-force enumeration: the oracle for tests.
 
     Enumerates maximal sets of pairwise non-crossing candidate diagonals whose
     faces are all positive triangles.
+
+    Parameters
+    ----------
+    P : (m, 2) float64
+        Polygon vertices, counter-clockwise.
+    interior : (2,) float64, optional
+        One point strictly inside.
+
+    Returns
+    -------
+    float
+        The minimum over all triangulations (inf when there is none).
     """
     P = np.asarray(P, dtype=np.float64)
     m = len(P)
@@ -408,22 +449,21 @@ def exhaustive_min_length(P: np.ndarray, interior=None) -> float:
     cand = [e for e in cand if inside_edge(e) and not any(crosses(e, (i, (i + 1) % m)) for i in range(m))]
     # Euler: a triangulation of m boundary + h interior points has 2h + m - 3 diagonals
     need = m - 3 + 3 * (K - m)
-    best = np.inf
     lengths = {e: float(np.hypot(*(pts[e[0]] - pts[e[1]]))) for e in cand}
     compat = {e: {f for f in cand if f != e and not crosses(e, f)} for e in cand}
 
     def rec(chosen, allowed, total, start):
-        nonlocal best
-        if len(chosen) == need:
-            best = min(best, total)
-            return
+        """The cheapest completion of ``chosen`` diagonals (inf: none)."""
+        if chosen == need:
+            return total
+        best = np.inf
         for idx in range(start, len(cand)):
             e = cand[idx]
             if e in allowed:
-                rec(chosen + [e], allowed & compat[e], total + lengths[e], idx + 1)
+                best = min(best, rec(chosen + 1, allowed & compat[e], total + lengths[e], idx + 1))
+        return best
 
-    rec([], set(cand), 0.0, 0)
-    return best
+    return rec(0, set(cand), 0.0, 0)
 
 
 
@@ -606,14 +646,32 @@ def min_length_square_point(P: np.ndarray, interior: np.ndarray, config: int):
     ``config`` and one interior point, in closed form: the cheapest valid one of the
     few candidate triangulations (:func:`square_point_candidates`).
 
-    ``P (G, m, 2)``: the cycle of each square (corners exactly on their grid, so the
-    boundary-only diagonals have the unit square's lengths times the side);
-    ``interior (G, 2)``: a point strictly inside each.  The side of ``p`` with respect
-    to each chord is decided exactly (a float filter, then
-    :func:`ndtree.predicates.orient2d`); lengths in float64.  Returns ``(triangles
-    (G, m, 3), cost (G,), margin (G,))`` -- the first two like the dynamic program
-    (ties may pick another triangulation of the same length) -- with ``margin`` a
-    lower bound on the doubled area of every triangle at ``p`` (0 where unsure).
+    The side of ``p`` with respect to each chord is decided exactly (a float filter,
+    then :func:`ndtree.predicates.orient2d`); lengths in float64.
+
+    Parameters
+    ----------
+    P : (G, m, 2) float64
+        The cycle of each square (corners exactly on their grid, so the
+        boundary-only diagonals have the unit square's lengths times the side).
+    interior : (G, 2) float64
+        A point strictly inside each square.
+    config : int
+        The squares' midpoint configuration (m = 4 + its bit count).
+
+    Returns
+    -------
+    triangles : (G, m, 3) intp
+        Like the dynamic program's (ties may pick another triangulation of the same
+        length); local index m is the interior point.
+    cost : (G,) float64
+        Total diagonal length.
+    margin : (G,) float64
+        A lower bound on the doubled area of every triangle at ``p`` (0 where unsure).
+
+    References
+    ----------
+    Eppstein, Section 2.1 (the minimum-length triangulation of each square).
     """
     T, fanT, const, lines, pen, req_pos, req_neg = _candidate_matrices(config)
     G, m, _ = P.shape

@@ -32,11 +32,37 @@ __all__ = ["repair_inverted", "steiner_near_inputs"]
 def repair_inverted(points, triangles, n_input: int, max_rounds: int = 64, *, candidates=None):
     """Return ``triangles`` with every non-positive triangle flipped or dropped.
 
-    ``candidates``: indices of the only triangles that can be non-positive (the
-    builder proved the others keep their orientation, see
-    :func:`planar.quadtree.squares.triangulate_squares`); default: every triangle with an input
-    vertex (triangles of grid vertices alone have area >= side**2 / 8, far beyond
-    rounding).  Later rounds check the triangles the previous round changed.
+    Parameters
+    ----------
+    points : (N, 2) float64
+        The output vertices (input bitwise, Steiner points mapped back).
+    triangles : (M, 3) int
+        Triangles, counter-clockwise in the construction frame.
+    n_input : int
+        Number of input points (the first rows).
+    max_rounds : int
+        Rounds of repairs before giving up.
+    candidates : (k,) int, optional
+        Indices of the only triangles that can be non-positive (the builder proved
+        the others keep their orientation, see
+        :func:`planar.quadtree.squares.triangulate_squares`); default: every
+        triangle with an input vertex (triangles of grid vertices alone have area
+        >= side**2 / 8, far beyond rounding).  Later rounds check the triangles the
+        round before changed.
+
+    Returns
+    -------
+    (M', 3) int
+        The repaired triangles (``triangles`` itself when nothing needed repair).
+
+    Raises
+    ------
+    RuntimeError
+        When ``max_rounds`` rounds leave a non-positive triangle.
+
+    References
+    ----------
+    Eppstein, Section 3 (the rotated frame of the aligned quadtree).
     """
     P = np.asarray(points, dtype=np.float64)
     T = np.asarray(triangles)
@@ -111,8 +137,27 @@ def steiner_near_inputs(work, triangles, n_input: int, margin: float, candidates
     the origin a grid vertex within ``margin`` of an input point can be delivered onto
     it or past it, and no flip repairs a zero-length edge.  Such an edge has both ends
     within ``margin`` and its triangle at most ``2 margin side`` of doubled area, below
-    :func:`planar.quadtree.squares.triangulate_squares`' risk threshold: the risk candidates
-    hold every one.  Returns ``(k, 2)`` int64."""
+    :func:`planar.quadtree.squares.triangulate_squares`' risk threshold: the risk
+    candidates hold every one.
+
+    Parameters
+    ----------
+    work : (N, 2) float64
+        The vertices in the construction frame.
+    triangles : (M, 3) int
+        The triangles.
+    n_input : int
+        Number of input points (the first rows).
+    margin : float
+        The rounding bound (Chebyshev distance in the frame).
+    candidates : (k,) int
+        Indices of the triangles to search.
+
+    Returns
+    -------
+    (e, 2) int64
+        The edges, smaller id first.
+    """
     T = np.asarray(triangles)[np.asarray(candidates, dtype=np.int64)]
     a = T.ravel()
     b = T[:, [1, 2, 0]].ravel()

@@ -40,10 +40,12 @@ class SquareTree:
 
     @property
     def root_lo(self):
+        """The root square's lowest corner (frame coordinates)."""
         return self.tree.root_lo
 
     def row_rectangle(self):
-        """Corners (4, 2), counter-clockwise, of the region the leaves cover, in frame coordinates."""
+        """Corners (4, 2), counter-clockwise, of the region the leaves cover, in frame
+        coordinates: the aligned root row of Section 3 (Fig. 4), or the root square."""
         t = self.tree
         lo = t.root_lo
         hi_x = t.grid_to_float(np.array([1, 0]), 0)[0]
@@ -72,16 +74,40 @@ def _root_row(P: np.ndarray, n: int):
 
 def build_square_tree(points: np.ndarray, *, aligned: bool, truncate: bool, hull=None,
                       turn: float = 0.0) -> SquareTree:
-    """The balanced quadtree of Section 2.1 (``aligned=False``: ndtree's root square) or
-    Section 3 (``aligned=True``: the aligned root row), truncated at r / n when asked
+    """The balanced quadtree of Section 2.1 or Section 3, truncated at r / n when asked
     (Section 3.1, r the root square's side).
 
-    ``turn``: see :func:`aligned_frame`.  Raises :class:`FrameMerges` when the rounded
-    rotation maps distinct input points to the same frame point (points a few ulps
-    apart: no tree could keep them apart, and a truncated floor square would lose
-    one), or when its rounding reaches the smallest squares
-    (:func:`_rounding_too_coarse`); the caller then builds in the exact frame
-    (``turn=None``), where nothing is rounded and so nothing is snapped.
+    Parameters
+    ----------
+    points : (n, 2) float64
+        Distinct input points.
+    aligned : bool
+        False: ndtree's root square (Section 2.1).  True: the aligned root row
+        (Section 3, Fig. 4), in the frame of :func:`~planar.quadtree.aligned_frame`.
+    truncate : bool
+        Stop splitting at r / n (Section 3.1, Theorem 3).
+    hull : (h,) int, optional
+        The convex hull's vertex indices (needed when ``aligned``).
+    turn : float or None
+        The frame's tilt, see :func:`~planar.quadtree.aligned_frame`.
+
+    Returns
+    -------
+    SquareTree
+
+    Raises
+    ------
+    FrameMerges
+        When the rounded rotation maps distinct input points to the same frame point
+        (points a few ulps apart: no tree could keep them apart, and a truncated
+        floor square would lose one), or when its rounding reaches the smallest
+        squares (:func:`_rounding_too_coarse`); the caller then builds in the exact
+        frame (``turn=None``), where nothing is rounded and so nothing is snapped.
+
+    References
+    ----------
+    Eppstein, Section 2.1 (the balanced quadtree), Section 3 (Fig. 4, the aligned
+    root row), Section 3.1 (truncation).
     """
     n = len(points)
     if not aligned:
@@ -186,9 +212,27 @@ def _snap_to_sides(tree, P, lo, D, k):
 
 
 def grid_float(tree, anchor, level, out=None):
-    """``tree.grid_to_float(anchor, level)`` for integer ``anchor (k, 2)`` and levels
-    ``level (k,)``, bitwise: ``ldexp(a, -l)`` is the exact product ``a * 2**-l``,
-    which numpy evaluates several times faster.  ``out``: write there."""
+    """``tree.grid_to_float(anchor, level)``, bitwise, as a product.
+
+    ``ldexp(a, -l)`` is the exact product ``a * 2**-l``, so multiplying by
+    ``2**-l`` gives the same values with cheaper arithmetic.
+
+    Parameters
+    ----------
+    tree : ndtree.Tree
+        The tree whose grid is meant.
+    anchor : (k, 2) int
+        Integer grid positions.
+    level : (k,) int
+        Their levels.
+    out : (k, 2) float64, optional
+        Write there.
+
+    Returns
+    -------
+    (k, 2) float64
+        The coordinates (``out`` when given).
+    """
     if out is None:
         out = np.empty(anchor.shape, dtype=np.float64)
     np.multiply(anchor, np.ldexp(1.0, -np.asarray(level))[:, None], out=out)

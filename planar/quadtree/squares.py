@@ -60,7 +60,33 @@ class SquareMesh:
     ``vid[r, 2 i + 1]`` the midpoint of side i or -1 (global vertex ids: input points
     first, then Steiner points); input points strictly between a corner and a midpoint
     of a one-point square (odd slots) are listed sparsely.  :meth:`slot_table` expands
-    rows to the 16-slot layout of :mod:`planar.quadtree.vertices`."""
+    rows to the 16-slot layout of :mod:`planar.quadtree.vertices`.
+
+    Parameters
+    ----------
+    st : SquareTree
+        The tree and the squares to triangulate (``st.leaves``, one row each).
+    points : (n, 2) float64
+        The input points (the output keeps them bitwise, first).
+
+    Attributes
+    ----------
+    q, n : int
+        Number of squares and of input points.
+    vid : (q, 8) int
+        Vertex ids around each square (input points at grid positions take the
+        grid vertex's place).
+    config : (q,) uint8
+        Midpoint configuration (bit i: side i has a midpoint vertex).
+    count : (q,) int
+        Input points in each closed square.
+    interior_pid : (q,) int64
+        The input point strictly inside a one-point square, or -1.
+    work : (N, 2) float64
+        Every vertex in the construction frame (where all decisions are made).
+    points : (N, 2) float64
+        The output coordinates: the input bitwise, Steiner points mapped back.
+    """
 
     def __init__(self, st: SquareTree, points: np.ndarray):
         self.st = st
@@ -113,7 +139,20 @@ class SquareMesh:
         st.frame.from_frame(self.work[n:], out=self.points[n:])
 
     def slot_table(self, rows):
-        """``(present, slot_vertex)``, both ``(len(rows), 16)``, of the squares ``rows``."""
+        """The 16-slot boundary table of the squares ``rows``.
+
+        Parameters
+        ----------
+        rows : (k,) int
+            Rows of the mesh.
+
+        Returns
+        -------
+        present : (k, 16) bool
+            Which slots hold a vertex.
+        slot_vertex : (k, 16) int64
+            Its id, or -1.
+        """
         rows = np.asarray(rows, dtype=np.intp)
         sv = np.full((len(rows), N_SLOTS), -1, dtype=np.int64)
         sv[:, 0::2] = self.vid[rows]
@@ -126,10 +165,12 @@ class SquareMesh:
 
     @property
     def present(self):
+        """``(q, 16)`` bool: :meth:`slot_table`'s ``present`` of every square."""
         return self.slot_table(np.arange(self.q))[0]
 
     @property
     def slot_vertex(self):
+        """``(q, 16)`` int64: :meth:`slot_table`'s ``slot_vertex`` of every square."""
         return self.slot_table(np.arange(self.q))[1]
 
 
@@ -184,7 +225,19 @@ def _risk_threshold(side, E):
 
 
 def cycle_columns(config: int) -> np.ndarray:
-    """Columns of ``SquareMesh.vid`` around a square with midpoint configuration ``config``."""
+    """Columns of ``SquareMesh.vid`` around a square with midpoint configuration ``config``.
+
+    Parameters
+    ----------
+    config : int
+        Midpoint configuration, 0..15.
+
+    Returns
+    -------
+    (4 + popcount(config),) intp
+        The columns counter-clockwise from the lowest corner: the cycle of
+        :func:`planar.quadtree.minlength.square_cycle`.
+    """
     return np.array([c for i in range(4) for c in ((2 * i, 2 * i + 1) if (config >> i) & 1 else (2 * i,))],
                     dtype=np.intp)
 
@@ -418,8 +471,28 @@ class _Irregular:
 
 def triangulate_multi(mesh: SquareMesh, rows: np.ndarray):
     """Truncated squares holding several points (Theorem 3): table triangulation of the
-    empty square, then exact stellar insertion of the points, then (by the caller)
-    Delaunay flips.  Returns (triangles, triangle_row), in the construction frame."""
+    empty square, then exact stellar insertion of the points (Lemma 4: any
+    triangulation of the k points costs O(k s)), then (by the caller) Delaunay flips.
+
+    Parameters
+    ----------
+    mesh : SquareMesh
+        The squares.
+    rows : (k,) int
+        The rows holding several points.
+
+    Returns
+    -------
+    triangles : (t, 3) int
+        In the construction frame, counter-clockwise.
+    triangle_row : (t,) intp
+        The square of each triangle (:func:`planar.quadtree.flips.delaunay_flips`
+        flips only inside one).
+
+    References
+    ----------
+    Eppstein, Section 3.1, Theorem 3 and Lemma 4.
+    """
     if not len(rows):
         return np.zeros((0, 3), dtype=np.int64), np.zeros(0, dtype=np.intp)
     P = mesh.work

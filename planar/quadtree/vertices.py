@@ -418,10 +418,34 @@ def _row_ids(keys, bits):
 
 
 def incidence_slots(st: SquareTree):
-    """Every (input point, square) incidence of the closed squares ``st.leaves``:
-    ``(pid, row, slot)`` with ``row`` the position in ``st.leaves`` and ``slot`` the
-    boundary slot the point occupies (0..15), or -1 when it lies strictly inside.
-    A point at a corner or midpoint position takes that slot (it *is* that vertex)."""
+    """Every (input point, square) incidence of the closed squares ``st.leaves``.
+
+    A point on a side lies in both closed squares beside it, so both list it and
+    both put it on their boundary (conformity, Section 2.1).  A point at a corner or
+    midpoint position takes that slot (it *is* that vertex).  Decided from the
+    tree's integer codes of the points' positions in their leaves (ndtree's
+    resolution-2 template codes, in eighths of the side).
+
+    Parameters
+    ----------
+    st : SquareTree
+        The tree and the squares.
+
+    Returns
+    -------
+    pid : (k,) int
+        Input point of each incidence.
+    row : (k,) intp
+        Its square: the position in ``st.leaves``.
+    slot : (k,) intp
+        The boundary slot the point occupies (0..15, :data:`SLOT_POS`), or -1 when
+        it lies strictly inside.
+
+    Raises
+    ------
+    RuntimeError
+        When the tree's template resolution is not 2 (internal error).
+    """
     t = st.tree
     pid, leaf, sig, codes, R = t._incidence
     if R != 2:  # pragma: no cover - 2-D trees always use resolution 2
@@ -451,6 +475,11 @@ def incidence_slots(st: SquareTree):
 
 def leaf_slots(st: SquareTree):
     """Boundary slots and input points of the squares to triangulate.
+
+    Parameters
+    ----------
+    st : SquareTree
+        The tree and the squares.
 
     Returns
     -------
