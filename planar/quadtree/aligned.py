@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ndtree.triangulation import disk_edges, unique_edges
+
 from ..domain import ConvexPolygon
 from ..result import PlanarTriangulation
 from .flips import delaunay_flips
@@ -255,6 +257,5 @@ def _edges(T, n_vertices, cycle):
     """The edges without a sort (:func:`ndtree.triangulation.disk_edges`: the row is a
     disk with boundary ``cycle``), else by the generic sort.  (Takes the arrays, not the
     result, so the result's lazy extractor holds no reference back to it.)"""
-    from ndtree.triangulation import disk_edges, unique_edges
     e = disk_edges(T, n_vertices, cycle)
     return unique_edges(T) if e is None else e

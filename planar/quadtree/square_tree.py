@@ -20,7 +20,7 @@ import numpy as np
 
 from ndtree._input import first_duplicate_pair
 from ndtree._keys import unique
-from ndtree.tree import _build, floor_level
+from ndtree.tree import _build, build, floor_level
 
 from .frame import Frame, aligned_frame
 
@@ -111,7 +111,6 @@ def build_square_tree(points: np.ndarray, *, aligned: bool, truncate: bool, hull
     """
     n = len(points)
     if not aligned:
-        from ndtree.tree import build
         tree = build(points, truncate=truncate, balance="face")
         return SquareTree(tree, Frame.identity(), points, None, np.arange(tree.n_leaves))
     frame = aligned_frame(points, hull, turn)
