@@ -51,10 +51,6 @@ def pow2_scale(P: np.ndarray) -> float:
     return float(np.ldexp(1.0, min(int(np.frexp(mag)[1]) + 1, 1023)))
 
 
-#: Former private name of :func:`pow2_scale` (still imported by :mod:`planar.nonobtuse`).
-_pow2_scale = pow2_scale
-
-
 def triangle_angles(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """Interior angles in degrees, ``(m, 3)``: column ``i`` is the angle at ``triangles[:, i]``.
 

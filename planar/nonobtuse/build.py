@@ -14,7 +14,7 @@ from ndtree._input import as_points
 
 from .. import angle_bounded as _ab
 from .. import rectangles as _rect
-from ..result import _pow2_scale
+from ..result import pow2_scale
 from . import clusters as _clusters
 
 __all__ = ["nonobtuse", "max_angle"]
@@ -80,7 +80,7 @@ def max_angle(points, tris, chunk=1 << 15, *, certified=None):
 
 def _largest(P, T, chunk, skip):
     """:func:`max_angle` over the rows of ``T`` not in ``skip`` (None: all)."""
-    scale = _pow2_scale(P)                   # a power of two: dividing is exact
+    scale = pow2_scale(P)                   # a power of two: dividing is exact
     rows = None
     if skip is not None:
         # the rows measured, listed first in pieces on threads, then gathered

@@ -51,6 +51,11 @@ MIN_RELATIVE_WIDTH = 1e-7
 #: edge is a boundary vertex of its piece: the rounded crossings beside it can fall on
 #: either side of it.
 NEAR_HULL_ULPS = 64
+#: ... but only when that distance is at most this fraction of its square's side: the
+#: piece's vertices are ordered by angle around their centroid, which a vertex taken
+#: onto the hull line from farther would spoil (a point 2e-15 inside a hull edge, in a
+#: square 1.3e-14 across, became a reflex vertex and the piece's triangles left a hole).
+SNAP_FRACTION = 2.0 ** -8
 
 
 def _relative_width(H):
@@ -399,7 +404,8 @@ def _interior_points(mesh, cr: _Crossed, H, hull, rows: _PieceRows):
     """Step 4: the square's own input point, a boundary vertex of its piece when it
     lies on a crossing hull edge's line (exactly) or within rounding of the edge
     (:data:`NEAR_HULL_ULPS`: nearly collinear hull points, e.g. a rotated grid's rows,
-    whose crossings beside it are rounded by as much).  Returns ``(ip, has)``: each
+    whose crossings beside it are rounded by as much), if that is small against its
+    square (:data:`SNAP_FRACTION`).  Returns ``(ip, has)``: each
     square's point and whether it stays an interior point of the piece."""
     P, g_of, Ea, Eb = cr.P, cr.g_of, cr.Ea, cr.Eb
     ip = mesh.interior_pid[cr.cl]
@@ -417,7 +423,10 @@ def _interior_points(mesh, cr: _Crossed, H, hull, rows: _PieceRows):
     dist = np.abs(t[:, 0] * dq[:, 1] - t[:, 1] * dq[:, 0]) / np.sqrt(tt)
     along = np.einsum("ij,ij->i", t, dq) / tt
     mag = float(np.abs(H).max())
-    on_line |= (dist <= NEAR_HULL_ULPS * np.spacing(mag) / ext) & (along > 0) & (along < 1)
+    tree = mesh.st.tree
+    side = np.ldexp(tree.root_size / ext, -tree.leaf_level[cr.cl[g_of[kp]]])
+    on_line |= ((dist <= NEAR_HULL_ULPS * np.spacing(mag) / ext) & (dist <= SNAP_FRACTION * side)
+                & (along > 0) & (along < 1))
     kp = kp[on_line]
     rows.add(g_of[kp], ip[g_of[kp]], cr.ebit[kp])
     has[g_of[kp]] = False

@@ -118,7 +118,7 @@ def test_planar_matches_library(kind, plane, variant, capfd):
         assert not list(obj.children)
         return
     boxes = next(o for o in obj.children)
-    leaves = getattr(tri, "square_leaves", np.arange(tri.tree.n_leaves))
+    leaves = tri.square_leaves if tri.square_leaves is not None else np.arange(tri.tree.n_leaves)
     assert boxes["mwst_leaves"] == len(leaves)
     bco = mesh_co(boxes).astype(np.float64)
     # every box corner lies on the plane, and every leaf corner is a box vertex
