@@ -53,3 +53,31 @@ def test_no_citation_of_files_outside_the_repository():
         if "DESIGN.md" in text or "../shared" in text:
             offenders.append(str(path.relative_to(ROOT)))
     assert not offenders, f"cite files outside the repository: {offenders}"
+
+
+def _resolves(dotted):
+    import importlib
+    parts = dotted.split(".")
+    for k in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:k]))
+        except ImportError:
+            continue
+        for p in parts[k:]:
+            if not hasattr(obj, p):
+                return False
+            obj = getattr(obj, p)
+        return True
+    return False
+
+
+@pytest.mark.parametrize("path", DOCS, ids=lambda p: p.name)
+def test_named_modules_files_and_functions_exist(path):
+    """Every ``planar.x`` / ``ndtree.x`` name and every project file path the text names."""
+    text = path.read_text(encoding="utf-8")
+    names = set(re.findall(r"\b((?:ndtree|planar)(?:\.[A-Za-z_][A-Za-z0-9_]*)+)", text))
+    files = set(re.findall(r"\b((?:ndtree|planar|tests|benchmarks|tools|blender_addon)/[A-Za-z0-9_/.]*\.py)\b",
+                           text))
+    missing = sorted(n for n in names if not _resolves(n.rstrip(".")))
+    missing += sorted(f for f in files if not (ROOT / f).exists())
+    assert not missing, f"{path.name} names what does not exist: {missing}"
