@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 
 from ndtree.check import check
-from planar import _tiles
+from planar.angle_bounded import tiles as _tiles
 from planar.angle_bounded import REACH, Frame, angle_bounded, corner_bits, gap_for, separated_tree
 from planar.result import triangle_angles
 
 import datasets
 
-#: Tile angles (Fig. 6 replacement, see planar/_tiles.py): every tile triangle lies
+#: Tile angles (Fig. 6 replacement, see planar/angle_bounded/tiles.py): every tile triangle lies
 #: within the paper's [36, 80].
 TILE_LO, TILE_HI = 36.0, 80.0
 

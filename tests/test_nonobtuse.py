@@ -81,7 +81,7 @@ def test_bad_option_raises():
 
 # ----------------------------------------------------------------------------- Fig. 8(b): merged rectangles
 
-from planar import rectangles  # noqa: E402
+from planar.angle_bounded import rectangles  # noqa: E402
 from planar.result import triangle_angles  # noqa: E402
 
 
@@ -259,7 +259,7 @@ def test_certified_template_copies(name):
         # blocks left out whole), 30% of those warped ones
         from scipy.spatial import cKDTree
 
-        from planar._tiles import TILES
+        from planar.angle_bounded.tiles import TILES
         from planar.result import triangle_angles
         tmpl = np.sort(np.concatenate([triangle_angles(t.points(), t.tris) for t in TILES]), 1)
         copy = cKDTree(tmpl).query(np.sort(a[mask], 1), p=np.inf)[0] < 1e-6

@@ -34,11 +34,11 @@ Construction, step by step (each step is vectorised over points, cells or tiles)
    block around a point's square was split (by balance), the point's square is
    split too, and balance is restored again, until nothing changes.
 4. *Tiles* (Fig. 6; :mod:`~planar.angle_bounded.mesh`): every empty square is
-   replaced by a tile from :mod:`planar._tiles`, chosen by the sizes of its
+   replaced by a tile from :mod:`planar.angle_bounded.tiles`, chosen by the sizes of its
    neighbours through its corners: a corner is *fine* when a smaller leaf touches
    it.  Every side carries its midpoint and a quarter point next to each fine
    corner, so both sides of a square corner start with segments of equal length
-   (the reason is in :mod:`planar._tiles`: with unequal first segments no
+   (the reason is in :mod:`planar.angle_bounded.tiles`: with unequal first segments no
    triangulation keeps all angles in :data:`ANGLE_BOUNDS`).  Sides are shared
    consistently because the subdivision of a segment depends only on its end
    points.
@@ -80,7 +80,7 @@ ValueError -- ``log2 (M / S)`` instead of ``log2 m`` when the largest coordinate
 ``M`` is more squares than the row is long (input far from the origin: the
 output's rounding is relative to ``M``).  Steiner points: O(n + k) as in
 Theorem 4, with a large constant: a config-0 tile cannot have fewer than its 4
-interior vertices (each square corner needs its own apex, :mod:`planar._tiles`),
+interior vertices (each square corner needs its own apex, :mod:`planar.angle_bounded.tiles`),
 so the constant is set by the leaves: a point's vertex must be within
 ``GRADIENT`` of its support's radius, and the tiles around it graded from there.
 The cost follows the output size and the fresh memory it touches (first-touch

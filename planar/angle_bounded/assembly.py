@@ -11,7 +11,7 @@ from ndtree import _budget, _memory
 from ndtree._input import as_points
 from ndtree._keys import argsort as _argsort
 
-from .. import rectangles
+from . import rectangles
 from ..result import PlanarTriangulation
 from .cells import take_rows
 from .frame import ANGLE_BOUNDS, MAX_LEVEL_BITS, SEPARATION, Frame
@@ -116,7 +116,7 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
         Run the local optimisation (step 6).
     merge : bool
         Runs of empty root squares become acute rectangles (Section 3.3,
-        Fig. 8(b); :mod:`planar.rectangles`).
+        Fig. 8(b); :mod:`planar.angle_bounded.rectangles`).
     proxy : (n,) bool, optional
         Cluster proxies (:mod:`planar.clusters`); the result then carries
         ``proxy_stars`` ((k, 8) ids of the triangles at each proxy, whose vertex is
@@ -200,7 +200,7 @@ def build_quadtree_triangulation(P, frame, *, separation=SEPARATION, warp_radius
 
 def _tree_on_row(P, frame, separation, warp_radius, merge, proxy):
     """Steps 2-3 on the frame's row, or (``merge``) on the row with runs of empty
-    squares merged (:class:`planar.rectangles.MergedRow`), keeping more squares
+    squares merged (:class:`planar.angle_bounded.rectangles.MergedRow`), keeping more squares
     while balance reaches a spacer.  Returns ``(tree, G, row)``: the tree, the
     points in its grid units, and the merged row (None if nothing merged)."""
     G = frame.to_grid(P)

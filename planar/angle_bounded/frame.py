@@ -16,7 +16,7 @@ __all__ = ["Frame", "gap_for", "ANGLE_BOUNDS", "SEPARATION", "REACH", "GRADIENT"
 
 
 #: Theorem 4's tile angles: every triangle of the output has all its angles within
-#: [36, 80] degrees (the stored tiles', :mod:`planar._tiles`; the warp's distortion is
+#: [36, 80] degrees (the stored tiles', :mod:`planar.angle_bounded.tiles`; the warp's distortion is
 #: undone by the local optimisation, and output rounding by the rounding repair).
 ANGLE_BOUNDS = (36.0, 80.0)
 
@@ -106,7 +106,7 @@ class Frame:
         quarter-square margin all round.  "height" (Section 3.3): the side is
         4/3 of the height (an eighth of a square of margin above and below), and
         at most ``4 n`` squares (or ``row_cap``, when runs of empty squares are
-        merged into rectangles, :mod:`planar.rectangles`; collinear input keeps
+        merged into rectangles, :mod:`planar.angle_bounded.rectangles`; collinear input keeps
         ``4 n``).
     row_cap : int, optional
         "height" only: the largest number of squares.
@@ -154,7 +154,7 @@ class Frame:
             cap = 4 * n
             if row_cap is not None and S0 > 0:
                 # rectangles' near-right angles need the side above 2^-22 of the
-                # coordinates' magnitude (planar.rectangles: float64 margin)
+                # coordinates' magnitude (planar.angle_bounded.rectangles: float64 margin)
                 cap = max(cap, int(min(row_cap, width / (2.0 ** -22 * self.magnitude))))
             m = max(1, int(np.ceil(min(width / S0, cap) + 2 * mu - 1e-12)) if S0 > 0 else 4 * n)
             m = min(m, cap)

@@ -12,7 +12,7 @@ from ndtree import _memory, _threads
 from ndtree._keys import argsort as _argsort, dilate, dilated_add, ranges as _ranges, undilate, unique as _unique
 from ndtree._rows import RowIndex, group_rows
 
-from .. import _tiles
+from . import tiles as _tiles
 from .cells import NEIGHBOURS
 from .tree import SeparatedTree
 
@@ -514,7 +514,7 @@ def tile_mesh(tree: SeparatedTree, tiles=None):
     tree : SeparatedTree
         The balanced tree (:func:`~planar.angle_bounded.tree.separated_tree`).
     tiles : sequence of tiles, optional
-        The 16 tiles by corner configuration (default :data:`planar._tiles.TILES`).
+        The 16 tiles by corner configuration (default :data:`planar.angle_bounded.tiles.TILES`).
 
     Returns
     -------

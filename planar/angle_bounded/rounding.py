@@ -9,7 +9,7 @@ import numpy as np
 
 from ndtree import _threads
 
-from .. import _tiles
+from . import tiles as _tiles
 from .cells import take_rows
 from .frame import ANGLE_BOUNDS
 from .mesh import LEAF_PIECE, leaf_tris
@@ -26,7 +26,7 @@ __all__ = ["repair_rounding", "template_certificate", "touched_tris", "CERTIFY_B
 #: the rounding repair's leaves (two levels around the small ones) are excluded.
 CERTIFY_BITS = 33
 
-#: The largest angle of the stored tiles (:mod:`planar._tiles`, exact in grid units).
+#: The largest angle of the stored tiles (:mod:`planar.angle_bounded.tiles`, exact in grid units).
 TEMPLATE_MAX_ANGLE = max(float(_tiles.tile_angles(t).max()) for t in _tiles.TILES)
 
 

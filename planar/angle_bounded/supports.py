@@ -10,7 +10,7 @@ import numpy as np
 
 from ndtree import _threads
 
-from .. import _tiles
+from . import tiles as _tiles
 from .frame import GRADIENT
 
 __all__ = ["warp_candidates", "warp_supports", "update_supports", "support_conflicts", "expand_supports",

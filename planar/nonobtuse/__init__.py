@@ -6,7 +6,7 @@ Modules: :mod:`~planar.nonobtuse.build` (:func:`nonobtuse`, :func:`max_angle`),
 :mod:`~planar.nonobtuse.bridge` (the connection across a scale gap, and
 :func:`~planar.nonobtuse.bridge.cluster_tile`), :mod:`~planar.nonobtuse.chains`
 (chains of bridges) and :mod:`~planar.nonobtuse.templates` (their fixed pieces).
-The merged rectangles are :mod:`planar.rectangles`, the tiles :mod:`planar._tiles`
+The merged rectangles are :mod:`planar.angle_bounded.rectangles`, the tiles :mod:`planar.angle_bounded.tiles`
 (shared with :mod:`planar.angle_bounded`).
 
 What is built
@@ -17,7 +17,7 @@ What is built
   below (the tree refines a few levels more near the row's edges) -- not
   expanded to at most n squares as in Section 3.2, so the covered area is a
   constant times ``diameter x height``.
-* *Merged rectangles* (Fig. 8(b), :mod:`planar.rectangles`; ``merge=True``, the
+* *Merged rectangles* (Fig. 8(b), :mod:`planar.angle_bounded.rectangles`; ``merge=True``, the
   default): each square holding a point and two empty squares on either side are
   kept, longer runs of empty squares become rectangles with 16 acute triangles
   and 7 Steiner points each, so thin input keeps the side proportional to its
@@ -76,7 +76,7 @@ Differences from the paper (stated plainly)
   midpoint) on a side, the paper's two, so a rectangle splits into two narrow
   rectangles; each gets its long sides' midpoints and two interior points, as
   in the paper (the interior points sit almost above the long side's midpoint,
-  which makes every triangle acute whatever the width, :mod:`planar.rectangles`).
+  which makes every triangle acute whatever the width, :mod:`planar.angle_bounded.rectangles`).
 """
 from .build import max_angle, nonobtuse
 

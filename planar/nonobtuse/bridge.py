@@ -11,7 +11,7 @@ only if the far apex projects into the short side.  What is built here:
 
 1. **The polar octagon** (:func:`bridge`).  Take a vertex ``v`` whose star is
    the canonical *corner star*: the eight triangles that four all-coarse tiles
-   of :mod:`planar._tiles` (side ``h``) have at their common corner.  Its link
+   of :mod:`planar.angle_bounded.tiles` (side ``h``) have at their common corner.  Its link
    vertices lie exactly on the eight rays at multiples of 45 degrees (the side
    midpoints at ``h / 2`` on the axes, each tile's corner apex on a diagonal).
    Replace ``v`` by the regular octagon ``Pi`` of apothem ``eps`` whose edges

@@ -13,7 +13,7 @@ from ndtree import _budget, _threads
 from ndtree._input import as_points
 
 from .. import angle_bounded as _ab
-from .. import rectangles as _rect
+from ..angle_bounded import rectangles as _rect
 from ..result import pow2_scale
 from . import clusters as _clusters
 
@@ -129,7 +129,7 @@ def nonobtuse(points, *, separation: int = _ab.SEPARATION, merge: bool = True, c
         Crowding radius of the well-separated tree (>= 1).
     merge : bool
         Merge runs of empty root squares into acute rectangles (Fig. 8(b),
-        :mod:`planar.rectangles`): on thin input the row then keeps the side
+        :mod:`planar.angle_bounded.rectangles`): on thin input the row then keeps the side
         proportional to the height (up to ``ROW_CAP`` squares), so the covered
         area stays O(1) times the hull's.  ``False``: at most ``4 n`` equal
         squares and every angle in [36, 80].

@@ -2,7 +2,7 @@
 8(a); our construction, described in :mod:`planar.nonobtuse.bridge`): the regular
 octagon facing the eight rays of a corner star, the two annulus templates
 between an octagon and a square, the corner star and ``k x k`` blocks of the
-all-coarse tile of :mod:`planar._tiles`, the triangles joining a link to an
+all-coarse tile of :mod:`planar.angle_bounded.tiles`, the triangles joining a link to an
 octagon, and the float64 bound on how thin a bridge may be.
 """
 from __future__ import annotations
@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from .. import _tiles
+from ..angle_bounded import tiles as _tiles
 from ..result import triangle_angles
 
 __all__ = ["ANNULUS_APOTHEM", "ANNULUS16_APOTHEM", "annulus", "annulus_apothem", "annulus_margins",
@@ -220,7 +220,7 @@ def corner_star():
 
 
 def tile_block(k):
-    """A ``k x k`` block of all-coarse tiles (:data:`planar._tiles.TILES` ``[0]``).
+    """A ``k x k`` block of all-coarse tiles (:data:`planar.angle_bounded.tiles.TILES` ``[0]``).
 
     Parameters
     ----------

@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .result import triangle_angles
+from ..result import triangle_angles
 
 __all__ = ["Tile", "TILES", "tile_boundary", "tile_angles", "tile_margins", "counter_clockwise", "CANONICAL"]
 

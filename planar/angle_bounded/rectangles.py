@@ -49,7 +49,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _tiles
+from . import tiles as _tiles
 
 __all__ = ["MergedRow", "rectangle_triangulation", "width_limit", "KEEP", "WIDTH_MAX", "ROW_CAP"]
 
