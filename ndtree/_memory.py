@@ -2,13 +2,10 @@
 
 numpy advises the kernel to back every large new array with 2 MB pages
 (``madvise(MADV_HUGEPAGE)``).  Where the kernel's THP defrag policy is
-``madvise`` -- the default of many distributions, and of the machines this project
-is measured on -- the first touch of each such page may compact memory
-synchronously.  The builders here allocate and fill 10^7-row arrays once each, so
-they pay that on every page: planar ``"truncated"`` on 10^6 points spent 2.5 s of
-system time with the advice against 1.0 s without it (wall 6.3-6.9 s against
-5.0-5.5 s in alternating runs; user time 5.0-5.7 s either way).  The heavy entry
-points therefore run with the advice off (:class:`plain_pages`) and restore numpy's
+``madvise`` -- the default of many distributions -- the first touch of each such
+page may compact memory synchronously.  The builders here allocate and fill
+10^7-row arrays once each, so they would pay that on every page (the system time it
+costs is in ``docs/benchmarks.md``).  The heavy entry points therefore run with the advice off (:class:`plain_pages`) and restore numpy's
 setting when they return.  An explicit ``NUMPY_MADVISE_HUGEPAGE`` in the
 environment is the user's choice and is left alone.
 """
@@ -99,10 +96,8 @@ _TRIM = []
 def trim():
     """Give the heap's free memory back to the kernel (glibc's ``malloc_trim(0)``;
     a no-op elsewhere).  Worker threads allocate from their own arenas, whose freed
-    pieces glibc keeps: at 10^5 points the angle-bounded builder held 0.6 GB more
-    than its live arrays before its last big write (resident 2.30 GB, 1.73 GB
-    after trimming), so the process's peak, and what it keeps after the call,
-    stay lower.  Takes ~15 ms at that size."""
+    pieces glibc keeps; trimming between a builder's stages keeps the process's
+    peak, and what it keeps after the call, closer to its live arrays."""
     if not _TRIM:
         fn = None
         try:

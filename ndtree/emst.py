@@ -52,15 +52,15 @@ dimension the tree is simply the chain of sorted points.
 
 ``method="mlpack"`` calls mlpack's dual-tree Borůvka (optional extra ``fast``:
 ``pip install 'mwst[fast]'``), also exact.  ``method="auto"`` uses the numpy
-path: on ``benchmarks/bench_emst.py`` it is 2-4x faster than mlpack on
-uniform or Gaussian points in 2-D to 8-D, while mlpack is 2-5x faster on
-strongly clustered data (many tight, well separated clusters).
+path, the faster one on uniform or Gaussian points; mlpack is faster on strongly
+clustered data (many tight, well separated clusters).  The ratios are in
+``docs/benchmarks.md`` (``benchmarks/bench_emst.py``).
 """
 from __future__ import annotations
 
 import numpy as np
 # scipy.sparse and scipy.spatial are imported where used: `import ndtree` stays light
-# (0.3 s less start-up for every script that never asks for an MST)
+# for every script that never asks for an MST
 
 from ._input import as_points, check_option
 
