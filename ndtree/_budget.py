@@ -101,7 +101,7 @@ def tree_simplex_bound(tree) -> int:
     """Lower bound on the simplices of ``tree``'s triangulation: ``d!`` per leaf and
     ``d!`` more per leaf with an input point strictly inside (module docstring)."""
     d = tree.dim
-    pid, leaf, sig, codes, R = tree._incidence
+    pid, leaf, sig, codes, R = tree.incidence
     inside = np.all((codes > 0) & (codes < (2 << R)), axis=1) if len(codes) else np.zeros(0, bool)
     pointed = len(np.unique(leaf[inside])) if inside.any() else 0
     return (int(tree.n_leaves) + pointed) * math.factorial(d)

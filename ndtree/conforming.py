@@ -27,7 +27,7 @@ from .templates import FaceIndex, TemplateBuilder, cube_faces, face_ids, orient_
 from .stellar import insert_points
 from . import _budget, _threads
 from ._memory import plain_pages
-from .tree import BALANCE_MODES, _build
+from .tree import BALANCE_MODES, build_tree
 from .triangulation import Triangulation, lengths_into
 
 __all__ = ["triangulate", "triangulate_tree"]
@@ -79,7 +79,7 @@ def triangulate(points, *, truncate: bool = False, balance: str = "face", max_by
     from .check import check
 
     def build(P):
-        tree = _build(P, bool(truncate), balance, max_bytes=max_bytes)
+        tree = build_tree(P, bool(truncate), balance, max_bytes=max_bytes)
         return triangulate_tree(tree, P, max_bytes=max_bytes)
 
     with plain_pages():                       # ndtree._memory: no huge-page faults
@@ -330,7 +330,7 @@ def _carriers(tree, R, faces, split_bits):
     holding the point in its relative interior.  Returns pid, leaf, carrier id (exact in
     every d: :func:`ndtree.templates.face_ids`),
     carrier dim, lo (local), depth, free mask."""
-    pid, leaf, sig, codes, _ = tree._incidence
+    pid, leaf, sig, codes, _ = tree.incidence
     d = tree.dim
     codes = codes.astype(np.int64)
     k = len(pid)
@@ -366,7 +366,7 @@ def triangulate_tree(tree, pts, *, max_bytes=None) -> Triangulation:
     (``max_bytes``: as :func:`triangulate`, checked before the templates)."""
     _budget.check_tree(tree, max_bytes)
     d, m, n = tree.dim, tree.n_leaves, len(pts)
-    R = tree._incidence[4]
+    R = tree.incidence.resolution
     G = tree.depth + R                       # fine grid level naming every vertex
     if G > MAX_GRID_BITS:                    # pragma: no cover - guarded by the build
         raise ValueError("tree too deep for exact vertex coordinates; use truncate=True")

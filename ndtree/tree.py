@@ -33,9 +33,9 @@ from ._input import as_points, check_option
 from ._keys import CellSet, argsort, lexsort2, morton_fits, morton_keys, morton_max_bits, morton_rows, pack_rows, row_ids, unique, unique_rows, unpack_rows
 from ._memory import plain_pages
 from ._tolerances import MAX_GRID_BITS, RESOLUTION_ULPS
-from .triangulation import Tree
+from .triangulation import PointIncidence, Tree
 
-__all__ = ["build", "root_box", "floor_level", "template_resolution", "BALANCE_MODES"]
+__all__ = ["build", "build_tree", "root_box", "floor_level", "template_resolution", "BALANCE_MODES"]
 
 BALANCE_MODES = ("face", "full")
 
@@ -216,7 +216,7 @@ class _Sorted:
     ``q`` are the answers the level-by-level bisection of :class:`_Copies` gets.  The
     path applies when no coordinate lies *on* an interior grid line (then every point is
     in exactly one closed cell per level and needs no copies); the root's own faces are
-    allowed.  Otherwise :func:`_build` takes the general path.
+    allowed.  Otherwise :func:`build_tree` takes the general path.
     """
 
     def __init__(self, pts, lo, size, q, Q, order, m, Ls):
@@ -283,7 +283,7 @@ class _Sorted:
     def locate(self, tree, resolution):
         """``(pid, leaf, sig, codes)`` as :func:`locate` (one incidence per point)."""
         d, Ls, Q = self.pts.shape[1], self.Ls, self.Q
-        A, L = tree.leaf_anchor, tree.leaf_level     # leaves no deeper than Ls (see _build)
+        A, L = tree.leaf_anchor, tree.leaf_level     # leaves no deeper than Ls (see build_tree)
         key = getattr(tree, "_leaf_key", None)
         if key is not None and tree.depth <= Ls:
             start = key << (d * (Ls - tree.depth))       # the same keys at level Ls
@@ -564,19 +564,64 @@ def build(points, *, truncate: bool = False, balance: str = "face", max_bytes=No
     work, e = prescale(pts)                   # exact 2**e near float64's ends (ndtree._scale)
     with plain_pages():                       # ndtree._memory: no huge-page faults
         try:
-            return unscale_tree(_build(work, bool(truncate), balance, max_bytes=max_bytes), e)
+            return unscale_tree(build_tree(work, bool(truncate), balance, max_bytes=max_bytes), e)
         except NotRepresentable:
             if e <= 0:
                 raise
-            return _build(pts, bool(truncate), balance, max_bytes=max_bytes)   # a subnormal root box: native
+            return build_tree(pts, bool(truncate), balance, max_bytes=max_bytes)   # a subnormal root box: native
 
 
-def _build(pts, truncate, balance, resolution=None, *, root=None, forced=None, general=False, max_bytes=None):
-    """The tree of ``pts``.  ``root = (lo, size)`` overrides :func:`root_box` (the points
-    must lie in the closed root cube); ``forced[l]`` are extra cells at level l to split
-    whatever they hold (planar's aligned root row, Section 3: the row of level-k squares
-    is forced by splitting every cell above it).  ``general=True`` skips the fast path
-    for points in general position (:class:`_Sorted`)."""
+def build_tree(pts, truncate, balance, resolution=None, *, root=None, forced=None, general=False,
+               max_bytes=None):
+    """The balanced 2^d-tree of ``pts`` in their own frame, with every (point, leaf) incidence.
+
+    The split phase splits every cell whose closed box holds two or more points
+    (Section 2.1; with ``truncate`` not below the floor level, Section 3.1), the
+    balance phase closes the split sets under the balance rule, and the leaves are
+    the unsplit children of split cells, in Morton order.  Unlike :func:`build`
+    there is no power-of-two prescaling and no input validation: callers pass
+    checked float64 points.
+
+    Parameters
+    ----------
+    pts : (n, d) float64 ndarray
+        Distinct finite points.
+    truncate : bool
+        Cells at level ``ceil(log2 n)`` are never split (Section 3.1).
+    balance : {"face", "full"}
+        As :func:`build`.
+    resolution : int, optional
+        Grid levels below a leaf at which points are located; default
+        :func:`template_resolution` of ``d`` and ``balance``.
+    root : (lo, size), optional
+        Overrides :func:`root_box`; the points must lie in the closed root cube.
+    forced : list of (k, d) int arrays, optional
+        ``forced[l]``: extra cells at level l to split whatever they hold (planar's
+        aligned root row, Section 3: the row of level-k squares is forced by
+        splitting every cell above it).
+    general : bool
+        Skip the one-sort path for points in general position (:class:`_Sorted`);
+        both paths build the same tree.
+    max_bytes : int, optional
+        Refuse a tree whose leaves would exceed this many bytes
+        (:mod:`ndtree._budget`); None: the memory available.
+
+    Returns
+    -------
+    Tree
+        With :attr:`Tree.incidence` set (a :class:`~ndtree.triangulation.PointIncidence`).
+
+    Raises
+    ------
+    ValueError
+        The root cube misses a point, float64 cannot resolve one split or the
+        truncation floor at these coordinates, or the tree exceeds ``max_bytes``.
+
+    References
+    ----------
+    Eppstein, "Approximating the minimum weight Steiner triangulation",
+    Sections 2.1, 3.1 and Theorem 10 (the d-dimensional tree).
+    """
     n, d = pts.shape
     if root is None:
         lo, size = root_box(pts)
@@ -627,8 +672,8 @@ def _build(pts, truncate, balance, resolution=None, *, root=None, forced=None, g
     if fast is not None and depth + resolution > fast.checked:
         # forced cells deeper than the points' own tree (not seen in practice): recheck
         if depth > fast.Ls or fast.on_line(depth + resolution):
-            return _build(pts, truncate, balance, resolution, root=root, forced=forced, general=True,
-                          max_bytes=max_bytes)
+            return build_tree(pts, truncate, balance, resolution, root=root, forced=forced, general=True,
+                              max_bytes=max_bytes)
     if fast is not None:
         pid, leaf, sig, codes = fast.locate(tree, resolution)
     else:
@@ -638,5 +683,9 @@ def _build(pts, truncate, balance, resolution=None, *, root=None, forced=None, g
     point_leaf[pid[own]] = leaf[own]
     tree.point_leaf = point_leaf
     tree.point_leaf.setflags(write=False)
-    tree._incidence = (pid, leaf, sig, codes, resolution)
+    tree.incidence = PointIncidence(pid, leaf, sig, codes, resolution)
     return tree
+
+
+#: Temporary alias of :func:`build_tree` for ``planar/quadtree.py``, which still imports it.
+_build = build_tree

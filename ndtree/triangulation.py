@@ -6,13 +6,14 @@ edge lengths) are computed lazily by the module functions below and cached.
 from __future__ import annotations
 
 from functools import cached_property
+from typing import NamedTuple, Optional
 
 import numpy as np
 
 from . import _threads, export as _export  # numpy only at import; trimesh/meshio load on use
 from ._memory import plain_pages
 
-__all__ = ["Tree", "Triangulation", "unique_edges", "disk_edges", "edge_lengths"]
+__all__ = ["Tree", "PointIncidence", "Triangulation", "unique_edges", "disk_edges", "edge_lengths"]
 
 
 def _frozen(a, dtype=None, copy=True):
@@ -21,6 +22,38 @@ def _frozen(a, dtype=None, copy=True):
     a = np.array(a, dtype=dtype, copy=True) if copy else np.ascontiguousarray(a, dtype=dtype)
     a.setflags(write=False)
     return a
+
+
+class PointIncidence(NamedTuple):
+    """Every (input point, leaf) incidence of a built tree's closed leaf boxes.
+
+    A point on a leaf boundary lies in every closed leaf box around it, so it has
+    one incidence per such leaf.  The triangulation reads these rows to place each
+    point on the face of its leaf's subdivision that carries it.  Unpacks like the
+    tuple ``(pid, leaf, sig, codes, resolution)``.
+
+    Attributes
+    ----------
+    pid : (k,) int
+        Input point of each incidence.
+    leaf : (k,) int
+        Leaf (row of :attr:`Tree.leaf_anchor`) whose closed box holds the point.
+    sig : (k, d) bool
+        The point lies on the leaf's upper face along that axis.
+    codes : (k, d) int64
+        The point's position inside the leaf on the grid ``resolution`` levels
+        below it: ``2 t`` exactly on grid line ``t``, ``2 t + 1`` strictly between
+        lines ``t`` and ``t + 1`` (upper faces: ``2 * 2**resolution``).
+    resolution : int
+        Grid levels below a leaf that name every vertex of its triangulation
+        (:func:`ndtree.tree.template_resolution`).
+    """
+
+    pid: np.ndarray
+    leaf: np.ndarray
+    sig: np.ndarray
+    codes: np.ndarray
+    resolution: int
 
 
 class Tree:
@@ -55,9 +88,13 @@ class Tree:
         The tree was built on the points times ``2**frame_exponent``
         (:mod:`ndtree._scale`, near float64's ends); its grid values are those
         of the built frame, scaled back exactly.  0 for an unscaled build.
+    incidence : PointIncidence or None
+        Every (point, leaf) incidence with the point's position in the leaf, set
+        by :func:`ndtree.tree.build_tree`; None for a tree made by hand.
     """
 
     frame_exponent = 0
+    incidence: Optional[PointIncidence] = None
 
     def __init__(self, *, root_lo, root_size, leaf_anchor, leaf_level, point_leaf,
                  balance, truncate, floor_level, n_input, split_levels=None):
@@ -72,6 +109,11 @@ class Tree:
         self.n_input = int(n_input)
         # split_levels[l]: (k, d) int64 anchors of the internal (split) cells at level l.
         self._split_levels = split_levels
+
+    @property
+    def _incidence(self) -> Optional[PointIncidence]:
+        """Read-only alias of :attr:`incidence` for callers that still use the old name."""
+        return self.incidence
 
     @property
     def dim(self) -> int:
