@@ -28,3 +28,18 @@ FILTER_FACTOR = 64.0
 MAX_GRID_BITS = 53
 
 EPS = np.finfo(np.float64).eps
+
+#: Shewchuk's ccwerrboundA = (3 + 16 eps) eps for the 2-D orientation
+#: (:func:`ndtree.predicates.orient2d`): with ``detsum = |(a-c)x (b-c)y| +
+#: |(a-c)y (b-c)x|`` the float value of orient2d has the exact sign whenever
+#: ``|det| > CCW_ERRBOUND_A * detsum`` (Shewchuk, Adaptive Precision
+#: Floating-Point Arithmetic and Fast Robust Geometric Predicates, 1997), as long
+#: as nothing overflows or underflows.
+CCW_ERRBOUND_A = (3.0 + 16.0 * EPS) * EPS
+
+#: Underflow guard of the 2-D orientation filter: the error bound above assumes
+#: no product underflowed, so a ``detsum`` at or below this value (products near
+#: the subnormal range, where rounding is absolute, not relative) is not trusted
+#: and the sign is computed exactly.  Any value far above the smallest normal
+#: (2.2e-308) and far below the scaled products' magnitude works.
+ORIENT2D_TINY = 1e-280

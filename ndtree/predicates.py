@@ -10,7 +10,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from ._tolerances import EPS, FILTER_FACTOR
+from ._tolerances import CCW_ERRBOUND_A, EPS, FILTER_FACTOR, ORIENT2D_TINY
 
 __all__ = ["orientation_signs", "simplex_orientation", "exact_det_sign", "orient2d"]
 
@@ -103,17 +103,13 @@ def simplex_orientation(coords: np.ndarray) -> np.ndarray:
     return orientation_signs(unit, coords)
 
 
-#: Shewchuk's ccwerrboundA = (3 + 16 eps) eps: with detsum = |(a-c)x (b-c)y| + |(a-c)y (b-c)x|,
-#: the float value of orient2d has the exact sign whenever |det| > ccwerrboundA * detsum
-#: (no overflow or underflow assumed; tiny magnitudes fall through to the exact path).
-_CCW_ERRBOUND_A = (3.0 + 16.0 * EPS) * EPS
-_TINY = 1e-280
-
-
 def orient2d(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     """Exact signs of the 2-D orientation det(b - a, c - a) for point arrays ``(..., 2)``.
 
-    A float filter (Shewchuk's error bound A) decides almost every case; the rest are
+    A float filter decides almost every case: the sign of the float determinant is
+    kept when it exceeds :data:`ndtree._tolerances.CCW_ERRBOUND_A` times the sum of
+    the products' magnitudes (Shewchuk's error bound A) and that sum exceeds the
+    underflow guard :data:`ndtree._tolerances.ORIENT2D_TINY`; the rest are
     evaluated exactly with rationals.
     """
     a, b, c = (np.asarray(x, dtype=np.float64) for x in (a, b, c))
@@ -135,7 +131,7 @@ def orient2d(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     det = left - right
     detsum = np.abs(left) + np.abs(right)
     with np.errstate(invalid="ignore"):
-        sure = (np.abs(det) > _CCW_ERRBOUND_A * detsum) & (detsum > _TINY)
+        sure = (np.abs(det) > CCW_ERRBOUND_A * detsum) & (detsum > ORIENT2D_TINY)
     sign = np.sign(det).astype(np.int64)
     doubt = np.flatnonzero(~sure.ravel())
     if doubt.size:
