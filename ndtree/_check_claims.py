@@ -13,7 +13,7 @@ import numpy as np
 
 from ._check_exact import CHUNK, dot_signs
 from ._check_mesh import id_bits, simplex_edges_keys
-from ._check_rows import _RowIndex
+from ._check_rows import RowIndex
 from ._threads import run
 
 __all__ = ["check_edges", "check_leaves", "check_angles", "check_squares", "SQUARE_ULPS", "LENGTH_RTOL", "LENGTH_ULPS",
@@ -281,7 +281,7 @@ def check_squares(tri, P, S, defect):
     tables = {}
     for lv in np.unique(level):
         sel = np.flatnonzero(level == lv)
-        tables[int(lv)] = (sel, _RowIndex(anchor[sel]))
+        tables[int(lv)] = (sel, RowIndex(anchor[sel]))
     M = len(S)
     # a sliver along a square side may have its rounded centroid a few ulps across it:
     # such triangles are located again from the centroid moved by that much

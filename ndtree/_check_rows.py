@@ -1,6 +1,6 @@
 """The validator's exact grouping and lookup of int64 rows (facets, leaves, cells).
 
-:func:`_group_rows` groups equal rows and :class:`_RowIndex` finds rows in a fixed
+:func:`group_rows` groups equal rows and :class:`RowIndex` finds rows in a fixed
 table; both sort by a 64-bit hash of each row and fall back to an exact sort when
 two different rows share a hash, so no answer depends on the hash being
 collision-free.  For :mod:`ndtree.check` only (the constructions have their own,
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["_RowIndex", "_group_rows", "_members"]
+__all__ = ["RowIndex", "group_rows", "members"]
 
 
 _H0 = np.uint64(0x243F6A8885A308D3)
@@ -35,12 +35,22 @@ def _void_rows(rows: np.ndarray) -> np.ndarray:
     return rows.view(np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))).ravel()
 
 
-def _group_rows(rows: np.ndarray):
+def group_rows(rows: np.ndarray):
     """Group equal rows of an (n, c) int64 array.
 
-    Returns ``(order, starts, counts)``: ``rows[order]`` has equal rows contiguous,
-    group ``g`` is ``order[starts[g]:starts[g] + counts[g]]``.  Exact: sorting is by
-    a hash, and if two different rows share a hash we fall back to a lexicographic sort.
+    Exact: rows are sorted by a 64-bit hash, and if two different rows share a
+    hash the rows are sorted lexicographically instead, so no grouping depends on
+    the hash being collision-free.
+
+    Parameters
+    ----------
+    rows : (n, c) int64 ndarray
+
+    Returns
+    -------
+    order, starts, counts : (n,), (g,), (g,) intp ndarrays
+        ``rows[order]`` has equal rows contiguous; group ``g`` is
+        ``order[starts[g]:starts[g] + counts[g]]``.
     """
     n = rows.shape[0]
     if n == 0:
@@ -59,15 +69,36 @@ def _group_rows(rows: np.ndarray):
     return order, starts, counts
 
 
-def _members(order, counts, sel):
-    """Row indices belonging to the groups selected by the bool mask ``sel``
-    (``order``, ``counts`` as returned by :func:`_group_rows`), sorted."""
+def members(order, counts, sel):
+    """Row indices belonging to the selected groups of :func:`group_rows`, sorted.
+
+    Parameters
+    ----------
+    order, counts : ndarray
+        As returned by :func:`group_rows`.
+    sel : (g,) bool ndarray
+        Which groups to list.
+
+    Returns
+    -------
+    (k,) intp ndarray
+        The rows of the selected groups, increasing.
+    """
     return np.sort(order[np.repeat(sel, counts)])
 
 
-class _RowIndex:
-    """Exact lookup of int64 rows in a fixed table: ``find(q)`` gives a matching table
-    row index or -1.  Hash + searchsorted, with a void-sort fallback on collisions."""
+class RowIndex:
+    """Exact lookup of int64 rows in a fixed table.
+
+    ``find(q)`` gives, for each query row, the index of an equal table row or -1.
+    Rows are found by a 64-bit hash and a binary search; when two different table
+    rows share a hash the table is sorted by its raw bytes instead, so answers never
+    depend on the hash being collision-free.
+
+    Parameters
+    ----------
+    table : (m, c) int64 array_like
+    """
 
     def __init__(self, table: np.ndarray):
         self.table = np.ascontiguousarray(table, dtype=np.int64)

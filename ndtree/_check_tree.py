@@ -8,8 +8,8 @@ import math
 
 import numpy as np
 
-from ._check_report import MAX_REPORTED, _defect
-from ._check_rows import _RowIndex, _group_rows, _members, axis_mask, morton_fits, morton_keys
+from ._check_report import MAX_REPORTED, add_defect
+from ._check_rows import RowIndex, group_rows, members, axis_mask, morton_fits, morton_keys
 
 #: Deepest tree level accepted: anchors are int64 and must satisfy 0 <= a < 2**level.
 MAX_TREE_LEVEL = 62
@@ -18,8 +18,21 @@ MAX_TREE_LEVEL = 62
 _CHUNK_ROWS = 1 << 20
 
 
-def _tree_nodes(anchor: np.ndarray, level: np.ndarray):
-    """Strict ancestors of the leaves: ``{l: (k, d) int64 unique anchors}`` for each level."""
+def tree_nodes(anchor: np.ndarray, level: np.ndarray):
+    """Strict ancestors of the leaves, level by level.
+
+    Parameters
+    ----------
+    anchor : (m, d) int64 ndarray
+        Leaf anchors (leaf ``i`` is the cell ``anchor[i] / 2**level[i]``).
+    level : (m,) int64 ndarray
+
+    Returns
+    -------
+    dict
+        ``{l: (k, d) int64 ndarray}``: the distinct anchors of the cells at level
+        ``l`` that contain a leaf strictly.
+    """
     internal = {}
     depth = int(level.max()) if level.size else 0
     for lv in range(depth, 0, -1):
@@ -29,7 +42,7 @@ def _tree_nodes(anchor: np.ndarray, level: np.ndarray):
         if rows.shape[0] == 0:
             continue
         parents = rows >> 1
-        order, starts, _ = _group_rows(parents)
+        order, starts, _ = group_rows(parents)
         internal[lv - 1] = parents[order[starts]]
     return internal
 
@@ -78,11 +91,32 @@ def _dup_nested_sorted(srt, d):
     return int(dup.sum()), np.sort(order[np.repeat(dup, counts)]), nested
 
 
-def _balance_violations(tree, balance=None, internal=None, srt=None):
-    """Leaves with a neighbour (across a face, or touching at all for 'full') at least
-    two levels larger: ``(small, direction)`` arrays, one row per offending leaf, in
-    increasing leaf order (the rule: :func:`_balance_violations_rows`).
+def balance_violations(tree, balance=None, internal=None, srt=None):
+    """Leaves with a neighbour at least two levels larger (a violated 2:1 balance).
 
+    The balance rule: leaves sharing a (d-1)-face (``"face"``, the paper's balance
+    condition, Section 2.1) or touching at all (``"full"``, Section 3.2) differ by
+    at most one level; written out on rows in :func:`_balance_violations_rows`.
+
+    Parameters
+    ----------
+    tree : Tree
+        Any object with ``leaf_anchor``, ``leaf_level`` and ``balance``.
+    balance : {"face", "full"}, optional
+        Default ``tree.balance``.
+    internal : dict, optional
+        :func:`tree_nodes` of the leaves, if already computed.
+    srt : _Sorted, optional
+        The leaves in Z-order, if already computed.
+
+    Returns
+    -------
+    small, direction : ndarray
+        One row per offending leaf, in increasing leaf order: the leaf and the
+        offset towards its too-large neighbour.
+
+    Notes
+    -----
     In Z-order (when the keys fit 64 bits) a cell H at level k - 1 is a node of a tree
     tiling the root iff the leaf holding H's first finest cell -- one searchsorted over
     the sorted keys -- has level >= k - 1; H's key is its parent's key moved by one
@@ -101,7 +135,7 @@ def _balance_violations(tree, balance=None, internal=None, srt=None):
 
 
 def _balance_violations_sorted(anchor, level, balance, srt):
-    """:func:`_balance_violations` on the Z-order ``srt`` (a :class:`_Sorted`)."""
+    """:func:`balance_violations` on the Z-order ``srt`` (a :class:`_Sorted`)."""
     d = anchor.shape[1]
     L = srt.depth
     sel = np.flatnonzero(srt.level >= 2)                 # candidates, in Z-order
@@ -167,10 +201,10 @@ def _balance_violations_rows(tree, balance=None, internal=None):
     level = np.asarray(tree.leaf_level, dtype=np.int64)
     d = anchor.shape[1]
     if internal is None:
-        internal = _tree_nodes(anchor, level)
+        internal = tree_nodes(anchor, level)
     nodes = [np.concatenate([level[:, None], anchor], axis=1)]
     nodes += [np.concatenate([np.full((a.shape[0], 1), lv, np.int64), a], axis=1) for lv, a in internal.items()]
-    index = _RowIndex(np.concatenate(nodes))
+    index = RowIndex(np.concatenate(nodes))
 
     cand = np.flatnonzero(level >= 2)
     if cand.size == 0:
@@ -216,34 +250,34 @@ def check_tree(tree, *, balance=None) -> list[str]:
     root_lo = np.asarray(tree.root_lo)
     balance = tree.balance if balance is None else balance
     if anchor.ndim != 2 or anchor.shape[1] < 1 or anchor.dtype != np.int64:
-        _defect(out, "tree-shape", f"leaf_anchor must be (m, d) int64 with d >= 1, got {anchor.shape} {anchor.dtype}")
+        add_defect(out, "tree-shape", f"leaf_anchor must be (m, d) int64 with d >= 1, got {anchor.shape} {anchor.dtype}")
         return out
     m, d = anchor.shape
     if level.shape != (m,) or level.dtype != np.int64:
-        _defect(out, "tree-shape", f"leaf_level must be ({m},) int64, got {level.shape} {level.dtype}")
+        add_defect(out, "tree-shape", f"leaf_level must be ({m},) int64, got {level.shape} {level.dtype}")
         return out
     if root_lo.shape != (d,) or not np.all(np.isfinite(root_lo)):
-        _defect(out, "tree-shape", f"root_lo must be ({d},) and finite, got {root_lo!r}")
+        add_defect(out, "tree-shape", f"root_lo must be ({d},) and finite, got {root_lo!r}")
         return out
     size = tree.root_size
     if not (np.isfinite(size) and size > 0):
-        _defect(out, "tree-shape", f"root_size must be finite and > 0, got {size!r}")
+        add_defect(out, "tree-shape", f"root_size must be finite and > 0, got {size!r}")
         return out
     if balance not in ("face", "full"):
-        _defect(out, "tree-shape", f"balance must be 'face' or 'full', got {balance!r}")
+        add_defect(out, "tree-shape", f"balance must be 'face' or 'full', got {balance!r}")
         return out
     if m == 0:
-        _defect(out, "tree-cover", "the tree has no leaves")
+        add_defect(out, "tree-cover", "the tree has no leaves")
         return out
 
     bad = np.flatnonzero((level < 0) | (level > MAX_TREE_LEVEL))
     if bad.size:
-        _defect(out, "tree-range", f"leaf levels outside [0, {MAX_TREE_LEVEL}]", bad, "leaves", m)
+        add_defect(out, "tree-range", f"leaf levels outside [0, {MAX_TREE_LEVEL}]", bad, "leaves", m)
         return out
     side = np.left_shift(np.int64(1), level)[:, None]
     bad = np.flatnonzero(np.any((anchor < 0) | (anchor >= side), axis=1))
     if bad.size:
-        _defect(out, "tree-range", "leaf anchors outside [0, 2**level) (leaf outside the root)", bad, "leaves", m)
+        add_defect(out, "tree-range", "leaf anchors outside [0, 2**level) (leaf outside the root)", bad, "leaves", m)
         return out
 
     # duplicates, and nesting: a leaf that is an ancestor of another leaf
@@ -253,20 +287,20 @@ def check_tree(tree, *, balance=None) -> list[str]:
     if srt is not None:
         n_dup, dup_members, nested = _dup_nested_sorted(srt, d)
     else:
-        order, starts, counts = _group_rows(rows)
+        order, starts, counts = group_rows(rows)
         dup = counts > 1
-        n_dup, dup_members = int(dup.sum()), _members(order, counts, dup)
-        internal = _tree_nodes(anchor, level)
+        n_dup, dup_members = int(dup.sum()), members(order, counts, dup)
+        internal = tree_nodes(anchor, level)
         nested = np.zeros(m, dtype=bool)
         for lv, cells in internal.items():
             sel = np.flatnonzero(level == lv)
             if sel.size:
-                nested[sel] = _RowIndex(cells).find(anchor[sel]) >= 0
+                nested[sel] = RowIndex(cells).find(anchor[sel]) >= 0
     if n_dup:
-        _defect(out, "tree-duplicate-leaf", f"{n_dup} leaves listed more than once",
-                dup_members, "leaves", m)
+        add_defect(out, "tree-duplicate-leaf", f"{n_dup} leaves listed more than once",
+                   dup_members, "leaves", m)
     if nested.any():
-        _defect(out, "tree-overlap", "leaves containing other leaves", np.flatnonzero(nested), "leaves", m)
+        add_defect(out, "tree-overlap", "leaves containing other leaves", np.flatnonzero(nested), "leaves", m)
 
     # exact volume, in units of the finest cell: sum_l count_l * 2^(d (L - l)) == 2^(d L)
     depth = int(level.max())
@@ -275,14 +309,14 @@ def check_tree(tree, *, balance=None) -> list[str]:
     full = 1 << (d * depth)
     if total != full:
         g = math.gcd(total, full)
-        _defect(out, "tree-cover", f"leaf volumes sum to {total // g}/{full // g} of the root "
+        add_defect(out, "tree-cover", f"leaf volumes sum to {total // g}/{full // g} of the root "
                                    f"(gaps or overlaps)")
 
     if out:  # balance assumes an exact tiling
         return out
-    small, direction = _balance_violations(tree, balance, internal, srt)
+    small, direction = balance_violations(tree, balance, internal, srt)
     if small.size:
-        leaf_index = _RowIndex(rows)
+        leaf_index = RowIndex(rows)
         items = []
         for b, dlt in zip(small[:MAX_REPORTED], direction[:MAX_REPORTED]):
             k = int(level[b])
@@ -296,7 +330,7 @@ def check_tree(tree, *, balance=None) -> list[str]:
             items.append(f"leaf {int(b)} (level {k}) next to leaf {big} (level "
                          f"{int(level[big]) if big >= 0 else '?'}) in direction {dlt.tolist()}")
         what = "across a (d-1)-face" if balance == "face" else "touching (any face dimension)"
-        _defect(out, "balance", f"balance={balance!r} violated: {small.size} leaves have a neighbour {what} "
+        add_defect(out, "balance", f"balance={balance!r} violated: {small.size} leaves have a neighbour {what} "
                                 f"at least 2 levels larger, e.g. " + "; ".join(items)
                                 + ("; ..." if small.size > MAX_REPORTED else ""))
     return out

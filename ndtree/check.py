@@ -30,9 +30,9 @@ import numpy as np
 from ._check_claims import check_angles, check_edges, check_leaves, check_squares
 from ._check_exact import CHUNK, orientation_and_det
 from ._check_mesh import facet_pass
-from ._check_report import DEFECT_CODES, MAX_REPORTED, _defect, _fmt  # noqa: F401
-from ._check_rows import _group_rows, _members
-from ._check_tree import (MAX_TREE_LEVEL, _balance_violations, _tree_nodes,  # noqa: F401
+from ._check_report import DEFECT_CODES, MAX_REPORTED, add_defect, format_indices  # noqa: F401
+from ._check_rows import group_rows, members
+from ._check_tree import (MAX_TREE_LEVEL, balance_violations, tree_nodes,  # noqa: F401
                           assert_valid_tree, check_tree)
 
 __all__ = [
@@ -211,66 +211,109 @@ def check(tri, points=None, *, domain=None) -> list[str]:
     ``tri`` may also be a pair ``(points, simplices)`` (all points are input
     points, no tree); anything else without ``points`` and ``simplices`` raises
     TypeError.
+
+    Returns
+    -------
+    list of str
+        One message per defect, ``"code: what (k of n nouns: i, j, ...)"``
+        (:data:`DEFECT_CODES`); empty when ``tri`` is valid.
+
+    Raises
+    ------
+    TypeError
+        ``tri`` is not a triangulation or a pair, or ``domain`` is not a Domain.
+    ValueError
+        ``domain`` has another dimension than the points.
     """
     out: list[str] = []
     tri = _as_triangulation(tri, points)
+    arrays = _structure(out, tri)                       # 1. shapes and dtypes
+    if arrays is None:
+        return out
+    P, S, n_input = arrays
+    M, N, d = S.shape[0], P.shape[0], P.shape[1]
+    Ssorted = _sorted_rows(S, N)
+    bad = np.flatnonzero(np.any(Ssorted[:, 1:] == Ssorted[:, :-1], axis=1))
+    if bad.size:
+        add_defect(out, "repeated-vertex", "a vertex repeated within a simplex", bad, "simplices", M)
+    tree = _checked_tree(out, getattr(tri, "tree", None), d)     # 8. the tree, None if unusable
+    domain = _domain(domain, tri, tree, P)
+    _check_vertices(out, P, S, n_input, points, domain)          # 3-4. vertices, input points
+    orient, det_sum = _check_orientation(out, P, S, domain)      # 2. orientation (exact)
+    edge_buckets = _check_facets(out, P, S, Ssorted, orient, domain)   # 5-7. facets, boundary
+    _check_volume(out, P, det_sum, domain)                       # 7. covered volume
+    _check_claims(out, tri, P, S, Ssorted, tree, edge_buckets)   # 9. what the result claims
+    return out
+
+
+def _structure(out, tri):
+    """Section 1 of :func:`check`: shapes and dtypes, ``n_input``, finite coordinates
+    and vertex indices in range.  Returns ``(P, S, n_input)`` (``S`` as intp), or
+    None after a defect that makes the other checks meaningless."""
     P = np.asarray(tri.points)
     S = np.asarray(tri.simplices)
-    tree = getattr(tri, "tree", None)
-
-    # ---- 1. shapes and dtypes
     if P.ndim != 2 or P.shape[1] < 1:
-        _defect(out, "shape", f"points must have shape (N, d) with d >= 1, got {P.shape}")
-        return out
+        add_defect(out, "shape", f"points must have shape (N, d) with d >= 1, got {P.shape}")
+        return None
     N, d = P.shape
     if P.dtype != np.float64:
-        _defect(out, "shape", f"points must be float64, got {P.dtype}")
-        return out
+        add_defect(out, "shape", f"points must be float64, got {P.dtype}")
+        return None
     if S.ndim != 2 or S.shape[1] != d + 1:
-        _defect(out, "shape", f"simplices must have shape (M, {d + 1}) for d = {d}, got {S.shape}")
-        return out
+        add_defect(out, "shape", f"simplices must have shape (M, {d + 1}) for d = {d}, got {S.shape}")
+        return None
     if S.dtype != np.intp:
-        _defect(out, "shape", f"simplices must be intp, got {S.dtype}")
+        add_defect(out, "shape", f"simplices must be intp, got {S.dtype}")
         if S.dtype.kind not in "iu":
-            return out
+            return None
         S = S.astype(np.intp)
     M = S.shape[0]
     try:
         n_input = int(tri.n_input)
     except (TypeError, ValueError):
-        _defect(out, "shape", f"n_input must be an int, got {tri.n_input!r}")
-        return out
+        add_defect(out, "shape", f"n_input must be an int, got {tri.n_input!r}")
+        return None
     if not 0 <= n_input <= N:
-        _defect(out, "shape", f"n_input = {n_input} not in [0, N = {N}]")
-        return out
+        add_defect(out, "shape", f"n_input = {n_input} not in [0, N = {N}]")
+        return None
     bad = np.flatnonzero(~np.all(np.isfinite(P), axis=1))
     if bad.size:
-        _defect(out, "non-finite", "points with nan or inf coordinates", bad, "points", N)
-        return out
+        add_defect(out, "non-finite", "points with nan or inf coordinates", bad, "points", N)
+        return None
     bad = np.flatnonzero(np.any((S < 0) | (S >= N), axis=1))
     if bad.size:
-        _defect(out, "index-range", f"vertex indices outside [0, {N})", bad, "simplices", M)
-        return out
-    Ssorted = _sorted_rows(S, N)
-    bad = np.flatnonzero(np.any(Ssorted[:, 1:] == Ssorted[:, :-1], axis=1))
-    if bad.size:
-        _defect(out, "repeated-vertex", "a vertex repeated within a simplex", bad, "simplices", M)
+        add_defect(out, "index-range", f"vertex indices outside [0, {N})", bad, "simplices", M)
+        return None
+    return P, S, n_input
 
-    # ---- the domain (and the tree, which defines the default domain)
-    tree_ok = False
-    if tree is not None:
-        tree_defects = check_tree(tree)
-        out.extend(tree_defects)
-        tree_ok = not any(t.startswith("tree-shape") for t in tree_defects)
-        if tree_ok and tree.dim != d:
-            _defect(out, "tree-shape", f"tree has dimension {tree.dim}, points have {d}")
-            tree_ok = False
+
+def _checked_tree(out, tree, d):
+    """Section 8 of :func:`check`: the defects :func:`check_tree` finds in ``tree``
+    (if any).  Returns the tree when its shape is usable for the domain and the
+    claims (no ``tree-shape`` defect, dimension ``d``), else None."""
+    if tree is None:
+        return None
+    tree_defects = check_tree(tree)
+    out.extend(tree_defects)
+    if any(t.startswith("tree-shape") for t in tree_defects):
+        return None
+    if tree.dim != d:
+        add_defect(out, "tree-shape", f"tree has dimension {tree.dim}, points have {d}")
+        return None
+    return tree
+
+
+def _domain(domain, tri, tree, P):
+    """The region to cover: ``domain``; else ``tri.domain``; else the root cube of a
+    usable ``tree``; else the bounding box of the points (the unit cube without
+    points).  Raises TypeError / ValueError for a non-Domain or a wrong dimension."""
+    d = P.shape[1]
     if domain is None:
         domain = getattr(tri, "domain", None)   # e.g. planar results carry their region
     if domain is None:
-        if tree_ok:
+        if tree is not None:
             domain = Box.root_cube(tree)
-        elif N:
+        elif len(P):
             domain = Box(P.min(axis=0), P.max(axis=0))
         else:
             domain = Box(np.zeros(d), np.ones(d))
@@ -278,31 +321,36 @@ def check(tri, points=None, *, domain=None) -> list[str]:
         raise TypeError(f"domain must be None or a Domain, got {domain!r}")
     if domain.dim != d:
         raise ValueError(f"domain has dimension {domain.dim}, points have {d}")
+    return domain
 
-    _check_vertices(out, P, S, n_input, points, domain)
 
-    # ---- 2. orientation (exact), and each simplex's determinant for the volume
+def _check_orientation(out, P, S, domain):
+    """Section 2 of :func:`check`: degenerate and inverted simplices, decided exactly.
+    Returns ``(orient, det_sum)``: each simplex's sign and the sum of the
+    determinants in normalised units (for the volume)."""
+    M = S.shape[0]
     orient, det_sum = orientation_and_det(P, S, domain.scale)
     degenerate = orient == 0
     inverted = orient < 0
     if degenerate.any():
-        _defect(out, "degenerate",
-                "det(p1 - p0, ..., pd - p0) == 0 (exact)", np.flatnonzero(degenerate), "simplices", M)
+        add_defect(out, "degenerate",
+                   "det(p1 - p0, ..., pd - p0) == 0 (exact)", np.flatnonzero(degenerate), "simplices", M)
     if inverted.any():
-        _defect(out, "inverted", "negative orientation det(p1 - p0, ..., pd - p0) < 0",
-                np.flatnonzero(inverted), "simplices", M)
+        add_defect(out, "inverted", "negative orientation det(p1 - p0, ..., pd - p0) < 0",
+                   np.flatnonzero(inverted), "simplices", M)
+    return orient, det_sum
 
-    # ---- 5. facets: multiplicity, sides, duplicates; 6. boundary facets; 7. measures
-    edge_buckets = _check_facets(out, P, S, Ssorted, orient, domain)
+
+def _check_volume(out, P, det_sum, domain):
+    """Section 7 of :func:`check`: the covered volume equals the domain's within
+    :data:`MEASURE_RTOL` plus the coordinates' rounding along the boundary
+    (:data:`ROUNDING_ULPS` ulps of the largest coordinate, times sqrt(d))."""
+    N, d = P.shape
     volume = det_sum / math.factorial(d)
     rounding = ROUNDING_ULPS * math.sqrt(d) * float(np.spacing(np.abs(P).max())) / domain.scale if N else 0.0
     if not abs(volume - domain.volume) <= MEASURE_RTOL * domain.volume + rounding * domain.boundary_measure:
-        _defect(out, "volume", f"covered volume {volume!r} != domain volume {domain.volume!r} "
-                               f"(units of scale^d, scale = {domain.scale!r})")
-
-    # ---- 9. what the result claims beyond validity
-    _check_claims(out, tri, P, S, Ssorted, tree if tree_ok else None, edge_buckets)
-    return out
+        add_defect(out, "volume", f"covered volume {volume!r} != domain volume {domain.volume!r} "
+                                  f"(units of scale^d, scale = {domain.scale!r})")
 
 
 def _sorted_rows(S, N):
@@ -319,41 +367,41 @@ def _check_vertices(out, P, S, n_input, points, domain):
     or moved input points, vertices outside the domain."""
     N, d = P.shape
     # ---- 3. vertices: duplicates, unused Steiner points; 4. missing / moved input
-    order, starts, counts = _group_rows((P + 0.0).view(np.int64))  # + 0.0: -0.0 == 0.0
+    order, starts, counts = group_rows((P + 0.0).view(np.int64))  # + 0.0: -0.0 == 0.0
     dup = counts > 1
     if dup.any():
         gmin = np.minimum.reduceat(order, starts)                  # first row of each group
         show = np.flatnonzero(dup)[np.argsort(gmin[dup])][:MAX_REPORTED]
         firsts = [np.sort(order[starts[g]:starts[g] + counts[g]]) for g in show]
         pairs = ", ".join("=".join(str(int(i)) for i in g[:3]) + ("=..." if g.size > 3 else "") for g in firsts)
-        _defect(out, "duplicate-vertex",
-                f"{int(dup.sum())} groups of equal points ({int(counts[dup].sum())} points), e.g. rows {pairs}"
-                + (", ..." if dup.sum() > MAX_REPORTED else ""))
+        add_defect(out, "duplicate-vertex",
+                   f"{int(dup.sum())} groups of equal points ({int(counts[dup].sum())} points), e.g. rows {pairs}"
+                   + (", ..." if dup.sum() > MAX_REPORTED else ""))
     used = np.bincount(S.ravel(), minlength=N) > 0
     bad = np.flatnonzero(~used[n_input:]) + n_input
     if bad.size:
-        _defect(out, "unused-steiner", "Steiner points in no simplex", bad, "Steiner points", N - n_input)
+        add_defect(out, "unused-steiner", "Steiner points in no simplex", bad, "Steiner points", N - n_input)
     bad = np.flatnonzero(~used[:n_input])
     if bad.size:
-        _defect(out, "missing-input", "input points in no simplex", bad, "input points", n_input)
+        add_defect(out, "missing-input", "input points in no simplex", bad, "input points", n_input)
     if points is not None:
         Q = np.asarray(points, dtype=np.float64)
         if Q.ndim != 2 or Q.shape[1] != d:
-            _defect(out, "moved-input", f"input points have shape {Q.shape}, expected ({n_input}, {d})")
+            add_defect(out, "moved-input", f"input points have shape {Q.shape}, expected ({n_input}, {d})")
         else:
             if Q.shape[0] != n_input:
-                _defect(out, "moved-input", f"{Q.shape[0]} input points given but n_input = {n_input}")
+                add_defect(out, "moved-input", f"{Q.shape[0]} input points given but n_input = {n_input}")
             k = min(Q.shape[0], n_input)
             a = np.ascontiguousarray(P[:k]).view(np.uint64)
             b = np.ascontiguousarray(Q[:k]).view(np.uint64)
             bad = np.flatnonzero(np.any(a != b, axis=1))
             if bad.size:
-                _defect(out, "moved-input", "points[:n_input] differ (bitwise) from the input",
-                        bad, "input points", k)
+                add_defect(out, "moved-input", "points[:n_input] differ (bitwise) from the input",
+                           bad, "input points", k)
 
     bad = np.flatnonzero(~domain.contains(P))
     if bad.size:
-        _defect(out, "vertex-outside", f"vertices outside the domain {domain!r}", bad, "points", N)
+        add_defect(out, "vertex-outside", f"vertices outside the domain {domain!r}", bad, "points", N)
 
 
 def _check_facets(out, P, S, Ssorted, orient, domain):
@@ -381,17 +429,17 @@ def _check_facets(out, P, S, Ssorted, orient, domain):
     (b_owner, b_k), multiple, same, edge_buckets = res
     suspects = np.unique(np.concatenate([multiple, same.ravel()]))
     if suspects.size:
-        order, starts, counts = _group_rows(Ssorted[suspects].astype(np.int64))
+        order, starts, counts = group_rows(Ssorted[suspects].astype(np.int64))
         dup = counts > 1
         if dup.any():
-            _defect(out, "duplicate-simplex", f"{int(dup.sum())} vertex sets used by several simplices",
-                    suspects[_members(order, counts, dup)], "simplices", M)
+            add_defect(out, "duplicate-simplex", f"{int(dup.sum())} vertex sets used by several simplices",
+                       suspects[members(order, counts, dup)], "simplices", M)
     if multiple.size:
-        _defect(out, "facet-multiplicity", "facets in more than two simplices", multiple, "simplices", M)
+        add_defect(out, "facet-multiplicity", "facets in more than two simplices", multiple, "simplices", M)
     if same.size:
-        _defect(out, "facet-same-side",
-                f"{len(same)} interior facets whose two opposite vertices are not strictly on "
-                f"opposite sides", np.unique(same), "simplices", M)
+        add_defect(out, "facet-same-side",
+                   f"{len(same)} interior facets whose two opposite vertices are not strictly on "
+                   f"opposite sides", np.unique(same), "simplices", M)
 
     rows = Ssorted[b_owner]
     Fb = np.stack([np.where(b_k <= c, rows[:, c + 1], rows[:, c]) for c in range(d)], axis=1) \
@@ -399,16 +447,16 @@ def _check_facets(out, P, S, Ssorted, orient, domain):
     apex = rows[np.arange(len(rows)), b_k] if len(rows) else np.empty(0, np.intp)
     on, outward = domain.classify_boundary_facets(P[Fb], P[apex])
     if (~on).any():
-        _defect(out, "boundary-off-domain",
-                f"{int((~on).sum())} boundary facets (in one simplex) not on the domain boundary",
-                np.unique(b_owner[~on]), "simplices", M)
+        add_defect(out, "boundary-off-domain",
+                   f"{int((~on).sum())} boundary facets (in one simplex) not on the domain boundary",
+                   np.unique(b_owner[~on]), "simplices", M)
     inward = on & ~outward
     if inward.any():
-        _defect(out, "boundary-inward", f"{int(inward.sum())} boundary facets facing into the domain",
-                np.unique(b_owner[inward]), "simplices", M)
+        add_defect(out, "boundary-inward", f"{int(inward.sum())} boundary facets facing into the domain",
+                   np.unique(b_owner[inward]), "simplices", M)
     area = _boundary_measure(P, Fb, domain)
     if not abs(area - domain.boundary_measure) <= MEASURE_RTOL * domain.boundary_measure:
-        _defect(out, "boundary-measure", f"boundary (d-1)-measure {area!r} != domain's "
+        add_defect(out, "boundary-measure", f"boundary (d-1)-measure {area!r} != domain's "
                                          f"{domain.boundary_measure!r} (units of scale^(d-1))")
     return edge_buckets
 
@@ -423,10 +471,10 @@ def _facets_by_rows(Ssorted, tau):
     kk = np.repeat(np.arange(k1), M)
     owner = np.tile(np.arange(M), k1)
     side = tau[owner] ^ (kk & 1).astype(np.uint8)
-    order, starts, counts = _group_rows(F)
+    order, starts, counts = group_rows(F)
     one = counts == 1
     b = order[starts[one]]
-    multiple = np.unique(owner[_members(order, counts, counts > 2)])
+    multiple = np.unique(owner[members(order, counts, counts > 2)])
     two = np.flatnonzero(counts == 2)
     f1, f2 = order[starts[two]], order[starts[two] + 1]
     bad = side[f1] == side[f2]
@@ -455,7 +503,7 @@ def _boundary_measure(P, Fb, domain):
 def _check_claims(out, tri, P, S, Ssorted, tree, edge_buckets=None):
     """Section 9 of :func:`check`: derived arrays and the construction's invariants."""
     def defect(code, what, idx=None, noun=None, total=None):
-        _defect(out, code, what, idx, noun, total)
+        add_defect(out, code, what, idx, noun, total)
 
     if hasattr(tri, "edges") and len(S):
         check_edges(tri, P, Ssorted, defect, edge_buckets)

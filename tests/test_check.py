@@ -9,7 +9,7 @@ import pytest
 from scipy.spatial import Delaunay
 
 from ndtree.check import (
-    DEFECT_CODES, MAX_REPORTED, Box, _balance_violations, assert_valid,
+    DEFECT_CODES, MAX_REPORTED, Box, assert_valid, balance_violations as _balance_violations,
     assert_valid_tree, check, check_tree, defect_codes,
 )
 from ndtree.triangulation import Tree, Triangulation
