@@ -106,7 +106,7 @@ def test_geometric_owner_keys_do_not_overflow():
     m N^2 > 2^63 (m leaves, N vertices): one triangle in the last of 2^20 + 8 leaves,
     on vertices near N = 2^22, gives its three edges."""
     from types import SimpleNamespace
-    from ndtree.conforming import _owned_edges_geometric
+    from ndtree._owned_edges import owned_edges_geometric as _owned_edges_geometric
     m, N = (1 << 20) + 8, 1 << 22
     assert m * N * N > 2 ** 63
     anchor = np.ones((m, 2), dtype=np.int64)              # no leaf on the root's lower faces

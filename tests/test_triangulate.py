@@ -210,7 +210,7 @@ def test_chunked_instantiation_is_chunk_independent(d, monkeypatch):
 
 
 def test_instances_is_a_vectorised_double_loop():
-    from ndtree.conforming import _instances
+    from ndtree._template_tables import instances as _instances
     rng = np.random.default_rng(3)
     for _ in range(200):
         k = int(rng.integers(0, 12))
