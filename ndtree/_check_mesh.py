@@ -215,7 +215,7 @@ def _analyse(key, owner, kk, bnd_owner, bnd_k, multi, pairs, uniq):
 
 def _sorted_unique(keys):
     """``np.unique`` of an int64 array by an in-place value sort (numpy's hashing
-    ``unique`` is several times slower on 10^7 keys)."""
+    ``unique`` is slower on large arrays)."""
     keys.sort()
     if len(keys) < 2:
         return keys

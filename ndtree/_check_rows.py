@@ -138,7 +138,7 @@ _SORT_QUERIES = 1 << 16
 def _search_sorted(table, q):
     """``np.searchsorted(table, q)``; many queries are searched in increasing order
     (a binary search for random hashes misses the cache at every step; in order,
-    consecutive searches share their paths: 4x faster at 6e6 queries in 4e6 keys)."""
+    consecutive searches share their paths)."""
     if len(q) < _SORT_QUERIES:
         return np.searchsorted(table, q)
     order = np.argsort(q)

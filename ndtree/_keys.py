@@ -23,9 +23,9 @@ def argsort(a, kind=None):
     """A stable ``np.argsort`` for 1-D integer arrays, much faster when it can.
 
     When ``a - a.min()`` and the row index fit in 63 bits together, the keys are
-    packed as ``(a - min) << b | index`` and sorted *by value*: numpy's
-    vectorised value sort is ~7x faster than its argsort here (0.17 s against
-    1.24 s for 1.5e7 int64), and the index in the low bits makes it stable.
+    packed as ``(a - min) << b | index`` and sorted *by value* (numpy's
+    vectorised value sort is faster than its argsort), and the index in the low
+    bits makes it stable.
     Wider integer keys (up to 62 bits of span, e.g. 2-D Morton codes of 31 levels)
     are sorted by their top ``63 - b`` bits that way, and only the runs left tied
     there (points closer than the dropped bits resolve: rare) by the full key.
@@ -61,8 +61,8 @@ def argsort(a, kind=None):
 
 def ranges(start, count):
     """``concatenate([arange(s, s + c) for s, c in zip(start, count)])`` (int64), as a
-    running sum of steps (1 inside a range, a jump at each start): ~2x faster than
-    the ``np.repeat`` formulation.  Zero counts are allowed."""
+    running sum of steps (1 inside a range, a jump at each start), with no
+    ``np.repeat``.  Zero counts are allowed."""
     count = np.asarray(count, dtype=np.int64)
     start = np.asarray(start, dtype=np.int64)
     total = int(count.sum())
@@ -95,9 +95,8 @@ def lexsort2(secondary, primary):
 def unique(a, return_index=False, return_inverse=False, return_counts=False):
     """``np.unique`` for 1-D arrays, always by sorting.
 
-    numpy >= 2.3 answers ``np.unique(a)`` on integers with a hash table that is
-    two orders of magnitude slower than sorting for 10^7 keys on this hardware
-    (25 s against 0.2 s), so hot paths call this instead.
+    numpy >= 2.3 answers ``np.unique(a)`` on integers with a hash table, which is
+    far slower than sorting for large arrays, so hot paths call this instead.
     """
     a = np.asarray(a).ravel()
     need_order = return_index or return_inverse

@@ -103,15 +103,18 @@ def triangulate_tree(tree, pts, *, max_bytes=None) -> Triangulation:
     Steiner points at centres of faces of the leaves' subdivisions.  Each leaf is
     triangulated by the template of its *configuration*: the faces of its
     subdivision (``R`` grid levels below it) that are split, and those that carry
-    an input point.  The conformity rule for hanging vertices: a face whose centre
-    is a corner of a smaller neighbouring leaf (a hanging vertex) is split in the
-    larger leaf's triangulation too, down to the neighbour's faces; every unsplit
-    face of positive dimension is triangulated by coning from its centre (or from
-    the input point it carries) over the triangulation of its boundary.  So two
-    leaves triangulate every face they share alike, in every face dimension, and
-    the union of the leaves' triangulations is a simplicial complex.  Balance bounds
-    the depth of the split faces, so each leaf has O(1) simplices depending only
-    on d (:func:`ndtree.tree.template_resolution`).
+    an input point.  The conformity rule for hanging vertices
+    (:mod:`ndtree.templates`), applied to every face of every dimension: a face
+    whose centre is a corner of some leaf (a hanging vertex of a smaller
+    neighbour) is *split* into its ``2**k`` dyadic children, each treated by the
+    same rule; an unsplit face holding an input point in its relative interior is
+    coned from that point; an unsplit face whose lowest corner lies on no split or
+    point-holding face is pulled from that corner; any other face is coned from
+    its centre, a Steiner point.  The rule depends only on the face and the tree,
+    so two leaves sharing a face triangulate it alike and the union of the leaves'
+    triangulations is a simplicial complex without hanging vertices.  Balance
+    bounds the depth of the split faces, so each leaf has O(1) simplices for fixed
+    d (:func:`ndtree.tree.template_resolution`).
 
     The steps: the split faces of every leaf (:func:`ndtree._leaf_config.split_configuration`),
     the face carrying each point (:func:`ndtree._leaf_config.carriers`), the
@@ -125,7 +128,7 @@ def triangulate_tree(tree, pts, *, max_bytes=None) -> Triangulation:
     Parameters
     ----------
     tree : Tree
-        Built from ``pts`` by :func:`ndtree.tree.build_tree` (it carries
+        Built from ``pts`` by :func:`ndtree.build` or :func:`ndtree.tree.build_tree` (it carries
         :attr:`~ndtree.triangulation.Tree.incidence`).
     pts : (n, d) float64 ndarray
         The points the tree was built from; they are rows ``0 .. n-1`` of the

@@ -247,7 +247,7 @@ class TemplateBuilder:
     """Builds leaf templates for one (d, R), memoising face triangulations across templates.
 
     The triangulation of a leaf face depends only on the split / point status of
-    the faces in its closure; :func:`ndtree.conforming` numbers those
+    the faces in its closure; :func:`ndtree._leaf_config.face_signatures` numbers those
     restricted statuses (``face_sig``), and a face's triangulation is reused by
     every template that shares ``(face, face_sig)``.
     """

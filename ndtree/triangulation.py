@@ -252,7 +252,7 @@ def edge_lengths(points: np.ndarray, edges: np.ndarray, scale: float | None = No
 def lengths_into(points, a, b, scale, out):
     """``out[k] = |points[b[k]] - points[a[k]]|``, computed in units of ``scale`` (no
     overflow near 1e200, no underflow near 1e-200)."""
-    # np.take gathers rows ~3x faster than fancy indexing (numpy 2.4)
+    # np.take gathers rows faster than fancy indexing
     diff = np.take(points, b, axis=0)
     diff -= np.take(points, a, axis=0)
     diff /= scale
