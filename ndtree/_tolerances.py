@@ -34,7 +34,9 @@ EPS = np.finfo(np.float64).eps
 #: |(a-c)y (b-c)x|`` the float value of orient2d has the exact sign whenever
 #: ``|det| > CCW_ERRBOUND_A * detsum`` (Shewchuk, Adaptive Precision
 #: Floating-Point Arithmetic and Fast Robust Geometric Predicates, 1997), as long
-#: as nothing overflows or underflows.
+#: as nothing overflows or underflows.  ``EPS`` is 2**-52, twice Shewchuk's epsilon
+#: (the unit roundoff 2**-53), so the bound is conservative: more cases go to the
+#: exact path, none with a wrong sign.
 CCW_ERRBOUND_A = (3.0 + 16.0 * EPS) * EPS
 
 #: Underflow guard of the 2-D orientation filter: the error bound above assumes
@@ -43,3 +45,10 @@ CCW_ERRBOUND_A = (3.0 + 16.0 * EPS) * EPS
 #: and the sign is computed exactly.  Any value far above the smallest normal
 #: (2.2e-308) and far below the scaled products' magnitude works.
 ORIENT2D_TINY = 1e-280
+
+#: Shewchuk's iccerrboundA = (10 + 96 eps) eps for the 2-D incircle test
+#: (planar's Delaunay flips): with ``permanent`` the sum of the magnitudes of the
+#: incircle determinant's products, the float value has the exact sign whenever
+#: ``|det| > INCIRCLE_ERRBOUND_A * permanent`` (same reference and assumption as
+#: :data:`CCW_ERRBOUND_A`).
+INCIRCLE_ERRBOUND_A = (10.0 + 96.0 * EPS) * EPS

@@ -110,7 +110,24 @@ def orient2d(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     kept when it exceeds :data:`ndtree._tolerances.CCW_ERRBOUND_A` times the sum of
     the products' magnitudes (Shewchuk's error bound A) and that sum exceeds the
     underflow guard :data:`ndtree._tolerances.ORIENT2D_TINY`; the rest are
-    evaluated exactly with rationals.
+    evaluated exactly with rationals.  Triples whose differences are beyond 1e100 or
+    below 1e-100 are first scaled by an exact power of two each (the bound is
+    relative, so it holds for the scaled values).
+
+    Parameters
+    ----------
+    a, b, c : (..., 2) array_like
+        The points, broadcast against each other.
+
+    Returns
+    -------
+    (...) int64 ndarray
+        +1 where ``a, b, c`` turn counter-clockwise, -1 clockwise, 0 collinear.
+
+    References
+    ----------
+    J. R. Shewchuk, "Adaptive Precision Floating-Point Arithmetic and Fast Robust
+    Geometric Predicates", Discrete Comput. Geom. 18 (1997).
     """
     a, b, c = (np.asarray(x, dtype=np.float64) for x in (a, b, c))
     a, b, c = np.broadcast_arrays(a, b, c)
