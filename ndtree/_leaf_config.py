@@ -61,7 +61,7 @@ def _depth0_split_bits(tree, faces, R):
     offs, inc = _offset_face_incidence(d, R)
     nb = np.zeros((len(offs), m), dtype=bool)         # neighbour offset x leaf
     A, L = tree.leaf_anchor, tree.leaf_level
-    sets = tree._split_levels
+    sets = tree.split_levels
 
     def one_level(level):       # levels write disjoint leaves: on threads (ndtree._threads)
         rows = np.flatnonzero(L == level)
@@ -115,7 +115,7 @@ def _face_split_hits(tree, face, R, rows):
     off = np.array(lo, dtype=np.int64) // (1 << (R - j))
     lv_of = tree.leaf_level[rows] + j
     hit = np.zeros(len(rows), dtype=bool)
-    sets = tree._split_levels
+    sets = tree.split_levels
     for lv in unique(lv_of):
         lv = int(lv)
         if lv >= len(sets) or not len(sets[lv]):

@@ -272,7 +272,7 @@ def _corner_keys(tree, G, chunks) -> Optional[np.ndarray]:
     faces, OR its small offset (:func:`_grid_vertex_keys`)."""
     d, m = tree.dim, tree.n_leaves
     A, L = tree.leaf_anchor, tree.leaf_level
-    leaf_key = getattr(tree, "_leaf_key", None)
+    leaf_key = tree.leaf_key
     if morton_fits(d, G + 1) and leaf_key is not None and d > 1:
         # from the lowest corners' keys (the build's, at level depth), each other corner by
         # one dilated add on an axis to a corner already known (Morton carries ride the gaps)

@@ -284,7 +284,7 @@ class _Sorted:
         """``(pid, leaf, sig, codes)`` as :func:`locate` (one incidence per point)."""
         d, Ls, Q = self.pts.shape[1], self.Ls, self.Q
         A, L = tree.leaf_anchor, tree.leaf_level     # leaves no deeper than Ls (see build_tree)
-        key = getattr(tree, "_leaf_key", None)
+        key = tree.leaf_key
         if key is not None and tree.depth <= Ls:
             start = key << (d * (Ls - tree.depth))       # the same keys at level Ls
         else:
@@ -668,7 +668,7 @@ def build_tree(pts, truncate, balance, resolution=None, *, root=None, forced=Non
     tree = Tree(root_lo=lo, root_size=size, leaf_anchor=anchors, leaf_level=levels,
                 point_leaf=np.zeros(n, dtype=np.intp), balance=balance, truncate=truncate,
                 floor_level=floor, n_input=n, split_levels=split_sets)
-    tree._leaf_key = leaf_key       # Morton keys of the leaves' lowest corners at level depth, or None
+    tree.leaf_key = leaf_key        # Morton keys of the leaves' lowest corners at level depth, or None
     if fast is not None and depth + resolution > fast.checked:
         # forced cells deeper than the points' own tree (not seen in practice): recheck
         if depth > fast.Ls or fast.on_line(depth + resolution):

@@ -91,10 +91,17 @@ class Tree:
     incidence : PointIncidence or None
         Every (point, leaf) incidence with the point's position in the leaf, set
         by :func:`ndtree.tree.build_tree`; None for a tree made by hand.
+    split_levels : list of CellSet or None
+        ``split_levels[l]``: the internal (split) cells at level l
+        (:class:`ndtree._keys.CellSet`); None for a tree made by hand.
+    leaf_key : (m,) int64 ndarray or None
+        Sorted Morton keys of the leaves' lowest corners at level :attr:`depth`,
+        set by :func:`ndtree.tree.build_tree` when they fit in int64, else None.
     """
 
     frame_exponent = 0
     incidence: Optional[PointIncidence] = None
+    leaf_key: Optional[np.ndarray] = None
 
     def __init__(self, *, root_lo, root_size, leaf_anchor, leaf_level, point_leaf,
                  balance, truncate, floor_level, n_input, split_levels=None):
@@ -107,13 +114,22 @@ class Tree:
         self.truncate = bool(truncate)
         self.floor_level = floor_level
         self.n_input = int(n_input)
-        # split_levels[l]: (k, d) int64 anchors of the internal (split) cells at level l.
-        self._split_levels = split_levels
+        self.split_levels = split_levels
 
     @property
     def _incidence(self) -> Optional[PointIncidence]:
         """Read-only alias of :attr:`incidence` for callers that still use the old name."""
         return self.incidence
+
+    @property
+    def _split_levels(self):
+        """Read-only alias of :attr:`split_levels` for callers that still use the old name."""
+        return self.split_levels
+
+    @property
+    def _leaf_key(self) -> Optional[np.ndarray]:
+        """Read-only alias of :attr:`leaf_key` for callers that still use the old name."""
+        return self.leaf_key
 
     @property
     def dim(self) -> int:
