@@ -30,10 +30,9 @@ import numpy as np
 from ._check_claims import check_angles, check_edges, check_leaves, check_squares
 from ._check_exact import CHUNK, orientation_and_det
 from ._check_mesh import facet_pass
-from ._check_report import DEFECT_CODES, MAX_REPORTED, add_defect, format_indices  # noqa: F401
+from ._check_report import DEFECT_CODES, MAX_REPORTED, add_defect
 from ._check_rows import group_rows, members
-from ._check_tree import (MAX_TREE_LEVEL, balance_violations, tree_nodes,  # noqa: F401
-                          assert_valid_tree, check_tree)
+from ._check_tree import MAX_TREE_LEVEL, assert_valid_tree, balance_violations, check_tree  # noqa: F401
 
 __all__ = [
     "check", "check_tree", "assert_valid", "assert_valid_tree", "defect_codes",
