@@ -10,7 +10,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from ._tolerances import EPS, FILTER_FACTOR
+from ._tolerances import CCW_ERRBOUND_A, EPS, FILTER_FACTOR, ORIENT2D_TINY
 
 __all__ = ["orientation_signs", "simplex_orientation", "exact_det_sign", "orient2d"]
 
@@ -103,18 +103,31 @@ def simplex_orientation(coords: np.ndarray) -> np.ndarray:
     return orientation_signs(unit, coords)
 
 
-#: Shewchuk's ccwerrboundA = (3 + 16 eps) eps: with detsum = |(a-c)x (b-c)y| + |(a-c)y (b-c)x|,
-#: the float value of orient2d has the exact sign whenever |det| > ccwerrboundA * detsum
-#: (no overflow or underflow assumed; tiny magnitudes fall through to the exact path).
-_CCW_ERRBOUND_A = (3.0 + 16.0 * EPS) * EPS
-_TINY = 1e-280
-
-
 def orient2d(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     """Exact signs of the 2-D orientation det(b - a, c - a) for point arrays ``(..., 2)``.
 
-    A float filter (Shewchuk's error bound A) decides almost every case; the rest are
-    evaluated exactly with rationals.
+    A float filter decides almost every case: the sign of the float determinant is
+    kept when it exceeds :data:`ndtree._tolerances.CCW_ERRBOUND_A` times the sum of
+    the products' magnitudes (Shewchuk's error bound A) and that sum exceeds the
+    underflow guard :data:`ndtree._tolerances.ORIENT2D_TINY`; the rest are
+    evaluated exactly with rationals.  Triples whose differences are beyond 1e100 or
+    below 1e-100 are first scaled by an exact power of two each (the bound is
+    relative, so it holds for the scaled values).
+
+    Parameters
+    ----------
+    a, b, c : (..., 2) array_like
+        The points, broadcast against each other.
+
+    Returns
+    -------
+    (...) int64 ndarray
+        +1 where ``a, b, c`` turn counter-clockwise, -1 clockwise, 0 collinear.
+
+    References
+    ----------
+    J. R. Shewchuk, "Adaptive Precision Floating-Point Arithmetic and Fast Robust
+    Geometric Predicates", Discrete Comput. Geom. 18 (1997).
     """
     a, b, c = (np.asarray(x, dtype=np.float64) for x in (a, b, c))
     a, b, c = np.broadcast_arrays(a, b, c)
@@ -135,7 +148,7 @@ def orient2d(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     det = left - right
     detsum = np.abs(left) + np.abs(right)
     with np.errstate(invalid="ignore"):
-        sure = (np.abs(det) > _CCW_ERRBOUND_A * detsum) & (detsum > _TINY)
+        sure = (np.abs(det) > CCW_ERRBOUND_A * detsum) & (detsum > ORIENT2D_TINY)
     sign = np.sign(det).astype(np.int64)
     doubt = np.flatnonzero(~sure.ravel())
     if doubt.size:
