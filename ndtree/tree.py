@@ -566,7 +566,7 @@ def build(points, *, truncate: bool = False, balance: str = "face", max_bytes=No
         lost = rounded_rows(pts, work, e)
         if lost.size:                         # the scale would move these rows: native
             try:
-                return _build(pts, bool(truncate), balance, max_bytes=max_bytes)
+                return build_tree(pts, bool(truncate), balance, max_bytes=max_bytes)
             except (ValueError, RuntimeError, ArithmeticError):
                 raise rounding_error(pts, lost, e) from None
         try:
@@ -692,6 +692,3 @@ def build_tree(pts, truncate, balance, resolution=None, *, root=None, forced=Non
     tree.incidence = PointIncidence(pid, leaf, sig, codes, resolution)
     return tree
 
-
-#: Temporary alias of :func:`build_tree` for ``planar/quadtree.py``, which still imports it.
-_build = build_tree

@@ -117,21 +117,6 @@ class Tree:
         self.split_levels = split_levels
 
     @property
-    def _incidence(self) -> Optional[PointIncidence]:
-        """Read-only alias of :attr:`incidence` for callers that still use the old name."""
-        return self.incidence
-
-    @property
-    def _split_levels(self):
-        """Read-only alias of :attr:`split_levels` for callers that still use the old name."""
-        return self.split_levels
-
-    @property
-    def _leaf_key(self) -> Optional[np.ndarray]:
-        """Read-only alias of :attr:`leaf_key` for callers that still use the old name."""
-        return self.leaf_key
-
-    @property
     def dim(self) -> int:
         return self.leaf_anchor.shape[1]
 

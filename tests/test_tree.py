@@ -92,7 +92,7 @@ def test_tree_valid_and_balance_is_fixpoint(d, balance, truncate):
     pts = datasets.make("clustered", {1: 300, 2: 300, 3: 200, 4: 100, 5: 50, 6: 30}[d], d, seed=d)
     tree = ndtree.build(pts, balance=balance, truncate=truncate)
     assert check_tree(tree) == []
-    split = [s.anchors for s in tree._split_levels]
+    split = [s.anchors for s in tree.split_levels]
     again = _balance(split, d, balance)
     for a, b in zip(split, again):
         np.testing.assert_array_equal(a, b)
@@ -139,7 +139,7 @@ def test_root_box_contains_points_exactly():
 
 
 def _incidences(tree):
-    pid, leaf, sig, codes, _ = tree._incidence
+    pid, leaf, sig, codes, _ = tree.incidence
     order = np.lexsort((leaf, pid))
     return pid[order], leaf[order], sig[order], codes[order]
 
@@ -155,7 +155,7 @@ def test_general_position_path_equals_general_path(d, truncate, balance):
         for n in (40, 600):
             p = datasets.make(name, n, d)
             try:
-                general = ndtree.tree._build(p, truncate, balance, general=True)
+                general = ndtree.tree.build_tree(p, truncate, balance, general=True)
             except ValueError:
                 continue
             pts = np.asarray(p, dtype=float)
@@ -165,7 +165,7 @@ def test_general_position_path_equals_general_path(d, truncate, balance):
             fast = ndtree.tree._Sorted.try_make(pts, lo, size, Q)
             floor = floor_level(len(pts)) if truncate else None
             used += fast is not None and fast.split_sets(floor, Q - R, R) is not None
-            tree = ndtree.tree._build(p, truncate, balance)
+            tree = ndtree.tree.build_tree(p, truncate, balance)
             assert np.array_equal(tree.leaf_anchor, general.leaf_anchor), name
             assert np.array_equal(tree.leaf_level, general.leaf_level), name
             assert np.array_equal(tree.point_leaf, general.point_leaf), name

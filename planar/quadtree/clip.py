@@ -117,7 +117,7 @@ def hull_cells(tree, hull_pts):
     out_e, out_leaf = [], []
     offs = np.array([[0, 0], [1, 0], [0, 1], [1, 1]], dtype=np.int64)
     level = 0
-    split = tree._split_levels
+    split = tree.split_levels
     while len(e):
         is_split = split[level].contains(cell) if level < len(split) and len(split[level]) else \
             np.zeros(len(e), dtype=bool)

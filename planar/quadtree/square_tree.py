@@ -20,7 +20,7 @@ import numpy as np
 
 from ndtree._input import first_duplicate_pair
 from ndtree._keys import unique
-from ndtree.tree import _build, build, floor_level
+from ndtree.tree import build, build_tree, floor_level
 
 from .frame import Frame, aligned_frame
 
@@ -118,7 +118,7 @@ def build_square_tree(points: np.ndarray, *, aligned: bool, truncate: bool, hull
     lo, D, k = _root_row(P, n)
     forced = [np.stack([np.arange(1 << level, dtype=np.int64), np.zeros(1 << level, dtype=np.int64)], axis=1)
               for level in range(k)]
-    tree = _build(P, truncate, "face", root=(lo, D), forced=forced)
+    tree = build_tree(P, truncate, "face", root=(lo, D), forced=forced)
     # Points within rounding distance of a square side in the rotated frame are moved
     # onto it (in the frame only; the output keeps the input bitwise): mapped back,
     # such a point would otherwise make a sliver that rounding can invert.
@@ -127,7 +127,7 @@ def build_square_tree(points: np.ndarray, *, aligned: bool, truncate: bool, hull
         if P2 is None:
             break
         P = P2
-        tree = _build(P, truncate, "face", root=(lo, D), forced=forced)
+        tree = build_tree(P, truncate, "face", root=(lo, D), forced=forced)
     if not frame.is_identity:
         pair = _merged_pair(tree, P) if truncate else None
         if pair is not None or _rounding_too_coarse(tree, P, lo, D, frame):
@@ -162,7 +162,7 @@ def _merged_pair(tree, P):
     Only a truncated tree gets here with them (an untruncated one cannot separate
     them and refuses), and they share a floor leaf: only leaves holding several
     points are searched."""
-    pid, leaf = tree._incidence[:2]
+    pid, leaf = tree.incidence[:2]
     many = np.bincount(leaf, minlength=tree.n_leaves) >= 2
     rows = unique(pid[many[leaf]])
     pair = first_duplicate_pair(P[rows]) if len(rows) > 1 else None
@@ -186,7 +186,7 @@ def _snap_to_sides(tree, P, lo, D, k):
     """Frame points moved onto the sides of the leaves holding them, where they lie
     within :data:`SNAP_ULPS` ulps of a side but not on it; None when none does.
     The row's top side (never reached by the points) is left alone."""
-    pid, leaf, sig, codes, R = tree._incidence
+    pid, leaf, sig, codes, R = tree.incidence
     mag = float(np.max(np.abs(np.concatenate([P.ravel(), lo, lo + D]))))
     delta = SNAP_ULPS * np.spacing(mag)
     a, lv = np.take(tree.leaf_anchor, leaf, axis=0), np.take(tree.leaf_level, leaf)

@@ -46,7 +46,7 @@ def _side_neighbour_split(st: SquareTree, leaves: np.ndarray) -> np.ndarray:
     steps = np.array([[0, -1], [1, 0], [0, 1], [-1, 0]])
     for level in np.unique(lvl):
         rows = np.flatnonzero(lvl == level)
-        sset = t._split_levels[level] if level < len(t._split_levels) else None
+        sset = t.split_levels[level] if level < len(t.split_levels) else None
         if sset is None or not len(sset):
             continue
         for i, s in enumerate(steps):
@@ -144,7 +144,7 @@ def square_vertices(st: SquareTree, offset: int = 0) -> GridVertices:
     t = st.tree
     if t.depth > MORTON_DEPTH:
         return _square_vertices_sorted(st, offset)
-    M = getattr(t, "_leaf_key", None)                           # the build's sorted Morton keys
+    M = t.leaf_key                           # the build's sorted Morton keys
     F = t.leaf_anchor << (t.depth - t.leaf_level)[:, None]      # lowest corners, finest grid
     if M is None:
         M = _morton(F[:, 0], F[:, 1])
@@ -447,7 +447,7 @@ def incidence_slots(st: SquareTree):
         When the tree's template resolution is not 2 (internal error).
     """
     t = st.tree
-    pid, leaf, sig, codes, R = t._incidence
+    pid, leaf, sig, codes, R = t.incidence
     if R != 2:  # pragma: no cover - 2-D trees always use resolution 2
         raise RuntimeError("internal error: planar needs template resolution 2")
     if len(st.leaves) == t.n_leaves:
