@@ -29,26 +29,40 @@ MAX_GRID_BITS = 53
 
 EPS = np.finfo(np.float64).eps
 
-#: Shewchuk's ccwerrboundA = (3 + 16 eps) eps for the 2-D orientation
-#: (:func:`ndtree.predicates.orient2d`): with ``detsum = |(a-c)x (b-c)y| +
-#: |(a-c)y (b-c)x|`` the float value of orient2d has the exact sign whenever
-#: ``|det| > CCW_ERRBOUND_A * detsum`` (Shewchuk, Adaptive Precision
-#: Floating-Point Arithmetic and Fast Robust Geometric Predicates, 1997), as long
-#: as nothing overflows or underflows.  ``EPS`` is 2**-52, twice Shewchuk's epsilon
-#: (the unit roundoff 2**-53), so the bound is conservative: more cases go to the
-#: exact path, none with a wrong sign.
-CCW_ERRBOUND_A = (3.0 + 16.0 * EPS) * EPS
+#: The unit roundoff of float64, 2**-53: half of :data:`EPS`, the epsilon of
+#: Shewchuk's error bounds below.
+UNIT_ROUNDOFF = 2.0 ** -53
 
-#: Underflow guard of the 2-D orientation filter: the error bound above assumes
-#: no product underflowed, so a ``detsum`` at or below this value (products near
-#: the subnormal range, where rounding is absolute, not relative) is not trusted
-#: and the sign is computed exactly.  Any value far above the smallest normal
-#: (2.2e-308) and far below the scaled products' magnitude works.
-ORIENT2D_TINY = 1e-280
+#: Shewchuk's ccwerrboundA = (3 + 16 u) u for the 2-D orientation (u the unit
+#: roundoff): with ``detsum = |(a-c)x (b-c)y| + |(a-c)y (b-c)x|`` the float value of
+#: orient2d has the exact sign whenever ``|det| > CCW_ERRBOUND_A * detsum``
+#: (Shewchuk, Adaptive Precision Floating-Point Arithmetic and Fast Robust Geometric
+#: Predicates, 1997), as long as no product overflowed or underflowed.  Every 2-D
+#: orientation filter of the constructions uses it (:func:`ndtree.predicates.orient2d`,
+#: planar's baselines); the validator keeps its own copy, since it shares no code
+#: with what it judges.
+CCW_ERRBOUND_A = (3.0 + 16.0 * UNIT_ROUNDOFF) * UNIT_ROUNDOFF
 
-#: Shewchuk's iccerrboundA = (10 + 96 eps) eps for the 2-D incircle test
-#: (planar's Delaunay flips): with ``permanent`` the sum of the magnitudes of the
-#: incircle determinant's products, the float value has the exact sign whenever
-#: ``|det| > INCIRCLE_ERRBOUND_A * permanent`` (same reference and assumption as
-#: :data:`CCW_ERRBOUND_A`).
-INCIRCLE_ERRBOUND_A = (10.0 + 96.0 * EPS) * EPS
+#: Shewchuk's iccerrboundA = (10 + 96 u) u for the 2-D incircle test: with
+#: ``permanent`` the sum of the magnitudes of the determinant's products, the float
+#: value has the exact sign whenever ``|det| > INCIRCLE_ERRBOUND_A * permanent``
+#: (same reference and assumption).  Used by planar's Delaunay flips and baselines.
+INCIRCLE_ERRBOUND_A = (10.0 + 96.0 * UNIT_ROUNDOFF) * UNIT_ROUNDOFF
+
+#: Underflow guard of every float filter: the bounds above assume no product
+#: underflowed, so a ``detsum`` / ``permanent`` at or below this value (products near
+#: the subnormal range, where rounding is absolute, not relative) is not trusted and
+#: the sign is computed exactly.  Any value far above the smallest normal (2.2e-308)
+#: works; 2**-900 leaves 2**122 of room, more than a product's absolute error needs.
+FILTER_TINY = 2.0 ** -900
+
+#: Overflow guard of the filters that do not prescale their coordinates: a ``detsum``
+#: this large may hide an infinite or rounded-to-infinity product, so the sign is
+#: computed exactly.
+FILTER_HUGE = 2.0 ** 830
+
+#: A cruder relative filter for the per-square minimum-length programs, which test
+#: only triangles of one square's vertices at its interior point: a float
+#: determinant above ``LOOSE_FILTER * detsum`` is far beyond any rounding, and the
+#: few below it are decided exactly.
+LOOSE_FILTER = 1e-12

@@ -10,7 +10,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from ._tolerances import CCW_ERRBOUND_A, EPS, FILTER_FACTOR, ORIENT2D_TINY
+from ._tolerances import CCW_ERRBOUND_A, EPS, FILTER_FACTOR, FILTER_TINY
 
 __all__ = ["orientation_signs", "simplex_orientation", "exact_det_sign", "orient2d"]
 
@@ -109,7 +109,7 @@ def orient2d(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     A float filter decides almost every case: the sign of the float determinant is
     kept when it exceeds :data:`ndtree._tolerances.CCW_ERRBOUND_A` times the sum of
     the products' magnitudes (Shewchuk's error bound A) and that sum exceeds the
-    underflow guard :data:`ndtree._tolerances.ORIENT2D_TINY`; the rest are
+    underflow guard :data:`ndtree._tolerances.FILTER_TINY`; the rest are
     evaluated exactly with rationals.  Triples whose differences are beyond 1e100 or
     below 1e-100 are first scaled by an exact power of two each (the bound is
     relative, so it holds for the scaled values).
@@ -148,7 +148,7 @@ def orient2d(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     det = left - right
     detsum = np.abs(left) + np.abs(right)
     with np.errstate(invalid="ignore"):
-        sure = (np.abs(det) > CCW_ERRBOUND_A * detsum) & (detsum > ORIENT2D_TINY)
+        sure = (np.abs(det) > CCW_ERRBOUND_A * detsum) & (detsum > FILTER_TINY)
     sign = np.sign(det).astype(np.int64)
     doubt = np.flatnonzero(~sure.ravel())
     if doubt.size:

@@ -10,17 +10,12 @@ from __future__ import annotations
 import numpy as np
 
 
-#: Shewchuk's unit roundoff (half an ulp of 1) and his a-priori error bounds of the
-#: float evaluation of orient2d and incircle ("Adaptive Precision Floating-Point
-#: Arithmetic and Fast Robust Geometric Predicates", 1997, ccwerrboundA, iccerrboundA).
-#: A float result larger than the bound has the right sign; otherwise we decide exactly.
-UNIT_ROUNDOFF = 2.0 ** -53
-_CCW_BOUND = (3.0 + 16.0 * UNIT_ROUNDOFF) * UNIT_ROUNDOFF
-_ICC_BOUND = (10.0 + 96.0 * UNIT_ROUNDOFF) * UNIT_ROUNDOFF
-#: The bounds assume no underflow.  Coordinates are scaled by a power of two into
-#: [-1, 1] (exact), so products this small can only come from near-coincident points;
-#: below it a product may have lost bits to underflow and we decide exactly.
-_TINY = 2.0 ** -900
+# The float filters use the project's one set of error bounds (ndtree._tolerances:
+# Shewchuk's ccwerrboundA / iccerrboundA and the underflow guard); coordinates are
+# scaled by a power of two into [-1, 1] (exact), so tiny products only come from
+# near-coincident points, which the guard sends to the exact path.
+from ndtree._tolerances import (CCW_ERRBOUND_A as _CCW_BOUND, FILTER_TINY as _TINY,
+                                INCIRCLE_ERRBOUND_A as _ICC_BOUND, UNIT_ROUNDOFF)
 
 
 class ExactPredicates:

@@ -17,12 +17,10 @@ from fractions import Fraction
 
 import numpy as np
 
-from ndtree._tolerances import EPS
+from ndtree._tolerances import FILTER_TINY, INCIRCLE_ERRBOUND_A
 
 __all__ = ["delaunay_flips", "incircle"]
 
-_ICC_ERRBOUND_A = (10.0 + 96.0 * EPS) * EPS
-_TINY = 1e-250
 
 
 def incircle(a, b, c, d) -> np.ndarray:
@@ -62,7 +60,7 @@ def incircle(a, b, c, d) -> np.ndarray:
     det = alift * (bdxcdy - cdxbdy) + blift * (cdxady - adxcdy) + clift * (adxbdy - bdxady)
     perm = ((np.abs(bdxcdy) + np.abs(cdxbdy)) * alift + (np.abs(cdxady) + np.abs(adxcdy)) * blift
             + (np.abs(adxbdy) + np.abs(bdxady)) * clift)
-    sure = (np.abs(det) > _ICC_ERRBOUND_A * perm) & (perm > _TINY)
+    sure = (np.abs(det) > INCIRCLE_ERRBOUND_A * perm) & (perm > FILTER_TINY)
     sign = np.sign(det).astype(np.int64)
     for i in np.flatnonzero(~sure):
         A, B, C, D = ([Fraction(float(v)) for v in x[i]] for x in (a, b, c, d))

@@ -28,6 +28,7 @@ from itertools import combinations, product
 
 import numpy as np
 
+from ndtree._tolerances import FILTER_HUGE, FILTER_TINY, LOOSE_FILTER
 from ndtree.predicates import orient2d, simplex_orientation
 
 __all__ = ["min_length_triangulations", "empty_square_table", "square_cycle", "exhaustive_min_length",
@@ -636,9 +637,6 @@ def _candidate_matrices(config: int):
     return T, np.ascontiguousarray(fan.T), const, lines, pen, req_pos, req_neg
 
 
-#: A float orientation whose magnitude exceeds this fraction of |l| + |r| has the right
-#: sign (Shewchuk's bound is ~3.3e-16); others are decided exactly.
-_SURE = 1e-12
 
 
 def min_length_square_point(P: np.ndarray, interior: np.ndarray, config: int):
@@ -692,7 +690,7 @@ def min_length_square_point(P: np.ndarray, interior: np.ndarray, config: int):
             right = a[..., 1] * b[..., 0]
             det = left - right                                      # orient(a, b, p)
             detsum = np.abs(left) + np.abs(right)
-            sure = (np.abs(det) > _SURE * detsum) & (detsum > 1e-250) & (detsum < 1e250)
+            sure = (np.abs(det) > LOOSE_FILTER * detsum) & (detsum > FILTER_TINY) & (detsum < FILTER_HUGE)
         sgn = np.sign(det)
         g, j = np.nonzero(~sure)
         if len(g):
