@@ -96,6 +96,22 @@ def lifted_points(tri) -> np.ndarray:
 
     3-D points are returned as they are; 2-D points go to ``z = 0``, or to
     ``origin + p @ basis`` when ``tri.plane`` is set.
+
+    Parameters
+    ----------
+    tri : Triangulation
+        A 2-D or 3-D triangulation; ``points`` is ``(N, d) float64``, and a 2-D one
+        may carry ``plane = (origin (3,), basis (2, 3))``.
+
+    Returns
+    -------
+    (N, 3) float64
+        A new array; row ``i`` is point ``i`` of ``tri``.
+
+    Raises
+    ------
+    ValueError
+        ``tri`` is not 2-D or 3-D, or ``tri.plane`` does not have those shapes.
     """
     d = _dim(tri)
     P = np.asarray(tri.points, dtype=np.float64)
@@ -113,6 +129,23 @@ def oriented_simplices(points, simplices) -> np.ndarray:
 
     Rows with ``det(p1 - p0, ..., pd - p0) < 0`` get their first two vertices
     swapped; degenerate (zero-volume) rows raise ``ValueError`` naming them.
+
+    Parameters
+    ----------
+    points : (N, d) array_like of float64
+        The vertex coordinates.
+    simplices : (m, d+1) array_like of int
+        Vertex ids into ``points``; not modified.
+
+    Returns
+    -------
+    (m, d+1) intp
+        A copy of ``simplices`` with every row positively oriented.
+
+    Raises
+    ------
+    ValueError
+        Some simplices have zero volume (their rows are named).
     """
     from .predicates import simplex_orientation
 
@@ -143,6 +176,20 @@ def boundary_facets(tets) -> np.ndarray:
     surface (every edge in an even number of them): the boundary of a boundary
     is empty.
 
+    Parameters
+    ----------
+    tets : (m, 4) array_like of int
+        Positively oriented tetrahedra, vertex ids.
+
+    Returns
+    -------
+    (F, 3) intp
+        The facets that belong to exactly one tetrahedron, in tetrahedron order
+        (within a tetrahedron, the facet opposite its vertex 0 first, then those
+        opposite vertices 1, 2, 3), each wound outward.
+
+    Examples
+    --------
     >>> boundary_facets(np.array([[0, 1, 2, 3]])).tolist()
     [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]]
     >>> boundary_facets(np.array([[0, 1, 2, 3], [1, 0, 2, 4]])).tolist()  # facet 0 1 2 is shared
@@ -170,6 +217,24 @@ def surface(tri):
     2-D: all triangles, counter-clockwise (lifted as in :func:`lifted_points`);
     3-D: :func:`boundary_facets` of the tetrahedra.  ``vertices`` holds every
     point of ``tri`` in order.
+
+    Parameters
+    ----------
+    tri : Triangulation
+        A 2-D or 3-D triangulation.
+
+    Returns
+    -------
+    vertices : (N, 3) float64
+        All points of ``tri`` (:func:`lifted_points`).
+    faces : (F, 3) intp, C-contiguous
+        The triangles (2-D) or the outward boundary facets (3-D), ids into ``vertices``.
+
+    Raises
+    ------
+    ValueError
+        ``tri`` is not 2-D or 3-D, ``tri.plane`` has the wrong shapes, or
+        ``tri`` has zero-volume simplices.
     """
     d = _dim(tri)
     V = lifted_points(tri)
@@ -187,6 +252,23 @@ def to_trimesh(tri):
     """A ``trimesh.Trimesh`` of :func:`surface`, built with ``process=False``.
 
     Vertex ``i`` is point ``i`` of ``tri``; ``.metadata`` holds ``tri.metadata``.
+
+    Parameters
+    ----------
+    tri : Triangulation
+        A 2-D or 3-D triangulation.
+
+    Returns
+    -------
+    trimesh.Trimesh
+        Vertices and faces as :func:`surface` gives them.
+
+    Raises
+    ------
+    ImportError
+        trimesh is not installed (``pip install "mwst[mesh]"``).
+    ValueError
+        As :func:`surface`.
     """
     trimesh = _require("trimesh")
     V, F = surface(tri)
@@ -199,6 +281,23 @@ def to_path(tri):
     A ``trimesh.path.Path2D`` for a 2-D triangulation (its own coordinates), a
     ``trimesh.path.Path3D`` in 3-D and for a 2-D triangulation with a ``plane``
     (lifted back onto it).  Built with ``process=False``: all points kept, in order.
+
+    Parameters
+    ----------
+    tri : Triangulation
+        A 2-D or 3-D triangulation; ``tri.edges`` is ``(E, 2) intp``.
+
+    Returns
+    -------
+    trimesh.path.Path2D or trimesh.path.Path3D
+        ``E`` ``Line`` entities; ``.metadata`` holds ``tri.metadata``.
+
+    Raises
+    ------
+    ImportError
+        trimesh is not installed (``pip install "mwst[mesh]"``).
+    ValueError
+        ``tri`` is not 2-D or 3-D, or ``tri.plane`` has the wrong shapes.
     """
     _require("trimesh")
     from trimesh.path import Path2D, Path3D
@@ -220,6 +319,24 @@ def to_meshio(tri):
     Points are all points of ``tri`` as ``(N, 3)`` (2-D lifted as in
     :func:`lifted_points`), cells are ``tri.simplices`` positively oriented, and
     point data ``steiner`` is 1 on Steiner points and 0 on input points.
+
+    Parameters
+    ----------
+    tri : Triangulation
+        A 2-D or 3-D triangulation.
+
+    Returns
+    -------
+    meshio.Mesh
+        Points ``(N, 3) float64``, one cell block of ``(m, d+1) intp``, point data
+        ``steiner`` ``(N,) uint8``.
+
+    Raises
+    ------
+    ImportError
+        meshio is not installed (``pip install "mwst[mesh]"``).
+    ValueError
+        ``tri`` is not 2-D or 3-D, or has zero-volume simplices.
     """
     meshio = _require("meshio")
     d = _dim(tri)
@@ -244,6 +361,26 @@ def write(tri, path) -> str:
     ``.vtu`` and ``.msh`` (meshio) hold the simplices; ``.ply`` and ``.obj``
     (trimesh) hold :func:`surface`.  Returns the path written.  An unknown
     extension raises ``ValueError`` listing the supported ones.
+
+    Parameters
+    ----------
+    tri : Triangulation
+        A 2-D or 3-D triangulation.
+    path : str or os.PathLike
+        The file to write; its extension (any case) picks the format.
+
+    Returns
+    -------
+    str
+        ``path`` as a string.
+
+    Raises
+    ------
+    ValueError
+        An unknown extension (the supported ones are listed), a triangulation
+        that is not 2-D or 3-D, or zero-volume simplices.
+    ImportError
+        The library the format needs (meshio or trimesh) is not installed.
     """
     path = os.fspath(path)
     ext = os.path.splitext(path)[1].lower()

@@ -53,6 +53,11 @@ def write_files(result, rows, fits, out, *, plot, quiet, stdout) -> None:
         Print nothing.
     stdout : text stream
         Where the messages go.
+
+    Returns
+    -------
+    None
+        The files are the result; ``result["files"]`` names them.
     """
     os.makedirs(out, exist_ok=True)
     csv_path = os.path.join(out, "theorem10.csv")

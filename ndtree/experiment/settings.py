@@ -134,6 +134,11 @@ def check_names(what: str, names, allowed) -> None:
     allowed : iterable of str
         The valid names (a dict's keys, say).
 
+    Returns
+    -------
+    None
+        Returns only when every name is allowed.
+
     Raises
     ------
     ValueError
