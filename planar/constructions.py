@@ -51,8 +51,31 @@ def _positive(value, name, what):
 # ----------------------------------------------------------------------------- Theorem 6
 
 def theorem6_x(n: int, y: float = 1.0) -> float:
-    """The proof's choice of the short side, ``x = y / log n`` (``log2``; any base
-    gives the same asymptotics), which makes MWT / MWST = Omega(n).
+    """The proof's choice of the short side of Theorem 6's triangle, ``x = y / log2 n``.
+
+    Any base of the logarithm gives the same asymptotics; this choice makes
+    MWT / MWST = Omega(n).
+
+    Parameters
+    ----------
+    n : int, n >= 2
+        Number of points of the construction.
+    y : float
+        The long side length, positive and finite.
+
+    Returns
+    -------
+    float
+        ``y / log2(n)``, to pass as ``x`` to :func:`theorem6`.
+
+    Raises
+    ------
+    ValueError
+        ``n`` is not an integer at least 2, or ``y`` is not positive and finite.
+
+    References
+    ----------
+    Section 4, Theorem 6 (MWT versus MWST).
 
     Examples
     --------
@@ -195,8 +218,29 @@ def theorem6_mwt(points) -> PlanarTriangulation:
 # ----------------------------------------------------------------------------- Theorem 7
 
 def theorem7(n: int) -> np.ndarray:
-    """``n`` evenly spaced points on the unit circle, ``(cos 2 pi k / n, sin 2 pi k / n)``,
-    counter-clockwise from ``(1, 0)``: Theorem 7's point set (MWST = Omega(log n) MST).
+    """Theorem 7's point set: ``n`` evenly spaced points on the unit circle.
+
+    Point ``k`` is ``(cos 2 pi k / n, sin 2 pi k / n)``, counter-clockwise from
+    ``(1, 0)``; for these points MWST = Omega(log n) MST.
+
+    Parameters
+    ----------
+    n : int, n >= 3
+        Number of points.
+
+    Returns
+    -------
+    points : (n, 2) float64
+        Counter-clockwise around the origin, row 0 at ``(1, 0)``.
+
+    Raises
+    ------
+    ValueError
+        ``n`` is not an integer at least 3.
+
+    References
+    ----------
+    Section 4, Theorem 7 (MWST versus MST).
 
     Examples
     --------
@@ -210,8 +254,31 @@ def theorem7(n: int) -> np.ndarray:
 
 
 def theorem7_mwt(n: int) -> PlanarTriangulation:
-    """Exact MWT of :func:`theorem7`'s ``n`` points: they are in convex position, so it
-    is the MWT of their polygon (:func:`~planar.baselines.mwt_polygon`).
+    """Exact MWT of :func:`theorem7`'s ``n`` points.
+
+    The points are in convex position, so their MWT is the MWT of their polygon
+    (:func:`~planar.baselines.mwt_polygon`).
+
+    Parameters
+    ----------
+    n : int, n >= 3
+        Number of points, as for :func:`theorem7`.
+
+    Returns
+    -------
+    PlanarTriangulation
+        The points of :func:`theorem7` (no Steiner points) with ``variant`` and
+        ``stats["variant"]`` ``"theorem7_mwt"``; ``stats["weight"]`` the total
+        edge length.
+
+    Raises
+    ------
+    ValueError
+        ``n`` is not an integer at least 3.
+
+    References
+    ----------
+    Section 4, Theorem 7 (MWST versus MST).
 
     Examples
     --------
@@ -238,10 +305,27 @@ def theorem8(n: int, height: float | None = None) -> np.ndarray:
     ``O(1/n)`` of the interval in total, and the boundary Steiner triangulation has
     length about 3.  Strict convexity is verified in exact arithmetic.
 
+    Parameters
+    ----------
+    n : int, n >= 3
+        Number of points.
+    height : float, optional
+        The chain's peak above the interval, positive and finite; default ``1 / n^2``.
+
     Returns
     -------
     points : (n, 2) float64
         In chain order, left to right (clockwise around the polygon).
+
+    Raises
+    ------
+    ValueError
+        ``n`` is not an integer at least 3, ``height`` is not positive and finite,
+        or ``height`` is too small for the chain to be strictly convex in float64.
+
+    References
+    ----------
+    Section 4, Theorem 8 (convex polygons, MWST versus MWT).
 
     Examples
     --------
@@ -271,6 +355,27 @@ def theorem8_mwt(points) -> PlanarTriangulation:
     the weight is about ``1 + F(n - 1) / (n - 1)``, ``F(m)`` the least external path
     length of a binary tree with ``m`` leaves (a balanced split of every chord): about
     ``1 + log2(n - 1)``, the paper's ``Theta(log n)`` recurrence.
+
+    Parameters
+    ----------
+    points : (n, 2) array_like, n >= 3
+        The polygon's vertices in order (as :func:`theorem8` returns).
+
+    Returns
+    -------
+    PlanarTriangulation
+        :func:`~planar.baselines.mwt_polygon` of ``points``, with ``variant`` and
+        ``stats["variant"]`` ``"theorem8_mwt"``; ``stats["weight"]`` the total
+        edge length.
+
+    Raises
+    ------
+    ValueError
+        ``points`` is not a valid simple polygon (as :func:`~planar.baselines.mwt_polygon`).
+
+    References
+    ----------
+    Section 4, Theorem 8 (convex polygons, MWST versus MWT).
 
     Examples
     --------

@@ -27,12 +27,29 @@ BOUNDARY_RTOL = 1e-11
 
 
 def convex_hull_ccw(points: np.ndarray) -> np.ndarray:
-    """Indices of the strict convex hull vertices, counter-clockwise, starting at the
-    lexicographically smallest point (Andrew's monotone chain; collinear boundary
-    points are not hull vertices).
+    """Indices of the strict convex hull vertices, counter-clockwise.
 
-    Turns are decided exactly: a float cross product with an error bound, and
-    rational arithmetic where the bound cannot decide.
+    The hull starts at the lexicographically smallest point (Andrew's monotone
+    chain; collinear boundary points are not hull vertices).  Turns are decided
+    exactly: a float cross product with an error bound, and rational arithmetic
+    where the bound cannot decide, so the hull is that of the float64 points
+    themselves.
+
+    Parameters
+    ----------
+    points : (n, 2) array_like of float64
+        Finite points; not modified.
+
+    Returns
+    -------
+    (h,) intp
+        Row indices into ``points``.  For fewer than three points, all of them in
+        lexicographic order; for collinear points, the two ends.
+
+    Examples
+    --------
+    >>> convex_hull_ccw([[1.0, 0.0], [0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [0.5, 0.5], [0.5, 0.0]]).tolist()
+    [1, 0, 3, 2]
     """
     P = np.asarray(points, dtype=np.float64)
     order = np.lexsort((P[:, 1], P[:, 0]))

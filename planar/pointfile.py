@@ -68,6 +68,26 @@ def read_points(path) -> np.ndarray:
     See the module docstring for the formats.  Raises ``ValueError`` naming the
     file and line for anything malformed, non-finite values, duplicate points or
     fewer than three points.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file; its ending (any case) picks the format: ``.node``, ``.npy``,
+        otherwise text / CSV.
+
+    Returns
+    -------
+    (n, 2) float64
+        The points in file order, finite and distinct, ``n >= 3``.
+
+    Raises
+    ------
+    ValueError
+        A malformed file, a non-UTF-8 text file, non-finite values, duplicate
+        points, or fewer than three points; the message names the file and the
+        1-based line (for ``.npy``, the rows).
+    FileNotFoundError
+        ``path`` does not exist.
     """
     path = os.fspath(path)
     ext = os.path.splitext(path)[1].lower()

@@ -87,6 +87,24 @@ def fit_plane(points3d) -> PlaneFit:
     A plane with a constant coordinate (all ``z`` equal, say) is recognised
     exactly: its normal is that axis and its residual 0.  Fewer than three
     points, or collinear ones, lie on many planes; one of them is returned.
+    The frame follows the rules of the module docstring.
+
+    Parameters
+    ----------
+    points3d : (n, 3) array_like of float64, n >= 1
+        Finite points; duplicates allowed; not modified.
+
+    Returns
+    -------
+    PlaneFit
+        ``origin (3,)``, ``basis (2, 3)``, ``normal (3,)`` (all float64) and
+        ``max_residual``, the largest distance of a point from the plane.
+
+    Raises
+    ------
+    ValueError
+        ``points3d`` is not an ``(n, 3)`` array of finite real numbers with
+        ``n >= 1``.
 
     Examples
     --------
@@ -121,7 +139,28 @@ def fit_plane(points3d) -> PlaneFit:
 
 
 def lift(points2d, plane) -> np.ndarray:
-    """``origin + points2d @ basis``: 2-D coordinates back in 3-D."""
+    """``origin + points2d @ basis``: 2-D coordinates back in 3-D.
+
+    The inverse of :func:`to_plane` on the plane: the lifted points are the
+    projections of the original points onto it.
+
+    Parameters
+    ----------
+    points2d : (n, 2) array_like of float64
+        Coordinates in the plane.
+    plane : (origin (3,), basis (2, 3))
+        As :func:`to_plane` returns it (or :class:`PlaneFit`'s first two fields).
+
+    Returns
+    -------
+    (n, 3) float64
+        A new array.
+
+    Examples
+    --------
+    >>> lift([[3.0, 4.0]], ([0.0, 0.0, 5.0], [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])).tolist()
+    [[3.0, 4.0, 5.0]]
+    """
     origin, basis = np.asarray(plane[0], dtype=np.float64), np.asarray(plane[1], dtype=np.float64)
     return origin + np.asarray(points2d, dtype=np.float64) @ basis
 

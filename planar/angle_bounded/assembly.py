@@ -38,7 +38,7 @@ def _renumbering(n, v0):
 
 def assemble(P, frame, mesh, v0, coords, tree, *, variant, stats, domain, v0_tris=None, repair=True,
              renumbering=None):
-    """Input points first (bitwise), Steiner points after; ccw triangles.
+    """The output triangulation: input points first (bitwise), Steiner points after, ccw triangles.
 
     Mesh vertex ``v0[i]`` becomes output vertex ``i`` (:func:`_renumbering`, or
     ``renumbering``, the one given to :meth:`Mesh.begin_output`): a permutation
@@ -48,7 +48,45 @@ def assemble(P, frame, mesh, v0, coords, tree, *, variant, stats, domain, v0_tri
     only ids below ``n`` are searched among all triangles (a comparison, no
     gather, fused with the widening to ``intp``: :meth:`Mesh.tris_intp`).
     ``repair``: every triangle is a tile's (no merged rectangles, no proxies),
-    so :func:`repair_rounding` may restore :data:`ANGLE_BOUNDS` in output coordinates."""
+    so :func:`repair_rounding` may restore :data:`ANGLE_BOUNDS` in output coordinates.
+
+    Parameters
+    ----------
+    P : (n, 2) float64
+        The input points, copied bitwise into the first ``n`` output rows.
+    frame : Frame
+        Maps grid units to input coordinates (a rotation, det +1, so
+        counter-clockwise tiles stay counter-clockwise).
+    mesh : Mesh
+        The warped tile mesh; its ``tris`` become the output's triangles
+        (renumbered in place, and widened to ``intp`` by :meth:`Mesh.tris_intp`).
+    v0 : (n,) int
+        The mesh vertex each input point took in the warp.
+    coords : (V, 2) float64
+        Grid coordinates of all mesh vertices; overwritten with the output
+        coordinates (the result holds this array).
+    tree : SeparatedTree
+        The tree of ``mesh``, for :func:`repair_rounding`.
+    variant : str
+        The result's ``variant``.
+    stats : dict
+        The result's ``stats``; :func:`repair_rounding` may add its counts.
+    domain : ConvexPolygon
+        The result's domain (the row of root squares, :meth:`Frame.domain`).
+    v0_tris : (k,) int, optional
+        Distinct triangle ids including every triangle with a vertex in ``v0``;
+        required once :meth:`Mesh.begin_output` ran.
+    repair : bool
+        Run :func:`repair_rounding` on the output coordinates.
+    renumbering : (src, dst, low), optional
+        :func:`_renumbering` of ``(n, v0)``, when already computed.
+
+    Returns
+    -------
+    PlanarTriangulation
+        ``points (V, 2) float64`` (``points[:n]`` is ``P``), ``triangles (T, 3) intp``
+        counter-clockwise, ``n_input = n``; the arrays are not copied.
+    """
     n = len(P)
     V = len(coords)
     src, dst, low = _renumbering(n, v0) if renumbering is None else renumbering

@@ -42,6 +42,11 @@ def set_rows(A, idx, V):
         Rows of ``A``.
     V : (j, 2) array
         The values.
+
+    Returns
+    -------
+    None
+        ``A`` is written in place.
     """
     flat = A.reshape(-1)
     flat[2 * idx] = V[:, 0]

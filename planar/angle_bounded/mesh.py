@@ -25,13 +25,29 @@ _SUB = 2
 
 
 def corner_bits(tree: SeparatedTree):
-    """(L, 4) bool: corner k of each leaf (c0=(0,0), c1=(1,0), c2=(1,1), c3=(0,1))
-    touches a smaller leaf, i.e. one of the same-size cells around it is split.
+    """Which corners of each leaf touch a smaller leaf (the tiles' corner bits).
+
+    Corner k of a leaf (c0=(0,0), c1=(1,0), c2=(1,1), c3=(0,1)) touches a smaller
+    leaf when one of the same-size cells around it is split; the leaf's tile then
+    has a quarter point next to that corner (:mod:`planar.angle_bounded.tiles`).
 
     Found from the split cells' side: each looks up its eight same-size
     neighbours among the leaves and marks the corners it touches (a third as
     many lookups as the leaves asking about their neighbours: a quadtree has
-    about a third as many split cells as leaves)."""
+    about a third as many split cells as leaves).
+
+    Parameters
+    ----------
+    tree : SeparatedTree
+        The balanced tree; reads ``leaf_anchor``, ``leaf_level``, ``leaf_index``
+        and ``split``.
+
+    Returns
+    -------
+    (L, 4) bool
+        One row per leaf (``L = len(tree.leaf_level)``), column k for corner c_k;
+        the tile configuration of a leaf is ``sum(bit_k << k)``.
+    """
     a, lv = tree.leaf_anchor, tree.leaf_level
     out = np.zeros((len(a), 4), dtype=bool)
     corners = [(0, 0), (1, 0), (1, 1), (0, 1)]

@@ -65,12 +65,36 @@ ROW_CAP = 1 << 20
 def rectangle_triangulation(w):
     """The acute triangulation of the rectangle ``[0, w] x [0, 1]`` (module docstring).
 
-    Returns ``(points (13, 2), tris (16, 3))``, counter-clockwise.  Points 0-5 are
-    the shared side points ``(0, 0), (w, 0), (w, 1), (0, 1), (0, 1/2), (w, 1/2)``;
-    6-8 the long sides' midpoints ``(w/2, 0), (w/2, 1/2), (w/2, 1)``; 9-12 the
-    interior points ``(w/2 - eps, 1/4), (w/2 + eps, 1/4), (w/2 - eps, 3/4),
-    (w/2 + eps, 3/4)``.
+    Points 0-5 are the shared side points ``(0, 0), (w, 0), (w, 1), (0, 1),
+    (0, 1/2), (w, 1/2)``; 6-8 the long sides' midpoints ``(w/2, 0), (w/2, 1/2),
+    (w/2, 1)``; 9-12 the interior points ``(w/2 - eps, 1/4), (w/2 + eps, 1/4),
+    (w/2 - eps, 3/4), (w/2 + eps, 3/4)`` with ``eps = 1 / (16 w)``, which
+    balances the two near-right angles (every angle is below 90 degrees).
 
+    Parameters
+    ----------
+    w : float
+        The width in squares (grid units), ``w > 0``.
+
+    Returns
+    -------
+    points : (13, 2) float64
+        The vertices, grid units, in the order above.
+    tris : (16, 3) int64
+        The triangles, counter-clockwise: eight in each strip of height 1/2.
+
+    Raises
+    ------
+    ValueError
+        ``w`` is not a positive number.
+
+    References
+    ----------
+    Section 3.3 and Fig. 8(b) (the merged rectangles); Theorem 5 bounds their
+    largest angle.
+
+    Examples
+    --------
     >>> from planar.result import triangle_angles
     >>> P, T = rectangle_triangulation(100.0)
     >>> a = triangle_angles(P, T)
@@ -116,9 +140,25 @@ def _points(w):
 
 
 def width_limit(ulp):
-    """The widest rectangle (in squares, at most :data:`WIDTH_MAX`) whose
+    """The widest rectangle whose near-right angles survive the output's rounding.
+
+    The largest width ``w`` (in squares, at most :data:`WIDTH_MAX`) whose
     near-right angles keep a margin 2^14 times the rounding ``ulp`` of the output
-    coordinates in grid units (the margin is ~``1 / (16 w)`` there)."""
+    coordinates in grid units (the margin is ~``1 / (16 w)`` there), so that
+    rounding cannot make a triangle of the rectangle obtuse.
+
+    Parameters
+    ----------
+    ulp : float
+        The output coordinates' rounding in grid units (``2^-52 M / S``: ``M`` the
+        largest coordinate, ``S`` the root square's side); 0 or less for none.
+
+    Returns
+    -------
+    int
+        The width limit in squares, at most :data:`WIDTH_MAX`; below 2, no run
+        is merged.
+    """
     return int(min(WIDTH_MAX, 2.0 ** -14 / (16.0 * ulp))) if ulp > 0 else WIDTH_MAX
 
 

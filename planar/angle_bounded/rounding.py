@@ -142,7 +142,9 @@ def _abs_max(X):
 
 
 def repair_rounding(X, T, n, stats, mesh, tree, lo=ANGLE_BOUNDS[0], hi=ANGLE_BOUNDS[1]):
-    """The local optimisation once more, in output coordinates, where float64
+    """Restore ``[lo, hi]`` in output coordinates where float64 rounding moved angles outside it.
+
+    The local optimisation runs once more, in output coordinates, where float64
     rounding of the rotated Steiner points can leave angles outside ``[lo, hi]``
     (tiles a few hundred ulps across: pairs 1e-12 apart, or deep trees far from
     the origin).  Only the triangles of leaves whose tiles' edges (about 1/16 of
@@ -167,6 +169,11 @@ def repair_rounding(X, T, n, stats, mesh, tree, lo=ANGLE_BOUNDS[0], hi=ANGLE_BOU
     tree : SeparatedTree
     lo, hi : float
         The angle bounds in degrees (default :data:`ANGLE_BOUNDS`).
+
+    Returns
+    -------
+    None
+        ``X`` and ``stats`` are updated in place.
     """
     lv = tree.leaf_level
     M = _abs_max(X)

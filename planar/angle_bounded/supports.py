@@ -28,7 +28,34 @@ def warp_candidates(G, level, cell, radius=1.0):
     quarter of its side).  Returns ``(index, vertex (n, 2), radius (n,))``: the
     vertex's column among :func:`_leaf_vertices` of the four children (grid
     vertices of children 0-3, then their interior ones), its grid coordinates,
-    and the support radius ``min(d / GRADIENT, radius s)``."""
+    and the support radius ``min(d / GRADIENT, radius s)``.
+
+    Parameters
+    ----------
+    G : (n, 2) float64
+        The points, grid units.
+    level : (n,) int64
+        The level of each point's separated square (side ``s = 2^-level``).
+    cell : (n, 2) int64
+        The points' squares at those levels.
+    radius : float
+        The largest support, in squares of the point's level.
+
+    Returns
+    -------
+    index : (n,) int64
+        The vertex's column among the four children's vertices.
+    vertex : (n, 2) float64
+        The vertex, grid units, bitwise as :func:`tile_mesh` places it.
+    radius : (n,) float64
+        The support radius, grid units: ``min(d / GRADIENT, radius s)``, so the
+        tent displacement moves neighbours apart by at most ``GRADIENT`` times
+        their distance.
+
+    References
+    ----------
+    Section 3.2, last bullet (warping the points' squares).
+    """
     t = _tiles.TILES[0]
     n = len(G)
     sc = np.ldexp(1.0, -(level + 1))
@@ -284,6 +311,11 @@ def update_supports(support, rows, G, level, cell, radius, proxy=None):
         The points to update.
     G, level, cell, radius, proxy
         As for :func:`warp_supports`, over all points.
+
+    Returns
+    -------
+    None
+        ``support``'s three arrays are updated in place at ``rows``.
     """
     if len(rows):
         for out, val in zip(support, warp_supports(G[rows], level[rows], cell[rows], radius,

@@ -97,7 +97,34 @@ class Tile:
 
 
 def tile_boundary(bits):
-    """Quarter-grid boundary points of a tile, counter-clockwise from c0."""
+    """Quarter-grid boundary points of a tile, counter-clockwise from c0.
+
+    Every side carries its midpoint, and a quarter point next to each fine
+    corner, so that neighbouring tiles agree on their shared segments (module
+    docstring).
+
+    Parameters
+    ----------
+    bits : sequence of 4 bool or int
+        The corner bits (c0, c1, c2, c3): true where the corner touches a smaller
+        leaf (:func:`planar.angle_bounded.mesh.corner_bits`).
+
+    Returns
+    -------
+    (8 + 2 sum(bits), 2) int64
+        The points on the unit square's quarter grid (coordinates 0..4): per side
+        from corner c_k, its corner, the quarter point if c_k is fine, the
+        midpoint, the three-quarter point if c_{k+1} is fine.
+
+    References
+    ----------
+    Section 3.2 and Fig. 6 (the tiles for empty squares).
+
+    Examples
+    --------
+    >>> tile_boundary([0, 0, 0, 0]).tolist()
+    [[0, 0], [2, 0], [4, 0], [4, 2], [4, 4], [2, 4], [0, 4], [0, 2]]
+    """
     pts = []
     for k in range(4):
         a, b = CORNERS[k] * 4, CORNERS[(k + 1) % 4] * 4
@@ -225,7 +252,21 @@ def tile_angles(tile: Tile) -> np.ndarray:
 
 
 def tile_margins():
-    """``{config: (min angle, max angle)}`` over the 16 tiles (None where missing)."""
+    """The smallest and largest angle of each of the 16 tiles, in degrees.
+
+    The tests assert these ranges against the bounds the tiles were searched for
+    (every angle in [36, 80], module docstring).
+
+    Returns
+    -------
+    dict of int to (float, float) or None
+        ``{config: (min angle, max angle)}`` keyed by corner configuration
+        ``sum(bit_k << k)``; None for a configuration without a tile.
+
+    References
+    ----------
+    Section 3.2 and Fig. 6 (the tiles for empty squares).
+    """
     out = {}
     for cfg, t in enumerate(TILES):
         if t is None:

@@ -25,6 +25,11 @@ def require_finite_diameter(P: np.ndarray, what: str) -> None:
     what : str
         The caller's name, for the message.
 
+    Returns
+    -------
+    None
+        Returns only when the diameter is a finite float64.
+
     Raises
     ------
     ValueError
