@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ndtree.experiment import linear_fit
+from ndtree.experiment.fits import linear_fit
 
 from .tables import summary_rows
 
