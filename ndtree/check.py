@@ -60,7 +60,22 @@ ROUNDING_ULPS = 16
 
 
 def defect_codes(defects) -> set[str]:
-    """The set of codes of a defect list, e.g. ``{"inverted", "volume"}``."""
+    """The set of codes of a defect list, e.g. ``{"inverted", "volume"}``.
+
+    Every message of :func:`check` and :func:`check_tree` starts with its code and
+    ``": "`` (:data:`DEFECT_CODES`), so tests can match on the stable code instead of
+    the wording and the offender counts that follow it.
+
+    Parameters
+    ----------
+    defects : iterable of str
+        Defect messages, as returned by :func:`check` or :func:`check_tree`.
+
+    Returns
+    -------
+    set of str
+        The text of each message before its first ``":"``; empty for no defects.
+    """
     return {d.split(":", 1)[0] for d in defects}
 
 
@@ -515,7 +530,33 @@ def _check_claims(out, tri, P, S, Ssorted, tree, edge_buckets=None):
 
 
 def assert_valid(tri, points=None, *, domain=None) -> None:
-    """Raise AssertionError listing the defects of ``tri`` if :func:`check` finds any."""
+    """Raise AssertionError listing the defects of ``tri`` if :func:`check` finds any.
+
+    Parameters
+    ----------
+    tri : Triangulation, or pair ``(points, simplices)``
+        As for :func:`check`: any object with ``points``, ``simplices``, ``n_input``
+        and ``tree``, or a pair whose points are all input points.
+    points : (n, d) float64 array_like, optional
+        The input points: ``tri.points[:tri.n_input]`` must equal them bitwise.
+    domain : None or Domain
+        The region to cover; None means ``tri.domain`` when the triangulation carries
+        one, else the root cube of ``tri.tree`` (or the bounding box of ``tri.points``).
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    AssertionError
+        :func:`check` found defects; the message names ``tri`` and lists every defect,
+        one a line.
+    TypeError
+        ``tri`` is not a triangulation or a pair, or ``domain`` is not a Domain.
+    ValueError
+        ``domain`` has another dimension than the points.
+    """
     defects = check(tri, points, domain=domain)
     if defects:
         raise AssertionError(f"invalid triangulation {tri!r}:\n  " + "\n  ".join(defects))
