@@ -27,7 +27,31 @@ def filter_bound(d: int) -> float:
 
 
 def exact_det_sign(rows) -> int:
-    """Exact sign of a determinant of float (or Fraction) entries."""
+    """Exact sign of a determinant of float (or Fraction) entries.
+
+    Every entry is converted exactly to a rational; the rows are scaled by the common
+    denominator (a positive factor, so the sign is kept) and the integer determinant is
+    taken by fraction-free (Bareiss) elimination, whose divisions are all exact.  No
+    rounding occurs, so the sign is right however close the matrix is to singular.
+
+    Parameters
+    ----------
+    rows : (n, n) sequence of sequences of float, int or Fraction
+        The square matrix, row by row; a nested list or a 2-D array.
+
+    Returns
+    -------
+    int
+        +1 or -1, the sign of the determinant, or 0 when it is exactly zero; +1 for
+        the empty (0 by 0) matrix, whose determinant is 1.
+
+    Raises
+    ------
+    ValueError
+        An entry is NaN (it has no rational value).
+    OverflowError
+        An entry is infinite.
+    """
     fr = [[Fraction(x) for x in r] for r in rows]
     n = len(fr)
     if n == 0:
@@ -64,9 +88,27 @@ def _gcd(a, b):
 def orientation_signs(unit: np.ndarray, original: np.ndarray) -> np.ndarray:
     """Signs of det(p1-p0, ..., pd-p0) for simplices ``(s, d+1, d)``.
 
-    ``unit`` are the vertices normalised to the unit box of their cell;
-    ``original`` the same vertices in the input's float coordinates, used
-    exactly (as rationals) where the filter cannot decide.
+    The float determinant of the normalised vertices decides every simplex where it
+    exceeds :func:`filter_bound` in magnitude (the determinant's error bound for
+    unit-box coordinates); the others are decided exactly by :func:`exact_det_sign`
+    on the ``original`` coordinates.
+
+    Parameters
+    ----------
+    unit : (s, d+1, d) float64 ndarray
+        The vertices of each simplex, normalised to the unit box of their cell
+        (entries in [0, 1] up to rounding).
+    original : (s, d+1, d) float64 ndarray
+        The same vertices in the input's float coordinates, used exactly (as
+        rationals) where the filter cannot decide.
+
+    Returns
+    -------
+    (s,) int64 ndarray
+        +1 for a positively oriented simplex, -1 for a negatively oriented one, 0
+        for a degenerate one.  ``unit`` must be ``original`` translated and scaled
+        by a positive factor (up to the rounding :func:`filter_bound` allows for),
+        so that both give the same signs.
     """
     s, k, d = unit.shape
     if s == 0:
@@ -90,6 +132,17 @@ def simplex_orientation(coords: np.ndarray) -> np.ndarray:
     (exact) so that its edge vectors have norm <= 1; the filter of
     :func:`orientation_signs` then applies, and doubtful cases are decided
     exactly.  Works for coordinates near 1e200 or 1e-200.
+
+    Parameters
+    ----------
+    coords : (s, d+1, d) float64 array_like
+        The vertices of each simplex (converted to float64).
+
+    Returns
+    -------
+    (s,) int64 ndarray
+        +1 for a positively oriented simplex, -1 for a negatively oriented one, 0
+        for a degenerate one (vertices exactly affinely dependent).
     """
     coords = np.asarray(coords, dtype=np.float64)
     s, k, d = coords.shape
