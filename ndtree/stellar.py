@@ -31,12 +31,51 @@ __all__ = ["insert_points"]
 def insert_points(points, simplices, simplex_leaf, tree, extra_pid, extra_leaf, extra_dim):
     """Return ``(simplices, simplex_leaf)`` after inserting the extra points.
 
+    Each extra point ``q`` of a leaf replaces every simplex of that leaf whose closed
+    set contains it by the simplices obtained by substituting ``q`` for one vertex with
+    a positive barycentric coordinate (a stellar subdivision).  The incidences are
+    inserted in one global order, by carrier-face dimension and then point number, so
+    that every face shared by two leaves receives the same insertions in the same order
+    from both sides and the result stays conforming.
+
     Parameters
     ----------
-    points : (N, d) float64 vertex coordinates (input points first).
-    simplices : (M, d+1) int, simplex_leaf : (M,) int
-    extra_pid, extra_leaf, extra_dim : (k,) the incidences to insert and the
-        dimension of the face that carries each.
+    points : (N, d) float64 ndarray
+        Vertex coordinates (input points first); ``extra_pid`` indexes them.
+    simplices : (M, d+1) int ndarray
+        Positively oriented simplices, rows of vertex indices into ``points``.
+    simplex_leaf : (M,) int ndarray
+        The leaf (cell) of each simplex, an index below ``tree.n_leaves``.
+    tree : Tree, or any object with an ``n_leaves`` attribute
+        Only the number of leaves is read.
+    extra_pid : (k,) int ndarray
+        The point to insert in each incidence, a non-negative index into ``points``.
+    extra_leaf : (k,) int ndarray
+        The leaf that receives each point; the point lies in its closed box.
+    extra_dim : (k,) int ndarray
+        The dimension of each point's carrier face (the face holding it in its
+        relative interior; ``d`` for a full-dimensional cell); it orders the
+        insertions.
+
+    Returns
+    -------
+    simplices : (M', d+1) ndarray, dtype of ``simplices``
+        The simplices of the leaves without extra points, in their input order,
+        followed by those of the leaves that received points.
+    simplex_leaf : (M',) ndarray, dtype of ``simplex_leaf``
+        The leaf of each returned simplex.
+
+    Raises
+    ------
+    RuntimeError
+        A point lies in none of its leaf's simplices (an internal error: every extra
+        point lies in the closed box its leaf's simplices cover).
+
+    References
+    ----------
+    Eppstein, "Approximating the minimum weight Steiner triangulation", Section 3.1
+    (truncated floor boxes) and Lemma 4 (the inserted points add O(k s) length for k
+    points in a box of side s).
     """
     d = points.shape[1]
     order = np.lexsort((extra_pid, extra_dim))          # the global insertion order
