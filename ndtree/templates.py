@@ -45,7 +45,24 @@ def face_side(face: Face, R: int) -> int:
 
 @lru_cache(maxsize=None)
 def cube_faces(d: int, R: int):
-    """All faces of the leaf box of dimension 1 .. d-1 at depth 0, in a fixed order."""
+    """All faces of the leaf box of dimension 1 .. d-1 at depth 0, in a fixed order.
+
+    The order (axis patterns lower / upper / free in lexicographic order) depends only
+    on ``d`` and ``R``, so face indices into this tuple mean the same in every leaf.
+
+    Parameters
+    ----------
+    d : int
+        The dimension of the leaf box.
+    R : int
+        The template resolution: the leaf is ``[0, 2**R]^d`` in local units.
+
+    Returns
+    -------
+    tuple of Face
+        ``(lo, 0, free)`` for each face, ``lo`` a d-tuple of 0 and ``2**R`` and
+        ``free`` its 1 .. d-1 free axes in increasing order (cached per ``(d, R)``).
+    """
     out = []
     side = 1 << R
     for pattern in itertools.product((0, 1, 2), repeat=d):
@@ -102,7 +119,24 @@ def children(face: Face, R: int):
 
 
 def subdivision_faces(face: Face, R: int):
-    """Every face of dimension >= 1 of the depth+1 subdivision of ``face`` (incl. the children)."""
+    """Every face of dimension >= 1 of the depth+1 subdivision of ``face`` (incl. the children).
+
+    These are the faces a split face hands to the conformity rule: its ``2**k`` dyadic
+    children and all their faces of dimension 1 .. k-1 (corners are grid vertices and
+    need no rule).
+
+    Parameters
+    ----------
+    face : Face
+        ``(lo, depth, free)`` with ``depth < R`` and at least one free axis.
+    R : int
+        The template resolution.
+
+    Returns
+    -------
+    list of Face
+        The distinct faces, all at depth ``depth + 1``, in sorted tuple order.
+    """
     out = set()
     for ch in children(face, R):
         out.add(ch)
@@ -152,6 +186,30 @@ def face_code(lo, depth, free_mask, d: int, R: int):
     ``(., 2**d, (2**R + 1)**d)``: exact only while it fits int64, which
     :func:`face_code_fits` decides (with face balance ``R = d``, so up to d = 7);
     :func:`face_ids` and :class:`FaceIndex` are exact for every d.
+
+    Parameters
+    ----------
+    lo : (k, d) int array_like
+        Lowest corner of each face, in local units (0 .. ``2**R``).
+    depth : (k,) int array_like
+        Subdivision depth of each face (0 .. R).
+    free_mask : (k, d) bool array_like
+        The axes along which each face extends.
+    d : int
+        The dimension.
+    R : int
+        The template resolution.
+
+    Returns
+    -------
+    (k,) int64 ndarray
+        The codes; equal faces get equal codes, distinct faces distinct ones.
+
+    Raises
+    ------
+    ValueError
+        The codes of ``(d, R)`` do not fit int64 (:func:`face_code_fits` is False);
+        use :func:`face_ids`.
     """
     if not face_code_fits(d, R):
         raise ValueError(f"face codes for d={d}, R={R} do not fit int64; use face_ids")
@@ -173,6 +231,18 @@ def face_code_fits(d: int, R: int) -> bool:
     Depths run to R, free masks below ``2**d`` and corner coordinates to ``2**R``
     (``2**R + 1`` values per axis), so the largest code is
     ``(R + 1) 2**d (2**R + 1)**d - 1`` (exact Python integers here).
+
+    Parameters
+    ----------
+    d : int
+        The dimension.
+    R : int
+        The template resolution.
+
+    Returns
+    -------
+    bool
+        True when that largest code is at most ``2**63 - 1`` (cached per ``(d, R)``).
     """
     return (R + 1) * (1 << d) * ((1 << R) + 1) ** d - 1 <= int(np.iinfo(np.int64).max)
 
@@ -189,12 +259,28 @@ def face_rows(faces, d: int):
 
 
 def face_ids(*blocks, d: int, R: int):
-    """Exact int64 ids of the faces of several blocks ``(lo, depth, free_mask)``: equal
-    faces get equal ids, across blocks.  One id array per block.
+    """Exact int64 ids of the faces of several blocks, equal faces getting equal ids across blocks.
 
     The ids are :func:`face_code` where that fits int64 (one pass, no sort); else the
     ranks of the rows ``(depth, free mask, lo)`` (:func:`ndtree._keys.row_ids`,
-    exact at any width), so face identity stays exact in every dimension.
+    exact at any width), so face identity stays exact in every dimension.  Ranks
+    depend on the faces present, so ids are comparable only within one call: pass
+    every block to be matched together.
+
+    Parameters
+    ----------
+    *blocks : tuples ``(lo, depth, free_mask)``
+        Block ``i`` holds ``lo (k_i, d)`` int, ``depth (k_i,)`` int and
+        ``free_mask (k_i, d)`` bool, as for :func:`face_code`.
+    d : int
+        The dimension.
+    R : int
+        The template resolution.
+
+    Returns
+    -------
+    list of (k_i,) int64 ndarray
+        One id array per block, in the order of ``blocks``.
     """
     if face_code_fits(d, R):
         return [face_code(lo, depth, free, d, R) for lo, depth, free in blocks]
@@ -349,12 +435,30 @@ class TemplateBuilder:
 
 
 def orient_simplices(arr, pos):
-    """Make the simplices ``arr (s, d+1)`` over label positions ``pos (L, d)`` (doubled local
-    coordinates) positively oriented, in place, by swapping their first two labels.
+    """Make simplices positively oriented, in place, by swapping their first two labels.
 
-    A point apex is placed at its face's centre, which keeps every sign (each apex stays
-    inside the relative interior of the face it cones, on the same side of every facet
-    hyperplane it is coned over)."""
+    Orientation is decided on the labels' positions in doubled local coordinates
+    (integers, so the signs are exact).  A point apex is placed at its face's centre,
+    which keeps every sign (each apex stays inside the relative interior of the face it
+    cones, on the same side of every facet hyperplane it is coned over).
+
+    Parameters
+    ----------
+    arr : (s, d+1) int64 ndarray
+        Simplices as rows of label indices into ``pos``; rewritten in place.
+    pos : (L, d) int64 ndarray
+        Doubled local coordinates of each label.
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    RuntimeError
+        A simplex is degenerate (an internal error: the conformity rule never produces
+        flat simplices).
+    """
     det = _orient(pos[arr])
     if (det == 0).any():  # pragma: no cover - the rule never produces flat simplices
         raise RuntimeError("internal error: degenerate simplex in a leaf template")
