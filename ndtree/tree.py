@@ -47,6 +47,29 @@ def root_box(points: np.ndarray):
     faces ``root_lo + root_size`` lie on or beyond every point; the points
     attaining the minimum lie on the lower faces, and along an axis of largest
     extent the maximum lies on the upper face (Theorem 10: a single root box).
+
+    Parameters
+    ----------
+    points : (n, d) float64 ndarray
+        The input points, finite, ``n >= 1``.
+
+    Returns
+    -------
+    lo : (d,) float64 ndarray
+        The root cube's lowest corner.
+    size : float
+        Its side, positive and finite.
+
+    Raises
+    ------
+    ValueError
+        All points coincide (the cube would be empty), or the coordinate extent or
+        the cube's upper corner overflows float64.
+
+    References
+    ----------
+    Eppstein, "Approximating the minimum weight Steiner triangulation", Theorem 10
+    (one root box around all points).
     """
     lo = points.min(axis=0)
     hi = points.max(axis=0)
@@ -68,7 +91,26 @@ def root_box(points: np.ndarray):
 
 
 def floor_level(n: int) -> int:
-    """Level whose cells have side <= root_size / n: ``ceil(log2 n)`` (Section 3.1)."""
+    """Level whose cells have side <= root_size / n: ``ceil(log2 n)`` (Section 3.1).
+
+    With ``truncate=True`` cells at this level are never split, which bounds the
+    tree's depth; ``2**level >= n`` makes their side at most ``root_size / n``.
+
+    Parameters
+    ----------
+    n : int
+        The number of input points, ``n >= 1``.
+
+    Returns
+    -------
+    int
+        ``ceil(log2 n)``, computed exactly on integers; 0 for ``n = 1``.
+
+    References
+    ----------
+    Eppstein, "Approximating the minimum weight Steiner triangulation", Section 3.1
+    (truncating the tree at side root_size / n).
+    """
     return int(max(0, (int(n) - 1).bit_length()))
 
 
@@ -80,6 +122,24 @@ def template_resolution(dim: int, balance: str) -> int:
     another only along a k-face may be up to d - k levels larger (the face
     balance chain around that face), so edges split up to d - 2 times and
     vertices need d levels.
+
+    Parameters
+    ----------
+    dim : int
+        The dimension d.
+    balance : str
+        ``"full"`` or ``"face"`` (:data:`BALANCE_MODES`); any value other than
+        ``"full"`` is treated as face balance.
+
+    Returns
+    -------
+    int
+        R, the template resolution: 2 with full balance or for ``dim <= 2``, else ``dim``.
+
+    References
+    ----------
+    Eppstein, "Approximating the minimum weight Steiner triangulation", Section 3.2
+    (the strengthened, full balance).
     """
     if balance == "full" or dim <= 2:
         return 2
