@@ -159,7 +159,22 @@ class Tree:
 
 
 def unique_edges(simplices: np.ndarray) -> np.ndarray:
-    """Unique edges ``(E, 2)`` with ``i < j``, sorted, of a simplicial complex."""
+    """Unique edges ``(E, 2)`` with ``i < j``, sorted, of a simplicial complex.
+
+    Every pair of vertices of a simplex is an edge; each edge is listed once, however
+    many simplices share it.
+
+    Parameters
+    ----------
+    simplices : (M, k) int array_like
+        Rows of vertex indices (``k = d + 1`` for d-simplices), non-negative.
+
+    Returns
+    -------
+    (E, 2) intp ndarray
+        The distinct vertex pairs ``(i, j)``, ``i < j``, in lexicographic order; empty
+        when there are no simplices or ``k < 2``.
+    """
     simplices = np.asarray(simplices)
     k = simplices.shape[1] if simplices.ndim == 2 else 0
     if simplices.shape[0] == 0 or k < 2:
@@ -191,17 +206,36 @@ def unique_edges(simplices: np.ndarray) -> np.ndarray:
 
 
 def disk_edges(triangles: np.ndarray, n_vertices: int, boundary: np.ndarray):
-    """Edges ``(E, 2)``, ``i < j``, unsorted, of a positively oriented triangulation of a
-    disk that uses all ``n_vertices`` vertices and whose boundary, counter-clockwise, is
-    the vertex cycle ``boundary`` -- without a sort.
+    """Edges ``(E, 2)``, ``i < j``, unsorted, of a triangulated disk, found without a sort.
 
-    Each interior edge is a side of two triangles, once in each direction, so the
-    triangle sides ``i -> j`` with ``i < j`` list it exactly once; a boundary edge is a
-    side of one triangle only, in the cycle's direction, so the cycle's pairs with
-    ``i > j`` are the ones still missing.  Returns None (use :func:`unique_edges`) when
-    the counts disagree with a triangulated disk's -- Euler's ``E = V + T - 1`` and, as
+    The triangulation must be positively oriented, use all ``n_vertices`` vertices and
+    have as boundary, counter-clockwise, the vertex cycle ``boundary``.  Each interior
+    edge is a side of two triangles, once in each direction, so the triangle sides
+    ``i -> j`` with ``i < j`` list it exactly once; a boundary edge is a side of one
+    triangle only, in the cycle's direction, so the cycle's pairs with ``i > j`` are
+    the ones still missing.  Returns None (use :func:`unique_edges`) when the counts
+    disagree with a triangulated disk's -- Euler's ``E = V + T - 1`` and, as
     ``3 T = 2 E - B``, ``B = 2 V - T - 2`` boundary edges -- or the cycle repeats a
     vertex: then the input is not such a triangulation.
+
+    Parameters
+    ----------
+    triangles : (T, 3) int array_like
+        Positively oriented triangles, rows of vertex indices.
+    n_vertices : int
+        The number of vertices V; every index below it is used.
+    boundary : (B,) int array_like
+        The boundary's vertex cycle, counter-clockwise, each vertex once.
+
+    Returns
+    -------
+    (E, 2) intp ndarray or None
+        Each edge once as ``(i, j)`` with ``i < j``: first the triangle sides
+        ``i -> j`` with ``i < j`` (every triangle's side 0, then side 1, then side 2,
+        in triangle order), then the missing boundary edges in cycle order.  None
+        when ``triangles`` is not ``(T, 3)``, the cycle has fewer than 3 vertices or
+        repeats one, or the counts do not fit a triangulated disk (use
+        :func:`unique_edges` then).
     """
     T = np.asarray(triangles)
     if T.ndim != 2 or T.shape[1] != 3:
@@ -232,8 +266,26 @@ def disk_edges(triangles: np.ndarray, n_vertices: int, boundary: np.ndarray):
 
 
 def edge_lengths(points: np.ndarray, edges: np.ndarray, scale: float | None = None) -> np.ndarray:
-    """Euclidean lengths of ``edges``; computed in units of ``scale`` so that
-    coordinates near 1e-200 or 1e200 neither underflow nor overflow."""
+    """Euclidean lengths of ``edges``, computed in units of ``scale``.
+
+    Dividing the differences by ``scale`` before squaring keeps coordinates near
+    1e-200 or 1e200 from underflowing or overflowing.
+
+    Parameters
+    ----------
+    points : (N, d) float64 array_like
+        Vertex coordinates.
+    edges : (E, 2) int array_like
+        Rows of vertex indices into ``points``.
+    scale : float, optional
+        The unit of the computation; None means the largest coordinate extent of
+        ``points`` (1.0 when that is zero or not finite).
+
+    Returns
+    -------
+    (E,) float64 ndarray
+        ``|points[j] - points[i]|`` for each edge ``(i, j)``.
+    """
     points = np.asarray(points, dtype=np.float64)
     edges = np.asarray(edges)
     if scale is None:
