@@ -165,8 +165,8 @@ def _native_or_raise(build, pts, validate, exc):
 def _unscale(values, e, what, offset=0):
     """``values * 2**-e``, checked exact: raises :class:`NotRepresentable` naming the
     rows (plus ``offset``) whose value overflows or rounds."""
-    out = np.ldexp(values, -e)
-    with np.errstate(over="ignore"):
+    with np.errstate(over="ignore"):                 # overflow: refused just below
+        out = np.ldexp(values, -e)
         ok = np.isfinite(out) & (np.ldexp(out, e) == values)
     if out.ndim > 1:
         ok = ok.all(axis=tuple(range(1, out.ndim)))
@@ -241,7 +241,9 @@ def unscale_result(tri, original: np.ndarray, e: int):
     if dom is not None and hasattr(dom, "vertices"):
         V = _unscale(np.asarray(dom.vertices), e, "the vertices of the covered region (domain)")
         try:
-            tri.domain = type(dom)(V, scale=float(np.ldexp(dom.scale, -e)))
+            with np.errstate(over="ignore"):         # an infinite scale: ValueError below
+                scale = float(np.ldexp(dom.scale, -e))
+            tri.domain = type(dom)(V, scale=scale)
         except ValueError:
             raise NotRepresentable(
                 "the region the triangulation covers (its domain) has an extent beyond float64's "

@@ -163,7 +163,7 @@ class PolygonDomain(Domain):
         self.vertices = V
         self.dim = 2
         self.origin = V.min(axis=0)
-        with np.errstate(over="ignore"):      # inf: refused by the callers (ndtree._scale)
+        with np.errstate(over="ignore", invalid="ignore"):   # inf, nan: refused below
             ext = float(np.ptp(V, axis=0).max())
             self.scale = float(scale) if scale else (ext if ext > 0 else 1.0)
             X = (V - self.origin) / self.scale

@@ -155,7 +155,8 @@ class Frame:
             if row_cap is not None and S0 > 0:
                 # rectangles' near-right angles need the side above 2^-22 of the
                 # coordinates' magnitude (planar.angle_bounded.rectangles: float64 margin)
-                cap = max(cap, int(min(row_cap, width / (2.0 ** -22 * self.magnitude))))
+                floor = 2.0 ** -22 * self.magnitude      # 0 where 2**-22 of it underflows
+                cap = max(cap, int(min(row_cap, width / floor)) if floor > 0 else int(row_cap))
             m = max(1, int(np.ceil(min(width / S0, cap) + 2 * mu - 1e-12)) if S0 > 0 else 4 * n)
             m = min(m, cap)
             # one square fewer, slightly larger, may cover less area

@@ -103,7 +103,11 @@ def _largest(P, T, chunk, skip):
         cmin = 1.0
         for k in range(3):
             kp = (k + 2) % 3                       # the edge into corner k, reversed
-            c = -(ex[k] * ex[kp] + ey[k] * ey[kp]) / np.sqrt(ll[k] * ll[kp])
+            with np.errstate(invalid="ignore", divide="ignore"):
+                c = -(ex[k] * ex[kp] + ey[k] * ey[kp]) / np.sqrt(ll[k] * ll[kp])
+            # an angle float64 cannot measure here (its sides' squares underflow, as in
+            # subnormal arithmetic) counts as 180 degrees: the statistic never understates
+            c[np.isnan(c)] = -1.0
             cmin = min(cmin, float(c.min()))
         return cmin
 
