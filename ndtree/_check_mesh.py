@@ -23,9 +23,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._check_rows import group_rows, members
 from ._threads import run
 
-__all__ = ["facet_pass", "simplex_edges_keys", "BUCKET_ITEMS"]
+__all__ = ["facet_pass", "facet_rows_pass", "simplex_edges_keys", "BUCKET_ITEMS"]
 
 #: At most about this many keys are sorted at once (8 bytes each, plus owners).
 BUCKET_ITEMS = 1 << 22
@@ -129,6 +130,67 @@ def facet_pass(Ssorted: np.ndarray, tau: np.ndarray, n_vertices: int):
     if d == 2:
         edges = [(((j << shift) << b), (((j + 1) << shift) << b), k) for j, k in enumerate(edge_keys)]
     return boundary, multiple, same, edges
+
+
+def facet_rows_pass(Ssorted: np.ndarray, tau: np.ndarray, n_vertices: int):
+    """:func:`facet_pass` for vertex ids too wide to pack into one int64 key (d >= 4
+    with many vertices): the same buckets by the high bits of each facet's smallest
+    vertex id, so that every copy of a facet lands in one bucket and no bucket holds
+    much more than :data:`BUCKET_ITEMS` facets, each grouped as rows
+    (:func:`ndtree._check_rows.group_rows`, exact).
+
+    Parameters
+    ----------
+    Ssorted : (M, d + 1) int ndarray
+        The simplices' vertex rows, each sorted.
+    tau : (M,) uint8 ndarray
+        Side bits, as for :func:`facet_pass`.
+    n_vertices : int
+        Number of vertices (ids are below it).
+
+    Returns
+    -------
+    tuple
+        ``(boundary, multiple, same_side, None)`` as :func:`facet_pass`.
+    """
+    M, k1 = Ssorted.shape
+    d = k1 - 1
+    b = id_bits(n_vertices)
+    hb = 0
+    while hb < min(b, 15):
+        shift = b - hb
+        c0 = np.bincount(Ssorted[:, 0] >> shift, minlength=1 << hb)
+        c1 = np.bincount(Ssorted[:, 1] >> shift, minlength=1 << hb)
+        if int(np.max(d * c0 + c1)) <= BUCKET_ITEMS:
+            break
+        hb += 1
+    nb, shift = 1 << hb, b - hb
+    o0, st0 = _groups(Ssorted[:, 0], shift, nb)        # facets 1..d: smallest vertex in column 0
+    o1, st1 = _groups(Ssorted[:, 1], shift, nb)        # facet 0: in column 1
+    cols = np.arange(k1)
+
+    def bucket(j):
+        a, z = o0[st0[j]:st0[j + 1]], o1[st1[j]:st1[j + 1]]
+        if not len(a) and not len(z):
+            return None
+        F = np.concatenate([Ssorted[a][:, cols != k] for k in range(1, k1)] + [Ssorted[z][:, 1:]])
+        owner = np.concatenate([a] * d + [z]).astype(np.int64)
+        kk = np.concatenate([np.repeat(np.arange(1, k1), len(a)), np.zeros(len(z), np.int64)])
+        side = tau[owner] ^ (kk & 1).astype(np.uint8)
+        order, starts, counts = group_rows(F.astype(np.int64))
+        one = order[starts[counts == 1]]
+        multiple = np.unique(owner[members(order, counts, counts > 2)])
+        two = np.flatnonzero(counts == 2)
+        f1, f2 = order[starts[two]], order[starts[two] + 1]
+        bad = side[f1] == side[f2]
+        return owner[one], kk[one], multiple, np.stack([owner[f1[bad]], owner[f2[bad]]], axis=1)
+
+    found = [f for f in run(bucket, range(nb), work=M * k1 if nb > 1 else 0) if f is not None]
+    if not found:
+        return (np.empty(0, np.int64), np.empty(0, np.int64)), np.empty(0, np.int64), \
+            np.empty((0, 2), np.int64), None
+    cat = [np.concatenate([f[i] for f in found]) for i in range(4)]
+    return (cat[0], cat[1]), np.unique(cat[2]), cat[3], None
 
 
 def _facet_buckets(Ssorted, need, b):

@@ -29,7 +29,7 @@ import numpy as np
 
 from ._check_claims import check_angles, check_edges, check_leaves, check_squares
 from ._check_exact import CHUNK, orientation_and_det
-from ._check_mesh import facet_pass
+from ._check_mesh import facet_pass, facet_rows_pass
 from ._check_report import DEFECT_CODES, MAX_REPORTED, add_defect
 from ._check_rows import group_rows, members
 from ._check_tree import MAX_TREE_LEVEL, assert_valid_tree, balance_violations, check_tree  # noqa: F401
@@ -436,7 +436,7 @@ def _check_facets(out, P, S, Ssorted, orient, domain):
     tau ^= np.uint8(d & 1)
     res = facet_pass(Ssorted, tau, N) if M else None
     if res is None and M:
-        res = _facets_by_rows(Ssorted, tau)
+        res = facet_rows_pass(Ssorted, tau, N)
     if res is None:
         res = ((np.empty(0, np.int64), np.empty(0, np.int64)), np.empty(0, np.int64),
                np.empty((0, 2), np.int64), None)
@@ -473,27 +473,6 @@ def _check_facets(out, P, S, Ssorted, orient, domain):
         add_defect(out, "boundary-measure", f"boundary (d-1)-measure {area!r} != domain's "
                                          f"{domain.boundary_measure!r} (units of scale^(d-1))")
     return edge_buckets
-
-
-def _facets_by_rows(Ssorted, tau):
-    """:func:`ndtree._check_mesh.facet_pass` for vertex ids too wide to pack: facets
-    grouped as rows (exact, slower), same result."""
-    M, k1 = Ssorted.shape
-    d = k1 - 1
-    cols = np.arange(k1)
-    F = np.concatenate([Ssorted[:, cols != k] for k in range(k1)]).astype(np.int64)
-    kk = np.repeat(np.arange(k1), M)
-    owner = np.tile(np.arange(M), k1)
-    side = tau[owner] ^ (kk & 1).astype(np.uint8)
-    order, starts, counts = group_rows(F)
-    one = counts == 1
-    b = order[starts[one]]
-    multiple = np.unique(owner[members(order, counts, counts > 2)])
-    two = np.flatnonzero(counts == 2)
-    f1, f2 = order[starts[two]], order[starts[two] + 1]
-    bad = side[f1] == side[f2]
-    same = np.stack([owner[f1[bad]], owner[f2[bad]]], axis=1)
-    return (owner[b], kk[b]), multiple, same, None
 
 
 def _boundary_measure(P, Fb, domain):

@@ -902,3 +902,26 @@ def test_convex_polygon_holds_its_own_vertices_across_ulp_short_edges():
     assert not dom.contains(far[None]).any()
     side = V.mean(axis=0) + [0.01, -0.01]        # off the long side: outside
     assert not dom.contains(side[None]).any()
+
+
+# --- the facet pass for vertex ids too wide to pack (d >= 4 with many vertices)
+
+@pytest.mark.parametrize("d", [2, 3, 4])
+def test_facet_rows_pass_judges_as_the_packed_pass(d, monkeypatch):
+    """With the packed keys made impossible (``_KEY_BITS``) and buckets made tiny
+    (``BUCKET_ITEMS``), the row pass gives the same defects as the packed pass on a
+    valid triangulation and on each corruption: dropped, duplicated, folded."""
+    import ndtree
+    import ndtree._check_mesh as cm
+    P = np.random.default_rng(d).random((40 if d < 4 else 12, d))
+    tri = ndtree.triangulate(P, truncate=True)
+    S = tri.simplices
+    cases = {"valid": S, "dropped": S[1:], "duplicated": np.concatenate([S, S[5:6]]),
+             "flipped": np.concatenate([S[:3], S[3:4, [1, 0] + list(range(2, d + 1))], S[4:]])}
+    packed = {k: codes((tri.points, v)) for k, v in cases.items()}
+    monkeypatch.setattr(cm, "_KEY_BITS", 4)
+    monkeypatch.setattr(cm, "BUCKET_ITEMS", 64)
+    assert cm.facet_pass(np.sort(S, axis=1), np.zeros(len(S), np.uint8), len(tri.points)) is None
+    rows = {k: codes((tri.points, v)) for k, v in cases.items()}
+    assert rows == packed
+    assert rows["valid"] == set() and rows["dropped"] and rows["duplicated"] and rows["flipped"]
