@@ -151,6 +151,18 @@ def _edge_vectors(V, scale):
     return D * (np.ldexp(1.0, k) / scale) if k < 1000 else np.ldexp(D / scale, k)
 
 
+def _exact_area2(V, origin, scale):
+    """Twice the signed area of the polygon ``(V - origin) / scale``, computed exactly
+    (rationals) and rounded once: for a nearly flat polygon (a hull vertex 1e-17 off the
+    line of its neighbours) the float shoelace sum is all rounding, and its sign says
+    nothing."""
+    from fractions import Fraction
+    Q = [(Fraction(float(x)) - Fraction(float(origin[0])), Fraction(float(y)) - Fraction(float(origin[1])))
+         for x, y in V]
+    total = sum(Q[i - 1][0] * Q[i][1] - Q[i - 1][1] * Q[i][0] for i in range(len(Q)))
+    return float(total / (Fraction(float(scale)) ** 2))
+
+
 class PolygonDomain(Domain):
     """What every polygonal domain shares: counter-clockwise ``vertices (h, 2)``, the
     normalised frame, area, perimeter and the boundary tolerance
@@ -171,7 +183,10 @@ class PolygonDomain(Domain):
             raise ValueError(f"{what}: its extent {ext!r} has no float64 value at the scale "
                              f"{self.scale!r}; scale the vertices by a power of two (exact)")
         Xn = np.roll(X, -1, axis=0)
-        area2 = float(np.sum(X[:, 0] * Xn[:, 1] - X[:, 1] * Xn[:, 0]))
+        terms = X[:, 0] * Xn[:, 1] - X[:, 1] * Xn[:, 0]
+        area2 = float(np.sum(terms))
+        if not area2 > 4 * len(X) * np.finfo(np.float64).eps * float(np.sum(np.abs(terms))):
+            area2 = _exact_area2(V, self.origin, self.scale)   # nearly flat: rounding decides
         if not area2 > 0:
             raise ValueError("polygon vertices must be counter-clockwise with positive area")
         self.volume = area2 / 2
