@@ -1,0 +1,223 @@
+"""``planar.improve``: post-optimise any planar triangulation by local moves that keep
+every guarantee it had (Section 6 of the paper: "remove Steiner points" and "local
+optimization").
+
+Each round builds the mesh's incidences once (:class:`~planar.improve.topology.Topology`),
+picks an independent set of active Steiner vertices and applies, for each, its best
+valid move -- a half-edge collapse or a relocation
+(:mod:`planar.improve.vertex_moves`) -- then applies an independent set of
+length-decreasing flips (:mod:`planar.improve.flips`).  A vertex with no valid move
+sleeps until a move changes its star.  Every accepted move shortens the total edge
+length, so the result's length is at most the input's and the O(1) MWST bounds of
+the constructions (Theorems 3-5) survive; every new triangle keeps the angle bounds.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ndtree._progress import Progress
+
+from ..result import PlanarTriangulation, pow2_scale
+from .flips import flip_round
+from .geometry import AngleBounds, triple_angles
+from .select import independent_vertices
+from .topology import Topology
+from .vertex_moves import MoveContext, VertexMoves, best_per_vertex, collapse_moves, relocation_moves
+
+__all__ = ["improve", "VARIANT_BOUNDS", "MOVES"]
+
+#: The angle bounds each variant promises and ``improve`` keeps by default
+#: (Theorem 4: [36, 80]; Theorem 5: every angle below 90).
+VARIANT_BOUNDS = {"angle-bounded": AngleBounds(36.0, 80.0), "nonobtuse": AngleBounds(0.0, 90.0, hi_open=True)}
+
+#: The moves ``improve`` may use.
+MOVES = ("collapse", "relocate", "flip")
+
+#: Rounds after which ``improve`` stops even if moves remain (``max_rounds=None``).
+ROUND_CAP = 10_000
+
+
+def _bounds(tri, angles):
+    if angles is None:
+        return VARIANT_BOUNDS.get(tri.variant)
+    try:
+        lo, hi = (float(x) for x in angles)
+    except (TypeError, ValueError):
+        raise ValueError(f"angles must be a pair (lo, hi) in degrees, got {angles!r}") from None
+    if not (0.0 <= lo < hi <= 180.0):
+        raise ValueError(f"angles must satisfy 0 <= lo < hi <= 180, got ({lo:g}, {hi:g})")
+    return AngleBounds(lo, hi)
+
+
+def _check_input(tri, bounds, scale):
+    if not isinstance(tri, PlanarTriangulation):
+        raise ValueError(f"improve needs a PlanarTriangulation (a planar builder's result), got {type(tri).__name__}")
+    T = tri.simplices
+    if len(T) and (T.min() < 0 or T.max() >= len(tri.points)):
+        raise ValueError("triangles refer to vertices that do not exist")
+    if not np.all(np.isfinite(tri.points)):
+        bad = np.flatnonzero(~np.all(np.isfinite(tri.points), axis=1))
+        raise ValueError(f"points are not finite in rows {bad[:5].tolist()}")
+    a = T.ravel()
+    b = T[:, [1, 2, 0]].ravel()
+    nv = len(tri.points)
+    directed = np.unique(a.astype(np.int64) * nv + b)
+    if directed.size != a.size:
+        raise ValueError("not a triangulation: a directed edge occurs in two triangles "
+                         "(overlapping or inconsistently oriented triangles)")
+    if bounds is not None and len(T):
+        P = tri.points
+        ang = triple_angles(P[T[:, 0]], P[T[:, 1]], P[T[:, 2]], scale)
+        bad = np.flatnonzero(np.any(ang < bounds.lo, axis=1) | np.any(ang > bounds.hi_effective, axis=1))
+        if bad.size:
+            raise ValueError(f"the triangulation does not meet the angle bounds {bounds.describe()} "
+                             f"it is to keep: triangles {bad[:5].tolist()} (angles "
+                             f"{np.round(ang[bad[0]], 6).tolist()}); improve keeps bounds, it does not create them")
+
+
+def _apply_vertex_moves(P, T, moves: VertexMoves, active, topo):
+    """Write relocations and collapses; drop collapsed vertices and vanished triangles."""
+    rel = moves.u < 0
+    P[moves.v[rel]] = moves.at[rel]
+    col = ~rel
+    to = np.arange(len(P))
+    to[moves.v[col]] = moves.u[col]
+    T = to[T]
+    keep = (T[:, 0] != T[:, 1]) & (T[:, 1] != T[:, 2]) & (T[:, 2] != T[:, 0])
+    T = T[keep]
+    # the stars that changed wake up: the moved vertices' neighbours (and a relocated vertex)
+    _, w = topo.neighbours_of(moves.v)
+    active[w] = True
+    active[moves.v[rel]] = True
+    alive = np.ones(len(P), dtype=bool)
+    alive[moves.v[col]] = False
+    new_id = np.cumsum(alive) - 1
+    return P[alive], new_id[T], active[alive]
+
+
+def _stats_of(P, T, scale):
+    from ndtree.triangulation import unique_edges
+    E = unique_edges(T)
+    D = P[E[:, 1]] / scale - P[E[:, 0]] / scale
+    ang = triple_angles(P[T[:, 0]], P[T[:, 1]], P[T[:, 2]], scale) if len(T) else np.zeros((0, 3))
+    return (float(np.hypot(D[:, 0], D[:, 1]).sum()) * scale,
+            float(ang.min()) if ang.size else float("nan"), float(ang.max()) if ang.size else float("nan"))
+
+
+def _round(P, T, n, active, ctx, moves, salt):
+    """One round: vertex moves on an independent set, then flips.  Returns the new
+    ``P, T, active`` and the number of moves of each kind applied."""
+    topo = Topology(T, len(P))
+    steiner = np.arange(len(P)) >= n
+    eligible = active & steiner & ~topo.pinched
+    cand = independent_vertices(topo, eligible, salt)
+    parts = []
+    if "collapse" in moves:
+        parts.append(collapse_moves(P, topo, cand, ctx))
+    if "relocate" in moves:
+        parts.append(relocation_moves(P, topo, cand, ctx))
+    found = best_per_vertex(VertexMoves.concat(parts)) if parts else None
+    active[cand] = False                          # tried: asleep unless a move wakes them
+    counts = {"collapse": 0, "relocate": 0, "flip": 0}
+    if found is not None and len(found.v):
+        counts["collapse"] = int(np.count_nonzero(found.u >= 0))
+        counts["relocate"] = int(np.count_nonzero(found.u < 0))
+        P, T, active = _apply_vertex_moves(P, T, found, active, topo)
+    if "flip" in moves:
+        topo = Topology(T, len(P))
+        T_new, touched, _ = flip_round(P, T, topo, ctx)
+        counts["flip"] = int(np.count_nonzero(np.any(T_new != T, axis=1))) // 2
+        T = T_new
+        active[touched] = True
+    return P, T, active, counts, int(np.count_nonzero(eligible))
+
+
+def improve(tri, *, angles=None, time_limit=None, max_rounds=None, progress=None, moves=MOVES):
+    """Remove Steiner points and shorten edges of a planar triangulation, keeping every guarantee.
+
+    Moves (each accepted only when the mesh stays a valid triangulation of the same
+    region, every triangle it creates keeps the angle bounds, and the total edge
+    length strictly decreases): half-edge collapses of Steiner vertices, relocation
+    of interior Steiner vertices towards their neighbours' Fermat--Weber point, and
+    length-decreasing flips.  Input points (the first ``n_input`` rows) are never
+    moved or removed.  Section 6 of the paper proposes this post-processing.
+
+    Parameters
+    ----------
+    tri : PlanarTriangulation
+        Any planar result (every variant, ``delaunay``, ``greedy``, ``mwt_polygon``,
+        ``triangulate_convex_polygon``, ...); not modified.
+    angles : None or (lo, hi)
+        Angle bounds in degrees every triangle of the result keeps.  None: the
+        variant's own (angle-bounded [36, 80], nonobtuse below 90, none otherwise).
+        The input must already meet them.
+    time_limit : float or None
+        Stop after the round that exceeds this many seconds.
+    max_rounds : int or None
+        Stop after this many rounds (None: until no move applies).
+    progress : None, bool or callable
+        True draws a progress line on stderr; a callable gets each round's figures
+        (a dict); None or False is silent.
+    moves : sequence of str
+        A subset of :data:`MOVES`.
+
+    Returns
+    -------
+    PlanarTriangulation
+        A new triangulation with the same variant, domain and input points (bitwise);
+        ``stats`` holds ``steiner_before/after``, ``length_before/after``,
+        ``min/max_angle_before/after``, ``rounds``, the applied moves per kind and
+        ``improve_time``.
+
+    Raises
+    ------
+    ValueError
+        ``tri`` is not a planar triangulation, is structurally broken, or does not
+        meet the angle bounds it is to keep; ``angles`` or ``moves`` are malformed.
+    """
+    t0 = time.perf_counter()
+    bad_moves = set(moves) - set(MOVES)
+    if bad_moves:
+        raise ValueError(f"unknown moves {sorted(bad_moves)}; choose from {MOVES}")
+    bounds = _bounds(tri, angles)
+    scale = pow2_scale(tri.points) if isinstance(tri, PlanarTriangulation) else 1.0
+    _check_input(tri, bounds, scale)
+    n = tri.n_input
+    P = np.array(tri.points, dtype=np.float64)
+    T = np.array(tri.simplices, dtype=np.int64)
+    ctx = MoveContext(scale=scale, bounds=bounds, domain=tri.domain, n_input=n)
+    len0, lo0, hi0 = _stats_of(P, T, scale)
+    steiner0 = len(P) - n
+    active = np.ones(len(P), dtype=bool)
+    cap = ROUND_CAP if max_rounds is None else int(max_rounds)
+    bar = Progress(cap if max_rounds is not None else 0, label="improve") if progress is True else None
+    totals = {"collapse": 0, "relocate": 0, "flip": 0}
+    rounds = 0
+    while rounds < cap:
+        P, T, active, counts, tried = _round(P, T, n, active, ctx, moves, rounds)
+        rounds += 1
+        for k in totals:
+            totals[k] += counts[k]
+        info = {"round": rounds, "steiner": len(P) - n, "tried": tried, **counts}
+        if bar is not None:
+            bar.update(info=f"steiner {len(P) - n}, active {tried}")
+        elif callable(progress):
+            progress(info)
+        if tried == 0 and counts["flip"] == 0:
+            break
+        if time_limit is not None and time.perf_counter() - t0 > time_limit:
+            break
+    if bar is not None:
+        bar.close()
+    len1, lo1, hi1 = _stats_of(P, T, scale)
+    stats = dict(tri.stats)
+    stats.update(improved=True, steiner_before=steiner0, steiner_after=len(P) - n, length_before=len0,
+                 length_after=len1, min_angle_before=lo0, max_angle_before=hi0, min_angle_after=lo1,
+                 max_angle_after=hi1, rounds=rounds, moves=totals,
+                 angle_bounds=None if bounds is None else (bounds.lo, bounds.hi),
+                 improve_time=time.perf_counter() - t0, steiner=len(P) - n)
+    out = PlanarTriangulation(P, T, n, None, variant=tri.variant, stats=stats, domain=tri.domain, copy=False)
+    out.plane = tri.plane
+    return out

@@ -1,0 +1,75 @@
+"""The measures a local move is judged by: exact orientation, angles against the
+bounds the result must keep, and edge lengths, all on coordinate triples so that a
+moved vertex's candidate position is judged before it is written.
+
+Lengths and angles are computed on coordinates divided by one power of two for the
+whole mesh (:func:`planar.result.pow2_scale`: exact), so they neither overflow near
+float64's largest values nor lose bits near its smallest.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ndtree.predicates import orient2d
+
+__all__ = ["AngleBounds", "positive", "triple_angles", "angles_ok", "lengths"]
+
+#: Margin (degrees) under an open bound such as nonobtuse's ``< 90``: the float
+#: angle is accurate to ~1e-13 degrees, so an angle measured this far below the bound
+#: is below it exactly (the validator decides acuteness exactly).
+OPEN_MARGIN = 1e-7
+
+
+@dataclass(frozen=True)
+class AngleBounds:
+    """The angles every triangle a move creates must have: ``lo <= angle <= hi``
+    (``angle < hi`` when ``hi_open``; Theorem 4's [36, 80], Theorem 5's < 90)."""
+
+    lo: float
+    hi: float
+    hi_open: bool = False
+
+    @property
+    def hi_effective(self) -> float:
+        return self.hi - OPEN_MARGIN if self.hi_open else self.hi
+
+    def describe(self) -> str:
+        return f"[{self.lo:g}, {self.hi:g}{')' if self.hi_open else ']'} degrees"
+
+
+def positive(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """``(k,)`` bool: the triangles ``(A, B, C)`` (``(k, 2)`` each) turn strictly
+    counter-clockwise, decided exactly (:func:`ndtree.predicates.orient2d`)."""
+    if len(A) == 0:
+        return np.zeros(0, dtype=bool)
+    return orient2d(A, B, C) > 0
+
+
+def triple_angles(A: np.ndarray, B: np.ndarray, C: np.ndarray, scale: float) -> np.ndarray:
+    """``(k, 3)`` angles in degrees at ``A``, ``B``, ``C`` of the triangles they form,
+    by ``atan2(|cross|, dot)`` on the coordinates divided by ``scale`` (a power of two)."""
+    V = [np.asarray(X, dtype=np.float64) / scale for X in (A, B, C)]
+    out = np.empty((len(V[0]), 3))
+    for i in range(3):
+        a = V[(i + 1) % 3] - V[i]
+        b = V[(i + 2) % 3] - V[i]
+        cross = np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
+        dot = a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1]
+        out[:, i] = np.degrees(np.arctan2(cross, dot))
+    return out
+
+
+def angles_ok(A, B, C, bounds: AngleBounds | None, scale: float) -> np.ndarray:
+    """``(k,)`` bool: every angle of the triangles within ``bounds`` (all True without)."""
+    if bounds is None or len(A) == 0:
+        return np.ones(len(A), dtype=bool)
+    ang = triple_angles(A, B, C, scale)
+    return np.all(ang >= bounds.lo, axis=1) & np.all(ang <= bounds.hi_effective, axis=1)
+
+
+def lengths(A: np.ndarray, B: np.ndarray, scale: float) -> np.ndarray:
+    """``(k,)`` lengths ``|B - A|`` in units of ``scale``."""
+    D = np.asarray(B, dtype=np.float64) / scale - np.asarray(A, dtype=np.float64) / scale
+    return np.hypot(D[:, 0], D[:, 1])
