@@ -27,3 +27,6 @@ from .convex_polygon import (triangulate_convex_polygon, mwt_boundary_steiner, c
                              convex_polygon_sample)
 __all__ += ["triangulate_convex_polygon", "mwt_boundary_steiner", "conjecture_experiment",
             "convex_polygon_sample"]
+# --- post-optimisation (Section 6: remove Steiner points, local optimisation)
+from .local_moves import improve
+__all__ += ["improve"]

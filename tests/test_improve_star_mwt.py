@@ -1,4 +1,4 @@
-"""planar.improve.star_mwt: minimum weight re-triangulation of star polygons.
+"""planar.local_moves.star_mwt: minimum weight re-triangulation of star polygons.
 
 The oracle is written here independently of the vectorised code: it enumerates every
 triangulation of a small polygon combinatorially and keeps those whose triangles are
@@ -20,7 +20,7 @@ import pytest
 from ndtree.predicates import orient2d
 from planar import SimplePolygon, check, mwt_polygon
 from planar.result import PlanarTriangulation, triangle_angles
-from planar.improve.star_mwt import polygon_mwt, polygon_mwt_batch, valid_diagonals
+from planar.local_moves.star_mwt import polygon_mwt, polygon_mwt_batch, valid_diagonals
 
 
 # ----------------------------------------------------------------------------- exact oracle

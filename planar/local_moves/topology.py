@@ -4,7 +4,7 @@ sorted table of the undirected edges for membership queries.
 
 Built from scratch once per round by two sorts over the corners, so a round's
 moves always see a consistent mesh; the moves of one round are chosen with disjoint
-stars (:mod:`planar.improve.select`), so none of them invalidates another's view.
+stars (:mod:`planar.local_moves.select`), so none of them invalidates another's view.
 """
 from __future__ import annotations
 

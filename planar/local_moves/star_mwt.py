@@ -346,7 +346,7 @@ def polygon_mwt_batch(points, polygons, *, angles=None, max_size=16):
     Examples
     --------
     >>> import numpy as np
-    >>> from planar.improve.star_mwt import polygon_mwt_batch
+    >>> from planar.local_moves.star_mwt import polygon_mwt_batch
     >>> P = np.array([[0, 0], [2, 0], [2, 1], [0, 1]], dtype=float)
     >>> cost, tris, ok = polygon_mwt_batch(P, [[0, 1, 2, 3]])
     >>> round(float(cost[0]), 6), tris[0].tolist(), ok.tolist()
@@ -456,7 +456,7 @@ def polygon_mwt(points, polygons, *, angles=None, max_size=16):
     Examples
     --------
     >>> import numpy as np
-    >>> from planar.improve.star_mwt import polygon_mwt
+    >>> from planar.local_moves.star_mwt import polygon_mwt
     >>> P = np.array([[0, 0], [2, 0], [2, 1], [0, 1], [1, -1]], dtype=float)
     >>> cost, tris, ok = polygon_mwt(P, [[0, 1, 2], [0, 4, 1, 2, 3]])
     >>> [t.tolist() for t in tris]

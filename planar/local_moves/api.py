@@ -2,11 +2,11 @@
 every guarantee it had (Section 6 of the paper: "remove Steiner points" and "local
 optimization").
 
-Each round builds the mesh's incidences once (:class:`~planar.improve.topology.Topology`),
+Each round builds the mesh's incidences once (:class:`~planar.local_moves.topology.Topology`),
 picks an independent set of active Steiner vertices and applies, for each, its best
 valid move -- a half-edge collapse or a relocation
-(:mod:`planar.improve.vertex_moves`) -- then applies an independent set of
-length-decreasing flips (:mod:`planar.improve.flips`).  A vertex with no valid move
+(:mod:`planar.local_moves.vertex_moves`) -- then applies an independent set of
+length-decreasing flips (:mod:`planar.local_moves.flips`).  A vertex with no valid move
 sleeps until a move changes its star.  Every accepted move shortens the total edge
 length, so the result's length is at most the input's and the O(1) MWST bounds of
 the constructions (Theorems 3-5) survive; every new triangle keeps the angle bounds.
