@@ -22,7 +22,9 @@ from ndtree._progress import Progress
 from ..result import PlanarTriangulation, pow2_scale
 from .flips import flip_round
 from .geometry import AngleBounds, triple_angles
-from .select import independent_vertices
+from .merges import merge_moves
+from .removal import MAX_LINK, removal_moves
+from .select import independent_vertices, non_conflicting
 from .topology import Topology
 from .vertex_moves import MoveContext, VertexMoves, best_per_vertex, collapse_moves, relocation_moves
 
@@ -33,7 +35,11 @@ __all__ = ["improve", "VARIANT_BOUNDS", "MOVES"]
 VARIANT_BOUNDS = {"angle-bounded": AngleBounds(36.0, 80.0), "nonobtuse": AngleBounds(0.0, 90.0, hi_open=True)}
 
 #: The moves ``improve`` may use.
-MOVES = ("collapse", "relocate", "flip")
+MOVES = ("collapse", "remove", "relocate", "merge", "flip")
+
+#: The phases of ``improve`` as ``(moves, round cap or None)``: one, every move at once
+#: (a relocation between removals opens room for the next merge).
+PHASES = ((MOVES, None),)
 
 #: Rounds after which ``improve`` stops even if moves remain (``max_rounds=None``).
 ROUND_CAP = 10_000
@@ -77,18 +83,23 @@ def _check_input(tri, bounds, scale):
                              f"{np.round(ang[bad[0]], 6).tolist()}); improve keeps bounds, it does not create them")
 
 
-def _apply_vertex_moves(P, T, moves: VertexMoves, active, topo):
-    """Write relocations and collapses; drop collapsed vertices and vanished triangles."""
-    rel = moves.u < 0
+def _apply_vertex_moves(P, T, moves: VertexMoves, new_tris, active, topo):
+    """Write relocations, collapses and removals (whose new triangles are ``new_tris``,
+    padded with -1); drop the deleted vertices and the triangles that vanish."""
+    rel = moves.u == -1
     P[moves.v[rel]] = moves.at[rel]
-    col = ~rel
+    P[moves.u[moves.relocate_u]] = moves.at[moves.relocate_u]
+    col = moves.u >= 0
     to = np.arange(len(P))
     to[moves.v[col]] = moves.u[col]
+    to[moves.v[moves.u == -2]] = -1                 # a removed vertex's star is replaced
     T = to[T]
-    keep = (T[:, 0] != T[:, 1]) & (T[:, 1] != T[:, 2]) & (T[:, 2] != T[:, 0])
-    T = T[keep]
+    keep = (T[:, 0] != T[:, 1]) & (T[:, 1] != T[:, 2]) & (T[:, 2] != T[:, 0]) & (T.min(axis=1) >= 0)
+    add = new_tris.reshape(-1, 3)
+    T = np.concatenate([T[keep], add[add[:, 0] >= 0]])
+    col = moves.u != -1
     # the stars that changed wake up: the moved vertices' neighbours (and a relocated vertex)
-    _, w = topo.neighbours_of(moves.v)
+    _, w = topo.neighbours_of(np.concatenate([moves.v, moves.u[moves.relocate_u]]))
     active[w] = True
     active[moves.v[rel]] = True
     alive = np.ones(len(P), dtype=bool)
@@ -118,13 +129,27 @@ def _round(P, T, n, active, ctx, moves, salt):
         parts.append(collapse_moves(P, topo, cand, ctx))
     if "relocate" in moves:
         parts.append(relocation_moves(P, topo, cand, ctx))
+    if "merge" in moves:
+        parts.append(merge_moves(P, topo, cand, ctx))
+    rem_tris = np.zeros((0, MAX_LINK - 2, 3), dtype=np.int64)
+    if "remove" in moves:
+        rem, rem_tris = removal_moves(P, topo, cand, ctx)
+        parts.append(rem)
     found = best_per_vertex(VertexMoves.concat(parts)) if parts else None
-    active[cand] = False                          # tried: asleep unless a move wakes them
-    counts = {"collapse": 0, "relocate": 0, "flip": 0}
     if found is not None and len(found.v):
-        counts["collapse"] = int(np.count_nonzero(found.u >= 0))
-        counts["relocate"] = int(np.count_nonzero(found.u < 0))
-        P, T, active = _apply_vertex_moves(P, T, found, active, topo)
+        found = found.subset(non_conflicting(topo, found.v, np.where(found.relocate_u, found.u, -1), found.gain))
+        row = np.full(len(P), -1)
+        row[parts[-1].v] = np.arange(len(parts[-1].v))      # removals are the last part
+        pick = found.v[found.u == -2]
+        rem_tris = rem_tris[row[pick]]
+    active[cand] = False                          # tried: asleep unless a move wakes them
+    counts = dict.fromkeys(MOVES, 0)
+    if found is not None and len(found.v):
+        counts["merge"] = int(np.count_nonzero(found.relocate_u))
+        counts["collapse"] = int(np.count_nonzero(found.u >= 0)) - counts["merge"]
+        counts["relocate"] = int(np.count_nonzero(found.u == -1))
+        counts["remove"] = int(np.count_nonzero(found.u == -2))
+        P, T, active = _apply_vertex_moves(P, T, found, rem_tris, active, topo)
     if "flip" in moves:
         topo = Topology(T, len(P))
         T_new, touched, _ = flip_round(P, T, topo, ctx)
@@ -132,6 +157,38 @@ def _round(P, T, n, active, ctx, moves, salt):
         T = T_new
         active[touched] = True
     return P, T, active, counts, int(np.count_nonzero(eligible))
+
+
+class _Run:
+    """The rounds of one ``improve`` call: limits, totals and progress reports."""
+
+    def __init__(self, n, ctx, cap, time_limit, t0, bar, progress):
+        self.n, self.ctx, self.cap, self.time_limit, self.t0 = n, ctx, cap, time_limit, t0
+        self.bar, self.progress = bar, progress
+        self.totals = dict.fromkeys(MOVES, 0)
+        self.rounds = 0
+
+    def out_of_time(self):
+        return self.time_limit is not None and time.perf_counter() - self.t0 > self.time_limit
+
+    def phase(self, P, T, moves, phase_cap):
+        """Rounds of ``moves`` until none applies (every vertex asleep, no flip), or a limit."""
+        active = np.ones(len(P), dtype=bool)
+        for _ in range(phase_cap or self.cap):
+            if self.rounds >= self.cap or self.out_of_time():
+                break
+            P, T, active, counts, tried = _round(P, T, self.n, active, self.ctx, moves, self.rounds)
+            self.rounds += 1
+            for k in counts:
+                self.totals[k] += counts[k]
+            info = {"round": self.rounds, "steiner": len(P) - self.n, "tried": tried, **counts}
+            if self.bar is not None:
+                self.bar.update(info=f"steiner {len(P) - self.n}, active {tried}")
+            elif callable(self.progress):
+                self.progress(info)
+            if tried == 0 and counts["flip"] == 0:
+                break
+        return P, T
 
 
 def improve(tri, *, angles=None, time_limit=None, max_rounds=None, progress=None, moves=MOVES):
@@ -190,27 +247,16 @@ def improve(tri, *, angles=None, time_limit=None, max_rounds=None, progress=None
     ctx = MoveContext(scale=scale, bounds=bounds, domain=tri.domain, n_input=n)
     len0, lo0, hi0 = _stats_of(P, T, scale)
     steiner0 = len(P) - n
-    active = np.ones(len(P), dtype=bool)
     cap = ROUND_CAP if max_rounds is None else int(max_rounds)
     bar = Progress(cap if max_rounds is not None else 0, label="improve") if progress is True else None
-    totals = {"collapse": 0, "relocate": 0, "flip": 0}
-    rounds = 0
-    while rounds < cap:
-        P, T, active, counts, tried = _round(P, T, n, active, ctx, moves, rounds)
-        rounds += 1
-        for k in totals:
-            totals[k] += counts[k]
-        info = {"round": rounds, "steiner": len(P) - n, "tried": tried, **counts}
-        if bar is not None:
-            bar.update(info=f"steiner {len(P) - n}, active {tried}")
-        elif callable(progress):
-            progress(info)
-        if tried == 0 and counts["flip"] == 0:
-            break
-        if time_limit is not None and time.perf_counter() - t0 > time_limit:
-            break
+    run = _Run(n, ctx, cap, time_limit, t0, bar, progress)
+    for phase, phase_cap in PHASES:
+        chosen = tuple(m for m in moves if m in phase)
+        if chosen:
+            P, T = run.phase(P, T, chosen, phase_cap)
     if bar is not None:
         bar.close()
+    totals, rounds = run.totals, run.rounds
     len1, lo1, hi1 = _stats_of(P, T, scale)
     stats = dict(tri.stats)
     stats.update(improved=True, steiner_before=steiner0, steiner_after=len(P) - n, length_before=len0,

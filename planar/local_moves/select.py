@@ -8,7 +8,11 @@ import numpy as np
 
 from .topology import Topology
 
-__all__ = ["hashed_priority", "independent_vertices"]
+__all__ = ["hashed_priority", "independent_vertices", "non_conflicting", "LUBY_PASSES"]
+
+#: Passes of Luby's rule per round: each adds the local maxima among the vertices not
+#: yet chosen or next to a chosen one; a few passes come close to a maximal set.
+LUBY_PASSES = 3
 
 
 def hashed_priority(ids: np.ndarray, salt: int) -> np.ndarray:
@@ -23,7 +27,7 @@ def hashed_priority(ids: np.ndarray, salt: int) -> np.ndarray:
 
 
 def independent_vertices(topo: Topology, eligible: np.ndarray, salt: int) -> np.ndarray:
-    """The eligible vertices whose priority exceeds every eligible neighbour's.
+    """An independent set of eligible vertices: local maxima of hashed priorities.
 
     Parameters
     ----------
@@ -39,8 +43,56 @@ def independent_vertices(topo: Topology, eligible: np.ndarray, salt: int) -> np.
     (k,) int64
         The selected vertices, increasing; no two share an edge.
     """
-    prio = np.full(topo.nv, -1, dtype=np.int64)
     ids = np.flatnonzero(eligible)
+    prio = np.full(topo.nv, -1, dtype=np.int64)
     prio[ids] = hashed_priority(ids, salt)
-    best = topo.neighbour_max(prio)
-    return ids[prio[ids] > best[ids]]
+    chosen = np.zeros(topo.nv, dtype=bool)
+    for _ in range(LUBY_PASSES):          # each pass adds the local maxima among the rest
+        best = topo.neighbour_max(prio)
+        pick = ids[(prio[ids] >= 0) & (prio[ids] > best[ids])]
+        if not pick.size:
+            break
+        chosen[pick] = True
+        blocked = np.zeros(topo.nv, dtype=np.int64)
+        blocked[pick] = 1
+        prio[pick] = -1
+        prio[ids[topo.neighbour_max(blocked)[ids] > 0]] = -1      # neighbours of the chosen drop out
+    return np.flatnonzero(chosen)
+
+
+def non_conflicting(topo: Topology, first: np.ndarray, second: np.ndarray, gain: np.ndarray) -> np.ndarray:
+    """Which moves to apply together: a move whose vertices (``first``, and ``second``
+    where it is >= 0) are adjacent to or shared with a better move's is dropped.
+
+    The kept moves' vertex sets are pairwise non-adjacent, so the triangles each move
+    rewrites (the stars of its vertices) are disjoint and no move changes what
+    another was judged on.  Rule: a move is kept when its rank is the best among the
+    moves touching any vertex in the closed neighbourhood of each of its vertices.
+
+    Parameters
+    ----------
+    topo : Topology
+        The mesh's incidences.
+    first, second : (k,) int64
+        Each move's vertices (``second`` -1 where a move changes one star only).
+    gain : (k,) float64
+        Larger is better; ties broken by position.
+
+    Returns
+    -------
+    (k,) bool
+        The moves to apply.
+    """
+    k = len(first)
+    if not k:
+        return np.zeros(0, dtype=bool)
+    prio = np.empty(k, dtype=np.int64)
+    prio[np.lexsort((np.arange(k), -gain))] = np.arange(k, 0, -1)
+    best = np.full(topo.nv, -1, dtype=np.int64)
+    np.maximum.at(best, first, prio)
+    two = second >= 0
+    np.maximum.at(best, second[two], prio[two])
+    claim = np.maximum(best, topo.neighbour_max(best))
+    keep = claim[first] == prio
+    keep[two] &= claim[second[two]] == prio[two]
+    return keep

@@ -30,7 +30,7 @@ from .geometry import AngleBounds, angles_ok, lengths, positive
 from .topology import Topology
 
 __all__ = ["MoveContext", "VertexMoves", "collapse_moves", "relocation_moves", "best_per_vertex",
-           "GAIN_RTOL", "RELOCATION_STEPS", "RELOCATION_RTOL"]
+           "empty_moves", "GAIN_RTOL", "RELOCATION_STEPS", "RELOCATION_RTOL"]
 
 #: A move must shorten the edges it touches by more than this fraction of their
 #: length: rounding in the lengths (a few ulps each) never makes a loss look like a gain.
@@ -60,16 +60,26 @@ class MoveContext:
 @dataclass
 class VertexMoves:
     """Candidate moves, one row each: vertex ``v``, collapse target ``u`` (-1 for a
-    relocation), new position ``at (k, 2)`` (relocations), and the length ``gain``."""
+    relocation of ``v``), new position ``at (k, 2)`` (of ``v`` for a relocation, of ``u``
+    where ``relocate_u``: a merge, :mod:`planar.local_moves.merges`), the length ``gain``."""
 
     v: np.ndarray
     u: np.ndarray
     at: np.ndarray
     gain: np.ndarray
+    relocate_u: np.ndarray = None
+
+    def __post_init__(self):
+        if self.relocate_u is None:
+            self.relocate_u = np.zeros(len(self.v), dtype=bool)
 
     @classmethod
     def concat(cls, parts):
-        return cls(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("v", "u", "at", "gain")))
+        return cls(*(np.concatenate([getattr(p, f) for p in parts])
+                     for f in ("v", "u", "at", "gain", "relocate_u")))
+
+    def subset(self, idx):
+        return VertexMoves(self.v[idx], self.u[idx], self.at[idx], self.gain[idx], self.relocate_u[idx])
 
 
 def _boundary_allowed(P, topo, v, u, pe, a, b, ctx):
@@ -133,7 +143,7 @@ def collapse_moves(P: np.ndarray, topo: Topology, cand: np.ndarray, ctx: MoveCon
     v, u = v[keep], u[keep]
     npair = len(v)
     if not npair:
-        return _empty()
+        return empty_moves()
     # the star's triangles with u for v: the ones on uv vanish, the rest must stay CCW
     pe, corner = topo.corners_of(v)
     a, b, uu = topo.corner_next[corner], topo.corner_prev[corner], u[pe]
@@ -181,7 +191,7 @@ def relocation_moves(P: np.ndarray, topo: Topology, cand: np.ndarray, ctx: MoveC
     """
     cand = cand[~topo.on_boundary[cand]]
     if not cand.size:
-        return _empty()
+        return empty_moves()
     s = ctx.scale
     owner, w = topo.neighbours_of(cand)
     X = P[cand] / s
@@ -214,13 +224,13 @@ def best_per_vertex(moves: VertexMoves) -> VertexMoves:
     """The move of largest gain for each vertex (ties: the smallest target id)."""
     if not len(moves.v):
         return moves
-    order = np.lexsort((moves.u, -moves.gain, moves.v))
+    order = np.lexsort((moves.relocate_u, moves.u, -moves.gain, moves.v))
     first = np.ones(order.size, dtype=bool)
     first[1:] = moves.v[order][1:] != moves.v[order][:-1]
-    pick = order[first]
-    return VertexMoves(moves.v[pick], moves.u[pick], moves.at[pick], moves.gain[pick])
+    return moves.subset(order[first])
 
 
-def _empty() -> VertexMoves:
+def empty_moves() -> VertexMoves:
+    """No moves."""
     z = np.zeros(0, dtype=np.int64)
     return VertexMoves(z, z.copy(), np.zeros((0, 2)), np.zeros(0))

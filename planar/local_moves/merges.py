@@ -1,0 +1,119 @@
+"""Collapse with relocation of the survivor: a Steiner vertex ``v`` collapses into an
+interior Steiner neighbour ``u`` and ``u`` moves to a new point ``p``, so the merged
+star -- ``u``'s and ``v``'s triangles but the two on ``uv`` -- is re-centred.
+
+Angle-bounded meshes need this move: their tiles (Theorem 4, Fig. 6) leave no room
+for a plain collapse (every fan from a neighbour has an angle outside [36, 80]),
+while a merged star centred between the two often has all its angles inside.  The
+move is valid when every triangle of the merged star turns strictly
+counter-clockwise about ``p`` (decided exactly: ``p`` then lies in the kernel of the
+merged link polygon) and the link condition holds; it is accepted when every such
+triangle keeps the angle bounds and the total edge length strictly decreases.
+
+The positions tried for ``p``: the midpoint of ``uv``, the centroid of the merged
+link, and a Weiszfeld step from the midpoint towards the link's Fermat--Weber point
+(the point of least total distance to the link, which the length counts).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .geometry import angles_ok, lengths, positive
+from .topology import Topology
+from .vertex_moves import GAIN_RTOL, MoveContext, VertexMoves, empty_moves
+
+__all__ = ["merge_moves"]
+
+
+def _pairs(topo: Topology, cand: np.ndarray, n_input: int):
+    """Candidate ``(v, u)``: ``v`` in ``cand`` interior, ``u`` an interior Steiner neighbour."""
+    cand = cand[~topo.on_boundary[cand]]
+    owner, u = topo.neighbours_of(cand)
+    v = cand[owner]
+    keep = (u >= n_input) & ~topo.on_boundary[u] & ~topo.pinched[u]
+    return v[keep], u[keep]
+
+
+def _merged_star(topo, v, u):
+    """The triangles of the merged star as ``(pair, a, b)`` (the triangle ``(p, a, b)``),
+    and the number of triangles on ``uv`` per pair (1 or 2 inside)."""
+    pv, cv = topo.corners_of(v)
+    pu, cu = topo.corners_of(u)
+    pair = np.concatenate([pv, pu])
+    a = np.concatenate([topo.corner_next[cv], topo.corner_next[cu]])
+    b = np.concatenate([topo.corner_prev[cv], topo.corner_prev[cu]])
+    other = np.concatenate([u[pv], v[pu]])
+    gone = (a == other) | (b == other)
+    shared = np.bincount(pv, weights=gone[:pv.size], minlength=len(v))
+    live = ~gone
+    return pair[live], a[live], b[live], shared
+
+
+def _link(topo, v, u):
+    """The merged link as ``(pair, w)`` (each vertex once), the link condition per pair,
+    and the length of the edges the merge removes (``v``'s, ``u``'s, ``uv`` once)."""
+    pv, wv = topo.neighbours_of(v)
+    pu, wu = topo.neighbours_of(u)
+    from_v = wv != u[pv]
+    from_u = (wu != v[pu]) & ~topo.has_edge(v[pu], wu)       # common neighbours listed once, from v
+    common = np.bincount(pv[from_v], weights=topo.has_edge(u[pv[from_v]], wv[from_v]), minlength=len(v))
+    pair = np.concatenate([pv[from_v], pu[from_u]])
+    w = np.concatenate([wv[from_v], wu[from_u]])
+    return pair, w, common, (pv, wv, pu, wu)
+
+
+def _positions(P, v, u, pair, w, scale):
+    """``(K, k, 2)`` candidate positions for the survivor, in input units."""
+    k = len(v)
+    M = (P[v] / scale + P[u] / scale) / 2
+    W = P[w] / scale
+    cnt = np.bincount(pair, minlength=k)
+    C = np.stack([np.bincount(pair, weights=W[:, i], minlength=k) for i in range(2)], 1) / cnt[:, None]
+    dist = np.hypot(*(W - M[pair]).T)
+    inv = 1.0 / np.maximum(dist, np.finfo(float).tiny)
+    F = np.stack([np.bincount(pair, weights=inv * W[:, i], minlength=k) for i in range(2)], 1)
+    F /= np.bincount(pair, weights=inv, minlength=k)[:, None]
+    return np.stack([M, C, F]) * scale
+
+
+def merge_moves(P: np.ndarray, topo: Topology, cand: np.ndarray, ctx: MoveContext) -> VertexMoves:
+    """Every valid length-decreasing merge of a vertex of ``cand`` into a neighbour.
+
+    Parameters
+    ----------
+    P : (nv, 2) float64
+        Vertex coordinates.
+    topo : Topology
+        The mesh's incidences.
+    cand : (k,) int64
+        Steiner vertices to try, pairwise non-adjacent (boundary ones are skipped).
+    ctx : MoveContext
+        Scale, bounds.
+
+    Returns
+    -------
+    VertexMoves
+        The valid merges ``(v, u, p)`` (``relocate_u`` set), the best position per pair.
+    """
+    v, u = _pairs(topo, cand, ctx.n_input)
+    if not len(v):
+        return empty_moves()
+    s = ctx.scale
+    tp, a, b, shared = _merged_star(topo, v, u)
+    lp, w, common, (pv, wv, pu, wu) = _link(topo, v, u)
+    link_ok = common == shared
+    removed = (np.bincount(pv, weights=lengths(P[v[pv]], P[wv], s), minlength=len(v))
+               + np.bincount(pu, weights=lengths(P[u[pu]], P[wu], s), minlength=len(v))
+               - lengths(P[v], P[u], s))
+    best_gain = np.zeros(len(v))
+    best_at = np.zeros((len(v), 2))
+    for Q in _positions(P, v, u, lp, w, s):
+        ok = positive(Q[tp], P[a], P[b]) & angles_ok(Q[tp], P[a], P[b], ctx.bounds, s)
+        valid = link_ok & (np.bincount(tp, weights=~ok, minlength=len(v)) == 0)
+        added = np.bincount(lp, weights=lengths(Q[lp], P[w], s), minlength=len(v))
+        gain = removed - added
+        take = valid & (gain > GAIN_RTOL * (removed + added)) & (gain > best_gain)
+        best_gain[take] = gain[take]
+        best_at[take] = Q[take]
+    sel = np.flatnonzero(best_gain > 0)
+    return VertexMoves(v[sel], u[sel], best_at[sel], best_gain[sel], np.ones(sel.size, dtype=bool))
