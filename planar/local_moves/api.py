@@ -58,8 +58,6 @@ def _bounds(tri, angles):
 
 
 def _check_input(tri, bounds, scale):
-    if not isinstance(tri, PlanarTriangulation):
-        raise ValueError(f"improve needs a PlanarTriangulation (a planar builder's result), got {type(tri).__name__}")
     T = tri.simplices
     if len(T) and (T.min() < 0 or T.max() >= len(tri.points)):
         raise ValueError("triangles refer to vertices that do not exist")
@@ -175,7 +173,7 @@ class _Run:
         """Rounds of ``moves`` until none applies (every vertex asleep, no flip), or a limit."""
         active = np.ones(len(P), dtype=bool)
         for _ in range(phase_cap or self.cap):
-            if self.rounds >= self.cap or self.out_of_time():
+            if self.rounds >= self.cap or (self.rounds and self.out_of_time()):
                 break
             P, T, active, counts, tried = _round(P, T, self.n, active, self.ctx, moves, self.rounds)
             self.rounds += 1
@@ -238,8 +236,10 @@ def improve(tri, *, angles=None, time_limit=None, max_rounds=None, progress=None
     bad_moves = set(moves) - set(MOVES)
     if bad_moves:
         raise ValueError(f"unknown moves {sorted(bad_moves)}; choose from {MOVES}")
+    if not isinstance(tri, PlanarTriangulation):
+        raise ValueError(f"improve needs a PlanarTriangulation (a planar builder's result), got {type(tri).__name__}")
     bounds = _bounds(tri, angles)
-    scale = pow2_scale(tri.points) if isinstance(tri, PlanarTriangulation) else 1.0
+    scale = pow2_scale(tri.points)
     _check_input(tri, bounds, scale)
     n = tri.n_input
     P = np.array(tri.points, dtype=np.float64)
