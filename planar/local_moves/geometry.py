@@ -40,16 +40,40 @@ class AngleBounds:
 
 
 def positive(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
-    """``(k,)`` bool: the triangles ``(A, B, C)`` (``(k, 2)`` each) turn strictly
-    counter-clockwise, decided exactly (:func:`ndtree.predicates.orient2d`)."""
+    """Whether the triangles ``(A, B, C)`` turn strictly counter-clockwise, decided
+    exactly (:func:`ndtree.predicates.orient2d`): the validity test of every move.
+
+    Parameters
+    ----------
+    A, B, C : (k, 2) float64
+        The corners.
+
+    Returns
+    -------
+    (k,) bool
+    """
     if len(A) == 0:
         return np.zeros(0, dtype=bool)
     return orient2d(A, B, C) > 0
 
 
 def triple_angles(A: np.ndarray, B: np.ndarray, C: np.ndarray, scale: float) -> np.ndarray:
-    """``(k, 3)`` angles in degrees at ``A``, ``B``, ``C`` of the triangles they form,
-    by ``atan2(|cross|, dot)`` on the coordinates divided by ``scale`` (a power of two)."""
+    """The angles of the triangles ``(A, B, C)`` in degrees, by ``atan2(|cross|, dot)``
+    on the coordinates divided by ``scale`` (a power of two: exact), as
+    :func:`planar.result.triangle_angles` measures them.
+
+    Parameters
+    ----------
+    A, B, C : (k, 2) float64
+        The corners.
+    scale : float
+        A power of two near the coordinates' magnitude.
+
+    Returns
+    -------
+    (k, 3) float64
+        Column ``i`` is the angle at the ``i``-th corner.
+    """
     V = [np.asarray(X, dtype=np.float64) / scale for X in (A, B, C)]
     out = np.empty((len(V[0]), 3))
     for i in range(3):
@@ -62,7 +86,21 @@ def triple_angles(A: np.ndarray, B: np.ndarray, C: np.ndarray, scale: float) -> 
 
 
 def angles_ok(A, B, C, bounds: AngleBounds | None, scale: float) -> np.ndarray:
-    """``(k,)`` bool: every angle of the triangles within ``bounds`` (all True without)."""
+    """Whether every angle of the triangles ``(A, B, C)`` lies within ``bounds``.
+
+    Parameters
+    ----------
+    A, B, C : (k, 2) float64
+        The corners.
+    bounds : AngleBounds or None
+        None accepts every triangle.
+    scale : float
+        A power of two near the coordinates' magnitude.
+
+    Returns
+    -------
+    (k,) bool
+    """
     if bounds is None or len(A) == 0:
         return np.ones(len(A), dtype=bool)
     ang = triple_angles(A, B, C, scale)
@@ -70,6 +108,19 @@ def angles_ok(A, B, C, bounds: AngleBounds | None, scale: float) -> np.ndarray:
 
 
 def lengths(A: np.ndarray, B: np.ndarray, scale: float) -> np.ndarray:
-    """``(k,)`` lengths ``|B - A|`` in units of ``scale``."""
+    """The lengths ``|B - A|`` in units of ``scale`` (each coordinate divided first,
+    so differences of values near float64's largest do not overflow).
+
+    Parameters
+    ----------
+    A, B : (k, 2) float64
+        The endpoints.
+    scale : float
+        A power of two.
+
+    Returns
+    -------
+    (k,) float64
+    """
     D = np.asarray(B, dtype=np.float64) / scale - np.asarray(A, dtype=np.float64) / scale
     return np.hypot(D[:, 0], D[:, 1])

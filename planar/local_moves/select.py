@@ -16,8 +16,23 @@ LUBY_PASSES = 3
 
 
 def hashed_priority(ids: np.ndarray, salt: int) -> np.ndarray:
-    """``(k,) int64`` pseudo-random priorities of the vertex ids, distinct for distinct
-    ids (a bijective 64-bit mix of ``id`` and ``salt``), the same on every run."""
+    """Pseudo-random priorities of vertex ids, distinct for distinct ids (a bijective
+    64-bit mix: splitmix64's finaliser on the id offset by a multiple of the salt) and
+    the same on every run, so
+    the rounds are deterministic.
+
+    Parameters
+    ----------
+    ids : (k,) int
+        Vertex ids.
+    salt : int
+        Varies the order from round to round.
+
+    Returns
+    -------
+    (k,) int64
+        Non-negative priorities.
+    """
     x = (np.asarray(ids, dtype=np.uint64) + np.uint64((salt * 0x9E3779B97F4A7C15) % 2**64))
     with np.errstate(over="ignore"):
         x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)

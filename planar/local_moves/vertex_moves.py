@@ -221,7 +221,18 @@ def relocation_moves(P: np.ndarray, topo: Topology, cand: np.ndarray, ctx: MoveC
 
 
 def best_per_vertex(moves: VertexMoves) -> VertexMoves:
-    """The move of largest gain for each vertex (ties: the smallest target id)."""
+    """The move of largest gain for each vertex.
+
+    Parameters
+    ----------
+    moves : VertexMoves
+        Candidates, any number per vertex.
+
+    Returns
+    -------
+    VertexMoves
+        One per vertex (ties: the smallest target id, plain collapse before merge).
+    """
     if not len(moves.v):
         return moves
     order = np.lexsort((moves.relocate_u, moves.u, -moves.gain, moves.v))
@@ -231,6 +242,11 @@ def best_per_vertex(moves: VertexMoves) -> VertexMoves:
 
 
 def empty_moves() -> VertexMoves:
-    """No moves."""
+    """An empty set of moves.
+
+    Returns
+    -------
+    VertexMoves
+    """
     z = np.zeros(0, dtype=np.int64)
     return VertexMoves(z, z.copy(), np.zeros((0, 2)), np.zeros(0))
