@@ -18,8 +18,7 @@ LUBY_PASSES = 3
 def hashed_priority(ids: np.ndarray, salt: int) -> np.ndarray:
     """Pseudo-random priorities of vertex ids, distinct for distinct ids (a bijective
     64-bit mix: splitmix64's finaliser on the id offset by a multiple of the salt) and
-    the same on every run, so
-    the rounds are deterministic.
+    the same on every run, so the rounds are deterministic.
 
     Parameters
     ----------
