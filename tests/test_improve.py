@@ -21,13 +21,13 @@ from datasets import make
 QUADTREE = ["basic", "aligned", "truncated"]
 
 
-def _judge(tri, out, bounds=None):
+def _judge(tri, out, bounds=None, inserts=False):
     assert planar.check(out) == []
     n = tri.n_input
     assert out.n_input == n
     assert np.array_equal(out.points[:n].view(np.uint64), tri.points[:n].view(np.uint64))
     assert out.total_edge_length <= tri.total_edge_length
-    assert out.n_steiner <= tri.n_steiner
+    assert inserts or out.n_steiner <= tri.n_steiner
     if bounds is not None and len(out.triangles):
         ang = out.angles()
         assert ang.min() >= bounds[0] and ang.max() <= bounds[1]
@@ -107,7 +107,7 @@ def test_input_untouched_deterministic_and_limits():
     assert [s["round"] for s in seen] == [1, 2, 3]
     from planar.local_moves import MOVES
     for m in MOVES:
-        _judge(tri, planar.improve(tri, moves=(m,)))
+        _judge(tri, planar.improve(tri, moves=(m,)), inserts=m == "insert")
 
 
 def test_a_broken_triangulation_is_refused():
@@ -258,3 +258,32 @@ def test_property_improve_is_valid(seed, n, variant, kind):
     _judge(tri, out)
     ang = triangle_angles(out.points, out.triangles)
     assert np.all(np.isfinite(ang))
+
+
+def test_insertion_replaces_a_long_triangle_by_a_star():
+    # a triangle with thin neighbours on its sides: the star from its centre to the six
+    # vertices (about 2.6) is shorter than its three unit sides
+    h = np.sqrt(3) / 2
+    C = np.array([[0, 0], [1, 0], [0.5, h]])
+    M = (C + np.roll(C, -1, axis=0)) / 2
+    out_dir = M - C.mean(0)
+    A = M + 0.01 * out_dir / np.linalg.norm(out_dir, axis=1)[:, None]
+    V = np.array([C[0], A[0], C[1], A[1], C[2], A[2]])
+    T = np.array([[0, 2, 4], [0, 1, 2], [2, 3, 4], [4, 5, 0]])
+    tri = planar.PlanarTriangulation(V, T, 6, variant="test", domain=planar.ConvexPolygon(V))
+    out = planar.improve(tri, moves=("insert",))
+    _judge(tri, out, inserts=True)
+    assert out.stats["moves"]["insert"] == 1 and out.n_steiner == 1
+    star = np.hypot(*(V - out.points[6]).T).sum()
+    assert out.total_edge_length == pytest.approx(tri.total_edge_length - 3.0 + star, rel=1e-12)
+    assert star < 3.0
+    # a Fermat-Weber point: the star is no longer from any nearby point
+    for d in ([1e-3, 0], [0, 1e-3], [-1e-3, 0], [0, -1e-3]):
+        assert np.hypot(*(V - out.points[6] - d).T).sum() >= star
+
+
+def test_conjecture_experiment_reports_the_improved_weight():
+    rows = planar.conjecture_experiment(n_polygons=1, sizes=(8,), k=2, seed=3)
+    for r in rows:
+        assert r["w_improved"] <= r["w_boundary"] * (1 + 1e-12)
+        assert r["beats_boundary"] == bool(r["interior_steiner"] and r["improved_over_boundary"] < 1)

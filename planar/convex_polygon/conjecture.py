@@ -7,6 +7,8 @@ import time
 
 import numpy as np
 
+from ..local_moves import improve
+
 from .boundary_mwt import mwt_boundary_steiner
 from .theorem9 import triangulate_convex_polygon
 
@@ -67,6 +69,20 @@ def convex_polygon_sample(family: str, n: int, rng=None) -> np.ndarray:
     raise ValueError(f"unknown family={family!r}; expected one of {list(POLYGON_FAMILIES)}")
 
 
+def _interior_steiner(tri) -> int:
+    """Steiner vertices of ``tri`` not on its boundary (no boundary edge through them)."""
+    T = np.asarray(tri.simplices, dtype=np.int64)
+    a, b = T.ravel(), T[:, [1, 2, 0]].ravel()
+    nv = len(tri.points)
+    key = np.minimum(a, b) * nv + np.maximum(a, b)
+    keys, count = np.unique(key, return_counts=True)
+    on = np.zeros(nv, dtype=bool)
+    edge = keys[count == 1]
+    on[edge // nv] = True
+    on[edge % nv] = True
+    return int(np.count_nonzero(~on[tri.n_input:]))
+
+
 def conjecture_experiment(n_polygons: int = 3, sizes=(8, 16, 32), k: int = 3, seed: int = 0,
                           families=POLYGON_FAMILIES) -> list[dict]:
     """Section 4.3's conjecture, measured: on generated convex polygons compare the
@@ -79,6 +95,14 @@ def conjecture_experiment(n_polygons: int = 3, sizes=(8, 16, 32), k: int = 3, se
     ``boundary_over_mwt`` (<= 1: candidates only help), ``theorem9_over_boundary`` and
     ``theorem9_over_mwt``, and the times.  ``regular`` is deterministic and gives one
     row per size.
+
+    Each boundary optimum is also post-optimised by :func:`planar.improve`, whose
+    insertion move may add interior Steiner points: ``w_improved``,
+    ``improved_over_boundary``, ``interior_steiner`` (Steiner vertices of the improved
+    triangulation off its boundary) and ``beats_boundary`` -- True for a
+    polygon where an interior Steiner point gives a lighter triangulation than the
+    boundary-Steiner optimum over the same candidates, a counterexample to the
+    conjecture within that family.
 
     Parameters
     ----------
@@ -113,6 +137,11 @@ def conjecture_experiment(n_polygons: int = 3, sizes=(8, 16, 32), k: int = 3, se
                 w0 = mwt_boundary_steiner(V, 0).stats["weight"]
                 t_mwt = time.perf_counter() - t
                 b = mwt_boundary_steiner(V, k)
+                t = time.perf_counter()
+                imp = improve(b)
+                t_imp = time.perf_counter() - t
+                w_imp = imp.total_edge_length
+                interior = _interior_steiner(imp)
                 th = triangulate_convex_polygon(V)
                 w9 = th.total_edge_length
                 wb = b.stats["weight"]
@@ -121,5 +150,9 @@ def conjecture_experiment(n_polygons: int = 3, sizes=(8, 16, 32), k: int = 3, se
                                  steiner_theorem9=th.n_steiner, boundary_over_mwt=wb / w0,
                                  theorem9_over_boundary=w9 / wb, theorem9_over_mwt=w9 / w0,
                                  time_mwt=t_mwt, time_boundary=b.stats["time"],
-                                 time_theorem9=th.stats["time"]))
+                                 time_theorem9=th.stats["time"], w_improved=w_imp,
+                                 improved_over_boundary=w_imp / b.total_edge_length,
+                                 interior_steiner=interior,
+                                 beats_boundary=bool(interior and w_imp < b.total_edge_length),
+                                 time_improve=t_imp))
     return rows

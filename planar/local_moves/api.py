@@ -22,6 +22,7 @@ from ndtree._progress import Progress
 from ..result import PlanarTriangulation, pow2_scale
 from .flips import flip_round
 from .geometry import AngleBounds, triple_angles
+from .insertion import insertion_round
 from .merges import merge_moves
 from .removal import MAX_LINK, removal_moves
 from .select import independent_vertices, non_conflicting
@@ -35,7 +36,7 @@ __all__ = ["improve", "VARIANT_BOUNDS", "MOVES"]
 VARIANT_BOUNDS = {"angle-bounded": AngleBounds(36.0, 80.0), "nonobtuse": AngleBounds(0.0, 90.0, hi_open=True)}
 
 #: The moves ``improve`` may use.
-MOVES = ("collapse", "remove", "relocate", "merge", "flip")
+MOVES = ("collapse", "remove", "relocate", "merge", "flip", "insert")
 
 #: The phases of ``improve`` as ``(moves, round cap or None)``: one, every move at once
 #: (a relocation between removals opens room for the next merge).
@@ -154,6 +155,12 @@ def _round(P, T, n, active, ctx, moves, salt):
         counts["flip"] = int(np.count_nonzero(np.any(T_new != T, axis=1))) // 2
         T = T_new
         active[touched] = True
+    if "insert" in moves:
+        before = len(P)
+        P, T, touched = insertion_round(P, T, Topology(T, len(P)), ctx)
+        counts["insert"] = len(P) - before
+        active = np.concatenate([active, np.ones(len(P) - before, dtype=bool)])
+        active[touched] = True
     return P, T, active, counts, int(np.count_nonzero(eligible))
 
 
@@ -184,7 +191,7 @@ class _Run:
                 self.bar.update(info=f"steiner {len(P) - self.n}, active {tried}")
             elif callable(self.progress):
                 self.progress(info)
-            if tried == 0 and counts["flip"] == 0:
+            if tried == 0 and counts["flip"] == 0 and counts["insert"] == 0:
                 break
         return P, T
 

@@ -22,6 +22,12 @@ __all__ = ["AngleBounds", "positive", "triple_angles", "angles_ok", "lengths"]
 OPEN_MARGIN = 1e-7
 
 
+#: Degrees by which the moves tighten every bound: the validator and
+#: :func:`triple_angles` measure angles to ~1e-13 degrees, so an angle accepted this far
+#: inside a bound is inside it however it is measured.
+BOUND_MARGIN = 1e-10
+
+
 @dataclass(frozen=True)
 class AngleBounds:
     """The angles every triangle a move creates must have: ``lo <= angle <= hi``
@@ -88,6 +94,14 @@ def triple_angles(A: np.ndarray, B: np.ndarray, C: np.ndarray, scale: float) -> 
 def angles_ok(A, B, C, bounds: AngleBounds | None, scale: float) -> np.ndarray:
     """Whether every angle of the triangles ``(A, B, C)`` lies within ``bounds``.
 
+    Decided without trigonometry per angle: with ``c = |a x b|`` and ``d = a . b`` for
+    the two edge vectors at a corner, the angle is at least ``lo`` exactly when
+    ``c cos(lo) - d sin(lo) >= 0`` and at most ``hi`` when ``d sin(hi) - c cos(hi) >= 0``
+    (the sines of ``angle - lo`` and ``hi - angle``, scaled).  The bounds are first
+    tightened by :data:`BOUND_MARGIN`, so an accepted angle is inside them also as
+    :func:`triple_angles` measures it.  Only meaningful for triangles that are
+    :func:`positive` (a degenerate corner passes).
+
     Parameters
     ----------
     A, B, C : (k, 2) float64
@@ -103,8 +117,20 @@ def angles_ok(A, B, C, bounds: AngleBounds | None, scale: float) -> np.ndarray:
     """
     if bounds is None or len(A) == 0:
         return np.ones(len(A), dtype=bool)
-    ang = triple_angles(A, B, C, scale)
-    return np.all(ang >= bounds.lo, axis=1) & np.all(ang <= bounds.hi_effective, axis=1)
+    lo = np.radians(bounds.lo + BOUND_MARGIN) if bounds.lo > 0 else None
+    hi = np.radians(bounds.hi_effective - BOUND_MARGIN) if bounds.hi_effective < 180 else None
+    V = [np.asarray(X, dtype=np.float64) / scale for X in (A, B, C)]
+    ok = np.ones(len(V[0]), dtype=bool)
+    for i in range(3):
+        a = V[(i + 1) % 3] - V[i]
+        b = V[(i + 2) % 3] - V[i]
+        cross = np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
+        dot = a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1]
+        if lo is not None:
+            ok &= cross * np.cos(lo) - dot * np.sin(lo) >= 0
+        if hi is not None:
+            ok &= dot * np.sin(hi) - cross * np.cos(hi) >= 0
+    return ok
 
 
 def lengths(A: np.ndarray, B: np.ndarray, scale: float) -> np.ndarray:

@@ -10,9 +10,10 @@ counter-clockwise about ``p`` (decided exactly: ``p`` then lies in the kernel of
 merged link polygon) and the link condition holds; it is accepted when every such
 triangle keeps the angle bounds and the total edge length strictly decreases.
 
-The positions tried for ``p``: the midpoint of ``uv``, the centroid of the merged
-link, and a Weiszfeld step from the midpoint towards the link's Fermat--Weber point
-(the point of least total distance to the link, which the length counts).
+The positions tried for ``p``, the first valid one taken: a Weiszfeld step from the
+midpoint of ``uv`` towards the link's Fermat--Weber point (the point of least total
+distance to the link, which the length counts), the centroid of the merged link, and
+the midpoint.
 """
 from __future__ import annotations
 
@@ -73,7 +74,7 @@ def _positions(P, v, u, pair, w, scale):
     inv = 1.0 / np.maximum(dist, np.finfo(float).tiny)
     F = np.stack([np.bincount(pair, weights=inv * W[:, i], minlength=k) for i in range(2)], 1)
     F /= np.bincount(pair, weights=inv, minlength=k)[:, None]
-    return np.stack([M, C, F]) * scale
+    return np.stack([F, C, M]) * scale
 
 
 def merge_moves(P: np.ndarray, topo: Topology, cand: np.ndarray, ctx: MoveContext) -> VertexMoves:
@@ -107,13 +108,23 @@ def merge_moves(P: np.ndarray, topo: Topology, cand: np.ndarray, ctx: MoveContex
                - lengths(P[v], P[u], s))
     best_gain = np.zeros(len(v))
     best_at = np.zeros((len(v), 2))
-    for Q in _positions(P, v, u, lp, w, s):
-        ok = positive(Q[tp], P[a], P[b]) & angles_ok(Q[tp], P[a], P[b], ctx.bounds, s)
-        valid = link_ok & (np.bincount(tp, weights=~ok, minlength=len(v)) == 0)
-        added = np.bincount(lp, weights=lengths(Q[lp], P[w], s), minlength=len(v))
+    PA, PB, PW = P[a], P[b], P[w]
+    todo = np.flatnonzero(link_ok)                 # pairs still without a valid position
+    for Q in _positions(P, v, u, lp, w, s):       # the first valid position wins
+        if not todo.size:
+            break
+        live = np.zeros(len(v), dtype=bool)
+        live[todo] = True
+        ti = np.flatnonzero(live[tp])
+        li = np.flatnonzero(live[lp])
+        q = Q[tp[ti]]
+        ok = positive(q, PA[ti], PB[ti]) & angles_ok(q, PA[ti], PB[ti], ctx.bounds, s)
+        valid = live & (np.bincount(tp[ti], weights=~ok, minlength=len(v)) == 0)
+        added = np.bincount(lp[li], weights=lengths(Q[lp[li]], PW[li], s), minlength=len(v))
         gain = removed - added
-        take = valid & (gain > GAIN_RTOL * (removed + added)) & (gain > best_gain)
+        take = valid & (gain > GAIN_RTOL * (removed + added))
         best_gain[take] = gain[take]
         best_at[take] = Q[take]
+        todo = todo[~take[todo]]
     sel = np.flatnonzero(best_gain > 0)
     return VertexMoves(v[sel], u[sel], best_at[sel], best_gain[sel], np.ones(sel.size, dtype=bool))
