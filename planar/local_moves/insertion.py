@@ -43,6 +43,23 @@ def _patches(T, topo):
     return poly, nbr
 
 
+def _may_gain(P, T, poly, removed, s):
+    """A necessary condition for a shorter star: for ``p`` in the triangle (its kernel
+    lies there), ``|pa| + |pb| + |pc|`` is at least half the perimeter (triangle
+    inequality per side) and each apex across a side is at least its height over
+    that side from ``p``; so the star is shorter only if the heights sum to less than
+    half the interior sides' length."""
+    height = np.zeros(len(T))
+    for j in range(3):
+        a, d, b = T[:, j], poly[:, 2 * j + 1], T[:, (j + 1) % 3]
+        has = d >= 0
+        A, B, D = P[a] / s, P[b] / s, P[np.maximum(d, 0)] / s
+        side = np.hypot(*(B - A).T)
+        cross = np.abs((B - A)[:, 0] * (D - A)[:, 1] - (B - A)[:, 1] * (D - A)[:, 0])
+        height += np.where(has, cross / np.maximum(side, np.finfo(float).tiny), 0.0)
+    return height < 0.5 * removed
+
+
 def _fermat_weber(X, mask, iterations):
     """The point of least total distance to the rows' valid vertices ``X (m, 6, 2)``."""
     cnt = mask.sum(axis=1, keepdims=True)
@@ -81,7 +98,7 @@ def insertion_round(P: np.ndarray, T: np.ndarray, topo: Topology, ctx: MoveConte
     poly, nbr = _patches(T, topo)
     inner = nbr >= 0
     removed = np.where(inner, lengths(P[T.ravel()], P[T[:, [1, 2, 0]].ravel()], s).reshape(-1, 3), 0.0).sum(1)
-    cand = np.flatnonzero(inner.sum(axis=1) >= 2)      # one interior side: a star can never be shorter
+    cand = np.flatnonzero((inner.sum(axis=1) >= 2) & _may_gain(P, T, poly, removed, s))
     poly, nbr, removed = poly[cand], nbr[cand], removed[cand]
     mask = poly >= 0
     X = np.where(mask[..., None], P[np.maximum(poly, 0)] / s, 0.0)

@@ -23,16 +23,27 @@ from .geometry import angles_ok, lengths, positive
 from .topology import Topology
 from .vertex_moves import GAIN_RTOL, MoveContext, VertexMoves, empty_moves
 
-__all__ = ["merge_moves"]
+__all__ = ["merge_moves", "MERGE_NEIGHBOURS"]
+
+#: Merges tried per vertex, along its shortest edges (16: every neighbour at the usual
+#: degrees; fewer candidates lose removals without saving time).
+MERGE_NEIGHBOURS = 16
 
 
-def _pairs(topo: Topology, cand: np.ndarray, n_input: int):
-    """Candidate ``(v, u)``: ``v`` in ``cand`` interior, ``u`` an interior Steiner neighbour."""
+def _pairs(P, topo: Topology, cand: np.ndarray, n_input: int, scale: float):
+    """Candidate ``(v, u)``: ``v`` in ``cand`` interior, ``u`` one of the
+    :data:`MERGE_NEIGHBOURS` interior Steiner neighbours nearest to ``v`` (a merge along
+    a short edge removes the most length for the least change of the star)."""
     cand = cand[~topo.on_boundary[cand]]
     owner, u = topo.neighbours_of(cand)
     v = cand[owner]
     keep = (u >= n_input) & ~topo.on_boundary[u] & ~topo.pinched[u]
-    return v[keep], u[keep]
+    v, u, owner = v[keep], u[keep], owner[keep]
+    order = np.lexsort((u, lengths(P[v], P[u], scale), owner))
+    v, u, owner = v[order], u[order], owner[order]
+    first = np.searchsorted(owner, owner)                # owner is sorted: rank within its group
+    near = np.arange(owner.size) - first < MERGE_NEIGHBOURS
+    return v[near], u[near]
 
 
 def _merged_star(topo, v, u):
@@ -96,7 +107,7 @@ def merge_moves(P: np.ndarray, topo: Topology, cand: np.ndarray, ctx: MoveContex
     VertexMoves
         The valid merges ``(v, u, p)`` (``relocate_u`` set), the best position per pair.
     """
-    v, u = _pairs(topo, cand, ctx.n_input)
+    v, u = _pairs(P, topo, cand, ctx.n_input, ctx.scale)
     if not len(v):
         return empty_moves()
     s = ctx.scale
