@@ -17,6 +17,9 @@ SUBCOMMANDS = {
     "experiment": ("planar.experiment",
                    "Section 4 (Theorems 6, 7, 8), random points or a point file: every "
                    "quadtree variant against the MWT, MST, Delaunay and greedy"),
+    "improve": ("planar.improve_command",
+                "build a triangulation of a point file or random points, post-optimise it "
+                "with planar.improve (Section 6), compare before/after and validate"),
 }
 
 
