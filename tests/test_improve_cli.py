@@ -159,3 +159,88 @@ def test_wider_angles_than_the_variant_promises_are_warned_about(capsys):
     err = capsys.readouterr().err
     assert "wider than what nonobtuse promises" in err
     assert status in (0, 1)               # 1 if a triangle left the promise (reported, not hidden)
+
+
+# ----------------------------------------------------------------------------- experiments
+
+def test_random_experiment_has_the_improved_columns():
+    from planar import experiment as ex
+    res = ex.run_experiment("random", sizes=[60, 150], seeds=[0], out=False, jobs=1, quiet=True,
+                            plot=False, improve_rounds=2, check=True)
+    assert res["settings"]["improve"] == {"time_limit": ex.DEFAULT_IMPROVE_TIME, "max_rounds": 2}
+    rows = {(t["n"], t["method"]): t for t in res["table"]}
+    assert len(rows) == 2 * (2 + len(planar.VARIANTS))
+    for (n, m), t in rows.items():
+        assert t["status"] == "ok", t["note"]                  # check=True: improved ones too
+        P = ex.make_points("random", n, 0)
+        assert t["improved_length"] <= t["length"] and t["steiner_improved"] <= t["steiner"]
+        np.testing.assert_allclose(t["over_mst_improved"], t["improved_length"] / ndtree.mst_length(P),
+                                   rtol=1e-12)
+        assert t["improve_rounds"] <= 2 and t["improve_stop"] in ("converged", "round limit")
+    # the numbers are planar.improve's on the experiment's points (deterministic with a round limit)
+    P = ex.make_points("random", 150, 0)
+    direct = planar.improve(planar.triangulate(P, "basic"), max_rounds=2)
+    t = rows[(150, "basic")]
+    assert t["steiner_improved"] == direct.n_steiner < t["steiner"]
+    np.testing.assert_allclose(t["improved_length"], _edge_length(direct.points, direct.simplices),
+                               rtol=1e-9)
+    assert 36 - 1e-9 <= rows[(150, "angle-bounded")]["min_angle_improved"]
+    assert rows[(150, "angle-bounded")]["max_angle_improved"] <= 80 + 1e-9
+    text = ex.format_table(res)
+    assert "L/MST imp" in text and "Steiner imp" in text and "improve stop" in text
+    md = ex.format_markdown(res)
+    assert "--improve-rounds 2" in md and "planar.improve per method" in md
+    assert "improved: L/MST" in ex.format_fits(res)
+
+
+def test_random_experiment_without_improvement():
+    from planar import experiment as ex
+    res = ex.run_experiment("random", sizes=[40], seeds=[0], out=False, jobs=1, quiet=True,
+                            plot=False, improve=False)
+    assert res["settings"]["improve"] is None
+    assert all(t["improved_length"] is None and t["improve_stop"] is None for t in res["table"])
+    assert "L/MST imp" not in ex.format_table(res)
+    assert "--no-improve" in ex.format_markdown(res)
+    with pytest.raises(ValueError, match="improve_rounds must be >= 1"):
+        ex.run_experiment("random", sizes=[40], out=False, quiet=True, improve_rounds=0)
+
+
+def test_improve_result_says_why_it_stopped():
+    from planar.experiment.measurement import improve_result
+    P = np.random.default_rng(2).random((60, 2))
+    tri = planar.triangulate(P, "basic")
+    assert improve_result(tri, time_limit=0.0)[1]["improve_stop"] == "time limit"
+    out, f = improve_result(tri, max_rounds=1)
+    assert f["improve_stop"] == "round limit" and f["improve_rounds"] == 1
+    assert f["improved_steiner"] == out.n_steiner < tri.n_steiner
+    assert f["improved_triangles"] == len(out.simplices)
+    out, f = improve_result(planar.delaunay(P))
+    assert f["improve_stop"] == "converged" and f["improved_steiner"] == 0
+    assert planar.check(out, P) == []
+
+
+def test_angles_experiment_has_the_improved_columns(tmp_path):
+    from planar.experiment.angles import format_rows, run_angles
+    P = np.random.default_rng(4).random((50, 2))
+    res = run_angles({50: P}, str(tmp_path), plot=True, quiet=True,
+                     improve={"time_limit": None, "max_rounds": 2})
+    rows = {r["method"]: r for r in res["rows"]}
+    mst = ndtree.mst_length(P)
+    for m in (*planar.VARIANTS, "delaunay"):
+        r = rows[m]
+        assert r["steiner_improved"] <= r["steiner"] and r["length_improved"] <= r["length"]
+        np.testing.assert_allclose(r["length/mst_improved"], r["length_improved"] / mst, rtol=1e-12)
+        np.testing.assert_allclose(r["steiner_per_n_improved"], r["steiner_improved"] / 50)
+        h = res["histograms"][f"{m} improved"][50]
+        assert h.sum() % 3 == 0 and h.sum() > 0
+    assert rows["basic"]["steiner_improved"] < rows["basic"]["steiner"]
+    assert rows["angle-bounded"]["min_angle_improved"] >= 36 - 1e-9
+    assert rows["angle-bounded"]["max_angle_improved"] <= 80 + 1e-9
+    assert rows["nonobtuse"]["max_angle_improved"] < 90
+    for m, r in rows.items():
+        if m.startswith("triangle-"):                 # Triangle's meshes are not improved
+            assert r.get("steiner_improved") is None
+    assert "S/n imp" in format_rows(res["rows"])
+    assert (tmp_path / "angles_hist.png").stat().st_size > 0
+    header = (tmp_path / "angles.csv").read_text().splitlines()[0]
+    assert "length/mst_improved" in header and "improve_stop" in header

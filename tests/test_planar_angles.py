@@ -36,7 +36,8 @@ def test_cli_angles_on_a_point_file(tmp_path):
     f = tmp_path / "pts.txt"
     np.savetxt(f, np.random.default_rng(1).random((80, 2)))
     out = tmp_path / "out"
-    assert main(["experiment", "angles", "--points", str(f), "--out", str(out), "--no-plot", "--quiet"]) == 0
+    assert main(["experiment", "angles", "--points", str(f), "--out", str(out), "--no-plot", "--quiet",
+                 "--improve-rounds", "2"]) == 0
     assert (out / "angles.csv").exists()
 
 

@@ -33,8 +33,11 @@ def quick(tmp_path_factory):
         if name not in runs:
             out = tmp_path_factory.mktemp(name)
             plot = name == "theorem8"           # one PNG is enough to test drawing
+            # planar.improve of the angle-bounded meshes (400 000 triangles at n = 800) would
+            # take most of the time; the improved columns are tested in test_improve_cli.py
+            extra = ["--no-improve"] if name == "random" else []
             status = cli_main(["experiment", name, "--quick", "--jobs", "1", "--quiet",
-                               "--out", str(out)] + ([] if plot else ["--no-plot"]))
+                               "--out", str(out)] + ([] if plot else ["--no-plot"]) + extra)
             runs[name] = (status, out)
         return runs[name]
     return get
@@ -136,6 +139,23 @@ def test_least_external_path_length_matches_the_recurrence():
 
 # ----------------------------------------------------------------------------- random / files
 
+def _check_improved(m, r, L, d):
+    """The improved columns of one comparison row: planar.improve never lengthens, keeps
+    the angle bounds and the input (a triangulation still contains a spanning tree)."""
+    Li = _f(r["improved_length"])
+    assert Li <= L and _f(r["over_mst_improved"]) > 1.0
+    np.testing.assert_allclose(_f(r["over_delaunay_improved"]), Li / d, rtol=1e-12)
+    np.testing.assert_allclose(_f(r["length_saved"]), 1 - Li / L, rtol=1e-9, atol=1e-15)
+    assert 0 <= int(r["steiner_improved"]) <= int(r["steiner"])
+    assert int(r["improve_rounds"]) >= 1 and r["improve_stop"] in ("converged", "time limit", "round limit")
+    if m in ("basic", "aligned", "truncated"):           # their Steiner points mostly collapse
+        assert Li < L and int(r["steiner_improved"]) < int(r["steiner"])
+    if m == "angle-bounded":
+        assert 36 - 1e-9 <= _f(r["min_angle_improved"]) and _f(r["max_angle_improved"]) <= 80 + 1e-9
+    if m == "nonobtuse":
+        assert _f(r["max_angle_improved"]) < 90
+
+
 def _check_comparison(rows, greedy_max):
     by = {}
     for r in rows:
@@ -156,6 +176,8 @@ def _check_comparison(rows, greedy_max):
             assert int(r["triangles"]) > 0
             if m in ("delaunay", "greedy"):
                 assert int(r["steiner"]) == 0
+            if r["improved_length"]:
+                _check_improved(m, r, L, d)
         assert _f(ms["delaunay"]["over_delaunay"]) == 1.0
         if ms["greedy"]["status"] == "ok":
             assert _f(ms["greedy"]["over_greedy"]) == 1.0
@@ -166,9 +188,13 @@ def test_random_compares_every_variant_and_baseline(quick):
     assert status == 0
     cols, rows = _csv(out / "random.csv")
     assert cols == ["n", "seed", "method", "length", "over_delaunay", "over_greedy", "over_mst",
-                    "steiner", "triangles", "min_angle", "max_angle", "time_s", "status", "note"]
+                    "steiner", "triangles", "min_angle", "max_angle", "time_s",
+                    "improved_length", "over_delaunay_improved", "over_mst_improved", "length_saved",
+                    "steiner_improved", "min_angle_improved", "max_angle_improved", "improve_rounds",
+                    "improve_s", "improve_stop", "status", "note"]
     assert len(rows) == len(ex.QUICK_SIZES["random"]) * len(ex.QUICK_SEEDS["random"]) * \
         (2 + len(planar.VARIANTS))
+    assert all(r["improved_length"] == "" for r in rows)          # --no-improve
     _check_comparison(rows, ex.DEFAULT_GREEDY_MAX)
     rcols, runs = _csv(out / "random_runs.csv")
     assert tuple(rcols) == ex.RUN_COLUMNS
@@ -183,11 +209,12 @@ def test_point_file_experiment_and_greedy_cap(tmp_path):
         f"{i + 1} {float(x)!r} {float(y)!r} 0.5 {i % 2}\n" for i, (x, y) in enumerate(pts)))
     out = tmp_path / "res"
     status = cli_main(["experiment", str(path), "--jobs", "1", "--quiet", "--no-plot",
-                       "--greedy-max", "50", "--out", str(out)])
+                       "--greedy-max", "50", "--improve-rounds", "2", "--out", str(out)])
     assert status == 0
     cols, rows = _csv(out / "cloud.csv")
     assert {int(r["n"]) for r in rows} == {70}
     _check_comparison(rows, greedy_max=50)
+    assert all(r["improved_length"] and r["improve_stop"] for r in rows if r["status"] == "ok")
     data = json.loads((out / "cloud.json").read_text())
     assert data["settings"]["experiment"] == "file" and data["settings"]["sizes"] == [70]
     # the points measured are the file's, bitwise: Delaunay of them gives the same length
@@ -199,7 +226,8 @@ def test_a_variant_that_rejects_the_input_is_recorded_not_fatal(tmp_path):
     path = tmp_path / "line.txt"
     t = np.linspace(0, 1, 12)
     path.write_text("".join(f"{float(a)!r} {float(0.5 * a)!r}\n" for a in t))
-    res = ex.run_experiment(str(path), out=tmp_path / "o", jobs=1, quiet=True, plot=False)
+    res = ex.run_experiment(str(path), out=tmp_path / "o", jobs=1, quiet=True, plot=False,
+                            improve_rounds=1)
     st = {r["method"]: r for r in res["runs"]}
     assert st["basic"]["status"] == "error" and "collinear" in st["basic"]["note"]
     assert st["delaunay"]["status"] == "error"

@@ -32,9 +32,19 @@ Run them as ``python -m planar experiment NAME`` (``--help`` lists the options):
               Gaussian blobs).  Every quadtree variant and the baselines
               (:func:`~planar.baselines.delaunay`; :func:`~planar.baselines.greedy`
               while ``n <= --greedy-max``): total length, ratio to Delaunay, greedy
-              and the exact MST, Steiner points, triangles, min and max angle, time.
+              and the exact MST, Steiner points, triangles, min and max angle, time;
+              and the same after :func:`planar.improve` (Section 6's post-processing;
+              ``improved_*`` columns, ``L/MST imp``, ``Steiner imp`` in the summary).
 a file        The same comparison on the points of a ``.node``, ``.npy`` or text/CSV
               file (:func:`planar.pointfile.read_points`).
+
+Improvement.  For ``random``, point files and ``angles`` every triangulation is also
+post-optimised by :func:`planar.improve`, which keeps the variant's angle bounds and
+never lengthens; it may spend ``--improve-time`` seconds (default
+:data:`DEFAULT_IMPROVE_TIME`, with ``--quick`` :data:`QUICK_IMPROVE_TIME`; it stops
+after the round that exceeds them) and ``--improve-rounds`` rounds on each, and the
+column ``improve_stop`` says whether it converged.  ``--no-improve`` leaves it out.
+The time guard counts a run's construction and improvement.
 
 Quadtree variants are taken from :data:`planar.VARIANTS` at run time; a variant that
 rejects an input (``ValueError``, e.g. ``basic`` on collinear points) is recorded with
@@ -71,8 +81,9 @@ Modules: :mod:`~planar.experiment.defaults` (experiments, sizes, seeds, guards),
 :mod:`~planar.experiment.plots`, :mod:`~planar.experiment.angles` (``python -m planar
 experiment angles``) and :mod:`~planar.experiment.cli`.
 """
-from .defaults import (DEFAULT_GREEDY_MAX, DEFAULT_MWT_MAX, DEFAULT_SEEDS, DEFAULT_SIZES,
-                       DEFAULT_TIME_BUDGET, EXPERIMENTS, QUICK_SEEDS, QUICK_SIZES, RUN_COLUMNS)
+from .defaults import (DEFAULT_GREEDY_MAX, DEFAULT_IMPROVE_TIME, DEFAULT_MWT_MAX, DEFAULT_SEEDS,
+                       DEFAULT_SIZES, DEFAULT_TIME_BUDGET, EXPERIMENTS, QUICK_IMPROVE_TIME, QUICK_SEEDS,
+                       QUICK_SIZES, RUN_COLUMNS)
 from .points import DISTRIBUTIONS, construction, make_points, placement
 from .measurement import measure
 from .tables import build_table, least_external_path_length, table_columns
@@ -86,4 +97,4 @@ __all__ = ["run_experiment", "make_points", "placement", "measure", "build_table
            "table_columns", "format_table", "format_fits", "format_markdown", "plot_results",
            "configure_parser", "main", "least_external_path_length", "EXPERIMENTS",
            "DEFAULT_SIZES", "QUICK_SIZES", "DEFAULT_SEEDS", "QUICK_SEEDS", "RUN_COLUMNS",
-           "DISTRIBUTIONS"]
+           "DISTRIBUTIONS", "DEFAULT_IMPROVE_TIME", "QUICK_IMPROVE_TIME"]

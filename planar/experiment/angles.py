@@ -5,8 +5,10 @@ registered, the angle-bounded (Theorem 4) and nonobtuse (Theorem 5) ones), the
 Delaunay baseline and Shewchuk's Triangle quality meshes (switches ``q30`` and
 ``q33``, when the ``triangle`` package is installed) on the same points: Steiner
 points, min and max angle over every triangle, total length (and its ratio to
-``basic``, Delaunay and the MST), time.  Writes CSV, JSON and two PNGs: angle
-histograms per method and Steiner points against n.
+``basic``, Delaunay and the MST), time; and the same after :func:`planar.improve`
+(which keeps each variant's angle bounds; Triangle's meshes are not improved).
+Writes CSV, JSON and two PNGs: angle histograms per method (the improved ones drawn
+over them) and Steiner points against n.
 
 Examples::
 
@@ -28,7 +30,10 @@ __all__ = ["run_angles", "ANGLE_SIZES", "QUICK_ANGLE_SIZES"]
 ANGLE_SIZES = (1000, 10000)
 QUICK_ANGLE_SIZES = (200, 1000)
 COLUMNS = ("method", "n", "status", "steiner", "steiner_per_n", "triangles", "min_angle", "max_angle",
-           "length", "length/basic", "length/delaunay", "length/mst", "area/hull", "seconds", "note")
+           "length", "length/basic", "length/delaunay", "length/mst", "area/hull", "seconds",
+           "steiner_improved", "steiner_per_n_improved", "min_angle_improved", "max_angle_improved",
+           "length_improved", "length/mst_improved", "improve_rounds", "improve_seconds", "improve_stop",
+           "note")
 
 
 def covered_area(tri, chunk=1 << 16):
@@ -87,6 +92,24 @@ def _hull_area(P):
     return 0.5 * abs(float(np.sum(h[:, 0] * np.roll(h[:, 1], -1) - np.roll(h[:, 0], -1) * h[:, 1])))
 
 
+def _improve_row(row, tri, improve):
+    """Improve ``tri`` (a planar method's result) into ``row``; the improved angles, or
+    ``None`` (Triangle's meshes are not improved: they carry no bounds to keep)."""
+    if improve is None or tri.variant.startswith("triangle-"):
+        return None
+    from .measurement import improve_result
+    try:
+        out, f = improve_result(tri, **improve)
+    except ValueError as exc:
+        row["note"] = f"improve: {exc}"[:120]
+        return None
+    row.update(steiner_improved=f["improved_steiner"], steiner_per_n_improved=f["improved_steiner"] / tri.n_input,
+               min_angle_improved=f["improved_min_angle"], max_angle_improved=f["improved_max_angle"],
+               length_improved=f["improved_length"], improve_rounds=f["improve_rounds"],
+               improve_seconds=f["improve_s"], improve_stop=f["improve_stop"])
+    return out.angles()
+
+
 def _measure_method(name, fn, P, hull):
     """One method on ``P``: its row, and its angles (``None`` if it rejected the points)."""
     row = dict(method=name, n=len(P), status="ok", note="")
@@ -106,9 +129,10 @@ def _measure_method(name, fn, P, hull):
     return row, tri, ang
 
 
-def _measure_set(methods, P, rows, hist):
-    """Every method on ``P``: rows appended to ``rows``, histograms to ``hist``; then the
-    length ratios of the measured rows of this size."""
+def _measure_set(methods, P, rows, hist, improve=None):
+    """Every method on ``P`` (and, with ``improve``, its :func:`planar.improve` result):
+    rows appended to ``rows``, histograms to ``hist``; then the length ratios of the
+    measured rows of this size."""
     import ndtree
     mst = ndtree.mst_length(P)
     hull = _hull_area(P)
@@ -120,11 +144,17 @@ def _measure_set(methods, P, rows, hist):
             continue
         base[name] = tri.total_edge_length
         hist.setdefault(name, {})[len(P)] = np.histogram(ang.ravel(), bins=90, range=(0, 180))[0]
+        ang = _improve_row(row, tri, improve)
+        if ang is not None:
+            hist.setdefault(f"{name} improved", {})[len(P)] = np.histogram(ang.ravel(), bins=90,
+                                                                           range=(0, 180))[0]
     for row in rows:
         if row["n"] == len(P) and row["status"] == "ok":
             for ref, key in (("basic", "length/basic"), ("delaunay", "length/delaunay")):
                 row[key] = row["length"] / base[ref] if ref in base else float("nan")
             row["length/mst"] = row["length"] / mst
+            if row.get("length_improved") is not None:
+                row["length/mst_improved"] = row["length_improved"] / mst
 
 
 def _write(rows, hist, out):
@@ -138,7 +168,8 @@ def _write(rows, hist, out):
                                                  for m, d in hist.items()}}, fh, indent=1, default=float)
 
 
-def run_angles(points_by_n: dict, out: str, *, plot: bool = True, quiet: bool = False) -> dict:
+def run_angles(points_by_n: dict, out: str, *, plot: bool = True, quiet: bool = False,
+               improve=None) -> dict:
     """Measure every method on each point set; write CSV, JSON (and PNGs) to ``out``.
 
     The methods are every variant of :data:`planar.VARIANTS`, Delaunay and, when the
@@ -156,12 +187,18 @@ def run_angles(points_by_n: dict, out: str, *, plot: bool = True, quiet: bool = 
         Draw the PNGs (needs matplotlib).
     quiet : bool
         Do not print the table.
+    improve : dict or None
+        Keyword arguments of :func:`~planar.experiment.measurement.improve_result`
+        (``time_limit``, ``max_rounds``): post-optimise every planar method's
+        triangulation with :func:`planar.improve` (keeping its angle bounds) and fill
+        the ``*_improved`` columns; ``None``: do not.
 
     Returns
     -------
     dict
         ``rows`` (one per method and size, :data:`COLUMNS`) and ``histograms``
-        (``method -> n -> counts`` of the angles in 2-degree bins).
+        (``method -> n -> counts`` of the angles in 2-degree bins; ``"<method>
+        improved"`` for the improved triangulations).
 
     References
     ----------
@@ -172,7 +209,7 @@ def run_angles(points_by_n: dict, out: str, *, plot: bool = True, quiet: bool = 
     rows, hist = [], {}
     methods = _methods()
     for n, P in points_by_n.items():
-        _measure_set(methods, P, rows, hist)
+        _measure_set(methods, P, rows, hist, improve)
     _write(rows, hist, out)
     if not quiet:
         print(format_rows(rows))
@@ -192,25 +229,33 @@ def format_rows(rows) -> str:
     -------
     str
     """
+    improved = any(r.get("steiner_improved") is not None for r in rows)
     head = f"{'method':>14} {'n':>7} {'Steiner':>8} {'S/n':>6} {'min°':>7} {'max°':>7} " \
            f"{'L/basic':>8} {'L/Del':>6} {'L/MST':>6} {'A/hull':>7} {'time s':>7}"
+    if improved:
+        head += f" | {'S/n imp':>7} {'min° imp':>8} {'max° imp':>9} {'L/MST imp':>9} {'imp s':>6} stop"
     lines = [head]
     for r in rows:
         if r["status"] != "ok":
             lines.append(f"{r['method']:>14} {r['n']:>7}  {r['status']}: {r['note'][:60]}")
             continue
-        lines.append(f"{r['method']:>14} {r['n']:>7} {r['steiner']:>8} {r['steiner_per_n']:>6.2f} "
-                     f"{r['min_angle']:>7.2f} {r['max_angle']:>7.2f} {r.get('length/basic', float('nan')):>8.3f} "
-                     f"{r.get('length/delaunay', float('nan')):>6.3f} {r['length/mst']:>6.2f} "
-                     f"{r['area/hull']:>7.2f} {r['seconds']:>7.2f}")
+        line = (f"{r['method']:>14} {r['n']:>7} {r['steiner']:>8} {r['steiner_per_n']:>6.2f} "
+                f"{r['min_angle']:>7.2f} {r['max_angle']:>7.2f} {r.get('length/basic', float('nan')):>8.3f} "
+                f"{r.get('length/delaunay', float('nan')):>6.3f} {r['length/mst']:>6.2f} "
+                f"{r['area/hull']:>7.2f} {r['seconds']:>7.2f}")
+        if improved and r.get("steiner_improved") is not None:
+            # six digits: a max angle just below 90 (nonobtuse) must not print as 90.00
+            line += (f" | {r['steiner_per_n_improved']:>7.2f} {r['min_angle_improved']:>8.4g} "
+                     f"{r['max_angle_improved']:>9.6g} {r['length/mst_improved']:>9.2f} "
+                     f"{r['improve_seconds']:>6.2f} {r['improve_stop']}")
+        elif improved:
+            line += f" | {'-':>7} {'-':>8} {'-':>9} {'-':>9} {'-':>6}"
+        lines.append(line)
     return "\n".join(lines)
 
 
-def _plot(rows, hist, out):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    methods = list(hist)
+def _plot_histograms(plt, hist, out):
+    methods = [m for m in hist if not m.endswith(" improved")]
     nmax = max(max(d) for d in hist.values())
     fig, axes = plt.subplots(len(methods), 1, figsize=(7, 1.3 * len(methods) + 0.6), sharex=True)
     axes = np.atleast_1d(axes)
@@ -218,27 +263,62 @@ def _plot(rows, hist, out):
     for ax, m in zip(axes, methods):
         h = hist[m].get(nmax, next(iter(hist[m].values())))
         ax.bar(edges[:-1], h / max(h.sum(), 1), width=2.0, align="edge", color="#1f77b4")
+        imp = hist.get(f"{m} improved")
+        if imp:
+            h = imp.get(nmax, next(iter(imp.values())))
+            ax.stairs(h / max(h.sum(), 1), edges, color="#ff7f0e", lw=1.2)
         for a in (36, 80, 90):
             ax.axvline(a, color="grey", lw=0.6, ls=":")
         ax.set_ylabel(m, rotation=0, ha="right", fontsize=8)
         ax.set_yticks([])
-    axes[-1].set_xlabel(f"triangle angle (degrees), n = {nmax}; dotted: 36, 80, 90")
+    improved = any(m.endswith(" improved") for m in hist)
+    axes[-1].set_xlabel(f"triangle angle (degrees), n = {nmax}; dotted: 36, 80, 90"
+                        + ("; line: after planar.improve" if improved else ""))
     fig.tight_layout()
     fig.savefig(os.path.join(out, "angles_hist.png"), dpi=110)
     plt.close(fig)
+    return methods
+
+
+def _plot(rows, hist, out):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    methods = _plot_histograms(plt, hist, out)
     fig, ax = plt.subplots(figsize=(6, 4))
     for m in methods:
         pts = sorted((r["n"], r["steiner"]) for r in rows if r["method"] == m and r["status"] == "ok")
         if pts:
-            ax.plot(*zip(*pts), marker="o", label=m)
+            line, = ax.plot(*zip(*pts), marker="o", label=m)
+            imp = sorted((r["n"], r["steiner_improved"]) for r in rows if r["method"] == m
+                         and r["status"] == "ok" and r.get("steiner_improved") is not None)
+            if imp:
+                ax.plot(*zip(*imp), marker="x", ls="--", color=line.get_color(), lw=0.9)
     ax.set_xscale("log")
     ax.set_yscale("symlog")
     ax.set_xlabel("n")
-    ax.set_ylabel("Steiner points")
+    ax.set_ylabel("Steiner points (dashed: after planar.improve)")
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "angles_steiner.png"), dpi=110)
     plt.close(fig)
+
+
+def _improve_options(args):
+    """``--no-improve``, ``--improve-time``, ``--improve-rounds`` as the ``improve`` of
+    :func:`run_angles` (the time limit defaults as in the other experiments)."""
+    from .defaults import DEFAULT_IMPROVE_TIME, QUICK_IMPROVE_TIME
+    if getattr(args, "no_improve", False):
+        return None
+    limit = getattr(args, "improve_time", None)
+    if limit is None:
+        limit = QUICK_IMPROVE_TIME if args.quick else DEFAULT_IMPROVE_TIME
+    if not limit >= 0:
+        raise ValueError(f"--improve-time must be >= 0 seconds, got {limit:g}")
+    rounds = getattr(args, "improve_rounds", None)
+    if rounds is not None and rounds < 1:
+        raise ValueError(f"--improve-rounds must be >= 1, got {rounds}")
+    return {"time_limit": float(limit), "max_rounds": rounds}
 
 
 def main(args) -> int:
@@ -246,7 +326,9 @@ def main(args) -> int:
 
     Uniform random points of the sizes ``--sizes`` (default :data:`ANGLE_SIZES`,
     with ``--quick`` :data:`QUICK_ANGLE_SIZES`) drawn with the first seed, or the
-    points of ``--points``.
+    points of ``--points``.  Every planar method's triangulation is also
+    post-optimised by :func:`planar.improve` (unless ``--no-improve``; at most
+    ``--improve-time`` seconds and ``--improve-rounds`` rounds each).
 
     Parameters
     ----------
@@ -272,7 +354,8 @@ def main(args) -> int:
             points_by_n = {n: rng.random((n, 2)) for n in sizes}
             label = "angles"
         out = args.out or os.path.join("results", "planar", label)
-        run_angles(points_by_n, out, plot=not args.no_plot, quiet=args.quiet)
+        run_angles(points_by_n, out, plot=not args.no_plot, quiet=args.quiet,
+                   improve=_improve_options(args))
     except ValueError as exc:
         print(f"python -m planar experiment angles: {exc}", file=sys.stderr)
         return 2

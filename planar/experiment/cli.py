@@ -7,8 +7,8 @@ import os
 import sys
 
 from .angles import main as angles_main
-from .defaults import (DEFAULT_GREEDY_MAX, DEFAULT_MWT_MAX, DEFAULT_SIZES, DEFAULT_TIME_BUDGET,
-                       EXPERIMENTS)
+from .defaults import (DEFAULT_GREEDY_MAX, DEFAULT_IMPROVE_TIME, DEFAULT_MWT_MAX, DEFAULT_SIZES,
+                       DEFAULT_TIME_BUDGET, EXPERIMENTS, QUICK_IMPROVE_TIME)
 from .points import DISTRIBUTIONS
 from .runs import run_experiment
 
@@ -69,6 +69,14 @@ def configure_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
                    help="random: point distribution (default: uniform in the unit square)")
     p.add_argument("--check", action="store_true",
                    help="validate every triangulation with planar.check (slower)")
+    p.add_argument("--no-improve", action="store_true",
+                   help="random, angles, point files: do not post-optimise the triangulations with "
+                        "planar.improve (the improved columns stay empty)")
+    p.add_argument("--improve-time", type=float, default=None, metavar="SEC",
+                   help=f"seconds planar.improve may spend per triangulation (default: "
+                        f"{DEFAULT_IMPROVE_TIME:g}, with --quick {QUICK_IMPROVE_TIME:g})")
+    p.add_argument("--improve-rounds", type=int, default=None, metavar="R",
+                   help="rounds planar.improve may run per triangulation (default: no limit)")
     p.add_argument("--quiet", action="store_true", help="print nothing; files are still written")
     p.set_defaults(func=main)
     return p
@@ -107,7 +115,8 @@ def main(args: argparse.Namespace) -> int:
                                 out=args.out, quick=args.quick, plot=not args.no_plot,
                                 jobs=args.jobs, time_budget=args.time_budget, mwt_max=args.mwt_max,
                                 greedy_max=args.greedy_max, dist=args.dist, check=args.check,
-                                quiet=args.quiet)
+                                improve=not args.no_improve, improve_time=args.improve_time,
+                                improve_rounds=args.improve_rounds, quiet=args.quiet)
     except ValueError as exc:
         print(f"python -m planar experiment: {exc}", file=sys.stderr)
         return 2

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 __all__ = ["EXPERIMENTS", "DEFAULT_SIZES", "QUICK_SIZES", "DEFAULT_SEEDS", "QUICK_SEEDS",
            "DEFAULT_TIME_BUDGET", "DEFAULT_MWT_MAX", "DEFAULT_GREEDY_MAX", "RUN_COLUMNS",
-           "CONSTRUCTIONS", "REFERENCE", "BASELINES"]
+           "CONSTRUCTIONS", "REFERENCE", "BASELINES", "DEFAULT_IMPROVE_TIME", "QUICK_IMPROVE_TIME",
+           "IMPROVED_COLUMNS"]
 
 #: The named experiments and what each checks.
 EXPERIMENTS = {
@@ -37,9 +38,22 @@ DEFAULT_TIME_BUDGET = 15.0
 DEFAULT_MWT_MAX = 2048
 DEFAULT_GREEDY_MAX = 3000
 
+#: ``random`` and point files: seconds :func:`planar.improve` may spend on each
+#: triangulation (it stops after the round that exceeds them; ``--improve-time``),
+#: by default and with ``--quick``.
+DEFAULT_IMPROVE_TIME = 5.0
+QUICK_IMPROVE_TIME = 1.0
+
+#: The columns of a run record measured on the :func:`planar.improve` result
+#: (``random`` and point files; ``improve_stop`` is ``converged``, ``time limit`` or
+#: ``round limit``).
+IMPROVED_COLUMNS = ("improved_length", "improved_steiner", "improved_triangles",
+                    "improved_min_angle", "improved_max_angle", "improve_rounds", "improve_s",
+                    "improve_stop")
+
 #: Columns of ``<name>_runs.csv`` (one measurement each).
 RUN_COLUMNS = ("experiment", "method", "n", "seed", "status", "length", "steiner", "triangles",
-               "min_angle", "max_angle", "time_s", "note")
+               "min_angle", "max_angle", "time_s") + IMPROVED_COLUMNS + ("note",)
 
 #: The experiments on a construction of the paper (Theorems 6, 7, 8).
 CONSTRUCTIONS = ("theorem6", "theorem7", "theorem8")

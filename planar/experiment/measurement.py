@@ -7,7 +7,7 @@ import time
 from .defaults import RUN_COLUMNS
 from .points import make_points
 
-__all__ = ["empty_run", "call_method", "measure", "run_task"]
+__all__ = ["empty_run", "call_method", "improve_result", "measure", "run_task"]
 
 
 def empty_run(experiment, method, n, seed, status="ok", note="") -> dict:
@@ -82,8 +82,73 @@ def call_method(method, experiment, n, P):
     return planar.triangulate(P, method)
 
 
+def improve_result(tri, *, time_limit=None, max_rounds=None):
+    """Post-optimise ``tri`` with :func:`planar.improve` and measure the result.
+
+    Parameters
+    ----------
+    tri : PlanarTriangulation
+        A method's triangulation (its variant's angle bounds are kept).
+    time_limit : float or None
+        Seconds :func:`planar.improve` may spend (it stops after the round that
+        exceeds them).
+    max_rounds : int or None
+        Rounds it may run.
+
+    Returns
+    -------
+    tuple of (PlanarTriangulation, dict)
+        The improved triangulation, and its figures keyed by
+        :data:`~planar.experiment.defaults.IMPROVED_COLUMNS`; ``improve_stop`` says why
+        it stopped: ``converged`` (no move applies), ``time limit`` or ``round limit``.
+
+    References
+    ----------
+    Eppstein, Approximating the Minimum Weight Steiner Triangulation, Section 6
+    (removing Steiner points, local optimisation).
+    """
+    import planar
+    out = planar.improve(tri, time_limit=time_limit, max_rounds=max_rounds)
+    s = out.stats
+    if max_rounds is not None and s["rounds"] >= max_rounds:
+        stop = "round limit"
+    elif time_limit is not None and s["improve_time"] > time_limit:
+        stop = "time limit"
+    else:
+        stop = "converged"
+    return out, {"improved_length": float(s["length_after"]), "improved_steiner": int(s["steiner_after"]),
+                 "improved_triangles": int(len(out.simplices)),
+                 "improved_min_angle": float(s["min_angle_after"]),
+                 "improved_max_angle": float(s["max_angle_after"]), "improve_rounds": int(s["rounds"]),
+                 "improve_s": float(s["improve_time"]), "improve_stop": stop}
+
+
+def _improve_into(row, res, improve):
+    """Improve ``res`` into ``row``; returns the improved triangulation (or ``None`` if
+    :func:`planar.improve` rejected it, recorded in the note; any other exception is a
+    bug: ``status="failed"``)."""
+    try:
+        out, figures = improve_result(res, **improve)
+    except ValueError as exc:
+        row.update(note=f"improve: ValueError: {exc}")
+        return None
+    except Exception as exc:  # noqa: BLE001 -- a bug in improve: record it, report it loudly
+        row.update(status="failed", note=f"improve: {type(exc).__name__}: {exc}")
+        return None
+    row.update(figures)
+    return out
+
+
+def _check_into(row, tri, P, what):
+    from ndtree.check import check as _check, defect_codes
+    defects = _check(tri, P)
+    if defects:
+        row.update(status="failed", note=f"check{what}: " + ", ".join(sorted(defect_codes(defects)))
+                   + f" ({defects[0][:120]})")
+
+
 def measure(experiment: str, method: str, n: int, seed=0, *, points=None, dist="uniform",
-            check=False) -> dict:
+            check=False, improve=None) -> dict:
     """One measurement: build ``method``'s triangulation of the experiment's points.
 
     ``ValueError`` (an input the method rejects) gives ``status="error"``,
@@ -107,7 +172,12 @@ def measure(experiment: str, method: str, n: int, seed=0, *, points=None, dist="
     dist : str
         ``random`` only: the distribution.
     check : bool
-        Validate the result (:func:`planar.check`) and put the defect codes in ``note``.
+        Validate the result (:func:`planar.check`; and the improved one) and put the
+        defect codes in ``note``.
+    improve : dict or None
+        Keyword arguments of :func:`improve_result` (``time_limit``, ``max_rounds``):
+        post-optimise the triangulation with :func:`planar.improve` and fill the
+        :data:`~planar.experiment.defaults.IMPROVED_COLUMNS`; ``None``: do not.
 
     Returns
     -------
@@ -143,11 +213,11 @@ def measure(experiment: str, method: str, n: int, seed=0, *, points=None, dist="
                triangles=int(s["triangles"]), min_angle=float(s["min_angle"]),
                max_angle=float(s["max_angle"]))
     if check:
-        from ndtree.check import check as _check, defect_codes
-        defects = _check(res, P)
-        if defects:
-            row.update(status="failed", note="check: " + ", ".join(sorted(defect_codes(defects)))
-                       + f" ({defects[0][:120]})")
+        _check_into(row, res, P, "")
+    if improve is not None and row["status"] == "ok":
+        out = _improve_into(row, res, improve)
+        if check and out is not None:
+            _check_into(row, out, P, " (improved)")
     return row
 
 

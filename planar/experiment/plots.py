@@ -227,14 +227,17 @@ def _plot_theorem8(plt, result):
 
 # ----------------------------------------------------------------------------- random, files
 
+#: ``(key, y label, title, log y, key drawn dashed beside it: the planar.improve result)``
 _COMPARISON_PANELS = [
-    ("over_delaunay", "length / Delaunay length", "(a) total length relative to Delaunay", False),
-    ("over_mst", "length / MST length", "(b) total length relative to the exact MST", False),
-    ("min_angle", "degrees (log scale)", "(c) smallest angle, worst over seeds", True),
-    ("time_s", "seconds", "(d) time (mean over seeds)", True)]
+    ("over_delaunay", "length / Delaunay length", "(a) total length relative to Delaunay", False,
+     "over_delaunay_improved"),
+    ("over_mst", "length / MST length", "(b) total length relative to the exact MST", False,
+     "over_mst_improved"),
+    ("min_angle", "degrees (log scale)", "(c) smallest angle, worst over seeds", True, None),
+    ("time_s", "seconds", "(d) time (mean over seeds)", True, "improve_s")]
 
 
-def _comparison_panel(ax, summ, methods, key, ylab, title, logy):
+def _comparison_panel(ax, summ, methods, key, ylab, title, logy, improved_key=None):
     from matplotlib.ticker import NullFormatter
     single = len({t["n"] for t in summ}) == 1
     for i, mth in enumerate(methods):
@@ -244,6 +247,10 @@ def _comparison_panel(ax, summ, methods, key, ylab, title, logy):
         st = _style(mth, i)
         ls = "none" if single else "-"
         ax.plot([t["n"] for t in rs], [t[key] for t in rs], linestyle=ls, label=mth, **st)
+        ri = [t for t in rs if improved_key and t.get(improved_key) is not None]
+        if ri:
+            ax.plot([t["n"] for t in ri], [t[improved_key] for t in ri], linestyle="none" if single else "--",
+                    color=st["color"], marker=st["marker"], markerfacecolor="none", alpha=0.8)
     ax.set_xscale("log")
     ns = sorted({t["n"] for t in summ})
     ax.set_xticks(ns)
@@ -265,6 +272,9 @@ def _plot_comparison(plt, result):
     for ax, panel in zip(axes.ravel(), _COMPARISON_PANELS):
         _comparison_panel(ax, summ, methods, *panel)
     axes[0, 0].legend(fontsize="small", ncol=2)
+    if s.get("improve") is not None:
+        for ax in (axes[0, 0], axes[0, 1], axes[1, 1]):
+            ax.set_title(ax.get_title() + "\nhollow, dashed: after planar.improve", fontsize="medium")
     what = (f"{s.get('dist', 'uniform')} random points, seeds {_seeds(result)}"
             if s["experiment"] == "random"
             else f"the points of {os.path.basename(s.get('file', s['name']))}")

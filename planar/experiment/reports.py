@@ -7,8 +7,9 @@ import math
 
 import numpy as np
 
-from .defaults import (CONSTRUCTIONS, DEFAULT_GREEDY_MAX, DEFAULT_MWT_MAX, DEFAULT_SEEDS,
-                       DEFAULT_SIZES, DEFAULT_TIME_BUDGET, EXPERIMENTS, QUICK_SEEDS, QUICK_SIZES)
+from .defaults import (CONSTRUCTIONS, DEFAULT_GREEDY_MAX, DEFAULT_IMPROVE_TIME, DEFAULT_MWT_MAX,
+                       DEFAULT_SEEDS, DEFAULT_SIZES, DEFAULT_TIME_BUDGET, EXPERIMENTS,
+                       QUICK_IMPROVE_TIME, QUICK_SEEDS, QUICK_SIZES)
 from .tables import summary_rows, table_columns
 
 __all__ = ["format_table", "format_fits", "format_markdown"]
@@ -63,12 +64,22 @@ _SUMMARY_COLUMNS = [("n", "n", "d"), ("method", "method", "s"), ("seeds", "seeds
                     ("min_angle", "min angle", "g3"), ("max_angle", "max angle", "f2"),
                     ("time_s", "time_s", "f3"), ("note", "note", "s")]
 
+#: The summary's columns of the improved triangulations (before ``note``).
+_IMPROVED_SUMMARY_COLUMNS = [("over_mst_improved", "L/MST imp", "f3"),
+                             ("length_saved", "L saved", "f3"),
+                             ("steiner_improved", "Steiner imp", "f0"),
+                             ("min_angle_improved", "min angle imp", "g3"),
+                             ("improve_s", "improve_s", "f3"), ("improve_stop", "improve stop", "s")]
+
 
 def _display(result):
     exp = result["settings"]["experiment"]
     if exp in CONSTRUCTIONS:
         return table_columns(exp, result["settings"]["variants"]), result["table"]
-    return _SUMMARY_COLUMNS, summary_rows(result["table"])
+    cols = list(_SUMMARY_COLUMNS)
+    if result["settings"].get("improve") is not None:
+        cols[-1:-1] = _IMPROVED_SUMMARY_COLUMNS
+    return cols, summary_rows(result["table"])
 
 
 def _seed_means(columns, table):
@@ -132,14 +143,25 @@ def _fit_lines(result):
         lines.append(f"  {t['method']:14s} L/Delaunay {_fmt(t['over_delaunay'], 'f3'):>6s}  "
                      f"L/MST {_fmt(t['over_mst'], 'f3'):>6s}  Steiner {_fmt(t['steiner'], 'f0'):>7s}"
                      f"  angles {_fmt(t['min_angle'], 'g3')}..{_fmt(t['max_angle'], 'f2')}  "
-                     f"time {_fmt(t['time_s'], 'f3')}s" + (f"  [{t['note']}]" if t["note"] else ""))
+                     f"time {_fmt(t['time_s'], 'f3')}s" + _improved_text(t)
+                     + (f"  [{t['note']}]" if t["note"] else ""))
     return lines
+
+
+def _improved_text(t):
+    if t.get("over_mst_improved") is None:
+        return ""
+    return (f"; improved: L/MST {_fmt(t['over_mst_improved'], 'f3')}, Steiner "
+            f"{_fmt(t['steiner_improved'], 'f0')}, {_fmt(t['improve_s'], 'f3')}s ({t['improve_stop']})")
 
 
 def _timing_lines(result):
     lines = ["time per method (s): " + ", ".join(
         f"{m} {t['total_s']:.2f} (max {_fmt(t['max_s'], 'f2')} at n<={_fmt(t['max_n'], 'd')})"
         for m, t in result["timings"].items())]
+    imp = {m: t["improve_total_s"] for m, t in result["timings"].items() if "improve_total_s" in t}
+    if imp:
+        lines.append("planar.improve per method (s): " + ", ".join(f"{m} {v:.2f}" for m, v in imp.items()))
     skipped = {}
     for r in result["runs"]:
         if r["status"] in ("skipped", "error"):
@@ -163,6 +185,21 @@ def format_fits(result) -> str:
     str
     """
     return "\n".join(_fit_lines(result) + [""] + _timing_lines(result))
+
+
+def _improve_options(s):
+    """The command line's improve options that differ from the defaults."""
+    if s["experiment"] in CONSTRUCTIONS or "improve" not in s:
+        return ""
+    imp = s["improve"]
+    if imp is None:
+        return " --no-improve"
+    out = ""
+    if imp["time_limit"] != (QUICK_IMPROVE_TIME if s.get("quick") else DEFAULT_IMPROVE_TIME):
+        out += f" --improve-time {imp['time_limit']:g}"
+    if imp.get("max_rounds") is not None:
+        out += f" --improve-rounds {imp['max_rounds']}"
+    return out
 
 
 def format_markdown(result) -> str:
@@ -198,6 +235,7 @@ def format_markdown(result) -> str:
             cmd += f" {opt} {s.get(key):g}"
     if exp == "random" and s.get("dist", "uniform") != "uniform":
         cmd += f" --dist {s['dist']}"
+    cmd += _improve_options(s)
     lines = [f"### {s['name']}", "", f"{result['claim']}.", "",
              f"`{cmd}` -- sizes {', '.join(map(str, s['sizes']))}; seeds "
              f"{', '.join(map(str, s['seeds']))}; variants {', '.join(s['variants'])}; "

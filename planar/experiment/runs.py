@@ -16,9 +16,9 @@ from ndtree._pool import run_tasks
 from ndtree._progress import Progress
 from ndtree._results import write_csv, write_json
 
-from .defaults import (CONSTRUCTIONS, DEFAULT_GREEDY_MAX, DEFAULT_MWT_MAX, DEFAULT_SEEDS,
-                       DEFAULT_SIZES, DEFAULT_TIME_BUDGET, EXPERIMENTS, QUICK_SEEDS, QUICK_SIZES,
-                       REFERENCE, RUN_COLUMNS)
+from .defaults import (CONSTRUCTIONS, DEFAULT_GREEDY_MAX, DEFAULT_IMPROVE_TIME, DEFAULT_MWT_MAX,
+                       DEFAULT_SEEDS, DEFAULT_SIZES, DEFAULT_TIME_BUDGET, EXPERIMENTS,
+                       QUICK_IMPROVE_TIME, QUICK_SEEDS, QUICK_SIZES, REFERENCE, RUN_COLUMNS)
 from .fits import fit
 from .measurement import empty_run, run_task
 from .plots import plot_results
@@ -63,7 +63,9 @@ class _Group:
 
 def _guard(g, rows, budget):
     """Why the sizes after the current one must be skipped, or ``None``."""
-    times = [r["time_s"] for r in rows if r["status"] == "ok" and r["time_s"] is not None]
+    # a run's time is its construction's and its improvement's
+    times = [r["time_s"] + (r.get("improve_s") or 0.0) for r in rows
+             if r["status"] == "ok" and r["time_s"] is not None]
     if not times or budget is None:
         return None
     n, t = rows[0]["n"], max(times)
@@ -175,11 +177,27 @@ class _Options:
     dist: str
     quick: bool
     check: bool
+    improve: Optional[dict] = None
 
 
 def _variants():
     import planar
     return tuple(planar.VARIANTS)
+
+
+def _improve_options(improve, improve_time, improve_rounds, quick):
+    """The keyword arguments of :func:`~planar.experiment.measurement.improve_result`, or
+    ``None`` without improvement."""
+    if not improve:
+        return None
+    if improve_time is None:
+        improve_time = QUICK_IMPROVE_TIME if quick else DEFAULT_IMPROVE_TIME
+    if not float(improve_time) >= 0:
+        raise ValueError(f"improve_time must be >= 0 seconds, got {improve_time}")
+    if improve_rounds is not None and int(improve_rounds) < 1:
+        raise ValueError(f"improve_rounds must be >= 1, got {improve_rounds}")
+    return {"time_limit": float(improve_time),
+            "max_rounds": None if improve_rounds is None else int(improve_rounds)}
 
 
 def _file_label(path):
@@ -233,6 +251,8 @@ def _make_groups(inp: _Inputs, variants, opt: _Options) -> list:
 def _measure_all(inp: _Inputs, groups, opt: _Options, quiet, stderr):
     """Every run of ``groups``, sorted by (method order, n, seed); and the wall time."""
     kwargs = {"check": opt.check, "dist": opt.dist}
+    if opt.improve is not None and inp.experiment not in CONSTRUCTIONS:
+        kwargs["improve"] = dict(opt.improve)
     if inp.points is not None:
         kwargs["points"] = inp.points
     total = sum(len(g.sizes) * len(g.seeds) for g in groups)
@@ -253,6 +273,9 @@ def _timings(rows, order):
         ok = [r for r in rows if r["method"] == m and r["status"] == "ok"]
         out[m] = {"runs": len(ok), "total_s": float(sum(ts)), "max_s": float(max(ts)) if ts else None,
                   "max_n": max((r["n"] for r in ok), default=None)}
+        imp = [r["improve_s"] for r in rows if r["method"] == m and r.get("improve_s") is not None]
+        if imp:
+            out[m]["improve_total_s"] = float(sum(imp))
     return out
 
 
@@ -262,6 +285,8 @@ def _settings(name, inp: _Inputs, variants, opt: _Options) -> dict:
                 "variants": list(variants), "jobs": opt.jobs, "time_budget_s": opt.time_budget,
                 "mwt_max": opt.mwt_max, "greedy_max": opt.greedy_max, "quick": bool(opt.quick),
                 "check": bool(opt.check)}
+    if experiment not in CONSTRUCTIONS:
+        settings["improve"] = None if opt.improve is None else dict(opt.improve)
     if experiment == "random":
         settings["dist"] = opt.dist
     if experiment == "file":
@@ -324,7 +349,8 @@ def _print_status(result, stdout):
 def run_experiment(name: str, sizes=None, seeds=None, out=None, *, quick: bool = False,
                    plot: bool = True, jobs=None, time_budget=DEFAULT_TIME_BUDGET,
                    mwt_max=DEFAULT_MWT_MAX, greedy_max=DEFAULT_GREEDY_MAX, dist="uniform",
-                   check: bool = False, quiet: bool = False, stdout=None, stderr=None) -> dict:
+                   check: bool = False, improve: bool = True, improve_time=None, improve_rounds=None,
+                   quiet: bool = False, stdout=None, stderr=None) -> dict:
     """Run one experiment; print the table and fits; write CSV, JSON, Markdown and PNG.
 
     Each method walks its sizes upwards; once a run took longer than ``time_budget``
@@ -356,6 +382,16 @@ def run_experiment(name: str, sizes=None, seeds=None, out=None, *, quick: bool =
         ``random`` only: a key of :data:`DISTRIBUTIONS`.
     check : bool
         Validate every triangulation with :func:`planar.check` (slower).
+    improve : bool
+        ``random`` and point files: post-optimise every triangulation with
+        :func:`planar.improve` (Section 6) and measure the result too (the
+        ``improved_*`` columns).  The time guard counts construction and improvement.
+    improve_time : float or None
+        Seconds :func:`planar.improve` may spend per triangulation (default
+        :data:`~planar.experiment.defaults.DEFAULT_IMPROVE_TIME`, with ``quick``
+        :data:`~planar.experiment.defaults.QUICK_IMPROVE_TIME`).
+    improve_rounds : int or None
+        Rounds it may run (default: no limit).
     quiet : bool
         Print nothing (files are still written).
     stdout, stderr : file, optional
@@ -380,7 +416,8 @@ def run_experiment(name: str, sizes=None, seeds=None, out=None, *, quick: bool =
     if jobs is None:
         jobs = min(2, os.cpu_count() or 1)
     opt = _Options(jobs=max(1, int(jobs)), time_budget=time_budget, mwt_max=mwt_max,
-                   greedy_max=greedy_max, dist=dist, quick=quick, check=check)
+                   greedy_max=greedy_max, dist=dist, quick=quick, check=check,
+                   improve=_improve_options(improve, improve_time, improve_rounds, quick))
     variants = _variants()
     groups = _make_groups(inp, variants, opt)
     rows, wall = _measure_all(inp, groups, opt, quiet, stderr)

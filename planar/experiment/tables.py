@@ -9,7 +9,21 @@ import numpy as np
 
 from .defaults import BASELINES, CONSTRUCTIONS, REFERENCE
 
-__all__ = ["table_columns", "build_table", "summary_rows", "least_external_path_length", "ratio"]
+__all__ = ["table_columns", "build_table", "summary_rows", "least_external_path_length", "ratio",
+           "IMPROVED_TABLE_COLUMNS"]
+
+#: The comparison table's columns of the :func:`planar.improve` result (``random`` and
+#: point files): its length, the ratios to the baselines' (unimproved) lengths, its
+#: Steiner points and angles, the length saved, the rounds, time and why it stopped.
+IMPROVED_TABLE_COLUMNS = [("improved_length", "L imp", "g"),
+                          ("over_delaunay_improved", "L/Delaunay imp", "f3"),
+                          ("over_mst_improved", "L/MST imp", "f3"),
+                          ("length_saved", "L saved", "f3"),
+                          ("steiner_improved", "Steiner imp", "d"),
+                          ("min_angle_improved", "min angle imp", "g3"),
+                          ("max_angle_improved", "max angle imp", "f2"),
+                          ("improve_rounds", "rounds", "d"), ("improve_s", "improve_s", "f3"),
+                          ("improve_stop", "improve stop", "s")]
 
 
 def least_external_path_length(m: int) -> int:
@@ -90,7 +104,8 @@ def table_columns(experiment: str, variants) -> list:
             ("over_greedy", "L/greedy", "f3"), ("over_mst", "L/MST", "f3"),
             ("steiner", "Steiner", "d"), ("triangles", "triangles", "d"),
             ("min_angle", "min angle", "g3"), ("max_angle", "max angle", "f2"),
-            ("time_s", "time_s", "f3"), ("status", "status", "s"), ("note", "note", "s")]
+            ("time_s", "time_s", "f3")] + IMPROVED_TABLE_COLUMNS + \
+        [("status", "status", "s"), ("note", "note", "s")]
 
 
 def ratio(a, b):
@@ -143,12 +158,22 @@ def _comparison_rows(rows, length, sizes, seeds, V):
                 if r is None:
                     continue
                 L = r["length"] if r["status"] == "ok" else None
+                Li = r.get("improved_length") if r["status"] == "ok" else None
                 out.append({"n": n, "seed": s, "method": m, "length": L,
                             "over_delaunay": ratio(L, ref["delaunay"]),
                             "over_greedy": ratio(L, ref["greedy"]), "over_mst": ratio(L, ref["mst"]),
                             "steiner": r["steiner"], "triangles": r["triangles"],
                             "min_angle": r["min_angle"], "max_angle": r["max_angle"],
-                            "time_s": r["time_s"], "status": r["status"], "note": r["note"]})
+                            "time_s": r["time_s"], "improved_length": Li,
+                            "over_delaunay_improved": ratio(Li, ref["delaunay"]),
+                            "over_mst_improved": ratio(Li, ref["mst"]),
+                            "length_saved": None if Li is None else 1.0 - Li / L,
+                            "steiner_improved": r.get("improved_steiner"),
+                            "min_angle_improved": r.get("improved_min_angle"),
+                            "max_angle_improved": r.get("improved_max_angle"),
+                            "improve_rounds": r.get("improve_rounds"), "improve_s": r.get("improve_s"),
+                            "improve_stop": r.get("improve_stop"),
+                            "status": r["status"], "note": r["note"]})
     return out
 
 
@@ -201,8 +226,10 @@ def summary_rows(table) -> list:
     -------
     list of dict
         Per ``(n, method)`` in first-seen order: ``seeds`` (runs measured), the mean
-        lengths, ratios, counts and times, the worst angles over the seeds, and the
-        notes of the runs that were not measured.
+        lengths, ratios, counts and times (also of the improved triangulations), the
+        worst angles over the seeds, why the improvements stopped (``improve_stop``,
+        the distinct reasons joined by ``/``) and the notes of the runs that were not
+        measured.
     """
     keys = []
     for t in table:
@@ -214,13 +241,16 @@ def summary_rows(table) -> list:
         ok = [t for t in ts if t["status"] == "ok"]
         row = {"n": n, "method": m, "seeds": len(ok)}
         for k in ("length", "over_delaunay", "over_greedy", "over_mst", "steiner", "triangles",
-                  "time_s"):
-            v = [t[k] for t in ok if t[k] is not None]
+                  "time_s", "improved_length", "over_delaunay_improved", "over_mst_improved",
+                  "length_saved", "steiner_improved", "improve_rounds", "improve_s"):
+            v = [t[k] for t in ok if t.get(k) is not None]
             row[k] = float(np.mean(v)) if v else None
-        a = [t["min_angle"] for t in ok if t["min_angle"] is not None]
-        b = [t["max_angle"] for t in ok if t["max_angle"] is not None]
-        row["min_angle"] = min(a) if a else None
-        row["max_angle"] = max(b) if b else None
+        for k, worst in (("min_angle", min), ("max_angle", max), ("min_angle_improved", min),
+                         ("max_angle_improved", max)):
+            v = [t[k] for t in ok if t.get(k) is not None]
+            row[k] = worst(v) if v else None
+        stops = sorted({t["improve_stop"] for t in ok if t.get("improve_stop")})
+        row["improve_stop"] = "/".join(stops) if stops else None
         notes = sorted({t["note"] for t in ts if t["status"] != "ok" and t["note"]})
         row["note"] = "; ".join(notes)
         out.append(row)
