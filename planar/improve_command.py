@@ -276,20 +276,17 @@ def _error(message) -> int:
 
 def _outputs(args, tri, out):
     """Write ``--out`` and ``--plot``; returns an error message or ``None``."""
-    try:
-        if args.out is not None:
-            write_mesh(out, args.out)
-            if not args.quiet:
-                print(f"wrote mesh   {args.out}")
-        if args.plot is not None:
-            from .improve_plots import plot_improvement
-            plot_improvement(tri, out, args.plot)
-            if not args.quiet:
-                print(f"wrote figure {args.plot}")
-    except ImportError as exc:
-        return f"{exc} (needed for {args.out if args.plot is None else args.plot})"
-    except (OSError, ValueError) as exc:
-        return str(exc)
+    from .improve_plots import plot_improvement
+    for opt, path, write, what in (("--out", args.out, lambda p: write_mesh(out, p), "mesh  "),
+                                   ("--plot", args.plot, lambda p: plot_improvement(tri, out, p), "figure")):
+        if path is None:
+            continue
+        try:
+            write(path)
+        except (ImportError, OSError, ValueError) as exc:   # a missing library, an unwritable path
+            return f"{opt} {path}: {exc}"
+        if not args.quiet:
+            print(f"wrote {what} {path}")
     return None
 
 

@@ -244,3 +244,10 @@ def test_angles_experiment_has_the_improved_columns(tmp_path):
     assert (tmp_path / "angles_hist.png").stat().st_size > 0
     header = (tmp_path / "angles.csv").read_text().splitlines()[0]
     assert "length/mst_improved" in header and "improve_stop" in header
+
+
+def test_an_unwritable_output_is_an_error(tmp_path, capsys):
+    target = tmp_path / "no" / "such" / "dir" / "mesh.npz"
+    assert main(["improve", "--uniform", "20", "--variant", "delaunay", "--quiet", "--out", str(target)]) == 2
+    cap = capsys.readouterr()
+    assert cap.out.strip() == "valid" and f"--out {target}" in cap.err
