@@ -256,8 +256,8 @@ def _check_options(args):
 
 
 def _warn_looser_bounds(args):
-    """``--angles`` wider than the variant's promise: the result keeps the variant's name,
-    so the validator will judge it against that promise and report the triangles outside."""
+    """``--angles`` wider than the variant's promise: say that the result no longer makes
+    it (``planar.improve`` names it ``"<variant> [lo, hi]"``)."""
     from .local_moves import VARIANT_BOUNDS
     own = VARIANT_BOUNDS.get(args.variant)
     if own is None or args.angles is None:
@@ -265,8 +265,8 @@ def _warn_looser_bounds(args):
     lo, hi = args.angles
     if lo < own.lo or hi > own.hi_effective:
         print(f"python -m planar improve: warning: --angles {lo:g} {hi:g} is wider than what "
-              f"{args.variant} promises ({own.describe()}); planar.check judges the result by that "
-              f"promise and reports the triangles outside it", file=sys.stderr)
+              f"{args.variant} promises ({own.describe()}); the result keeps [{lo:g}, {hi:g}] "
+              f"only and is named '{args.variant} [{lo:g}, {hi:g}]'", file=sys.stderr)
 
 
 def _error(message) -> int:

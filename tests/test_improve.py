@@ -79,6 +79,13 @@ def test_chosen_angle_bounds_and_refusals():
     tri = planar.triangulate(pts, "nonobtuse")
     out = planar.improve(tri, angles=(20, 90), max_rounds=30)
     _judge(tri, out, (20.0, 90.0))
+    assert out.variant == "nonobtuse [20, 90]"          # no longer promises acute angles
+    tight = planar.improve(tri, angles=(20, 89), max_rounds=5)
+    assert tight.variant == "nonobtuse" and tight.angles().max() <= 89
+    # without a promise, no angle gets worse than the input's
+    b = planar.triangulate(pts, "basic")
+    ib = planar.improve(b)
+    assert ib.angles().min() >= b.angles().min() and ib.angles().max() <= b.angles().max()
     with pytest.raises(ValueError, match="angle bounds"):
         planar.improve(planar.delaunay(pts), angles=(36, 80))
     for bad in [(80, 36), (-1, 90), "wide", (1, 2, 3)]:

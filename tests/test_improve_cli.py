@@ -158,7 +158,7 @@ def test_wider_angles_than_the_variant_promises_are_warned_about(capsys):
                    "--max-rounds", "1", "--quiet"])
     err = capsys.readouterr().err
     assert "wider than what nonobtuse promises" in err
-    assert status in (0, 1)               # 1 if a triangle left the promise (reported, not hidden)
+    assert status == 0                    # the result is judged by the bounds it keeps
 
 
 # ----------------------------------------------------------------------------- experiments

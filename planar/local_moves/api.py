@@ -46,16 +46,27 @@ PHASES = ((MOVES, None),)
 ROUND_CAP = 10_000
 
 
-def _bounds(tri, angles):
+def _bounds(tri, angles, scale):
+    """The bounds to keep and the result's variant name: the variant's promise; else
+    the input's own angle range (so no angle gets worse); or the chosen ``angles``,
+    under a variant name of its own when they do not imply the variant's promise (the
+    validator checks a variant's promise by its name)."""
+    promise = VARIANT_BOUNDS.get(tri.variant)
     if angles is None:
-        return VARIANT_BOUNDS.get(tri.variant)
+        if promise is not None or not len(tri.simplices):
+            return promise, tri.variant
+        P, T = tri.points, tri.simplices
+        ang = triple_angles(P[T[:, 0]], P[T[:, 1]], P[T[:, 2]], scale)
+        return AngleBounds(float(ang.min()), float(ang.max())), tri.variant
     try:
         lo, hi = (float(x) for x in angles)
     except (TypeError, ValueError):
         raise ValueError(f"angles must be a pair (lo, hi) in degrees, got {angles!r}") from None
     if not (0.0 <= lo < hi <= 180.0):
         raise ValueError(f"angles must satisfy 0 <= lo < hi <= 180, got ({lo:g}, {hi:g})")
-    return AngleBounds(lo, hi)
+    chosen = AngleBounds(lo, hi)
+    within = promise is None or (lo >= promise.lo and (hi < promise.hi or (hi == promise.hi and not promise.hi_open)))
+    return chosen, tri.variant if within else f"{tri.variant} [{lo:g}, {hi:g}]"
 
 
 def _check_input(tri, bounds, scale):
@@ -80,6 +91,16 @@ def _check_input(tri, bounds, scale):
             raise ValueError(f"the triangulation does not meet the angle bounds {bounds.describe()} "
                              f"it is to keep: triangles {bad[:5].tolist()} (angles "
                              f"{np.round(ang[bad[0]], 6).tolist()}); improve keeps bounds, it does not create them")
+
+
+def _check_result(P, T, bounds, scale):
+    """The bounds hold on the result as measured (every move was judged inside them)."""
+    if bounds is None or not len(T):
+        return
+    ang = triple_angles(P[T[:, 0]], P[T[:, 1]], P[T[:, 2]], scale)
+    if ang.min() < bounds.lo or ang.max() > bounds.hi_effective:
+        raise RuntimeError(f"internal error: improve left angles {ang.min():.12g}..{ang.max():.12g} "
+                           f"outside {bounds.describe()}")
 
 
 def _apply_vertex_moves(P, T, moves: VertexMoves, new_tris, active, topo):
@@ -187,8 +208,10 @@ class _Run:
             for k in counts:
                 self.totals[k] += counts[k]
             info = {"round": self.rounds, "steiner": len(P) - self.n, "tried": tried, **counts}
-            if self.bar is not None:
-                self.bar.update(info=f"steiner {len(P) - self.n}, active {tried}")
+            if self.bar is not None:           # progress: Steiner vertices settled (asleep or gone)
+                settled = self.bar.total - int(np.count_nonzero(active[self.n:]))
+                self.bar.update(max(0, settled - self.bar.done),
+                                info=f"round {self.rounds}, steiner {len(P) - self.n}")
             elif callable(self.progress):
                 self.progress(info)
             if tried == 0 and counts["flip"] == 0 and counts["insert"] == 0:
@@ -213,8 +236,11 @@ def improve(tri, *, angles=None, time_limit=None, max_rounds=None, progress=None
         ``triangulate_convex_polygon``, ...); not modified.
     angles : None or (lo, hi)
         Angle bounds in degrees every triangle of the result keeps.  None: the
-        variant's own (angle-bounded [36, 80], nonobtuse below 90, none otherwise).
-        The input must already meet them.
+        variant's own (angle-bounded [36, 80], nonobtuse below 90), else the input's
+        own smallest and largest angle, so that no angle gets worse.  The input must
+        already meet them.  Bounds that do not imply the variant's promise give the
+        result the variant name ``"<variant> [lo, hi]"`` (it no longer makes that
+        promise).
     time_limit : float or None
         Stop after the round that exceeds this many seconds.
     max_rounds : int or None
@@ -228,7 +254,8 @@ def improve(tri, *, angles=None, time_limit=None, max_rounds=None, progress=None
     Returns
     -------
     PlanarTriangulation
-        A new triangulation with the same variant, domain and input points (bitwise);
+        A new triangulation with the same variant (see ``angles``), domain and input
+        points (bitwise);
         ``stats`` holds ``steiner_before/after``, ``length_before/after``,
         ``min/max_angle_before/after``, ``rounds``, the applied moves per kind and
         ``improve_time``.
@@ -245,8 +272,8 @@ def improve(tri, *, angles=None, time_limit=None, max_rounds=None, progress=None
         raise ValueError(f"unknown moves {sorted(bad_moves)}; choose from {MOVES}")
     if not isinstance(tri, PlanarTriangulation):
         raise ValueError(f"improve needs a PlanarTriangulation (a planar builder's result), got {type(tri).__name__}")
-    bounds = _bounds(tri, angles)
     scale = pow2_scale(tri.points)
+    bounds, variant = _bounds(tri, angles, scale)
     _check_input(tri, bounds, scale)
     n = tri.n_input
     P = np.array(tri.points, dtype=np.float64)
@@ -255,7 +282,7 @@ def improve(tri, *, angles=None, time_limit=None, max_rounds=None, progress=None
     len0, lo0, hi0 = _stats_of(P, T, scale)
     steiner0 = len(P) - n
     cap = ROUND_CAP if max_rounds is None else int(max_rounds)
-    bar = Progress(cap if max_rounds is not None else 0, label="improve") if progress is True else None
+    bar = Progress(len(tri.points) - n, label="improve: Steiner vertices settled") if progress is True else None
     run = _Run(n, ctx, cap, time_limit, t0, bar, progress)
     for phase, phase_cap in PHASES:
         chosen = tuple(m for m in moves if m in phase)
@@ -271,6 +298,7 @@ def improve(tri, *, angles=None, time_limit=None, max_rounds=None, progress=None
                  max_angle_after=hi1, rounds=rounds, moves=totals,
                  angle_bounds=None if bounds is None else (bounds.lo, bounds.hi),
                  improve_time=time.perf_counter() - t0, steiner=len(P) - n)
-    out = PlanarTriangulation(P, T, n, None, variant=tri.variant, stats=stats, domain=tri.domain, copy=False)
+    _check_result(P, T, bounds, scale)
+    out = PlanarTriangulation(P, T, n, None, variant=variant, stats=stats, domain=tri.domain, copy=False)
     out.plane = tri.plane
     return out
