@@ -42,6 +42,11 @@ MOVES = ("collapse", "remove", "relocate", "merge", "flip", "insert")
 #: (a relocation between removals opens room for the next merge).
 PHASES = ((MOVES, None),)
 
+#: A vertex move is retired for the rest of a phase when a round tried it on at least
+#: ``RETIRE_MIN_TRIED`` vertices and fewer than ``RETIRE_RATE`` of them had a valid one.
+RETIRE_MIN_TRIED = 5000
+RETIRE_RATE = 1e-3
+
 #: Rounds after which ``improve`` stops even if moves remain (``max_rounds=None``).
 ROUND_CAP = 10_000
 
@@ -137,24 +142,33 @@ def _stats_of(P, T, scale):
             float(ang.min()) if ang.size else float("nan"), float(ang.max()) if ang.size else float("nan"))
 
 
+def _retire(moves, kind, found, tried):
+    """Drop a costly vertex move that (almost) never succeeds on this mesh: in an
+    angle-bounded mesh no merge keeps [36, 80], and trying every vertex again after
+    each neighbour's relocation would cost rounds for nothing."""
+    if kind in moves and tried >= RETIRE_MIN_TRIED and len(np.unique(found.v)) < RETIRE_RATE * tried:
+        moves.discard(kind)
+
+
 def _round(P, T, n, active, ctx, moves, salt):
-    """One round: vertex moves on an independent set, then flips.  Returns the new
-    ``P, T, active`` and the number of moves of each kind applied."""
+    """One round: vertex moves on an independent set, then flips, then (when no flip
+    changed the mesh) insertions.  ``moves`` is a set, from which a move type that keeps
+    failing is retired.  Returns the new ``P, T, active``, the moves applied per kind
+    and the number of eligible vertices."""
     topo = Topology(T, len(P))
     steiner = np.arange(len(P)) >= n
     eligible = active & steiner & ~topo.pinched
     cand = independent_vertices(topo, eligible, salt)
     parts = []
-    if "collapse" in moves:
-        parts.append(collapse_moves(P, topo, cand, ctx))
-    if "relocate" in moves:
-        parts.append(relocation_moves(P, topo, cand, ctx))
-    if "merge" in moves:
-        parts.append(merge_moves(P, topo, cand, ctx))
+    for kind, fn in (("collapse", collapse_moves), ("relocate", relocation_moves), ("merge", merge_moves)):
+        if kind in moves:
+            parts.append(fn(P, topo, cand, ctx))
+            _retire(moves, kind, parts[-1], cand.size)
     rem_tris = np.zeros((0, MAX_LINK - 2, 3), dtype=np.int64)
     if "remove" in moves:
         rem, rem_tris = removal_moves(P, topo, cand, ctx)
         parts.append(rem)
+        _retire(moves, "remove", rem, cand.size)
     found = best_per_vertex(VertexMoves.concat(parts)) if parts else None
     if found is not None and len(found.v):
         found = found.subset(non_conflicting(topo, found.v, np.where(found.relocate_u, found.u, -1), found.gain))
@@ -170,15 +184,15 @@ def _round(P, T, n, active, ctx, moves, salt):
         counts["relocate"] = int(np.count_nonzero(found.u == -1))
         counts["remove"] = int(np.count_nonzero(found.u == -2))
         P, T, active = _apply_vertex_moves(P, T, found, rem_tris, active, topo)
+    topo = Topology(T, len(P))
     if "flip" in moves:
-        topo = Topology(T, len(P))
         T_new, touched, _ = flip_round(P, T, topo, ctx)
         counts["flip"] = int(np.count_nonzero(np.any(T_new != T, axis=1))) // 2
         T = T_new
         active[touched] = True
-    if "insert" in moves:
+    if "insert" in moves and counts["flip"] == 0:       # the flips' topology is still T's
         before = len(P)
-        P, T, touched = insertion_round(P, T, Topology(T, len(P)), ctx)
+        P, T, touched = insertion_round(P, T, topo, ctx)
         counts["insert"] = len(P) - before
         active = np.concatenate([active, np.ones(len(P) - before, dtype=bool)])
         active[touched] = True
@@ -200,6 +214,7 @@ class _Run:
     def phase(self, P, T, moves, phase_cap):
         """Rounds of ``moves`` until none applies (every vertex asleep, no flip), or a limit."""
         active = np.ones(len(P), dtype=bool)
+        moves = set(moves)
         for _ in range(phase_cap or self.cap):
             if self.rounds >= self.cap or (self.rounds and self.out_of_time()):
                 break
