@@ -12,7 +12,7 @@ import numpy as np
 
 from ._tolerances import CCW_ERRBOUND_A, EPS, FILTER_FACTOR, FILTER_TINY
 
-__all__ = ["orientation_signs", "simplex_orientation", "exact_det_sign", "orient2d"]
+__all__ = ["orientation_signs", "simplex_orientation", "exact_det_sign", "integer_det_signs", "orient2d"]
 
 
 def filter_bound(d: int) -> float:
@@ -21,7 +21,9 @@ def filter_bound(d: int) -> float:
     Each normalised coordinate carries at most ~2 eps of error, a row of
     differences ~8 eps; by multilinearity and Hadamard's inequality (rows of norm
     <= sqrt(d)) the determinant moves by at most ~d^((d+2)/2) * 8 eps, and its
-    evaluation by LU adds a term of the same order.  FILTER_FACTOR covers both.
+    evaluation (by LU, or for d <= 3 by the cofactor formula of :func:`det_small`,
+    whose rounding is below ~30 eps for such rows) adds a term of the same order.
+    FILTER_FACTOR covers both.
     """
     return FILTER_FACTOR * float(d) ** ((d + 2) / 2) * EPS
 
@@ -85,6 +87,20 @@ def _gcd(a, b):
     return a
 
 
+def det_small(m: np.ndarray) -> np.ndarray:
+    """Determinants of ``m (s, d, d)`` for d <= 3 by the cofactor formula (elementwise
+    numpy, several times faster than batched LU for such small matrices)."""
+    d = m.shape[-1]
+    if d == 1:
+        return m[:, 0, 0].copy()
+    if d == 2:
+        return m[:, 0, 0] * m[:, 1, 1] - m[:, 0, 1] * m[:, 1, 0]
+    a, b, c = m[:, 0], m[:, 1], m[:, 2]
+    return (a[:, 0] * (b[:, 1] * c[:, 2] - b[:, 2] * c[:, 1])
+            - a[:, 1] * (b[:, 0] * c[:, 2] - b[:, 2] * c[:, 0])
+            + a[:, 2] * (b[:, 0] * c[:, 1] - b[:, 1] * c[:, 0]))
+
+
 def orientation_signs(unit: np.ndarray, original: np.ndarray) -> np.ndarray:
     """Signs of det(p1-p0, ..., pd-p0) for simplices ``(s, d+1, d)``.
 
@@ -114,15 +130,68 @@ def orientation_signs(unit: np.ndarray, original: np.ndarray) -> np.ndarray:
     if s == 0:
         return np.zeros(0, dtype=np.int64)
     m = unit[:, 1:, :] - unit[:, :1, :]
-    det = np.linalg.det(m) if d > 1 else m[:, 0, 0]
+    det = det_small(m) if d <= 3 else np.linalg.det(m)
     sign = np.sign(det).astype(np.int64)
     doubt = np.flatnonzero(np.abs(det) <= filter_bound(d))
+    if doubt.size and d <= EXACT_INT_MAX_DIM:
+        sign[doubt] = integer_det_signs(original[doubt])
+        return sign
     for i in doubt:
         o = original[i]
         rows = [[Fraction(float(o[j, c])) - Fraction(float(o[0, c])) for c in range(d)]
                 for j in range(1, k)]
         sign[i] = exact_det_sign(rows)
     return sign
+
+
+#: Largest d whose exact fallback is :func:`integer_det_signs` (the determinant's
+#: ``d!`` products); beyond it, Bareiss elimination on rationals per simplex.
+EXACT_INT_MAX_DIM = 4
+
+
+def integer_det_signs(original: np.ndarray) -> np.ndarray:
+    """Exact signs of det(p1-p0, ..., pd-p0) for simplices ``(s, d+1, d)``, all at once.
+
+    Every float is ``m * 2**e`` with an integer ``|m| < 2**53``; scaled by
+    ``2**-min(e)`` over its simplex (a positive factor: the sign is kept) each
+    coordinate is an exact integer, held as a Python int in an object array.  The
+    differences and the determinant (the sum over the ``d!`` permutations) are then
+    exact integer arithmetic, one numpy object-array operation per term for all
+    simplices, instead of a rational elimination per simplex.
+
+    Parameters
+    ----------
+    original : (s, d+1, d) float64 array_like
+        Finite vertex coordinates.
+
+    Returns
+    -------
+    (s,) int64 ndarray
+        +1, -1, or 0 (vertices exactly affinely dependent).
+    """
+    from itertools import permutations
+
+    X = np.asarray(original, dtype=np.float64)
+    s, k, d = X.shape
+    if s == 0:
+        return np.zeros(0, dtype=np.int64)
+    f, e = np.frexp(X)
+    m = np.ldexp(f, 53).astype(np.int64)           # exact: |f| < 1 has 53 bits
+    e = e.astype(np.int64) - 53
+    zero = m == 0
+    emin = np.where(zero, np.iinfo(np.int64).max, e).min(axis=(1, 2))
+    emin[emin == np.iinfo(np.int64).max] = 0
+    shift = np.where(zero, 0, e - emin[:, None, None])
+    M = m.astype(object) << shift.astype(object)
+    D = M[:, 1:, :] - M[:, :1, :]
+    det = np.zeros(s, dtype=object)
+    for perm in permutations(range(d)):
+        inv = sum(1 for i in range(d) for j in range(i + 1, d) if perm[i] > perm[j])
+        term = D[:, 0, perm[0]]
+        for i in range(1, d):
+            term = term * D[:, i, perm[i]]
+        det = det - term if inv & 1 else det + term
+    return (det > 0).astype(np.int64) - (det < 0).astype(np.int64)
 
 
 def simplex_orientation(coords: np.ndarray) -> np.ndarray:
@@ -149,7 +218,7 @@ def simplex_orientation(coords: np.ndarray) -> np.ndarray:
     if s == 0:
         return np.zeros(0, dtype=np.int64)
     diff = coords - coords[:, :1, :]
-    big = np.abs(diff).max(axis=(1, 2))
+    big = np.abs(diff.reshape(s, -1)).max(axis=1)
     big[big == 0] = 1.0
     _, e = np.frexp(big * np.sqrt(d))
     unit = np.ldexp(diff, -e[:, None, None])
