@@ -29,3 +29,5 @@ try:
     __all__ += ["emst", "mst_length"]
 except ImportError:  # pragma: no cover
     pass
+from .improve import improve  # noqa: E402
+__all__.append("improve")

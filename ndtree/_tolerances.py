@@ -66,3 +66,12 @@ FILTER_HUGE = 2.0 ** 830
 #: determinant above ``LOOSE_FILTER * detsum`` is far beyond any rounding, and the
 #: few below it are decided exactly.
 LOOSE_FILTER = 1e-12
+
+#: A Steiner vertex collapse (:func:`ndtree.improve.improve`) is taken only when it
+#: shortens the triangulation by more than this fraction of the lengths it involves
+#: (the removed edges plus the candidate new ones).  The decrease is a difference of
+#: sums of at most ~2 k^2 float lengths (k the vertex degree, below ~100), each within
+#: a few ulps, so its rounding stays below ~1e-11 of that size; 1e-9 makes every
+#: accepted decrease real, and real decreases summed over a round dwarf the rounding of
+#: the recomputed total, which therefore does not rise.
+COLLAPSE_GAIN_RTOL = 1e-9

@@ -1,0 +1,294 @@
+"""The half-edge collapses of one round of :func:`ndtree.improve.improve`, vectorised
+over the round's vertices (an independent set, :mod:`ndtree._improve_select`).
+
+Collapsing vertex ``v`` into a neighbour ``u`` deletes the simplices on edge
+``uv`` and replaces ``v`` by ``u`` in the rest of ``v``'s star.  For every taken
+``v`` and every neighbour ``u`` (a *move* ``(v, u)``) this module finds
+
+* the length change (:func:`move_gains`): the collapse removes ``v``'s edges and
+  adds ``(u, w)`` for the neighbours ``w`` of ``v`` not adjacent to ``u``.  Under the
+  link condition those are the neighbours of ``v`` off ``u``'s triangles in ``v``'s
+  link, so the change is read off ``v``'s star alone;
+* whether the new simplices are all positively oriented (exactly,
+  :func:`ndtree.predicates.simplex_orientation`) and within an angle bound
+  (:func:`geometry_ok`);
+* the link condition ``Lk(u) & Lk(v) == Lk(uv)`` in every dimension
+  (:func:`link_ok`);
+
+and applies the chosen moves (:func:`apply_moves`).
+"""
+from __future__ import annotations
+
+from itertools import combinations
+
+import numpy as np
+
+from ._improve_angles import CHUNK, simplex_angles
+from ._improve_select import row_any
+from ._keys import argsort, ranges, unique
+from .predicates import simplex_orientation
+from .triangulation import lengths_into
+
+__all__ = ["Stars", "move_gains", "geometry_ok", "link_ok", "apply_moves"]
+
+#: Entries per chunk of the all-pairs length sums of :func:`move_gains`.
+PAIR_CHUNK = 1 << 22
+
+
+def distances(P, a, b, scale):
+    """``|P[b] - P[a]|`` for index arrays ``a, b``, in units of ``scale`` and back."""
+    out = np.empty(len(a), dtype=np.float64)
+    for c0 in range(0, len(a), PAIR_CHUNK):
+        lengths_into(P, a[c0:c0 + PAIR_CHUNK], b[c0:c0 + PAIR_CHUNK], scale, out[c0:c0 + PAIR_CHUNK])
+    return out
+
+
+class Stars:
+    """The stars of the round's vertices ``V`` and their moves, as CSR arrays.
+
+    Attributes
+    ----------
+    V : (G,) intp
+        The taken vertices, increasing; vertex ``V[g]`` is *group* ``g``.
+    rows, col, g : (R,) intp
+        The simplices of the stars, grouped by ``g`` (each in one star, the vertices
+        being independent); ``V[g]`` is column ``col`` of simplex ``rows``.
+    SR : (R, d+1) intp
+        ``simplices[rows]``.
+    sstart, ssize : (G,) int64
+        Each group's range of star rows.
+    pg, pu : (Q,) intp
+        The moves: collapse ``V[pg]`` into its neighbour ``pu``, sorted by group and
+        then by ``pu``; the moves of a group are its neighbour list.
+    nb_start, deg : (G,) int64
+        Each group's range of moves (its neighbours).
+    loc : (R, d) int64
+        The other vertices of each star row, as positions in the group's neighbour list.
+    K : int
+        One more than the largest degree (a base for keys of positions).
+    """
+
+    def __init__(self, S, taken):
+        N, d1 = len(taken), S.shape[1]
+        self.d = d = d1 - 1
+        self.N = N
+        self.V = V = np.flatnonzero(taken)
+        self.G = G = len(V)
+        hit = taken[S]
+        rows = np.flatnonzero(row_any(hit))
+        col = np.argmax(hit[rows], axis=1)
+        g = np.searchsorted(V, S[rows, col])
+        order = argsort(g)
+        self.rows, self.col, self.g = rows[order], col[order], g[order]
+        self.ssize = np.bincount(self.g, minlength=G).astype(np.int64)
+        self.sstart = np.cumsum(self.ssize) - self.ssize
+        self.SR = S[self.rows]
+        others = self.SR[np.arange(d1)[None, :] != self.col[:, None]].reshape(-1, d)
+        key = self.g[:, None].astype(np.int64) * N + others
+        pkey, inv = unique(key, return_inverse=True)
+        self.pkey = pkey
+        self.pg = (pkey // N).astype(np.intp)
+        self.pu = (pkey - self.pg * N).astype(np.intp)
+        self.deg = np.bincount(self.pg, minlength=G).astype(np.int64)
+        self.nb_start = np.cumsum(self.deg) - self.deg
+        self.loc = inv.reshape(-1, d) - self.nb_start[self.g][:, None]
+        self.K = int(self.deg.max()) + 1 if G else 1
+
+
+def move_gains(P, st, scale):
+    """The length decrease of every move and its rounding margin's base.
+
+    ``removed[g]``: the lengths of ``v``'s edges; ``added[q]``: the lengths
+    ``|u w|`` for the neighbours ``w != u`` of ``v`` that do not share a triangle of
+    ``v``'s star with ``u`` (the edges the move creates, when the link condition
+    holds).  Computed as the sum over all neighbours ``w`` minus the sum over the
+    link neighbours of ``u``.
+
+    Parameters
+    ----------
+    P : (N, d) float64 ndarray
+    st : Stars
+    scale : float
+        The unit of the length computations.
+
+    Returns
+    -------
+    gain : (Q,) float64 ndarray
+        ``removed - added`` per move.
+    size : (Q,) float64 ndarray
+        ``removed + `` the all-neighbour sum: the magnitude the gain's rounding is
+        relative to.
+    """
+    Q = len(st.pg)
+    removed = np.bincount(st.pg, distances(P, st.V[st.pg], st.pu, scale), minlength=st.G)
+    d, K = st.d, st.K
+    # link neighbours: pairs of other vertices of a star row share a triangle with v
+    ia, ib = np.triu_indices(d, 1)
+    link = np.zeros(Q)
+    if len(ia) and len(st.rows):
+        base = st.nb_start[st.g][:, None]
+        la, lb = st.loc[:, ia], st.loc[:, ib]
+        keys = unique(np.concatenate([((base + la) * K + lb).ravel(), ((base + lb) * K + la).ravel()]))
+        lq, lw = keys // K, keys % K
+        w = st.pu[st.nb_start[st.pg[lq]] + lw]
+        link = np.bincount(lq, distances(P, st.pu[lq], w, scale), minlength=Q)
+    # all neighbours w of v, for every move (v, u): each pair of neighbours once (the
+    # distance counts for both moves), deg(v)^2 / 2 entries per group, in chunks
+    total = np.zeros(Q)
+    cnt = st.nb_start[st.pg] + st.deg[st.pg] - 1 - np.arange(Q)      # later neighbours
+    cum = np.cumsum(cnt)
+    a = 0
+    while a < Q:
+        b = max(a + 1, int(np.searchsorted(cum, cum[a] - cnt[a] + PAIR_CHUNK, side="right")))
+        c = cnt[a:b]
+        p = np.repeat(np.arange(a, b), c)
+        q = ranges(np.arange(a, b) + 1, c)
+        dist = distances(P, st.pu[p], st.pu[q], scale)
+        total += np.bincount(q, dist, minlength=Q)
+        total[a:b] += np.bincount(p - a, dist, minlength=b - a)
+        a = b
+    return removed[st.pg] - (total - link), removed[st.pg] + total
+
+
+def new_simplices(st, moves):
+    """The simplices that replace the stars under ``moves`` (indices into the moves):
+    ``(which, rows (n, d+1))``, ``which`` the position in ``moves`` of each row."""
+    grp, u = st.pg[moves], st.pu[moves]
+    cnt = st.ssize[grp]
+    r = ranges(st.sstart[grp], cnt)
+    which = np.repeat(np.arange(len(moves)), cnt)
+    R = st.SR[r]
+    keep = ~row_any(R == u[which][:, None])
+    r, which, R = r[keep], which[keep], R[keep]
+    R[np.arange(len(R)), st.col[r]] = u[which]
+    return which, R
+
+
+def geometry_ok(P, st, moves, bound=None):
+    """``(len(moves),)`` bool: every new simplex of the move is positively oriented
+    (exact) and, with ``bound = (lo, hi)`` degrees, has all its angles
+    (:func:`ndtree._improve_angles.simplex_angles`) in ``[lo, hi]``."""
+    which, R = new_simplices(st, moves)
+    bad = np.zeros(len(R), dtype=bool)
+    for c0 in range(0, len(R), CHUNK):
+        X = np.take(P, R[c0:c0 + CHUNK], axis=0)
+        b = simplex_orientation(X) <= 0
+        if bound is not None:
+            A = simplex_angles(X)
+            b |= ~np.all((A >= bound[0]) & (A <= bound[1]), axis=1)
+        bad[c0:c0 + CHUNK] = b
+    return np.bincount(which[bad], minlength=len(moves)) == 0
+
+
+def _face_keys(which, F, K):
+    """Exact int64 keys ``which * K**s + F[:, 0] * K**(s-1) + ...`` of rows ``(which, F)``
+    (entries of ``F`` in ``[0, K)``; the caller keeps ``(max(which) + 1) * K**s``
+    below ``2**62``)."""
+    key = which.astype(np.int64)
+    for i in range(F.shape[1]):
+        key = key * K + F[:, i]
+    return key
+
+
+def _star_of_targets(S, st, moves):
+    """The stars of the moves' targets ``u``, as the other vertices of each star row
+    (positions in ``v``'s neighbour list, ``K - 1`` for a vertex not adjacent to
+    ``v``, such as ``v`` itself) with the move of each row."""
+    d = st.d
+    u = st.pu[moves]
+    U, inv = unique(u, return_inverse=True)
+    isU = np.zeros(st.N, dtype=bool)
+    isU[U] = True
+    hr, hc = np.nonzero(isU[S])
+    hv = S[hr, hc]
+    order = argsort(hv)
+    hr, hc, hv = hr[order], hc[order], hv[order]
+    ustart = np.searchsorted(hv, U)
+    usize = np.searchsorted(hv, U, side="right") - ustart
+    cnt = usize[inv]
+    pos = ranges(ustart[inv], cnt)
+    which = np.repeat(np.arange(len(moves)), cnt)
+    R = S[hr[pos]]
+    others = R[np.arange(d + 1)[None, :] != hc[pos][:, None]].reshape(-1, d)
+    grp = st.pg[moves][which]
+    key = grp[:, None].astype(np.int64) * st.N + others
+    at = np.minimum(np.searchsorted(st.pkey, key), len(st.pkey) - 1)
+    loc = np.where(st.pkey[at] == key, at - st.nb_start[grp][:, None], st.K - 1)
+    return which, np.sort(loc, axis=1)
+
+
+def link_ok(S, st, moves):
+    """``(len(moves),)`` bool: the link condition of each move's edge ``uv``.
+
+    For each face size ``s = 1 .. d-1``: the ``(s-1)``-simplices in both ``Lk(u)``
+    and ``Lk(v)`` are exactly those of ``Lk(uv)``.  ``Lk(uv)`` is always contained in
+    the intersection, so the counts are compared: the distinct faces of ``v``'s star
+    rows (without ``v``, avoiding ``u``) that also occur in ``u``'s star rows (without
+    ``u``, avoiding ``v``), against the distinct faces of the rows holding both.
+    Faces are written in positions of ``v``'s neighbour list, so keys stay small;
+    the moves are taken in chunks whose keys fit in 62 bits.
+
+    References
+    ----------
+    T. K. Dey, H. Edelsbrunner, S. Guha, D. V. Nekhayev, "Topology preserving edge
+    contraction", Publ. Inst. Math. (Beograd) 66 (1999): the link condition.
+    """
+    n, d = len(moves), st.d
+    ok = np.ones(n, dtype=bool)
+    if d < 2 or not n:
+        return ok
+    span = st.K ** (d - 1)
+    if span >= 2 ** 62:
+        raise ValueError(f"vertex degree {st.K - 1} too large for the link condition's keys in d = {d}")
+    step = max(1, min(1 << 17, (2 ** 62) // span - 1))
+    for c0 in range(0, n, step):
+        ok[c0:c0 + step] = _link_ok_chunk(S, st, moves[c0:c0 + step])
+    return ok
+
+
+def _link_ok_chunk(S, st, moves):
+    """:func:`link_ok` for moves whose face keys fit in 62 bits."""
+    n, d, K = len(moves), st.d, st.K
+    grp = st.pg[moves]
+    lu = moves - st.nb_start[grp]                 # u's position in v's neighbour list
+    cnt = st.ssize[grp]
+    wv = np.repeat(np.arange(n), cnt)
+    Lv = np.sort(st.loc[ranges(st.sstart[grp], cnt)], axis=1)
+    on_uv = row_any(Lv == lu[wv][:, None])
+    wu, Lu = _star_of_targets(S, st, moves)
+    ok = np.ones(n, dtype=bool)
+    for s in range(1, d):
+        kv, kuv, ku = [], [], []
+        for cols in combinations(range(d), s):
+            F = Lv[:, list(cols)]
+            avoid = ~row_any(F == lu[wv][:, None])
+            kv.append(_face_keys(wv[avoid], F[avoid], K))
+            both = avoid & on_uv
+            kuv.append(_face_keys(wv[both], F[both], K))
+            H = Lu[:, list(cols)]
+            near = H[:, -1] < K - 1              # rows sorted: the last is the largest
+            ku.append(_face_keys(wu[near], H[near], K))
+        div = K ** s
+        inter = np.intersect1d(unique(np.concatenate(kv)), unique(np.concatenate(ku)), assume_unique=True)
+        n_inter = np.bincount(inter // div, minlength=n)
+        n_uv = np.bincount(unique(np.concatenate(kuv)) // div, minlength=n)
+        ok &= n_inter == n_uv
+    return ok
+
+
+def apply_moves(S, st, groups, targets):
+    """Simplices after collapsing ``V[groups]`` into ``targets``, before compaction:
+    ``(simplices, changed)`` with ``changed`` the vertices of the collapsed stars."""
+    tgt = np.full(st.G, -1, dtype=np.intp)
+    tgt[groups] = targets
+    mine = tgt[st.g] >= 0
+    r, c, R = st.rows[mine], st.col[mine], st.SR[mine]
+    u = tgt[st.g[mine]]
+    kill = row_any(R == u[:, None])
+    out = S.copy()
+    out[r[~kill], c[~kill]] = u[~kill]
+    keep = np.ones(len(S), dtype=bool)
+    keep[r[kill]] = False
+    changed = np.zeros(st.N, dtype=bool)
+    changed[R.ravel()] = True
+    return out[keep], changed
