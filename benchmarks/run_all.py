@@ -1,7 +1,8 @@
 """Run every benchmark, each against its peer in the same run: the triangulation vs
 scipy Delaunay, the EMST vs mlpack and Delaunay + MST, planar vs Delaunay and Triangle,
-the validator vs the triangulation, and the nonobtuse cluster shortcut vs ring-by-ring
-separation. The current numbers are in docs/benchmarks.md.
+the validator vs the triangulation, the nonobtuse cluster shortcut vs ring-by-ring
+separation, and the Steiner point removal (ndtree.improve) vs the triangulation it
+improves. The current numbers are in docs/benchmarks.md.
 
     python benchmarks/run_all.py [--quick] [--repeat R]
 """
@@ -20,7 +21,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     for script, flags in [("bench_triangulate.py", ["quick", "repeat"]), ("bench_emst.py", ["repeat"]),
                           ("bench_planar.py", ["quick", "repeat"]), ("bench_check.py", ["quick", "repeat"]),
-                          ("bench_clusters.py", ["quick"])]:
+                          ("bench_clusters.py", ["quick"]), ("bench_improve3d.py", ["quick"])]:
         extra = (["--quick"] if args.quick and "quick" in flags else []) + \
                 (["--repeat", str(args.repeat)] if args.repeat and "repeat" in flags else [])
         print(f"== {script} {' '.join(extra)}", flush=True)

@@ -24,6 +24,7 @@ from itertools import combinations
 import numpy as np
 
 from ._improve_angles import CHUNK, simplex_angles
+from ._improve_facets import FacetPlanes
 from ._improve_select import row_any
 from ._keys import argsort, ranges, unique
 from .predicates import simplex_orientation
@@ -62,8 +63,10 @@ class Stars:
         then by ``pu``; the moves of a group are its neighbour list.
     nb_start, deg : (G,) int64
         Each group's range of moves (its neighbours).
+    others : (R, d) intp
+        The other vertices of each star row (without ``V[g]``), in row order.
     loc : (R, d) int64
-        The other vertices of each star row, as positions in the group's neighbour list.
+        The same, as positions in the group's neighbour list.
     K : int
         One more than the largest degree (a base for keys of positions).
     """
@@ -83,7 +86,7 @@ class Stars:
         self.ssize = np.bincount(self.g, minlength=G).astype(np.int64)
         self.sstart = np.cumsum(self.ssize) - self.ssize
         self.SR = S[self.rows]
-        others = self.SR[np.arange(d1)[None, :] != self.col[:, None]].reshape(-1, d)
+        self.others = others = self.SR[np.arange(d1)[None, :] != self.col[:, None]].reshape(-1, d)
         key = self.g[:, None].astype(np.int64) * N + others
         pkey, inv = unique(key, return_inverse=True)
         self.pkey = pkey
@@ -93,9 +96,10 @@ class Stars:
         self.nb_start = np.cumsum(self.deg) - self.deg
         self.loc = inv.reshape(-1, d) - self.nb_start[self.g][:, None]
         self.K = int(self.deg.max()) + 1 if G else 1
+        self.facets = None            # FacetPlanes of the rows, made on first use
 
 
-def move_gains(P, st, scale):
+def move_gains(P, st, scale, faces=None):
     """The length decrease of every move and its rounding margin's base.
 
     ``removed[g]``: the lengths of ``v``'s edges; ``added[q]``: the lengths
@@ -110,6 +114,12 @@ def move_gains(P, st, scale):
     st : Stars
     scale : float
         The unit of the length computations.
+    faces : (N,) int64 ndarray, optional
+        For d = 3: bit ``2 i`` (``2 i + 1``) set where a vertex lies on the box's lower
+        (upper) face along axis ``i``.  A triangle of ``v``'s star lies in two of its
+        tetrahedra unless it is on the box boundary (its three vertices on one face),
+        so each star row's link pair is weighed by ``1/2`` or ``1`` instead of the
+        pairs being deduplicated by a sort.  None: deduplicate.
 
     Returns
     -------
@@ -125,7 +135,17 @@ def move_gains(P, st, scale):
     # link neighbours: pairs of other vertices of a star row share a triangle with v
     ia, ib = np.triu_indices(d, 1)
     link = np.zeros(Q)
-    if len(ia) and len(st.rows):
+    if len(ia) and len(st.rows) and (d == 2 or (d == 3 and faces is not None)):
+        base = st.nb_start[st.g]
+        fv = faces[st.V[st.g]] if d == 3 else None
+        for i, j in zip(ia, ib):
+            a, b = st.others[:, i], st.others[:, j]
+            dist = distances(P, a, b, scale)
+            if d == 3:        # an interior triangle (v, a, b) is in two rows
+                dist *= np.where((fv & faces[a] & faces[b]) != 0, 1.0, 0.5)
+            link += np.bincount(base + st.loc[:, i], dist, minlength=Q)
+            link += np.bincount(base + st.loc[:, j], dist, minlength=Q)
+    elif len(ia) and len(st.rows):
         base = st.nb_start[st.g][:, None]
         la, lb = st.loc[:, ia], st.loc[:, ib]
         keys = unique(np.concatenate([((base + la) * K + lb).ravel(), ((base + lb) * K + la).ravel()]))
@@ -150,34 +170,49 @@ def move_gains(P, st, scale):
     return removed[st.pg] - (total - link), removed[st.pg] + total
 
 
-def new_simplices(st, moves):
-    """The simplices that replace the stars under ``moves`` (indices into the moves):
-    ``(which, rows (n, d+1))``, ``which`` the position in ``moves`` of each row."""
+def _star_rows(st, moves):
+    """The star rows that survive ``moves``: ``(which, r)``, ``r`` the row (index into
+    the star arrays) and ``which`` the position in ``moves``; rows holding the target
+    ``u`` vanish."""
     grp, u = st.pg[moves], st.pu[moves]
     cnt = st.ssize[grp]
     r = ranges(st.sstart[grp], cnt)
     which = np.repeat(np.arange(len(moves)), cnt)
-    R = st.SR[r]
-    keep = ~row_any(R == u[which][:, None])
-    r, which, R = r[keep], which[keep], R[keep]
-    R[np.arange(len(R)), st.col[r]] = u[which]
-    return which, R
+    keep = ~row_any(st.SR[r] == u[which][:, None])
+    return which[keep], r[keep]
 
 
-def geometry_ok(P, st, moves, bound=None):
+def geometry_ok(P, st, moves, bound=None, scale=1.0):
     """``(len(moves),)`` bool: every new simplex of the move is positively oriented
-    (exact) and, with ``bound = (lo, hi)`` degrees, has all its angles
+    (exact: for d = 2, 3 by the facet filter of :mod:`ndtree._improve_facets`, else
+    :func:`ndtree.predicates.simplex_orientation` on the new rows) and, with
+    ``bound = (lo, hi)`` degrees, has all its angles
     (:func:`ndtree._improve_angles.simplex_angles`) in ``[lo, hi]``."""
-    which, R = new_simplices(st, moves)
-    bad = np.zeros(len(R), dtype=bool)
-    for c0 in range(0, len(R), CHUNK):
-        X = np.take(P, R[c0:c0 + CHUNK], axis=0)
-        b = simplex_orientation(X) <= 0
-        if bound is not None:
-            A = simplex_angles(X)
-            b |= ~np.all((A >= bound[0]) & (A <= bound[1]), axis=1)
-        bad[c0:c0 + CHUNK] = b
-    return np.bincount(which[bad], minlength=len(moves)) == 0
+    which, r = _star_rows(st, moves)
+    u = st.pu[moves][which]
+    if st.d in (2, 3):
+        if st.facets is None:
+            st.facets = FacetPlanes(P, st.SR, st.col, scale)
+        bad = np.empty(len(r), dtype=bool)
+        for c0 in range(0, len(r), CHUNK):
+            bad[c0:c0 + CHUNK] = st.facets.signs(r[c0:c0 + CHUNK], u[c0:c0 + CHUNK]) <= 0
+    else:
+        bad = np.zeros(len(r), dtype=bool)
+        for c0 in range(0, len(r), CHUNK):
+            R = st.SR[r[c0:c0 + CHUNK]]
+            R[np.arange(len(R)), st.col[r[c0:c0 + CHUNK]]] = u[c0:c0 + CHUNK]
+            bad[c0:c0 + CHUNK] = simplex_orientation(np.take(P, R, axis=0)) <= 0
+    ok = np.bincount(which[bad], minlength=len(moves)) == 0
+    if bound is not None:
+        live = ok[which]
+        which, r, u = which[live], r[live], u[live]
+        for c0 in range(0, len(r), CHUNK):
+            R = st.SR[r[c0:c0 + CHUNK]]
+            R[np.arange(len(R)), st.col[r[c0:c0 + CHUNK]]] = u[c0:c0 + CHUNK]
+            A = simplex_angles(np.take(P, R, axis=0))
+            out = ~np.all((A >= bound[0]) & (A <= bound[1]), axis=1)
+            ok[which[c0:c0 + CHUNK][out]] = False
+    return ok
 
 
 def _face_keys(which, F, K):

@@ -75,3 +75,14 @@ LOOSE_FILTER = 1e-12
 #: accepted decrease real, and real decreases summed over a round dwarf the rounding of
 #: the recomputed total, which therefore does not rise.
 COLLAPSE_GAIN_RTOL = 1e-9
+
+#: Error bound factor of the facet filter of :mod:`ndtree._improve_facets`, the
+#: orientation ``(u - F0) . n`` of a collapse's new simplex: each of the determinant's
+#: triple products passes through three coordinate differences, two products, the
+#: cofactor's subtraction and two additions of the dot product, at most 8 roundings of
+#: relative size u (the unit roundoff), so the float value is within ``(8 + 64 u) u``
+#: times the permanent (the sum of the products' magnitudes) of the exact one
+#: (Shewchuk's orient3d bound is ``(7 + 56 u) u`` for his order of the same
+#: operations; in 2-D 4 roundings).  Doubled for margin: a larger factor only sends
+#: more rows to the exact predicate.
+FACET_ERRBOUND = 2.0 * (8.0 + 64.0 * UNIT_ROUNDOFF) * UNIT_ROUNDOFF

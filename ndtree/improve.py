@@ -197,7 +197,7 @@ def _limits(max_rounds, time_limit, progress):
 
 # ----------------------------------------------------------------------------- rounds
 
-def _choose(P, S, st, gain, allowed, bound):
+def _choose(P, S, st, gain, allowed, bound, scale):
     """The move of each group: its allowed move of largest gain (ties: smaller target)
     whose new simplices pass :func:`geometry_ok` and whose edge passes :func:`link_ok`.
 
@@ -215,7 +215,7 @@ def _choose(P, S, st, gain, allowed, bound):
     active = np.flatnonzero(count > 0)
     rejected = 0
     while active.size:
-        found = _best_valid(P, st, idx, first, count, ptr, active, bound)
+        found = _best_valid(P, st, idx, first, count, ptr, active, bound, scale)
         groups = np.flatnonzero(found >= 0)
         link = link_ok(S, st, idx[found[groups]])
         chosen[groups[link]] = idx[found[groups[link]]]
@@ -227,7 +227,7 @@ def _choose(P, S, st, gain, allowed, bound):
     return groups, st.pu[chosen[groups]], rejected
 
 
-def _best_valid(P, st, idx, first, count, ptr, active, bound):
+def _best_valid(P, st, idx, first, count, ptr, active, bound, scale):
     """For each group of ``active``: the position in ``idx`` of its first move at or
     after ``ptr`` whose new simplices pass :func:`geometry_ok` (-1 if none), trying
     1, 2, 4, ... moves per group and pass."""
@@ -238,7 +238,7 @@ def _best_valid(P, st, idx, first, count, ptr, active, bound):
         take = np.minimum(batch, count[active] - ptr[active])
         grp = np.repeat(active, take)
         pos = first[grp] + ptr[grp] + np.arange(len(grp)) - np.repeat(np.cumsum(take) - take, take)
-        good = np.flatnonzero(geometry_ok(P, st, idx[pos], bound))
+        good = np.flatnonzero(geometry_ok(P, st, idx[pos], bound, scale))
         if good.size:
             lead = good[np.concatenate([[True], grp[good][1:] != grp[good][:-1]])]
             found[grp[lead]] = pos[lead]
@@ -261,6 +261,16 @@ class _State:
         self.link_rejected = 0
 
 
+def _face_bits(P, box):
+    """``(N,) int64``: bit ``2 i`` (``2 i + 1``) set where a vertex's coordinate ``i`` equals
+    the box's lower (upper) bound exactly, i.e. the vertex lies on that face."""
+    bits = np.zeros(len(P), dtype=np.int64)
+    for i in range(P.shape[1]):
+        bits |= (P[:, i] == box.lo[i]).astype(np.int64) << (2 * i)
+        bits |= (P[:, i] == box.hi[i]).astype(np.int64) << (2 * i + 1)
+    return bits
+
+
 def _round(state, box, bound):
     """One round: an independent set of dirty Steiner vertices, the best valid move
     of each, all applied at once, vertices compacted.  Returns the number removed."""
@@ -270,11 +280,16 @@ def _round(state, box, bound):
         state.dirty[:] = False
         return 0
     st = Stars(S, taken)
-    gain, size = move_gains(P, st, box.scale)
+    faces = _face_bits(P, box) if P.shape[1] <= 31 else None
+    gain, size = move_gains(P, st, box.scale, faces)
     v, u = st.V[st.pg], st.pu
-    on_lo, on_hi = P[v] == box.lo, P[v] == box.hi
-    stays = ~np.any((on_lo & (P[u] != box.lo)) | (on_hi & (P[u] != box.hi)), axis=1)
-    groups, targets, rejected = _choose(P, S, st, gain, stays & (gain > COLLAPSE_GAIN_RTOL * size), bound)
+    if faces is not None:          # rule 3: u on every box face v is on
+        stays = (faces[v] & ~faces[u]) == 0
+    else:
+        on_lo, on_hi = P[v] == box.lo, P[v] == box.hi
+        stays = ~np.any((on_lo & (P[u] != box.lo)) | (on_hi & (P[u] != box.hi)), axis=1)
+    groups, targets, rejected = _choose(P, S, st, gain, stays & (gain > COLLAPSE_GAIN_RTOL * size), bound,
+                                        box.scale)
     state.link_rejected += rejected
     state.dirty[st.V] = False
     if not len(groups):

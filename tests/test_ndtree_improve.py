@@ -391,3 +391,27 @@ def test_link_condition_matches_brute_force():
         assert np.array_equal(got, want)
         failing += int((~want).sum())
     assert failing > 0                   # the meshes include moves the condition refuses
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_facet_filter_signs_match_simplex_orientation(d):
+    """The per-facet orientation filter against the exact predicate on the full rows:
+    random rows, rows made flat (the target on the facet's hyperplane, dyadic so the
+    coordinates are exact) and nearly flat, at several scales."""
+    from ndtree._improve_facets import FacetPlanes
+    rng = np.random.default_rng(d)
+    for scale in (1.0, 1e-200, 1e200, 2.0 ** -40):
+        m = 400
+        P = rng.integers(0, 9, (m * (d + 2), d)) / 8.0
+        P[: m * (d + 2) // 2] += rng.random((m * (d + 2) // 2, d)) * 1e-15
+        P *= scale
+        SR = np.arange(m * (d + 1)).reshape(m, d + 1)
+        col = rng.integers(0, d + 1, m)
+        u = m * (d + 1) + rng.integers(0, m, m)
+        planes = FacetPlanes(P, SR, col, scale)
+        got = planes.signs(np.arange(m), u)
+        R = SR.copy()
+        R[np.arange(m), col] = u
+        want = simplex_orientation(P[R])
+        assert np.array_equal(got, want)
+        assert (want == 0).any() and (want > 0).any() and (want < 0).any()
