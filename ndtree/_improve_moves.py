@@ -13,13 +13,11 @@ Collapsing vertex ``v`` into a neighbour ``u`` deletes the simplices on edge
   :func:`ndtree.predicates.simplex_orientation`) and within an angle bound
   (:func:`geometry_ok`);
 * the link condition ``Lk(u) & Lk(v) == Lk(uv)`` in every dimension
-  (:func:`link_ok`);
+  (:func:`ndtree._improve_link.link_ok`);
 
 and applies the chosen moves (:func:`apply_moves`).
 """
 from __future__ import annotations
-
-from itertools import combinations
 
 import numpy as np
 
@@ -30,7 +28,7 @@ from ._keys import argsort, ranges, unique
 from .predicates import simplex_orientation
 from .triangulation import lengths_into
 
-__all__ = ["Stars", "move_gains", "geometry_ok", "link_ok", "apply_moves"]
+__all__ = ["Stars", "move_gains", "geometry_ok", "apply_moves", "distances"]
 
 #: Entries per chunk of the all-pairs length sums of :func:`move_gains`.
 PAIR_CHUNK = 1 << 22
@@ -212,102 +210,6 @@ def geometry_ok(P, st, moves, bound=None, scale=1.0):
             A = simplex_angles(np.take(P, R, axis=0))
             out = ~np.all((A >= bound[0]) & (A <= bound[1]), axis=1)
             ok[which[c0:c0 + CHUNK][out]] = False
-    return ok
-
-
-def _face_keys(which, F, K):
-    """Exact int64 keys ``which * K**s + F[:, 0] * K**(s-1) + ...`` of rows ``(which, F)``
-    (entries of ``F`` in ``[0, K)``; the caller keeps ``(max(which) + 1) * K**s``
-    below ``2**62``)."""
-    key = which.astype(np.int64)
-    for i in range(F.shape[1]):
-        key = key * K + F[:, i]
-    return key
-
-
-def _star_of_targets(S, st, moves):
-    """The stars of the moves' targets ``u``, as the other vertices of each star row
-    (positions in ``v``'s neighbour list, ``K - 1`` for a vertex not adjacent to
-    ``v``, such as ``v`` itself) with the move of each row."""
-    d = st.d
-    u = st.pu[moves]
-    U, inv = unique(u, return_inverse=True)
-    isU = np.zeros(st.N, dtype=bool)
-    isU[U] = True
-    hr, hc = np.nonzero(isU[S])
-    hv = S[hr, hc]
-    order = argsort(hv)
-    hr, hc, hv = hr[order], hc[order], hv[order]
-    ustart = np.searchsorted(hv, U)
-    usize = np.searchsorted(hv, U, side="right") - ustart
-    cnt = usize[inv]
-    pos = ranges(ustart[inv], cnt)
-    which = np.repeat(np.arange(len(moves)), cnt)
-    R = S[hr[pos]]
-    others = R[np.arange(d + 1)[None, :] != hc[pos][:, None]].reshape(-1, d)
-    grp = st.pg[moves][which]
-    key = grp[:, None].astype(np.int64) * st.N + others
-    at = np.minimum(np.searchsorted(st.pkey, key), len(st.pkey) - 1)
-    loc = np.where(st.pkey[at] == key, at - st.nb_start[grp][:, None], st.K - 1)
-    return which, np.sort(loc, axis=1)
-
-
-def link_ok(S, st, moves):
-    """``(len(moves),)`` bool: the link condition of each move's edge ``uv``.
-
-    For each face size ``s = 1 .. d-1``: the ``(s-1)``-simplices in both ``Lk(u)``
-    and ``Lk(v)`` are exactly those of ``Lk(uv)``.  ``Lk(uv)`` is always contained in
-    the intersection, so the counts are compared: the distinct faces of ``v``'s star
-    rows (without ``v``, avoiding ``u``) that also occur in ``u``'s star rows (without
-    ``u``, avoiding ``v``), against the distinct faces of the rows holding both.
-    Faces are written in positions of ``v``'s neighbour list, so keys stay small;
-    the moves are taken in chunks whose keys fit in 62 bits.
-
-    References
-    ----------
-    T. K. Dey, H. Edelsbrunner, S. Guha, D. V. Nekhayev, "Topology preserving edge
-    contraction", Publ. Inst. Math. (Beograd) 66 (1999): the link condition.
-    """
-    n, d = len(moves), st.d
-    ok = np.ones(n, dtype=bool)
-    if d < 2 or not n:
-        return ok
-    span = st.K ** (d - 1)
-    if span >= 2 ** 62:
-        raise ValueError(f"vertex degree {st.K - 1} too large for the link condition's keys in d = {d}")
-    step = max(1, min(1 << 17, (2 ** 62) // span - 1))
-    for c0 in range(0, n, step):
-        ok[c0:c0 + step] = _link_ok_chunk(S, st, moves[c0:c0 + step])
-    return ok
-
-
-def _link_ok_chunk(S, st, moves):
-    """:func:`link_ok` for moves whose face keys fit in 62 bits."""
-    n, d, K = len(moves), st.d, st.K
-    grp = st.pg[moves]
-    lu = moves - st.nb_start[grp]                 # u's position in v's neighbour list
-    cnt = st.ssize[grp]
-    wv = np.repeat(np.arange(n), cnt)
-    Lv = np.sort(st.loc[ranges(st.sstart[grp], cnt)], axis=1)
-    on_uv = row_any(Lv == lu[wv][:, None])
-    wu, Lu = _star_of_targets(S, st, moves)
-    ok = np.ones(n, dtype=bool)
-    for s in range(1, d):
-        kv, kuv, ku = [], [], []
-        for cols in combinations(range(d), s):
-            F = Lv[:, list(cols)]
-            avoid = ~row_any(F == lu[wv][:, None])
-            kv.append(_face_keys(wv[avoid], F[avoid], K))
-            both = avoid & on_uv
-            kuv.append(_face_keys(wv[both], F[both], K))
-            H = Lu[:, list(cols)]
-            near = H[:, -1] < K - 1              # rows sorted: the last is the largest
-            ku.append(_face_keys(wu[near], H[near], K))
-        div = K ** s
-        inter = np.intersect1d(unique(np.concatenate(kv)), unique(np.concatenate(ku)), assume_unique=True)
-        n_inter = np.bincount(inter // div, minlength=n)
-        n_uv = np.bincount(unique(np.concatenate(kuv)) // div, minlength=n)
-        ok &= n_inter == n_uv
     return ok
 
 

@@ -9,7 +9,7 @@ Steiner vertex ``v`` into a neighbour ``u`` (the simplices on edge ``uv`` vanish
 1. leaves every new simplex positively oriented, decided exactly
    (:func:`ndtree.predicates.simplex_orientation`);
 2. satisfies the link condition ``Lk(u) & Lk(v) == Lk(uv)`` in every dimension
-   (:func:`ndtree._improve_moves.link_ok`);
+   (:func:`ndtree._improve_link.link_ok`);
 3. keeps the covered box: a ``v`` on a face of the box (a coordinate exactly equal
    to the box's bound) collapses only into a ``u`` on every box face ``v`` is on;
 4. shortens the triangulation: the lengths of ``v``'s edges exceed those of the new
@@ -39,7 +39,8 @@ import time
 import numpy as np
 
 from ._improve_angles import angle_range, dihedral_angles_of, triangle_angles_of
-from ._improve_moves import Stars, apply_moves, geometry_ok, link_ok, move_gains
+from ._improve_link import link_ok
+from ._improve_moves import Stars, apply_moves, geometry_ok, move_gains
 from ._improve_select import independent_set, vertex_rank
 from ._tolerances import COLLAPSE_GAIN_RTOL
 from .check import Box

@@ -370,27 +370,50 @@ def _link_condition_brute(S, u, v):
     return (link(u) & link(v)) == link(u, v)
 
 
+# a Delaunay tetrahedralisation of the cube whose edge (2, 5) passes the link condition at
+# the vertex level (the common neighbours of 2 and 5 are Lk(2 5)'s vertices) but fails it
+# at the edge level
+EDGE_LEVEL = ([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [0.0, 1.0, 1.0], [0.8125, 0.9375, 0.125],
+               [0.8125, 0.9375, 0.625], [0.875, 0.1875, 0.125], [1.0, 0.0, 0.0], [1.0, 0.0, 1.0],
+               [1.0, 1.0, 0.0], [1.0, 1.0, 1.0]],
+              [[6, 5, 8, 10], [5, 6, 9, 10], [5, 6, 8, 1], [5, 6, 1, 0], [6, 5, 2, 0], [4, 5, 9, 2],
+               [6, 4, 9, 2], [4, 6, 5, 2], [6, 4, 5, 9], [5, 1, 2, 0], [3, 5, 1, 2], [5, 3, 10, 2],
+               [9, 5, 10, 2], [5, 8, 10, 1], [3, 5, 10, 1], [6, 2, 7, 0], [9, 6, 2, 7], [6, 8, 1, 7],
+               [1, 6, 7, 0], [8, 6, 10, 7], [6, 9, 10, 7]])
+
+
 def test_link_condition_matches_brute_force():
-    from ndtree._improve_moves import Stars, link_ok
+    from ndtree._improve_link import link_ok, link_ok_full
+    from ndtree._improve_moves import Stars
     from ndtree._improve_select import independent_set, vertex_rank
     from ndtree.triangulation import edge_lengths, unique_edges
 
-    meshes = [(np.array(SQUARE[0]), np.array(SQUARE[1]), 9), (np.array(CUBE[0]), np.array(CUBE[1]), 12)]
+    meshes = [(np.array(SQUARE[0]), np.array(SQUARE[1]), 9), (np.array(CUBE[0]), np.array(CUBE[1]), 12),
+              (np.array(EDGE_LEVEL[0]), np.array(EDGE_LEVEL[1]), 5), (np.array(EDGE_LEVEL[0]), np.array(EDGE_LEVEL[1]), 2)]
     for d, seed in ((2, 1), (3, 2)):
         tri = ndtree.triangulate(datasets.make("uniform", 12 if d == 3 else 30, d, seed=seed))
         meshes.append((np.asarray(tri.points), np.asarray(tri.simplices), tri.n_input))
-    failing = 0
+    failing = edge_level = 0
     for P, S, n in meshes:
         steiner = np.zeros(len(P), dtype=bool)
         steiner[n:] = True
         E = unique_edges(S)
-        taken = independent_set(S, steiner, vertex_rank(len(P), E, edge_lengths(P, E)))
+        if len(P) == len(EDGE_LEVEL[0]):          # v = vertex n alone, the others as targets
+            taken = np.zeros(len(P), dtype=bool)
+            taken[n] = True
+        else:
+            taken = independent_set(S, steiner, vertex_rank(len(P), E, edge_lengths(P, E)))
         st = Stars(S, taken)
-        got = link_ok(S, st, np.arange(len(st.pg)))
         want = np.array([_link_condition_brute(S, u, st.V[g]) for g, u in zip(st.pg, st.pu)])
-        assert np.array_equal(got, want)
+        assert np.array_equal(link_ok_full(S, st, np.arange(len(st.pg))), want)
+        for q in range(int(st.deg.max())):          # the fast path takes one move per group
+            moves = (st.nb_start + q)[st.deg > q]
+            assert np.array_equal(link_ok(S, st, moves), want[moves])
         failing += int((~want).sum())
+        if len(P) == len(EDGE_LEVEL[0]):
+            edge_level += int(not want[np.flatnonzero(st.pu == (2 if n == 5 else 5))[0]])
     assert failing > 0                   # the meshes include moves the condition refuses
+    assert edge_level == 2               # ... and (2, 5), refused above the vertex level
 
 
 @pytest.mark.parametrize("d", [2, 3])
