@@ -214,18 +214,22 @@ def geometry_ok(P, st, moves, bound=None, scale=1.0):
 
 
 def apply_moves(S, st, groups, targets):
-    """Simplices after collapsing ``V[groups]`` into ``targets``, before compaction:
-    ``(simplices, changed)`` with ``changed`` the vertices of the collapsed stars."""
+    """Collapse ``V[groups]`` into ``targets`` in ``S`` (modified in place): ``(simplices,
+    changed)``, the simplices a view of ``S``'s first rows and ``changed`` the vertices
+    of the collapsed stars.  The rows on the collapsed edges are removed by moving the
+    last surviving rows into their places (no pass over the other rows)."""
     tgt = np.full(st.G, -1, dtype=np.intp)
     tgt[groups] = targets
     mine = tgt[st.g] >= 0
     r, c, R = st.rows[mine], st.col[mine], st.SR[mine]
     u = tgt[st.g[mine]]
     kill = row_any(R == u[:, None])
-    out = S.copy()
-    out[r[~kill], c[~kill]] = u[~kill]
-    keep = np.ones(len(S), dtype=bool)
-    keep[r[kill]] = False
+    S[r[~kill], c[~kill]] = u[~kill]
     changed = np.zeros(st.N, dtype=bool)
     changed[R.ravel()] = True
-    return out[keep], changed
+    dead = np.sort(r[kill])
+    n_keep = len(S) - len(dead)
+    tail_dead = np.zeros(len(S) - n_keep, dtype=bool)
+    tail_dead[dead[dead >= n_keep] - n_keep] = True
+    S[dead[dead < n_keep]] = S[n_keep + np.flatnonzero(~tail_dead)]
+    return S[:n_keep], changed

@@ -250,16 +250,27 @@ def _best_valid(P, st, idx, first, count, ptr, active, bound, scale):
 
 
 class _State:
-    """The mesh between rounds: points, simplices, the selection rank, and the Steiner
-    vertices whose star changed since they were last tried (``dirty``)."""
+    """The mesh between rounds: points (all of them: vertex ids stay fixed until the
+    end), simplices (our own copy, changed in place), the selection rank, the Steiner
+    vertices whose star changed since they were last tried (``dirty``) and the
+    vertices still in use (``alive``)."""
 
     def __init__(self, P, S, n, rank):
         self.P, self.S, self.n, self.rank = P, S, n, rank
+        self.alive = np.ones(len(P), dtype=bool)
         self.dirty = np.zeros(len(P), dtype=bool)
         self.dirty[n:] = True
         self.dirty &= np.bincount(S.ravel(), minlength=len(P)) > 0
         self.removed = 0
         self.link_rejected = 0
+
+    def compact(self):
+        """Drop the removed vertices: ``points[:n]`` unchanged and first, the remaining
+        Steiner points in their order, simplices renumbered."""
+        if not self.alive.all():
+            new_id = np.cumsum(self.alive) - 1
+            self.P, self.S = self.P[self.alive], new_id[self.S]
+            self.alive = np.ones(len(self.P), dtype=bool)
 
 
 def _face_bits(P, box):
@@ -272,16 +283,15 @@ def _face_bits(P, box):
     return bits
 
 
-def _round(state, box, bound):
+def _round(state, box, bound, faces):
     """One round: an independent set of dirty Steiner vertices, the best valid move
-    of each, all applied at once, vertices compacted.  Returns the number removed."""
+    of each, all applied at once.  Returns the number removed."""
     P, S = state.P, state.S
     taken = independent_set(S, state.dirty, state.rank)
     if not taken.any():
         state.dirty[:] = False
         return 0
     st = Stars(S, taken)
-    faces = _face_bits(P, box) if P.shape[1] <= 31 else None
     gain, size = move_gains(P, st, box.scale, faces)
     v, u = st.V[st.pg], st.pu
     if faces is not None:          # rule 3: u on every box face v is on
@@ -295,17 +305,12 @@ def _round(state, box, bound):
     state.dirty[st.V] = False
     if not len(groups):
         return 0
-    S2, changed = apply_moves(S, st, groups, targets)
-    keep = np.ones(len(P), dtype=bool)
-    keep[st.V[groups]] = False
-    new_id = np.cumsum(keep) - 1
-    state.P, state.S = P[keep], new_id[S2]
-    rank = state.rank[keep]                     # distinct; renumbered 0 .. N' - 1 in order
-    present = np.zeros(len(P), dtype=bool)
-    present[rank] = True
-    state.rank = (np.cumsum(present) - 1)[rank]
-    state.dirty = (state.dirty | changed)[keep]
+    state.S, changed = apply_moves(S, st, groups, targets)
+    gone = st.V[groups]
+    state.alive[gone] = False
+    state.dirty |= changed
     state.dirty[:state.n] = False
+    state.dirty[gone] = False
     state.removed += len(groups)
     return len(groups)
 
@@ -393,16 +398,18 @@ def improve(tri, *, dihedral=None, max_rounds=None, time_limit=None, progress=No
             raise ValueError(f"the input does not meet dihedral={bound}: its smallest angle is {lo!r} degrees "
                              f"(simplex {i_lo}), its largest {hi!r} (simplex {i_hi})")
     state = _State(P, S, n, vertex_rank(len(P), np.asarray(tri.edges), np.asarray(tri.edge_lengths)))
+    faces = _face_bits(P, box) if d <= 31 else None
     rounds = 0
     while state.dirty.any():
         if max_rounds is not None and rounds >= max_rounds:
             break
         if time_limit is not None and time.perf_counter() - t0 >= float(time_limit):
             break
-        _round(state, box, bound)
+        _round(state, box, bound, faces)
         rounds += 1
         if progress is not None:
             progress(rounds, state.removed)
+    state.compact()
     result = _result(tri, state, box, total_before)
     stats.update(steiner_after=result.n_steiner, total_length_after=result.total_edge_length, rounds=rounds,
                  removed=state.removed, link_rejected=state.link_rejected)
