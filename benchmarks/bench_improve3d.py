@@ -75,8 +75,8 @@ def main(argv=None):
     print(f"{'n':>8s} {'dihedral min before':>20s} {'max before':>11s} {'min after':>10s} {'max after':>10s} "
           f"{'triangulate s':>14s} {'improve s':>10s} {'ratio':>6s} {'rounds':>7s} {'peak MB':>8s}")
     for r in rows:
-        print(f"{r['n']:8,d} {r['dihedral_min_before']:20.3g} {r['dihedral_max_before']:11.6g} "
-              f"{r['dihedral_min_after']:10.3g} {r['dihedral_max_after']:10.6g} {r['triangulate_s']:14.2f} "
+        print(f"{r['n']:8,d} {r['dihedral_min_before']:20.3g} {r['dihedral_max_before']:11.5f} "
+              f"{r['dihedral_min_after']:10.3g} {r['dihedral_max_after']:10.5f} {r['triangulate_s']:14.2f} "
               f"{r['improve_s']:10.2f} {r['improve_s'] / r['triangulate_s']:6.1f} {r['rounds']:7d} "
               f"{r['peak_mb']:8.0f}")
     if args.check:

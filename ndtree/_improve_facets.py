@@ -47,30 +47,33 @@ class FacetPlanes:
         The column of ``v`` in each row.
     scale : float
         The box's size (the unit of the filter's coordinates).
+    others : (R, d) intp ndarray
+        Each row without ``v``, in row order: the facet ``F0, F1, ...``.
     """
 
-    def __init__(self, P, SR, col, scale):
+    def __init__(self, P, SR, col, scale, others):
         d = P.shape[1]
         self.P, self.SR, self.col = P, SR, col
         self.Q = Q = _scaled(P, scale)
-        keep = np.arange(d + 1)[None, :] != col[:, None]
-        F = SR[keep].reshape(-1, d)
-        X = np.take(Q, F, axis=0)
-        self.F0 = X[:, 0].copy()
-        b = X[:, 1] - X[:, 0]
+        self.F0 = np.take(Q, others[:, 0], axis=0)
+        b = np.take(Q, others[:, 1], axis=0)
+        b -= self.F0
+        self.n = n = np.empty((len(col), d))
+        self.pn = pn = np.empty((len(col), d))
         if d == 2:
             # orientation = (-1)^c det(F1 - F0, u - F0) = (-1)^c (u - F0) . (-b_y, b_x)
-            self.n = np.stack([-b[:, 1], b[:, 0]], axis=1)
-            self.pn = np.abs(self.n)
+            np.negative(b[:, 1], out=n[:, 0])
+            n[:, 1] = b[:, 0]
+            np.abs(n, out=pn)
             self.flip = (col & 1) == 1
         else:
             # orientation = (-1)^(c+1) det(u - F0, F1 - F0, F2 - F0) = (-1)^(c+1) (u - F0) . (b x c)
-            c = X[:, 2] - X[:, 0]
-            p = [b[:, 1] * c[:, 2], b[:, 2] * c[:, 1], b[:, 2] * c[:, 0], b[:, 0] * c[:, 2],
-                 b[:, 0] * c[:, 1], b[:, 1] * c[:, 0]]
-            self.n = np.stack([p[0] - p[1], p[2] - p[3], p[4] - p[5]], axis=1)
-            self.pn = np.stack([np.abs(p[0]) + np.abs(p[1]), np.abs(p[2]) + np.abs(p[3]),
-                                np.abs(p[4]) + np.abs(p[5])], axis=1)
+            c = np.take(Q, others[:, 2], axis=0)
+            c -= self.F0
+            for k, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):
+                p, q = b[:, i] * c[:, j], b[:, j] * c[:, i]
+                np.subtract(p, q, out=n[:, k])
+                np.add(np.abs(p), np.abs(q), out=pn[:, k])
             self.flip = (col & 1) == 0
 
     def signs(self, r, u):

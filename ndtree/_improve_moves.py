@@ -9,7 +9,8 @@ Collapsing vertex ``v`` into a neighbour ``u`` deletes the simplices on edge
   adds ``(u, w)`` for the neighbours ``w`` of ``v`` not adjacent to ``u``.  Under the
   link condition those are the neighbours of ``v`` off ``u``'s triangles in ``v``'s
   link, so the change is read off ``v``'s star alone;
-* whether the new simplices are all positively oriented (exactly,
+* whether the new simplices are all positively oriented (exactly: the facet filter
+  of :mod:`ndtree._improve_facets` for d = 2, 3, falling back to
   :func:`ndtree.predicates.simplex_orientation`) and within an angle bound
   (:func:`geometry_ok`);
 * the link condition ``Lk(u) & Lk(v) == Lk(uv)`` in every dimension
@@ -190,7 +191,7 @@ def geometry_ok(P, st, moves, bound=None, scale=1.0):
     u = st.pu[moves][which]
     if st.d in (2, 3):
         if st.facets is None:
-            st.facets = FacetPlanes(P, st.SR, st.col, scale)
+            st.facets = FacetPlanes(P, st.SR, st.col, scale, st.others)
         bad = np.empty(len(r), dtype=bool)
         for c0 in range(0, len(r), CHUNK):
             bad[c0:c0 + CHUNK] = st.facets.signs(r[c0:c0 + CHUNK], u[c0:c0 + CHUNK]) <= 0

@@ -104,27 +104,34 @@ def independent_set(simplices, candidate, rank, passes=SELECTION_PASSES):
     N = len(candidate)
     taken = np.zeros(N, dtype=bool)
     live = np.asarray(candidate, dtype=bool).copy()
-    S = simplices[row_any(live[simplices])]
+    S = simplices
+    has = row_any(live[S])
+    if not has.all():
+        S = S[has]
     n_rows = np.bincount(S.ravel(), minlength=N)     # a candidate's rows are all in S
-    by_rank = np.empty(N, dtype=np.int64)
-    by_rank[rank] = np.arange(N)
-    big = np.iinfo(np.int64).max
+    itype = np.int32 if N < 2 ** 31 - 1 else np.int64
+    by_rank = np.empty(N + 1, dtype=itype)          # rank N: no candidate (vertex N: none)
+    by_rank[rank] = np.arange(N, dtype=itype)
+    by_rank[N] = N
+    rank_of = rank.astype(itype)
     for _ in range(passes):
-        r = np.where(live, rank, big)[S]
+        r = np.where(live, rank_of, itype(N))[S]
         low = r[:, 0].copy()
         for j in range(1, S.shape[1]):
             np.minimum(low, r[:, j], out=low)
-        keep = low < big
-        S, low = S[keep], low[keep]
-        if not len(S):
+        keep = low < N
+        k = int(np.count_nonzero(keep))
+        if not k:
             break
+        if k < 0.75 * len(S):                       # drop the rows without candidates
+            S, low = S[keep], low[keep]
         winner = by_rank[low]
-        new = live & (np.bincount(winner, minlength=N) == n_rows)
+        new = live & (np.bincount(winner, minlength=N + 1)[:N] == n_rows)
         if not new.any():
             break
         taken |= new
         blocked = np.zeros(N, dtype=bool)
-        blocked[S[new[winner]].ravel()] = True
+        blocked[S[np.append(new, False)[winner]].ravel()] = True
         live &= ~blocked
     return taken
 

@@ -431,7 +431,8 @@ def test_facet_filter_signs_match_simplex_orientation(d):
         SR = np.arange(m * (d + 1)).reshape(m, d + 1)
         col = rng.integers(0, d + 1, m)
         u = m * (d + 1) + rng.integers(0, m, m)
-        planes = FacetPlanes(P, SR, col, scale)
+        others = SR[np.arange(d + 1)[None, :] != col[:, None]].reshape(m, d)
+        planes = FacetPlanes(P, SR, col, scale, others)
         got = planes.signs(np.arange(m), u)
         R = SR.copy()
         R[np.arange(m), col] = u
