@@ -23,11 +23,12 @@ import numpy as np
 from ._tolerances import FACET_ERRBOUND, FILTER_HUGE, FILTER_TINY
 from .predicates import simplex_orientation
 
-__all__ = ["FacetPlanes"]
+__all__ = ["FacetPlanes", "scaled_points"]
 
-def _scaled(P, scale):
-    """``P * 2**-e`` with ``2**e`` near ``scale``, or ``P`` itself when that would round
-    some coordinate (a subnormal result)."""
+def scaled_points(P, scale):
+    """``P * 2**-e`` with ``2**e`` near ``scale`` (the box's size), or ``P`` itself when
+    that would round some coordinate (a subnormal result): the facet filter's
+    coordinates, exact multiples of the points'."""
     if not (np.isfinite(scale) and scale > 0):
         return P
     e = math.frexp(scale)[1]
@@ -41,20 +42,19 @@ class FacetPlanes:
     Parameters
     ----------
     P : (N, d) float64 ndarray, d in (2, 3)
+    Q : (N, d) float64 ndarray
+        :func:`scaled_points` of ``P`` (the filter's coordinates).
     SR : (R, d+1) intp ndarray
         The star rows.
     col : (R,) intp ndarray
         The column of ``v`` in each row.
-    scale : float
-        The box's size (the unit of the filter's coordinates).
     others : (R, d) intp ndarray
         Each row without ``v``, in row order: the facet ``F0, F1, ...``.
     """
 
-    def __init__(self, P, SR, col, scale, others):
+    def __init__(self, P, Q, SR, col, others):
         d = P.shape[1]
-        self.P, self.SR, self.col = P, SR, col
-        self.Q = Q = _scaled(P, scale)
+        self.P, self.Q, self.SR, self.col = P, Q, SR, col
         self.F0 = np.take(Q, others[:, 0], axis=0)
         b = np.take(Q, others[:, 1], axis=0)
         b -= self.F0

@@ -181,17 +181,18 @@ def _star_rows(st, moves):
     return which[keep], r[keep]
 
 
-def geometry_ok(P, st, moves, bound=None, scale=1.0):
+def geometry_ok(P, st, moves, bound=None, Q=None):
     """``(len(moves),)`` bool: every new simplex of the move is positively oriented
     (exact: for d = 2, 3 by the facet filter of :mod:`ndtree._improve_facets`, else
     :func:`ndtree.predicates.simplex_orientation` on the new rows) and, with
     ``bound = (lo, hi)`` degrees, has all its angles
-    (:func:`ndtree._improve_angles.simplex_angles`) in ``[lo, hi]``."""
+    (:func:`ndtree._improve_angles.simplex_angles`) in ``[lo, hi]``.  ``Q``: the
+    filter's coordinates (:func:`ndtree._improve_facets.scaled_points`), default ``P``."""
     which, r = _star_rows(st, moves)
     u = st.pu[moves][which]
     if st.d in (2, 3):
         if st.facets is None:
-            st.facets = FacetPlanes(P, st.SR, st.col, scale, st.others)
+            st.facets = FacetPlanes(P, P if Q is None else Q, st.SR, st.col, st.others)
         bad = np.empty(len(r), dtype=bool)
         for c0 in range(0, len(r), CHUNK):
             bad[c0:c0 + CHUNK] = st.facets.signs(r[c0:c0 + CHUNK], u[c0:c0 + CHUNK]) <= 0

@@ -39,9 +39,10 @@ import time
 import numpy as np
 
 from ._improve_angles import angle_range, dihedral_angles_of, triangle_angles_of
+from ._improve_facets import scaled_points
 from ._improve_link import link_ok
 from ._improve_moves import Stars, apply_moves, geometry_ok, move_gains
-from ._improve_select import independent_set, vertex_rank
+from ._improve_select import independent_set, row_any, vertex_rank
 from ._tolerances import COLLAPSE_GAIN_RTOL
 from .check import Box
 from .triangulation import Triangulation, edge_lengths, unique_edges
@@ -198,7 +199,7 @@ def _limits(max_rounds, time_limit, progress):
 
 # ----------------------------------------------------------------------------- rounds
 
-def _choose(P, S, st, gain, allowed, bound, scale):
+def _choose(P, S, st, gain, allowed, bound, Q):
     """The move of each group: its allowed move of largest gain (ties: smaller target)
     whose new simplices pass :func:`geometry_ok` and whose edge passes :func:`link_ok`.
 
@@ -216,7 +217,7 @@ def _choose(P, S, st, gain, allowed, bound, scale):
     active = np.flatnonzero(count > 0)
     rejected = 0
     while active.size:
-        found = _best_valid(P, st, idx, first, count, ptr, active, bound, scale)
+        found = _best_valid(P, st, idx, first, count, ptr, active, bound, Q)
         groups = np.flatnonzero(found >= 0)
         link = link_ok(S, st, idx[found[groups]])
         chosen[groups[link]] = idx[found[groups[link]]]
@@ -228,7 +229,7 @@ def _choose(P, S, st, gain, allowed, bound, scale):
     return groups, st.pu[chosen[groups]], rejected
 
 
-def _best_valid(P, st, idx, first, count, ptr, active, bound, scale):
+def _best_valid(P, st, idx, first, count, ptr, active, bound, Q):
     """For each group of ``active``: the position in ``idx`` of its first move at or
     after ``ptr`` whose new simplices pass :func:`geometry_ok` (-1 if none), trying
     1, 2, 4, ... moves per group and pass."""
@@ -239,7 +240,7 @@ def _best_valid(P, st, idx, first, count, ptr, active, bound, scale):
         take = np.minimum(batch, count[active] - ptr[active])
         grp = np.repeat(active, take)
         pos = first[grp] + ptr[grp] + np.arange(len(grp)) - np.repeat(np.cumsum(take) - take, take)
-        good = np.flatnonzero(geometry_ok(P, st, idx[pos], bound, scale))
+        good = np.flatnonzero(geometry_ok(P, st, idx[pos], bound, Q))
         if good.size:
             lead = good[np.concatenate([[True], grp[good][1:] != grp[good][:-1]])]
             found[grp[lead]] = pos[lead]
@@ -255,8 +256,9 @@ class _State:
     vertices whose star changed since they were last tried (``dirty``) and the
     vertices still in use (``alive``)."""
 
-    def __init__(self, P, S, n, rank):
+    def __init__(self, P, S, n, rank, scale):
         self.P, self.S, self.n, self.rank = P, S, n, rank
+        self.Q = scaled_points(P, scale) if P.shape[1] in (2, 3) else P
         self.alive = np.ones(len(P), dtype=bool)
         self.dirty = np.zeros(len(P), dtype=bool)
         self.dirty[n:] = True
@@ -283,15 +285,34 @@ def _face_bits(P, box):
     return bits
 
 
+def _rows_with(S, mask):
+    """``(at, rows)``: the simplices holding a vertex of ``mask`` and their indices; when
+    that is most of them, ``(None, S)`` (no copy)."""
+    has = row_any(mask[S])
+    if np.count_nonzero(has) > 0.75 * len(S):
+        return None, S
+    at = np.flatnonzero(has)
+    return at, S[at]
+
+
 def _round(state, box, bound, faces):
     """One round: an independent set of dirty Steiner vertices, the best valid move
     of each, all applied at once.  Returns the number removed."""
     P, S = state.P, state.S
-    taken = independent_set(S, state.dirty, state.rank)
+    # the rows near the work, each found by one pass over all rows: those holding a
+    # dirty vertex (the candidates' stars), then those holding a neighbour of a taken
+    # vertex (the targets' stars, for the link condition)
+    at, W = _rows_with(S, state.dirty)
+    taken = independent_set(W, state.dirty, state.rank)
     if not taken.any():
         state.dirty[:] = False
         return 0
-    st = Stars(S, taken)
+    st = Stars(W, taken)
+    if at is not None:
+        st.rows = at[st.rows]
+    near = np.zeros(len(P), dtype=bool)
+    near[st.others.ravel()] = True
+    W2 = _rows_with(S, near)[1]
     gain, size = move_gains(P, st, box.scale, faces)
     v, u = st.V[st.pg], st.pu
     if faces is not None:          # rule 3: u on every box face v is on
@@ -299,8 +320,8 @@ def _round(state, box, bound, faces):
     else:
         on_lo, on_hi = P[v] == box.lo, P[v] == box.hi
         stays = ~np.any((on_lo & (P[u] != box.lo)) | (on_hi & (P[u] != box.hi)), axis=1)
-    groups, targets, rejected = _choose(P, S, st, gain, stays & (gain > COLLAPSE_GAIN_RTOL * size), bound,
-                                        box.scale)
+    groups, targets, rejected = _choose(P, W2, st, gain, stays & (gain > COLLAPSE_GAIN_RTOL * size), bound,
+                                        state.Q)
     state.link_rejected += rejected
     state.dirty[st.V] = False
     if not len(groups):
@@ -397,7 +418,7 @@ def improve(tri, *, dihedral=None, max_rounds=None, time_limit=None, progress=No
         if bound is not None and len(S) and not (bound[0] <= lo and hi <= bound[1]):
             raise ValueError(f"the input does not meet dihedral={bound}: its smallest angle is {lo!r} degrees "
                              f"(simplex {i_lo}), its largest {hi!r} (simplex {i_hi})")
-    state = _State(P, S, n, vertex_rank(len(P), np.asarray(tri.edges), np.asarray(tri.edge_lengths)))
+    state = _State(P, S, n, vertex_rank(len(P), np.asarray(tri.edges), np.asarray(tri.edge_lengths)), box.scale)
     faces = _face_bits(P, box) if d <= 31 else None
     rounds = 0
     while state.dirty.any():

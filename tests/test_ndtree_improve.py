@@ -421,7 +421,7 @@ def test_facet_filter_signs_match_simplex_orientation(d):
     """The per-facet orientation filter against the exact predicate on the full rows:
     random rows, rows made flat (the target on the facet's hyperplane, dyadic so the
     coordinates are exact) and nearly flat, at several scales."""
-    from ndtree._improve_facets import FacetPlanes
+    from ndtree._improve_facets import FacetPlanes, scaled_points
     rng = np.random.default_rng(d)
     for scale in (1.0, 1e-200, 1e200, 2.0 ** -40):
         m = 400
@@ -432,10 +432,13 @@ def test_facet_filter_signs_match_simplex_orientation(d):
         col = rng.integers(0, d + 1, m)
         u = m * (d + 1) + rng.integers(0, m, m)
         others = SR[np.arange(d + 1)[None, :] != col[:, None]].reshape(m, d)
-        planes = FacetPlanes(P, SR, col, scale, others)
+        planes = FacetPlanes(P, scaled_points(P, scale), SR, col, others)
         got = planes.signs(np.arange(m), u)
         R = SR.copy()
         R[np.arange(m), col] = u
         want = simplex_orientation(P[R])
         assert np.array_equal(got, want)
         assert (want == 0).any() and (want > 0).any() and (want < 0).any()
+    tiny = np.array([[1e-300, 1.0], [0.5, 0.25]])
+    assert scaled_points(tiny, 1e200) is tiny          # scaling would round 1e-300: kept
+    assert np.array_equal(scaled_points(tiny, 1.0) * 2, tiny)
