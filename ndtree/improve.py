@@ -6,8 +6,10 @@ decreased length".  :func:`improve` does that in any dimension: it collapses a
 Steiner vertex ``v`` into a neighbour ``u`` (the simplices on edge ``uv`` vanish,
 ``u`` replaces ``v`` in the rest of ``v``'s star) whenever the collapse
 
-1. leaves every new simplex positively oriented, decided exactly
-   (:func:`ndtree.predicates.simplex_orientation`);
+1. leaves every new simplex positively oriented, decided exactly (for d = 2, 3 by a
+   float filter per facet of ``v``'s star, :mod:`ndtree._improve_facets`, and
+   :func:`ndtree.predicates.simplex_orientation` where it cannot decide; in other
+   dimensions by that predicate alone);
 2. satisfies the link condition ``Lk(u) & Lk(v) == Lk(uv)`` in every dimension
    (:func:`ndtree._improve_link.link_ok`);
 3. keeps the covered box: a ``v`` on a face of the box (a coordinate exactly equal
