@@ -170,11 +170,16 @@ def _parse(tri):
 
 
 def _bound(dihedral, d):
-    """The angle bound ``(lo, hi)`` as floats, or None; ValueError when malformed."""
+    """The angle bound ``(lo, hi)`` as floats, ``"input"``, or None; ValueError when
+    malformed."""
     if dihedral is None:
         return None
     if d not in (2, 3):
         raise ValueError(f"dihedral= bounds triangle angles (d = 2) or dihedral angles (d = 3), got d = {d}")
+    if isinstance(dihedral, str):
+        if dihedral != "input":
+            raise ValueError(f"dihedral must be a pair (lo, hi) of degrees or 'input', got {dihedral!r}")
+        return "input"
     try:
         lo, hi = (float(x) for x in dihedral)
     except (TypeError, ValueError):
@@ -357,9 +362,13 @@ def improve(tri, *, dihedral=None, max_rounds=None, time_limit=None, progress=No
         ``tri.domain`` when it is a :class:`ndtree.check.Box`, else the root cube
         of ``tri.tree``, else the bounding box of the points (what
         :func:`ndtree.check` covers).  Not modified.
-    dihedral : (lo, hi) degrees, optional
+    dihedral : (lo, hi) degrees or "input", optional
         Keep every dihedral angle (d = 3) or triangle angle (d = 2) within
-        ``[lo, hi]``; the input must already satisfy it.
+        ``[lo, hi]``; the input must already satisfy it.  ``"input"``: within the
+        input's own smallest and largest angle (no simplex worse than the worst one
+        given).  Without a bound the collapses may create simplices that are positive
+        exactly but nearly flat (angles below 1e-6 degrees); they also block later
+        collapses, so ``"input"`` costs little in length or Steiner points.
     max_rounds : int, optional
         At most this many rounds.
     time_limit : float, optional
@@ -417,6 +426,8 @@ def improve(tri, *, dihedral=None, max_rounds=None, time_limit=None, progress=No
     if d in (2, 3):
         lo, i_lo, hi, i_hi = angle_range(P, S)
         stats.update({f"{key}_min_before": lo, f"{key}_max_before": hi})
+        if bound == "input":
+            bound = (lo, hi) if len(S) else None
         if bound is not None and len(S) and not (bound[0] <= lo and hi <= bound[1]):
             raise ValueError(f"the input does not meet dihedral={bound}: its smallest angle is {lo!r} degrees "
                              f"(simplex {i_lo}), its largest {hi!r} (simplex {i_hi})")

@@ -164,6 +164,20 @@ def test_angle_bound_is_kept(d):
 
 
 @pytest.mark.parametrize("d", [2, 3])
+def test_angle_bound_of_the_input(d):
+    pts = datasets.make("uniform", SIZES[d], d, seed=8)
+    tri = ndtree.triangulate(pts, truncate=True)
+    A0 = _angles_brute(tri.points, tri.simplices)
+    out = ndtree.improve(tri, dihedral="input")
+    assert ndtree.check(out, pts) == []
+    A = _angles_brute(out.points, out.simplices)
+    assert A.min() >= A0.min() - 1e-7 and A.max() <= A0.max() + 1e-7
+    assert out.n_steiner < tri.n_steiner
+    with pytest.raises(ValueError, match="'input'"):
+        ndtree.improve(tri, dihedral="worst")
+
+
+@pytest.mark.parametrize("d", [2, 3])
 def test_infeasible_angle_bound_is_refused(d):
     pts = datasets.make("uniform", SIZES[d], d, seed=7)
     tri = ndtree.triangulate(pts)
