@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._keys import argsort
-
 __all__ = ["vertex_rank", "independent_set", "row_any", "SELECTION_PASSES"]
 
 #: Luby passes per round: each takes the local minima of the rank among the
@@ -134,24 +132,3 @@ def independent_set(simplices, candidate, rank, passes=SELECTION_PASSES):
         blocked[S[np.append(new, False)[winner]].ravel()] = True
         live &= ~blocked
     return taken
-
-
-def grouped_rows(values, n_groups_of):
-    """``order`` sorting ``values`` (non-negative ints) stably, and ``start, count``
-    of each value ``0 .. n_groups_of - 1`` in the sorted order: a CSR index.
-
-    Parameters
-    ----------
-    values : (k,) int ndarray
-    n_groups_of : int
-
-    Returns
-    -------
-    order : (k,) int64 ndarray
-    start, count : (n_groups_of,) int64 ndarray
-    """
-    values = np.asarray(values)
-    order = argsort(values) if len(values) else np.zeros(0, dtype=np.int64)
-    count = np.bincount(values, minlength=n_groups_of).astype(np.int64)
-    start = np.cumsum(count) - count
-    return order, start, count
