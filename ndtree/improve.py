@@ -172,7 +172,7 @@ def _parse(tri):
 def _bound(dihedral, d):
     """The angle bound ``(lo, hi)`` as floats, ``"input"``, or None; ValueError when
     malformed."""
-    if dihedral is None:
+    if dihedral is None or (isinstance(dihedral, str) and dihedral == "input" and d not in (2, 3)):
         return None
     if d not in (2, 3):
         raise ValueError(f"dihedral= bounds triangle angles (d = 2) or dihedral angles (d = 3), got d = {d}")
@@ -343,7 +343,7 @@ def _round(state, box, bound, faces):
     return len(groups)
 
 
-def improve(tri, *, dihedral=None, max_rounds=None, time_limit=None, progress=None) -> Triangulation:
+def improve(tri, *, dihedral="input", max_rounds=None, time_limit=None, progress=None) -> Triangulation:
     """Remove Steiner vertices by half-edge collapses that shorten the triangulation.
 
     See the module docstring for the move and the five rules a collapse must pass
@@ -362,13 +362,15 @@ def improve(tri, *, dihedral=None, max_rounds=None, time_limit=None, progress=No
         ``tri.domain`` when it is a :class:`ndtree.check.Box`, else the root cube
         of ``tri.tree``, else the bounding box of the points (what
         :func:`ndtree.check` covers).  Not modified.
-    dihedral : (lo, hi) degrees or "input", optional
+    dihedral : (lo, hi) degrees, "input" or None
         Keep every dihedral angle (d = 3) or triangle angle (d = 2) within
-        ``[lo, hi]``; the input must already satisfy it.  ``"input"``: within the
-        input's own smallest and largest angle (no simplex worse than the worst one
-        given).  Without a bound the collapses may create simplices that are positive
-        exactly but nearly flat (angles below 1e-6 degrees); they also block later
-        collapses, so ``"input"`` costs little in length or Steiner points.
+        ``[lo, hi]``; the input must already satisfy it.  ``"input"`` (the default):
+        within the input's own smallest and largest angle, so no simplex is worse
+        than the worst one given (for d other than 2 and 3 it means no bound).
+        ``None``: no bound; the collapses may then create simplices that are
+        positive exactly but nearly flat (angles below 1e-6 degrees), which also
+        block later collapses, so the default costs little in length or Steiner
+        points.
     max_rounds : int, optional
         At most this many rounds.
     time_limit : float, optional

@@ -83,7 +83,7 @@ FMAX = np.longdouble(np.finfo(np.float64).max)
 #: seconds an example may run before it counts as a hang
 TIMEOUT = 120
 #: examples per test, as fractions of the profile's ``max_examples``
-WEIGHT = {"nd": 0.5, "nd_high": 0.3, "planar": 1.0, "planar_slow": 0.3, "baseline": 0.5}
+WEIGHT = {"nd": 0.5, "nd_high": 0.3, "planar": 1.0, "planar_slow": 0.3, "baseline": 0.5, "improve": 0.3}
 #: leaves a tree in d dimensions may have before the example is outside the time budget
 #: (d = 5 leaves carry ~300 simplices each; the ``fuzz`` profile raises this fourfold)
 LEAF_BUDGET = {1: 10**6, 2: 20000, 3: 3000, 4: 300, 5: 60}
@@ -491,6 +491,25 @@ def test_fuzz_planar_angles(variant, data):
 @given(data=st.data())
 def test_fuzz_planar_baselines(baseline, data):
     _planar_case(data, getattr(planar, baseline), baseline)
+
+
+def _improved(build):
+    """``build`` then :func:`planar.improve`; the improved result is what ``judge`` judges,
+    and it is never longer than what it improved."""
+    def call(x):
+        tri = build(x)
+        out = planar.improve(tri)
+        assert out.total_edge_length <= tri.total_edge_length, "improve made the mesh longer"
+        return out
+    return call
+
+
+@pytest.mark.parametrize("name", ["basic", "truncated", "delaunay", "nonobtuse"])
+@fuzz_settings("improve", deadline=120)
+@given(data=st.data())
+def test_fuzz_improve(name, data):
+    build = planar.delaunay if name == "delaunay" else (lambda x: planar.triangulate(x, name))
+    _planar_case(data, _improved(build), name, max_rows=10 if name == "nonobtuse" else None)
 
 
 def test_variants_covered():

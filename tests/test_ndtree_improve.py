@@ -152,7 +152,7 @@ def test_angle_bound_is_kept(d):
     tri = ndtree.triangulate(pts)
     A0 = _angles_brute(tri.points, tri.simplices)
     bound = (float(A0.min()) - 1e-9, float(A0.max()) + 1e-9)
-    free = ndtree.improve(tri)
+    free = ndtree.improve(tri, dihedral=None)
     kept = ndtree.improve(tri, dihedral=bound)
     assert ndtree.check(kept, pts) == []
     A = _angles_brute(kept.points, kept.simplices)
@@ -286,10 +286,11 @@ def test_a_boundary_vertex_stays_on_the_boundary():
     assert ndtree.check(tri) == []
     moves = _brute_moves(P, S, 5)
     assert moves[0][3] == 4 and moves[0][1:3] == (True, True)
-    out = ndtree.improve(tri)
+    out = ndtree.improve(tri, dihedral=None)      # the collapse leaves the input's angle range
     assert out.n_steiner == 0
     assert ndtree.check(out) == []
     assert {tuple(sorted(t)) for t in out.simplices.tolist()} >= {(0, 1, 4)}
+    assert ndtree.improve(tri).n_steiner == 1     # by default no angle gets worse than the input's
 
 
 # ----------------------------------------------------------------------------- property test
