@@ -616,6 +616,20 @@ FINDINGS = {
         [0.5096454752735878, -0.9695969724238865], [0.7750834371000879, -0.12335746754883316]]),
     # a hull vertex 1e-17 off the line of its neighbours: the domain's float shoelace
     # area rounded to <= 0 ("polygon vertices must be counter-clockwise")
+    # an ulp pair within rounding of the rotated row's side, across it: back in input
+    # coordinates the pair came in the opposite order along the side and the boundary
+    # folded (boundary-inward); found by the fuzzing of planar.improve
+    "truncated-ulp-pair-folds-the-row-side": ("truncated", [
+        [0.6369616873214543, 0.2697867137638703], [0.04097352393619469, 0.016527635528529094],
+        [0.8132702392002724, 0.9127555772777217], [0.8132702392002723, 0.9127555772777216]]),
+    # Qhull's triangulation of a subset folded by rounding (ulp pairs, points 1e-17 off
+    # segments): a missing point outside it saw two chains of its boundary (RuntimeError)
+    "delaunay-qhull-region-not-convex": ("delaunay", [
+        [0.004923929267925953, 0.9366379257058602], [0.5495135210092812, 0.7993352124562672],
+        [0.755624807834261, 0.5567533024202368], [0.5848490995878164, 0.5084148449573478],
+        [0.4710579183562267, 0.6220581325065484], [0.47105791835622673, 0.6220581325065485],
+        [0.5848490995878164, 0.5084148449573479], [0.755624807834261, 0.5567533024202367],
+        [0.7381715927811564, 0.5518131297100894], [0.6189109548354998, 0.5180561315191414]]),
     "delaunay-nearly-flat-hull-area": ("delaunay", [
         [0.2616121342493164, 0.2984911434141233], [0.8142257405942803, 0.0919159421350969],
         [0.8050923443205047, 0.0953301417710692]]),

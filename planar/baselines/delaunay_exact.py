@@ -19,6 +19,12 @@ from .predicates import ExactPredicates, strictly_between
 
 # ----------------------------------------------------------------------------- Delaunay
 
+class NotConvex(RuntimeError):
+    """A point outside the triangulated region sees no single chain of its boundary: the
+    region is not exactly convex (a float triangulation's hull, folded by rounding), so
+    :func:`delaunay` starts again from the fan of the exact hull."""
+
+
 class TriangleMesh:
     """A mutable CCW triangle mesh (Python lists: ``T[t]`` vertices, ``N[t][k]`` the
     triangle across the edge opposite ``T[t][k]``, -1 on the hull), for the exact
@@ -251,11 +257,11 @@ class TriangleMesh:
                     if G.orient1(a, b, p) < 0:
                         seen[a] = (b, t, k)
         if not seen:
-            raise RuntimeError(f"point {p} is outside the triangulation but sees no hull edge")
+            raise NotConvex(f"point {p} is outside the triangulation but sees no hull edge")
         ends = set(b for b, _, _ in seen.values())
         starts = [a for a in seen if a not in ends]
         if len(starts) != 1:
-            raise RuntimeError(f"the hull edges seen from point {p} do not form one chain")
+            raise NotConvex(f"the hull edges seen from point {p} do not form one chain")
         a = starts[0]
         new = []
         while a in seen:
@@ -462,7 +468,11 @@ def delaunay(points) -> PlanarTriangulation:
     hull = hull_or_raise(P, "delaunay")
     G = ExactPredicates(P)
     T, s, thinned = _start(G, hull)
-    T, missing, degenerate, flips = _exact_repair(G, T, s)
+    try:
+        T, missing, degenerate, flips = _exact_repair(G, T, s)
+    except NotConvex:                 # Qhull's region folds: every point inside the exact hull
+        thinned = 1.0
+        T, missing, degenerate, flips = _exact_repair(G, *_hull_fan(G, hull))
     domain = ConvexPolygon(P[hull])
     stats = baseline_stats("delaunay", n, t0, qhull_dropped=missing, degenerate_removed=degenerate,
                            flips=flips, thinned=thinned)

@@ -13,6 +13,7 @@ the constructions (Theorems 3-5) survive; every new triangle keeps the angle bou
 """
 from __future__ import annotations
 
+import copy
 import time
 
 import numpy as np
@@ -316,4 +317,11 @@ def improve(tri, *, angles=None, time_limit=None, max_rounds=None, progress=None
     _check_result(P, T, bounds, scale)
     out = PlanarTriangulation(P, T, n, None, variant=variant, stats=stats, domain=tri.domain, copy=False)
     out.plane = tri.plane
+    if out.total_edge_length > tri.total_edge_length:
+        # the moves shortened the edges they touched, but the two totals are sums in
+        # different orders: when the gain is below their rounding, keep the input
+        out = copy.copy(tri)
+        out.stats = dict(tri.stats, improved=False, steiner_before=steiner0, steiner_after=steiner0,
+                         length_before=len0, length_after=len0, rounds=rounds, moves=dict.fromkeys(MOVES, 0),
+                         improve_time=time.perf_counter() - t0, reason="no gain beyond rounding")
     return out

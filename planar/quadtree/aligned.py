@@ -218,6 +218,8 @@ def build_in_frame(pts: np.ndarray, *, aligned: bool, truncate: bool, variant: s
         T, dropped = _repair_rotated(mesh, T[0], T[1], n)
         all_used = all_used and not dropped
     cycle = _row_boundary(st, mesh.work)
+    if rotated and _boundary_folds(st, mesh.work, mesh.points, cycle):
+        raise FrameMerges(None)               # the exact frame keeps the side's order
     if all_used:
         P = mesh.points
     else:
@@ -251,6 +253,31 @@ def _row_boundary(st, work):
     side = np.select([(y == y0) & (x < x1), (x == x1) & (y < y1), (y == y1) & (x > x0)], [0, 1, 2], 3)
     along = np.select([side == 0, side == 1, side == 2], [x, y, -x], -y)
     return ids[np.lexsort((along, side))]
+
+
+#: A boundary step must advance along its side by at least this fraction of its
+#: length in input coordinates (it advances exactly in the construction frame).
+FORWARD_FRACTION = 1e-6
+
+
+def _boundary_folds(st, work, P, cycle) -> bool:
+    """Whether the rounded rotation reverses a step of the row's boundary.
+
+    In the construction frame the boundary runs forward along each side exactly; back
+    in input coordinates two input points within rounding of a side but a few ulps
+    apart across it (an ulp pair) may come in the opposite order along the side, and
+    the boundary then folds back on itself (a facet facing into the domain).  Such an
+    input is built in the exact frame instead (:func:`build_quadtree`)."""
+    (x0, y0), (x1, _), (_, y1), _ = st.row_rectangle()
+    W = work[cycle]
+    side = np.select([(W[:, 1] == y0) & (W[:, 0] < x1), (W[:, 0] == x1) & (W[:, 1] < y1),
+                      (W[:, 1] == y1) & (W[:, 0] > x0)], [0, 1, 2], 3)
+    R = st.frame.R
+    t = np.array([R[0], R[1], -R[0], -R[1]])[side]       # each side's direction in input coordinates
+    D = P[np.roll(cycle, -1)] - P[cycle]
+    ahead = D[:, 0] * t[:, 0] + D[:, 1] * t[:, 1]
+    length = np.hypot(D[:, 0], D[:, 1])
+    return bool(np.any((length > 0) & (ahead <= FORWARD_FRACTION * length)))
 
 
 def _edges(T, n_vertices, cycle):
