@@ -43,10 +43,11 @@ MOVES = ("collapse", "remove", "relocate", "merge", "flip", "insert")
 #: (a relocation between removals opens room for the next merge).
 PHASES = ((MOVES, None),)
 
-#: A vertex move is retired for the rest of a phase when a round tried it on at least
-#: ``RETIRE_MIN_TRIED`` vertices and fewer than ``RETIRE_RATE`` of them had a valid one.
+#: A costly vertex move (collapse, merge, removal) is retired for the rest of a phase
+#: when tried on ``RETIRE_MIN_TRIED`` vertices of a round (a sample spread over them,
+#: when there are more) it was valid for fewer than ``RETIRE_RATE`` of them.
 RETIRE_MIN_TRIED = 5000
-RETIRE_RATE = 1e-3
+RETIRE_RATE = 0.01
 
 #: Rounds after which ``improve`` stops even if moves remain (``max_rounds=None``).
 ROUND_CAP = 10_000
@@ -143,12 +144,34 @@ def _stats_of(P, T, scale):
             float(ang.min()) if ang.size else float("nan"), float(ang.max()) if ang.size else float("nan"))
 
 
-def _retire(moves, kind, found, tried):
-    """Drop a costly vertex move that (almost) never succeeds on this mesh: in an
-    angle-bounded mesh no merge keeps [36, 80], and trying every vertex again after
-    each neighbour's relocation would cost rounds for nothing."""
-    if kind in moves and tried >= RETIRE_MIN_TRIED and len(np.unique(found.v)) < RETIRE_RATE * tried:
+def _probed(fn, moves, kind, P, topo, cand, ctx):
+    """``fn``'s moves for ``cand``, first on a sample: a costly vertex move that
+    (almost) never succeeds on this mesh is retired before it is tried on all of them
+    -- in an angle-bounded mesh no collapse, removal or merge keeps [36, 80]
+    (Theorem 4's tiles leave no room), and every later round would try again."""
+    if cand.size < 2 * RETIRE_MIN_TRIED:
+        found = fn(P, topo, cand, ctx)
+        if cand.size >= RETIRE_MIN_TRIED and _rare(found, cand.size):
+            moves.discard(kind)
+        return found
+    probe = np.zeros(cand.size, dtype=bool)
+    probe[np.linspace(0, cand.size - 1, RETIRE_MIN_TRIED).astype(np.int64)] = True
+    first = fn(P, topo, cand[probe], ctx)
+    if _rare(first, RETIRE_MIN_TRIED):
         moves.discard(kind)
+        return first
+    return _concat_moves(first, fn(P, topo, cand[~probe], ctx))
+
+
+def _rare(found, tried):
+    v = found[0].v if isinstance(found, tuple) else found.v
+    return len(np.unique(v)) < RETIRE_RATE * tried
+
+
+def _concat_moves(a, b):
+    if isinstance(a, tuple):                          # removals carry their triangles
+        return VertexMoves.concat([a[0], b[0]]), np.concatenate([a[1], b[1]])
+    return VertexMoves.concat([a, b])
 
 
 def _round(P, T, n, active, ctx, moves, salt):
@@ -161,15 +184,15 @@ def _round(P, T, n, active, ctx, moves, salt):
     eligible = active & steiner & ~topo.pinched
     cand = independent_vertices(topo, eligible, salt)
     parts = []
-    for kind, fn in (("collapse", collapse_moves), ("relocate", relocation_moves), ("merge", merge_moves)):
+    if "relocate" in moves:
+        parts.append(relocation_moves(P, topo, cand, ctx))
+    for kind, fn in (("collapse", collapse_moves), ("merge", merge_moves)):
         if kind in moves:
-            parts.append(fn(P, topo, cand, ctx))
-            _retire(moves, kind, parts[-1], cand.size)
+            parts.append(_probed(fn, moves, kind, P, topo, cand, ctx))
     rem_tris = np.zeros((0, MAX_LINK - 2, 3), dtype=np.int64)
     if "remove" in moves:
-        rem, rem_tris = removal_moves(P, topo, cand, ctx)
+        rem, rem_tris = _probed(removal_moves, moves, "remove", P, topo, cand, ctx)
         parts.append(rem)
-        _retire(moves, "remove", rem, cand.size)
     found = best_per_vertex(VertexMoves.concat(parts)) if parts else None
     if found is not None and len(found.v):
         found = found.subset(non_conflicting(topo, found.v, np.where(found.relocate_u, found.u, -1), found.gain))
