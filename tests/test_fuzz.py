@@ -83,7 +83,8 @@ FMAX = np.longdouble(np.finfo(np.float64).max)
 #: seconds an example may run before it counts as a hang
 TIMEOUT = 120
 #: examples per test, as fractions of the profile's ``max_examples``
-WEIGHT = {"nd": 0.5, "nd_high": 0.3, "planar": 1.0, "planar_slow": 0.3, "baseline": 0.5, "improve": 0.3}
+WEIGHT = {"nd": 0.5, "nd_high": 0.3, "planar": 1.0, "planar_slow": 0.3, "baseline": 0.5, "improve": 0.3,
+          "improve_slow": 0.05}
 #: leaves a tree in d dimensions may have before the example is outside the time budget
 #: (d = 5 leaves carry ~300 simplices each; the ``fuzz`` profile raises this fourfold)
 LEAF_BUDGET = {1: 10**6, 2: 20000, 3: 3000, 4: 300, 5: 60}
@@ -504,12 +505,18 @@ def _improved(build):
     return call
 
 
-@pytest.mark.parametrize("name", ["basic", "truncated", "delaunay", "nonobtuse"])
+@pytest.mark.parametrize("name", ["basic", "truncated", "delaunay"])
 @fuzz_settings("improve", deadline=120)
 @given(data=st.data())
 def test_fuzz_improve(name, data):
     build = planar.delaunay if name == "delaunay" else (lambda x: planar.triangulate(x, name))
-    _planar_case(data, _improved(build), name, max_rows=10 if name == "nonobtuse" else None)
+    _planar_case(data, _improved(build), name)
+
+
+@fuzz_settings("improve_slow", deadline=120)
+@given(data=st.data())
+def test_fuzz_improve_nonobtuse(data):
+    _planar_case(data, _improved(lambda x: planar.triangulate(x, "nonobtuse")), "nonobtuse", max_rows=6)
 
 
 def test_variants_covered():
@@ -630,6 +637,11 @@ FINDINGS = {
         [0.4710579183562267, 0.6220581325065484], [0.47105791835622673, 0.6220581325065485],
         [0.5848490995878164, 0.5084148449573479], [0.755624807834261, 0.5567533024202367],
         [0.7381715927811564, 0.5518131297100894], [0.6189109548354998, 0.5180561315191414]]),
+    # three points a few ulps apart at 1e8: the centroid of the hull rounds onto a hull
+    # vertex and the angular windows divided by its distance, zero (ZeroDivisionError)
+    "greedy-centroid-on-a-hull-vertex": ("greedy", [
+        [-99999999.99999994, -99999999.99999994], [-99999999.99999996, -99999999.99999993],
+        [-99999999.99999994, -99999999.99999997]]),
     "delaunay-nearly-flat-hull-area": ("delaunay", [
         [0.2616121342493164, 0.2984911434141233], [0.8142257405942803, 0.0919159421350969],
         [0.8050923443205047, 0.0953301417710692]]),

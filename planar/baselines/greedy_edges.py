@@ -50,7 +50,8 @@ def _boundary_chain(G: ExactPredicates, hull: np.ndarray) -> np.ndarray:
     with np.errstate(divide="ignore"):
         tol = 8 * UNIT_ROUNDOFF / np.hypot(D[:, 0], D[:, 1]) + 8 * UNIT_ROUNDOFF
     dh = np.hypot(X[hull, 0] - c[0], X[hull, 1] - c[1])
-    tol += 8 * UNIT_ROUNDOFF / float(dh.min()) + 8 * UNIT_ROUNDOFF
+    with np.errstate(divide="ignore"):        # c rounds onto a hull vertex: every sector (inf)
+        tol += 8 * UNIT_ROUNDOFF / np.float64(dh.min()) + 8 * UNIT_ROUNDOFF
     ext = np.concatenate([mono - 2 * np.pi, mono, mono + 2 * np.pi])
     k_lo = np.searchsorted(ext, ang - tol, side="right") - 2
     k_hi = np.searchsorted(ext, ang + tol, side="right")
