@@ -124,6 +124,9 @@ def test_a_broken_triangulation_is_refused():
     bad = planar.PlanarTriangulation(tri.points, np.vstack([T, T[:1]]), tri.n_input, domain=tri.domain)
     with pytest.raises(ValueError, match="not a triangulation"):
         planar.improve(bad)
+    cw = planar.PlanarTriangulation(tri.points, tri.triangles[:, [0, 2, 1]], tri.n_input, domain=tri.domain)
+    with pytest.raises(ValueError, match=r"triangles \[0, 1, 2, 3, 4\] are not counter-clockwise"):
+        planar.improve(cw)
 
 
 # ----------------------------------------------------------------------------- moves alone

@@ -19,6 +19,7 @@ import time
 import numpy as np
 
 from ndtree._progress import Progress
+from ndtree.predicates import orient2d
 
 from ..result import PlanarTriangulation, pow2_scale
 from .flips import flip_round
@@ -90,6 +91,13 @@ def _check_input(tri, bounds, scale):
     if directed.size != a.size:
         raise ValueError("not a triangulation: a directed edge occurs in two triangles "
                          "(overlapping or inconsistently oriented triangles)")
+    if len(T):
+        P = tri.points
+        turn = orient2d(P[T[:, 0]], P[T[:, 1]], P[T[:, 2]])
+        bad = np.flatnonzero(turn <= 0)
+        if bad.size:
+            raise ValueError(f"not a triangulation: triangles {bad[:5].tolist()} are not counter-clockwise "
+                             "(clockwise or zero area)")
     if bounds is not None and len(T):
         P = tri.points
         ang = triple_angles(P[T[:, 0]], P[T[:, 1]], P[T[:, 2]], scale)
