@@ -62,8 +62,9 @@ def _merged_star(topo, v, u):
 
 
 def _link(topo, v, u):
-    """The merged link as ``(pair, w)`` (each vertex once), the link condition per pair,
-    and the length of the edges the merge removes (``v``'s, ``u``'s, ``uv`` once)."""
+    """The merged link as ``(pair, w)`` (each vertex once), the number of common
+    neighbours of ``u`` and ``v`` per pair (the link condition compares it with the
+    triangles on ``uv``), and both vertices' neighbour lists."""
     pv, wv = topo.neighbours_of(v)
     pu, wu = topo.neighbours_of(u)
     from_v = wv != u[pv]
