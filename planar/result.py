@@ -14,7 +14,7 @@ from ndtree import _threads
 from ndtree.predicates import simplex_orientation
 from ndtree.triangulation import Triangulation
 
-__all__ = ["PlanarTriangulation", "orient_triangles", "triangle_angles", "pow2_scale"]
+__all__ = ["PlanarTriangulation", "orient_triangles", "triangle_angles", "corner_angles", "pow2_scale"]
 
 
 def pow2_scale(P: np.ndarray) -> float:
@@ -75,11 +75,32 @@ def triangle_angles(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     T = np.asarray(triangles)
     if len(T) == 0:
         return np.zeros((0, 3))
-    V = P[T] / pow2_scale(P)                             # (m, 3, 2), exact
-    out = np.empty((len(T), 3))
+    return corner_angles(P[T[:, 0]], P[T[:, 1]], P[T[:, 2]], pow2_scale(P))
+
+
+def corner_angles(A: np.ndarray, B: np.ndarray, C: np.ndarray, scale: float) -> np.ndarray:
+    """The angles in degrees of the triangles with corners ``A, B, C``, by
+    ``atan2(|cross|, dot)`` on the coordinates divided by ``scale`` (a power of two:
+    exact), so that a candidate position is measured as :func:`triangle_angles`
+    measures a stored triangle.
+
+    Parameters
+    ----------
+    A, B, C : (m, 2) float64
+        The corners.
+    scale : float
+        A power of two near the coordinates' magnitude (:func:`pow2_scale`).
+
+    Returns
+    -------
+    (m, 3) float64
+        Column ``i`` is the angle at the ``i``-th corner.
+    """
+    V = [np.asarray(X, dtype=np.float64) / scale for X in (A, B, C)]
+    out = np.empty((len(V[0]), 3))
     for i in range(3):
-        a = V[:, (i + 1) % 3] - V[:, i]
-        b = V[:, (i + 2) % 3] - V[:, i]
+        a = V[(i + 1) % 3] - V[i]
+        b = V[(i + 2) % 3] - V[i]
         cross = np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
         dot = np.einsum("ij,ij->i", a, b)
         out[:, i] = np.degrees(np.arctan2(cross, dot))

@@ -8,6 +8,7 @@ import time
 import numpy as np
 
 from ..local_moves import improve
+from ..local_moves.topology import Topology
 
 from .boundary_mwt import mwt_boundary_steiner
 from .theorem9 import triangulate_convex_polygon
@@ -71,16 +72,8 @@ def convex_polygon_sample(family: str, n: int, rng=None) -> np.ndarray:
 
 def _interior_steiner(tri) -> int:
     """Steiner vertices of ``tri`` not on its boundary (no boundary edge through them)."""
-    T = np.asarray(tri.simplices, dtype=np.int64)
-    a, b = T.ravel(), T[:, [1, 2, 0]].ravel()
-    nv = len(tri.points)
-    key = np.minimum(a, b) * nv + np.maximum(a, b)
-    keys, count = np.unique(key, return_counts=True)
-    on = np.zeros(nv, dtype=bool)
-    edge = keys[count == 1]
-    on[edge // nv] = True
-    on[edge % nv] = True
-    return int(np.count_nonzero(~on[tri.n_input:]))
+    topo = Topology(np.asarray(tri.simplices, dtype=np.int64), len(tri.points))
+    return int(np.count_nonzero(~topo.on_boundary[tri.n_input:]))
 
 
 def conjecture_experiment(n_polygons: int = 3, sizes=(8, 16, 32), k: int = 3, seed: int = 0,

@@ -14,6 +14,8 @@ import numpy as np
 
 from ndtree.predicates import orient2d
 
+from ..result import corner_angles as triple_angles   # the measure the results are judged by
+
 __all__ = ["AngleBounds", "positive", "triple_angles", "angles_ok", "lengths"]
 
 #: Margin (degrees) under an open bound such as nonobtuse's ``< 90``: the float
@@ -61,34 +63,6 @@ def positive(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> np.ndarray:
     if len(A) == 0:
         return np.zeros(0, dtype=bool)
     return orient2d(A, B, C) > 0
-
-
-def triple_angles(A: np.ndarray, B: np.ndarray, C: np.ndarray, scale: float) -> np.ndarray:
-    """The angles of the triangles ``(A, B, C)`` in degrees, by ``atan2(|cross|, dot)``
-    on the coordinates divided by ``scale`` (a power of two: exact), as
-    :func:`planar.result.triangle_angles` measures them.
-
-    Parameters
-    ----------
-    A, B, C : (k, 2) float64
-        The corners.
-    scale : float
-        A power of two near the coordinates' magnitude.
-
-    Returns
-    -------
-    (k, 3) float64
-        Column ``i`` is the angle at the ``i``-th corner.
-    """
-    V = [np.asarray(X, dtype=np.float64) / scale for X in (A, B, C)]
-    out = np.empty((len(V[0]), 3))
-    for i in range(3):
-        a = V[(i + 1) % 3] - V[i]
-        b = V[(i + 2) % 3] - V[i]
-        cross = np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
-        dot = a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1]
-        out[:, i] = np.degrees(np.arctan2(cross, dot))
-    return out
 
 
 def angles_ok(A, B, C, bounds: AngleBounds | None, scale: float) -> np.ndarray:
